@@ -114,8 +114,9 @@ pub struct ObserverOutput<const N: usize> {
     pub qd: SVector<f64, N>,
     /// Fault-torque estimate τ̂_f = M(θ̂)·d̂ [N·m].
     pub tau_f: SVector<f64, N>,
-    /// M(θ̂)⁻¹ at the corrected estimate [1/(kg·m²)], for isolation.
-    pub m_inv: SMatrix<f64, N, N>,
+    /// The actuated mass matrix M(θ̂) = Ia·N² + H(θ̂) at the corrected estimate [kg·m²] (its
+    /// inverse gives the isolator's actuator patterns).
+    pub m: SMatrix<f64, N, N>,
 }
 
 /// The nonlinear fault-torque observer; see the module docs. `N` is the number of joints (the
@@ -178,7 +179,7 @@ impl<const N: usize> FaultObserver<N> {
                 q: zero,
                 qd: zero,
                 tau_f: zero,
-                m_inv: SMatrix::identity(),
+                m: SMatrix::identity(),
             },
         })
     }
@@ -225,21 +226,17 @@ impl<const N: usize> FaultObserver<N> {
         self.q += e * self.l[0];
         self.qd += e * self.l[1];
         self.d += e * self.l[2];
-        let (mut m, _) = self.model.terms(&mut self.data, &self.q, &self.qd);
+        // The model at the corrected estimate serves both τ̂_f = M·d̂ and the first RK4 stage.
+        let (mut m, b) = self.model.terms(&mut self.data, &self.q, &self.qd);
         for j in 0..N {
             m[(j, j)] += self.model.reflected_inertia[j];
         }
-        let chol = m.cholesky().ok_or_else(|| FdiError::NotFinite {
-            what: "mass matrix (not positive definite)".into(),
-            index: 0,
-            value: m[(0, 0)],
-        })?;
         self.out = ObserverOutput {
             innovation: e,
             q: self.q,
             qd: self.qd,
             tau_f: m * self.d,
-            m_inv: chol.inverse(),
+            m,
         };
         // Prediction: RK4 over one period, command held, d̂ constant.
         let tau_in = self
@@ -247,7 +244,7 @@ impl<const N: usize> FaultObserver<N> {
             .component_mul(&v.zip_map(&self.v_max, |vi, lim| vi.clamp(-lim, lim)));
         let h = self.dt;
         let (q0, v0) = (self.q, self.qd);
-        let k1 = self.accel(&q0, &v0, &tau_in)?;
+        let k1 = self.accel_with(m, b, &v0, &tau_in)?;
         let (q1, v1) = (q0 + v0 * (0.5 * h), v0 + k1 * (0.5 * h));
         let k2 = self.accel(&q1, &v1, &tau_in)?;
         let (q2, v2) = (q0 + v1 * (0.5 * h), v0 + k2 * (0.5 * h));
@@ -270,6 +267,18 @@ impl<const N: usize> FaultObserver<N> {
         for j in 0..N {
             m[(j, j)] += self.model.reflected_inertia[j];
         }
+        self.accel_with(m, b, qd, tau_in)
+    }
+
+    /// θ̈ = M⁻¹·(τ_in − N²·Fv·θ̇ − b − N·Fs·tanh(θ̇/σ)) + d̂ for the actuated mass matrix `m` and
+    /// b = C·θ̇ + g.
+    fn accel_with(
+        &self,
+        m: SMatrix<f64, N, N>,
+        b: SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau_in: &SVector<f64, N>,
+    ) -> Result<SVector<f64, N>> {
         let mut rhs = tau_in - self.viscous.component_mul(qd) - b;
         if let Some(s) = self.options.coulomb_velocity_scale {
             for j in 0..N {

@@ -275,7 +275,13 @@ impl<const N: usize> Monitor<N> {
             }
         }
         if alarm && !self.was_alarm {
-            self.isolator.trigger(&o.m_inv);
+            // M is positive definite on any finite state; inverted only here, at the alarm's rise,
+            // so the per-tick path carries no inverse. A singular M (non-finite estimate) falls
+            // back to the identity pattern rather than panicking.
+            let m_inv =
+                o.m.try_inverse()
+                    .unwrap_or_else(nalgebra::SMatrix::identity);
+            self.isolator.trigger(&m_inv);
         }
         self.was_alarm = alarm;
         Ok(MonitorSample {
