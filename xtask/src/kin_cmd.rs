@@ -49,8 +49,7 @@ pub struct FkArgs {
     pub json: bool,
 }
 
-/// Arguments of `ik` (a struct so that further options — locked joints, task priorities —
-/// can be added without touching the rest).
+/// Arguments of `ik`: the closed form of §4.1, or with `--lock` the locked-joint solver.
 #[derive(clap::Args, Debug)]
 pub struct IkArgs {
     /// Robot file (.json) or URDF (.urdf); must have the paper's 5R structure.
@@ -69,11 +68,15 @@ pub struct IkArgs {
     #[arg(long)]
     pub deg: bool,
     /// Only the paper's choice (base facing the target, θ3 ≥ 0).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "lock")]
     pub paper: bool,
     /// One JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// A locked joint and the task priorities (§5.1): the closed form gives way to the
+    /// accommodation crate's prioritised solver.
+    #[command(flatten)]
+    pub locked: crate::accom_cmd::LockArgs,
 }
 
 /// Arguments of `workspace`.
@@ -260,6 +263,17 @@ fn join(v: impl Iterator<Item = f64>, digits: usize) -> String {
 
 fn ik(a: &IkArgs) -> Result<()> {
     let robot = load(&a.robot)?;
+    if a.locked.lock.is_some() {
+        return crate::accom_cmd::run_locked_ik(
+            &robot,
+            &a.position,
+            a.pitch,
+            a.yaw,
+            a.deg,
+            a.json,
+            &a.locked,
+        );
+    }
     let p = cli_util::parse_list(&a.position, "--position")?;
     let [px, py, pz] = p[..] else {
         bail!("--position: expected 3 values Px,Py,Pz, got {}", p.len());

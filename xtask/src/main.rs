@@ -6,7 +6,6 @@
 //!
 //! Every error reaches [`main`], which prints it on one line to stderr and exits with code 2.
 
-#[allow(dead_code)] // wired into `ik --lock` when the accommodation crate lands
 mod accom_cmd;
 #[allow(dead_code)] // shared helpers; each subcommand uses some of them
 mod cli_util;

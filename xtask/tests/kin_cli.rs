@@ -156,6 +156,99 @@ fn ik_paper_choice_only_and_from_urdf() {
     assert!((floats(&sols[0]["q"])[2] - 45.0).abs() < 0.02);
 }
 
+/// `ik --lock`: the paper's §5.1 case (joint 3 locked at 0°, target = the operating point)
+/// under each priority. FK of the printed angles (by `fk`, an independent path) must give the
+/// printed position, the lock must hold, limits must not be violated, and `pose` — which the
+/// locked arm cannot reach exactly — must be a one-line error, not a result.
+#[test]
+fn ik_with_a_locked_joint_under_each_priority() {
+    let robot = fixture("sirts.json");
+    let target = "0.3003,0.52014,0.79965";
+    let run = |priority: &str| {
+        xtask(&[
+            "ik",
+            "--robot",
+            &robot,
+            "--position",
+            target,
+            "--pitch",
+            "10",
+            "--yaw",
+            "0",
+            "--deg",
+            "--lock",
+            "3=0",
+            "--priority",
+            priority,
+            "--json",
+        ])
+    };
+    let limits = [
+        (0.0, 180.0),
+        (-15.0, 80.0),
+        (-105.0, 105.0),
+        (-35.0, 195.0),
+        (-360.0, 360.0),
+    ];
+    // Position first cannot meet the position either: joint 4 stops on its −35° limit, 5 mm
+    // short, and the answer must say so ("none" met) rather than claim the position.
+    for (priority, met) in [("orientation", "orientation"), ("position", "none")] {
+        let v = json_of(&run(priority));
+        assert_eq!(v["met"], met, "{v}");
+        assert_eq!(v["lock"]["joint"], 3);
+        let q = floats(&v["q"]);
+        assert_eq!(q[2], 0.0, "the locked joint stays at its angle");
+        for (j, (lo, hi)) in limits.iter().enumerate() {
+            assert!(
+                q[j] >= lo - 1e-9 && q[j] <= hi + 1e-9,
+                "joint {} at {}",
+                j + 1,
+                q[j]
+            );
+        }
+        let qs: Vec<String> = q.iter().map(|x| format!("{x}")).collect();
+        let fk = json_of(&xtask(&[
+            "fk",
+            "--robot",
+            &robot,
+            "--q",
+            &qs.join(","),
+            "--deg",
+            "--json",
+        ]));
+        let p = floats(&fk["position"]);
+        let printed = floats(&v["position"]);
+        let goal = [0.3003, 0.52014, 0.79965];
+        let err = (0..3).map(|i| (p[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
+        assert!(
+            (err - v["position_error"].as_f64().unwrap()).abs() < 1e-6,
+            "{err} vs {v}"
+        );
+        for i in 0..3 {
+            assert!((p[i] - printed[i]).abs() < 1e-9);
+        }
+        match priority {
+            // §5.1: (60, 18, 0, −8, 0)° with the pitch and yaw held, the position ~5 cm off.
+            "orientation" => {
+                assert!(
+                    (q[1] - 18.4).abs() < 0.2 && (q[3] + 8.4).abs() < 0.2,
+                    "{q:?}"
+                );
+                assert!(v["orientation_error"].as_f64().unwrap() < 1e-6);
+                assert!(err > 0.04 && err < 0.06, "{err}");
+            }
+            // Position first: joint 4 ends on its −35° limit, which must be reported.
+            _ => {
+                let active = v["active_limits"].as_array().unwrap();
+                assert!(active.iter().any(|a| a["joint"] == 4), "{v}");
+                assert!(err > 0.001 && err < 0.01, "{err}");
+                assert_eq!(v["position_met"], false);
+            }
+        }
+    }
+    assert_one_line_error(&run("pose"), &["locked-joint IK"]);
+}
+
 #[test]
 fn workspace_writes_points_and_summary() {
     let dir = scratch("ws");
