@@ -2,9 +2,14 @@
 //! state-feedback gain `v = v_e − K_p·x̃1 − K_v·x̃2` (optionally `− K_i·∫x̃1`), full-order observer
 //! from the positions, and their digital versions.
 //!
-//! Default poles (rad/s), one pair per joint, as checked in a reference simulation of the
-//! reference arm: joint 1 (−7, −9), joints 2–3 (−12, −14), joints 4–5 (−30, −40); observer poles
-//! 4× faster ("sufficiently negative", §4.2). The controller runs at the sampling period with the
+//! Default poles (rad/s), one pair per joint: joint 1 (−7, −9), joint 2 (−14, −16), joint 3
+//! (−13, −15), joints 4–5 (−30, −40); observer poles 4× faster ("sufficiently negative", §4.2).
+//! The reference set ([`reference_controller_poles`]: joints 2–3 (−12, −14)) leaves joint
+//! 3 a Coulomb dead band of 0.55° with the observer in the loop (see
+//! [`Design::coulomb_dead_band`]): the observer, which does not model friction, holds a phantom
+//! speed estimate at rest that the K_v term turns into torque. Joint 3 one rad/s stiffer brings
+//! its band to 0.48°; joint 2 two rad/s stiffer keeps its amplifier below 10 V, since its command
+//! carries the M23·p1·p2(joint 3)·x̃3 needed to hold the forearm's reaction at the start. The controller runs at the sampling period with the
 //! continuous gain (emulation; the fastest pole −40 rad/s times T = 1 ms is 0.04, well inside
 //! the range where emulation is accurate), and the observer is designed exactly on the sampled
 //! model (poles e^{p·T}).
@@ -32,8 +37,24 @@ use nalgebra::{Complex, DMatrix};
 pub const DEFAULT_PERIOD: f64 = 1e-3;
 
 /// The default controller poles for a 5-joint arm [rad/s], joint by joint:
-/// (−7, −9), (−12, −14), (−12, −14), (−30, −40), (−30, −40).
+/// (−7, −9), (−14, −16), (−13, −15), (−30, −40), (−30, −40).
+///
+/// The reference set ([`reference_controller_poles`]) with joints 2 and 3 made slightly
+/// stiffer so that every joint's Coulomb dead band under observer-based feedback is below 0.5°
+/// at the paper's θe (0.27, 0.19, 0.48, 0.20, 0.27)° against (0.27, 0.26, 0.55, 0.20, 0.27)°,
+/// with still only joint 1 briefly above 10 V on the move from θ0 = 0 (module docs).
 pub fn default_controller_poles() -> Vec<Complex<f64>> {
+    [
+        -7.0, -9.0, -14.0, -16.0, -13.0, -15.0, -30.0, -40.0, -30.0, -40.0,
+    ]
+    .map(|r| Complex::new(r, 0.0))
+    .to_vec()
+}
+
+/// The reference poles [rad/s], joint by joint: (−7, −9), (−12, −14), (−12, −14),
+/// (−30, −40), (−30, −40). They settle the paper's move within 1° in 0.77 s but leave joint 3
+/// at 0.51° (its dead band is 0.55°); kept for comparison and reproduction.
+pub fn reference_controller_poles() -> Vec<Complex<f64>> {
     [
         -7.0, -9.0, -12.0, -14.0, -12.0, -14.0, -30.0, -40.0, -30.0, -40.0,
     ]
@@ -169,19 +190,36 @@ impl Design {
     pub fn coulomb_dead_band(&self, coulomb: &[f64]) -> Option<Vec<f64>> {
         let n = self.dof();
         assert_eq!(coulomb.len(), n, "one Coulomb level per joint");
+        let g = self.friction_offset_gain(true)?;
+        Some(
+            (0..n)
+                .map(|i| (0..n).map(|j| g[(i, j)].abs() * coulomb[j]).sum())
+                .collect(),
+        )
+    }
+
+    /// The static map G (n×n) [rad/(N·m)] from a constant friction torque f at the joints to
+    /// the rest offset θ − θe = G·f under plain state feedback (see
+    /// [`Design::coulomb_dead_band`]). With `through_observer` the feedback uses the observer's
+    /// estimate, biased at rest because the observer does not model f:
+    /// G = rows 1…n of −(A − B·K)⁻¹·(D − B·K·(A − L·C)⁻¹·D); without it, feedback on the true
+    /// state, G = rows 1…n of −(A − B·K)⁻¹·D. `None` when a matrix is singular.
+    pub fn friction_offset_gain(&self, through_observer: bool) -> Option<DMatrix<f64>> {
+        let n = self.dof();
         let k = self.k();
         let l = &self.observer.k;
         let (a, b, c) = (&self.lin.A, &self.lin.B, &self.lin.C);
         let minv = self.lin.M.clone().try_inverse()?;
         let mut d = DMatrix::zeros(2 * n, n);
         d.view_mut((n, 0), (n, n)).copy_from(&minv);
-        let e = (a - l * c).lu().solve(&d)? * -1.0;
-        let g = (a - b * &k).lu().solve(&(b * &k * e + &d))? * -1.0;
-        Some(
-            (0..n)
-                .map(|i| (0..n).map(|j| g[(i, j)].abs() * coulomb[j]).sum())
-                .collect(),
-        )
+        let rhs = if through_observer {
+            let e = (a - l * c).lu().solve(&d)? * -1.0;
+            b * &k * e + &d
+        } else {
+            d
+        };
+        let g = (a - b * &k).lu().solve(&rhs)? * -1.0;
+        Some(g.rows(0, n).into_owned())
     }
 
     /// The continuous observer (A, B, C, L).

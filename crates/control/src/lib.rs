@@ -59,7 +59,10 @@ pub mod structure;
 
 pub use arm::Arm;
 pub use closed_loop::{ClosedLoop, Controller, Implementation, LoopOptions, Series, Tick};
-pub use design::{Design, DesignOptions, IntegralOptions, default_controller_poles, design};
+pub use design::{
+    Design, DesignOptions, IntegralOptions, default_controller_poles, design,
+    reference_controller_poles,
+};
 pub use discretise::{Discrete, zoh};
 pub use error::{ControlError, Result};
 pub use linearise::{LinearModel, gravity_jacobian, linearise, linearise_at};

@@ -2,9 +2,10 @@
 
 use ftarm_control::{
     Arm, ClosedLoop, Implementation, IntegralOptions, LoopOptions, ScenarioOptions, Target,
-    operating_point, operating_point_scenario,
+    operating_point, operating_point_scenario, reference_controller_poles,
 };
-use ftarm_dynamics::{CoulombFriction, Fault, FaultKind, FaultSet};
+use ftarm_dynamics::{CoulombFriction, Data, Fault, FaultKind, FaultSet, gravity};
+use nalgebra::DVector;
 
 fn arm() -> Arm {
     Arm::from_file(concat!(
@@ -16,13 +17,15 @@ fn arm() -> Arm {
 
 /// Encoder resolution 2π/(2000·N) of the coarsest joint (N = 60) [deg].
 fn encoder_step_deg() -> f64 {
-    (360.0_f64 / (2000.0 * 60.0)).max(0.0)
+    360.0_f64 / (2000.0 * 60.0)
 }
 
 #[test]
 fn plain_state_feedback_settles_within_the_coulomb_dead_band() {
     // Default poles: within 1° in about 0.8 s, only joint 1 above 10 V, and every joint at rest
-    // inside the dead band Coulomb friction allows (predicted from the linear model).
+    // inside the dead band Coulomb friction allows (predicted from the linear model), which at
+    // the default poles is itself below 0.5° on every joint — so ≤ 0.5° holds whatever side a
+    // joint comes to rest from.
     let arm = arm();
     let run = operating_point_scenario(&arm, &ScenarioOptions::default()).unwrap();
     let r = &run.report;
@@ -36,22 +39,103 @@ fn plain_state_feedback_settles_within_the_coulomb_dead_band() {
         .design
         .coulomb_dead_band(arm.model().coulomb_joint().as_slice())
         .unwrap();
-    for (j, b) in r.joints.iter().zip(&band) {
+    let resolution = arm.model().encoder_resolution();
+    for (i, (j, b)) in r.joints.iter().zip(&band).enumerate() {
+        let b = b.to_degrees();
+        assert!(b <= 0.5, "joint {}: dead band {b}° above 0.5°", j.joint);
+        // The loop sees θ rounded to the nearest encoder count: the rest point may move by up
+        // to half a count beyond the band of the exact-measurement analysis.
+        let slack = 0.5 * resolution[i].to_degrees();
         assert!(
-            j.steady_state_error_deg <= b.to_degrees() + 2.0 * encoder_step_deg(),
-            "joint {}: {}° outside the dead band {}°",
+            j.steady_state_error_deg <= b + slack,
+            "joint {}: {}° outside the dead band {b}°",
             j.joint,
             j.steady_state_error_deg,
-            b.to_degrees()
         );
         assert!(
-            j.steady_state_error_deg < 0.6,
+            j.steady_state_error_deg <= 0.5,
             "joint {}: {}°",
             j.joint,
             j.steady_state_error_deg
         );
         assert!(j.overshoot_deg < 0.5);
     }
+}
+
+#[test]
+fn rest_offset_is_the_static_friction_map_through_the_observer() {
+    // At rest (θ̇ = 0) eq. 1 reduces to N·Kc·K·v + f = g(θ): the friction torque holding the arm
+    // is f = g(θ) − N·Kc·K·v, from the dynamics crate's gravity, not from the controller. The
+    // linear analysis predicts the offset θ − θe = G·f, G through the observer, whose estimate
+    // is biased at rest (it does not model f); feedback on the true state would give a much
+    // smaller offset. Every holding torque is within its Coulomb level.
+    let arm = arm();
+    let opts = ScenarioOptions {
+        duration: 3.0,
+        ..ScenarioOptions::default()
+    };
+    let run = operating_point_scenario(&arm, &opts).unwrap();
+    let s = &run.series;
+    let last = s.len() - 1;
+    let (q, v) = (&s.q[last], &s.v_command[last]);
+    for w in &s.qd[last] {
+        assert!(w.abs() < 1e-3, "not at rest: {:?}", s.qd[last]);
+    }
+    let model = arm.model();
+    let mut data = Data::new(model);
+    let g = gravity(model, &mut data, q).clone();
+    let f = DVector::from_fn(5, |i, _| g[i] - model.input_gain()[i] * v[i]);
+    let level = model.coulomb_joint();
+    for i in 0..5 {
+        assert!(
+            f[i].abs() <= 1.01 * level[i],
+            "joint {}: holding torque {} N·m beyond N·Fs = {}",
+            i + 1,
+            f[i],
+            level[i]
+        );
+    }
+    let offset = DVector::from_fn(5, |i, _| q[i] - run.design.op.q_e[i]);
+    let through = run.design.friction_offset_gain(true).unwrap() * &f;
+    let direct = run.design.friction_offset_gain(false).unwrap() * &f;
+    for i in 0..5 {
+        assert!(
+            (offset[i] - through[i]).abs().to_degrees() < 0.01,
+            "joint {}: offset {}°, predicted {}°",
+            i + 1,
+            offset[i].to_degrees(),
+            through[i].to_degrees()
+        );
+    }
+    // Joint 3: the observer's share of the offset is large (it is why the dead band is wider
+    // than state feedback on the true state would give).
+    assert!(
+        (through[2] - direct[2]).abs().to_degrees() > 0.1,
+        "through the observer {}°, true state {}°",
+        through[2].to_degrees(),
+        direct[2].to_degrees()
+    );
+}
+
+#[test]
+fn reference_poles_leave_joint_3_at_the_edge_of_a_wider_band() {
+    // The reference poles (joints 2–3 at (−12, −14)): joint 3's dead band exceeds 0.5°
+    // and the overdamped approach ends near its edge — the reason the defaults are stiffer.
+    let arm = arm();
+    let mut opts = ScenarioOptions::default();
+    opts.design.controller_poles = reference_controller_poles();
+    let run = operating_point_scenario(&arm, &opts).unwrap();
+    let band = run
+        .design
+        .coulomb_dead_band(arm.model().coulomb_joint().as_slice())
+        .unwrap();
+    let (b3, e3) = (
+        band[2].to_degrees(),
+        run.report.joints[2].steady_state_error_deg,
+    );
+    assert!(b3 > 0.5 && b3 < 0.6, "joint 3 band {b3}°");
+    assert!(e3 <= b3 && e3 > 0.9 * b3, "joint 3 at {e3}°, band {b3}°");
+    assert!(run.report.settling_time_abs_s.unwrap() < 0.9);
 }
 
 #[test]
