@@ -157,6 +157,10 @@ pub struct ScenarioReport {
     pub settling_time_abs_s: Option<f64>,
     /// The largest steady-state error over the joints [deg].
     pub max_steady_state_error_deg: f64,
+    /// Coulomb friction's dead band per joint under plain state feedback through the observer
+    /// ([`Design::coulomb_dead_band`]) [deg]: the largest rest offset static friction can hold.
+    /// `None` with integral action (which removes the offset) or a singular model.
+    pub coulomb_dead_band_deg: Option<Vec<f64>>,
     /// The joints (1-based) whose command exceeded the amplifier range.
     pub saturated_joints: Vec<usize>,
 }
@@ -200,6 +204,12 @@ pub fn operating_point_scenario(arm: &Arm, opts: &ScenarioOptions) -> Result<Sce
         op.v_limit.as_slice(),
         &opts.step,
     );
+    let dead_band = if d.integral.is_some() {
+        None
+    } else {
+        d.coulomb_dead_band(arm.model().coulomb_joint().as_slice())
+            .map(|b| b.iter().map(|v| v.to_degrees()).collect())
+    };
     let settling = joints
         .iter()
         .map(|j| j.settling_time_abs_s)
@@ -219,6 +229,7 @@ pub fn operating_point_scenario(arm: &Arm, opts: &ScenarioOptions) -> Result<Sce
             .iter()
             .map(|j| j.steady_state_error_deg)
             .fold(0.0, f64::max),
+        coulomb_dead_band_deg: dead_band,
         saturated_joints: joints
             .iter()
             .filter(|j| j.time_saturated_s > 0.0)

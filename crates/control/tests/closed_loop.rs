@@ -39,6 +39,10 @@ fn plain_state_feedback_settles_within_the_coulomb_dead_band() {
         .design
         .coulomb_dead_band(arm.model().coulomb_joint().as_slice())
         .unwrap();
+    let reported = r.coulomb_dead_band_deg.as_ref().expect("reported");
+    for (a, b) in reported.iter().zip(&band) {
+        assert!((a - b.to_degrees()).abs() < 1e-12);
+    }
     let resolution = arm.model().encoder_resolution();
     for (i, (j, b)) in r.joints.iter().zip(&band).enumerate() {
         let b = b.to_degrees();
@@ -167,6 +171,8 @@ fn integral_action_reaches_two_hundredths_of_a_degree() {
         run.report.joints
     );
     assert!(run.report.settling_time_abs_s.unwrap() < 0.9);
+    // No dead band with integral action: the report says so rather than give a figure.
+    assert!(run.report.coulomb_dead_band_deg.is_none());
 }
 
 #[test]
