@@ -216,6 +216,11 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
         round(r.max_steady_state_error_deg, 4),
         "deg",
     );
+    out.summary.put(
+        "coulomb_dead_band",
+        r.coulomb_dead_band_deg.as_ref().map(|b| round_all(b, 4)),
+        "deg",
+    );
     out.summary
         .put("saturated_joints", &r.saturated_joints, "1");
     out.summary.put("joints", &r.joints, "see field names");
@@ -241,6 +246,15 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
         r.max_steady_state_error_deg,
         r.saturated_joints
     ));
+    if let Some(b) = &r.coulomb_dead_band_deg {
+        out.say(format!(
+            "Coulomb dead band (largest offset static friction can hold) {}°",
+            b.iter()
+                .map(|v| format!("{v:.3}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
     out.csv("timeseries.csv", || series_table(&run.series, n))?;
     let design_json = serde_json::to_string_pretty(
         &json!({"design": r.design, "implementation": r.implementation}),
