@@ -33,7 +33,8 @@ fn models() -> (Model, Model) {
     )
 }
 
-/// 64 seeded random states (θ ∈ [−π, π], θ̇ ∈ [−2, 2]) and voltages (±8 V).
+/// 64 seeded random states of a moving arm (θ ∈ [−π, π], 0.05 ≤ |θ̇| ≤ 2 rad/s, so that no
+/// joint is inside the stick–slip band of 0.01 rad/s) and voltages (±8 V).
 fn states() -> Vec<([f64; 2 * N], [f64; N])> {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     (0..64)
@@ -43,7 +44,8 @@ fn states() -> Vec<([f64; 2 * N], [f64; N])> {
                 *v = if i < N {
                     rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
                 } else {
-                    rng.random_range(-2.0..2.0)
+                    let speed: f64 = rng.random_range(0.05..2.0);
+                    if rng.random_bool(0.5) { speed } else { -speed }
                 };
             }
             let v = std::array::from_fn(|_| rng.random_range(-8.0..8.0));
@@ -65,6 +67,34 @@ fn benches(c: &mut Criterion) {
     c.bench_function("state_derivative (full actuator model, faults off)", |b| {
         b.iter(|| {
             let (x, v) = &st[k % st.len()];
+            k += 1;
+            state_derivative(
+                &model,
+                &mut data,
+                &opts,
+                black_box(x),
+                black_box(v),
+                &effects,
+                &mut xd,
+            )
+            .unwrap();
+            black_box(xd[N])
+        })
+    });
+
+    // The same states with joint 3 almost still (inside the band): the Karnopp stick test
+    // and the reduced solve of the stick–slip path.
+    let sticky: Vec<_> = st
+        .iter()
+        .map(|(x, v)| {
+            let mut x = *x;
+            x[N + 2] = 1e-3;
+            (x, *v)
+        })
+        .collect();
+    c.bench_function("state_derivative (joint 3 inside the stick band)", |b| {
+        b.iter(|| {
+            let (x, v) = &sticky[k % sticky.len()];
             k += 1;
             state_derivative(
                 &model,

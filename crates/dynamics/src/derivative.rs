@@ -80,8 +80,9 @@ pub fn state_derivative(
         for j in 0..5 {
             m[(j, j)] += fm.reflected_inertia[j];
         }
-        data.M.copy_from(&m);
-        data.nle.copy_from(&b);
+        // Plain slice copies: nalgebra's generic `copy_from` walks strides element by element.
+        data.M.as_mut_slice().copy_from_slice(m.as_slice());
+        data.nle.as_mut_slice().copy_from_slice(b.as_slice());
         if options.stops.is_none() && effects.is_nominal_dynamics() {
             // Nominal arm: the joint torques as fixed-size vector operations.
             let qd_s = sv(qd);
@@ -103,13 +104,19 @@ pub fn state_derivative(
             if let Some(friction) = friction {
                 let tau = motor - fm.viscous_joint.component_mul(&qd_s) - b + friction;
                 let qdd = solve_spd(m, tau)?;
-                data.applied_voltage.copy_from(&va);
-                data.motor_torque.copy_from(&motor);
-                data.friction_torque.copy_from(&friction);
+                data.applied_voltage
+                    .as_mut_slice()
+                    .copy_from_slice(va.as_slice());
+                data.motor_torque
+                    .as_mut_slice()
+                    .copy_from_slice(motor.as_slice());
+                data.friction_torque
+                    .as_mut_slice()
+                    .copy_from_slice(friction.as_slice());
                 data.stop_torque.fill(0.0);
                 data.lock_torque.fill(0.0);
                 data.stuck.fill(false);
-                data.qdd.copy_from(&qdd);
+                data.qdd.as_mut_slice().copy_from_slice(qdd.as_slice());
                 xdot[..n].copy_from_slice(qd);
                 xdot[n..].copy_from_slice(qdd.as_slice());
                 return Ok(());

@@ -88,10 +88,93 @@ impl SignedPerm {
     }
 }
 
+/// The placement rotation P of a joint when it is a signed permutation. The DH and MDH twists
+/// 0, ±90° and 180° about x get their own variants, so that products by P are fixed shuffles
+/// the compiler sees (a branch per product that always goes the same way, perfectly
+/// predicted); any other signed permutation goes through index tables.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Place {
+    /// P = 1.
+    Id,
+    /// P = Rx(+90°): P·u = (u_x, −u_z, u_y).
+    Xp90,
+    /// P = Rx(−90°): P·u = (u_x, u_z, −u_y).
+    Xm90,
+    /// P = Rx(180°): P·u = (u_x, −u_y, −u_z).
+    X180,
+    /// Any other signed permutation.
+    Perm(SignedPerm),
+}
+
+impl Place {
+    fn from_perm(p: SignedPerm) -> Self {
+        match (p.col, p.sign) {
+            ([0, 1, 2], [1.0, 1.0, 1.0]) => Place::Id,
+            ([0, 2, 1], [1.0, -1.0, 1.0]) => Place::Xp90,
+            ([0, 2, 1], [1.0, 1.0, -1.0]) => Place::Xm90,
+            ([0, 1, 2], [1.0, -1.0, -1.0]) => Place::X180,
+            _ => Place::Perm(p),
+        }
+    }
+
+    /// P·u.
+    #[inline(always)]
+    fn mul(&self, u: [f64; 3]) -> Vector3<f64> {
+        match self {
+            Place::Id => Vector3::new(u[0], u[1], u[2]),
+            Place::Xp90 => Vector3::new(u[0], -u[2], u[1]),
+            Place::Xm90 => Vector3::new(u[0], u[2], -u[1]),
+            Place::X180 => Vector3::new(u[0], -u[1], -u[2]),
+            Place::Perm(p) => Vector3::new(
+                p.sign[0] * u[p.col[0]],
+                p.sign[1] * u[p.col[1]],
+                p.sign[2] * u[p.col[2]],
+            ),
+        }
+    }
+
+    /// Pᵀ·v.
+    #[inline(always)]
+    fn tr_mul(&self, v: &Vector3<f64>) -> [f64; 3] {
+        match self {
+            Place::Id => [v.x, v.y, v.z],
+            Place::Xp90 => [v.x, v.z, -v.y],
+            Place::Xm90 => [v.x, -v.z, v.y],
+            Place::X180 => [v.x, -v.y, -v.z],
+            Place::Perm(p) => [
+                p.sign_t[0] * v[p.row[0]],
+                p.sign_t[1] * v[p.row[1]],
+                p.sign_t[2] * v[p.row[2]],
+            ],
+        }
+    }
+
+    /// P·K·Pᵀ for a symmetric K given by its upper triangle (k00, k01, k02, k11, k12, k22).
+    #[inline(always)]
+    fn conj(&self, k: [f64; 6]) -> Matrix3<f64> {
+        let [k00, k01, k02, k11, k12, k22] = k;
+        let sym = |a, b, c, d, e, f| Matrix3::new(a, b, c, b, d, e, c, e, f);
+        match self {
+            Place::Id => sym(k00, k01, k02, k11, k12, k22),
+            Place::Xp90 => sym(k00, -k02, k01, k22, -k12, k11),
+            Place::Xm90 => sym(k00, k02, -k01, k22, -k12, k11),
+            Place::X180 => sym(k00, -k01, -k02, k11, k12, k22),
+            Place::Perm(p) => {
+                let full = [
+                    [k00, k01, k02, 0.0],
+                    [k01, k11, k12, 0.0],
+                    [k02, k12, k22, 0.0],
+                ];
+                Matrix3::from_fn(|r, q| p.sign[r] * p.sign[q] * full[p.col[r] % 3][p.col[q] % 3])
+            }
+        }
+    }
+}
+
 /// R = P·Rz(θ) with P a signed permutation: products by R cost a plane rotation and a shuffle.
 #[derive(Debug, Clone, Copy)]
 struct PermRz {
-    p: SignedPerm,
+    p: Place,
     c: f64,
     s: f64,
 }
@@ -99,26 +182,15 @@ struct PermRz {
 impl JointRot for PermRz {
     #[inline(always)]
     fn mul(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        let u = [
+        self.p.mul([
             self.c * v.x - self.s * v.y,
             self.s * v.x + self.c * v.y,
             v.z,
-        ];
-        let p = &self.p;
-        Vector3::new(
-            p.sign[0] * u[p.col[0]],
-            p.sign[1] * u[p.col[1]],
-            p.sign[2] * u[p.col[2]],
-        )
+        ])
     }
     #[inline(always)]
     fn tr_mul(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        let p = &self.p;
-        let u = [
-            p.sign_t[0] * v[p.row[0]],
-            p.sign_t[1] * v[p.row[1]],
-            p.sign_t[2] * v[p.row[2]],
-        ];
+        let u = self.p.tr_mul(v);
         Vector3::new(
             self.c * u[0] + self.s * u[1],
             self.c * u[1] - self.s * u[0],
@@ -137,14 +209,7 @@ impl JointRot for PermRz {
         let k01 = cs * (a - e) + (cc - ss) * b;
         let k02 = c * d - s * f;
         let k12 = s * d + c * f;
-        let k = [
-            [k00, k01, k02, 0.0],
-            [k01, k11, k12, 0.0],
-            [k02, k12, g, 0.0],
-            [0.0; 4],
-        ];
-        let p = &self.p;
-        Matrix3::from_fn(|r, q| p.sign[r] * p.sign[q] * k[p.col[r] & 3][p.col[q] & 3])
+        self.p.conj([k00, k01, k02, k11, k12, g])
     }
 }
 
@@ -152,7 +217,7 @@ impl JointRot for PermRz {
 #[derive(Debug, Clone, PartialEq)]
 pub struct FixedModel<const N: usize> {
     rot_p: [Matrix3<f64>; N],
-    perm: Option<[SignedPerm; N]>,
+    perm: Option<[Place; N]>,
     trans: [Vector3<f64>; N],
     mass: [f64; N],
     h: [Vector3<f64>; N],
@@ -200,15 +265,18 @@ macro_rules! with_rotations {
     ($self:ident, $q:expr, |$r:ident| $body:expr) => {
         match &$self.perm {
             Some(perm) => {
-                let $r: [PermRz; N] = std::array::from_fn(|j| {
-                    let (s, c) = $q[j].sin_cos();
-                    PermRz { p: perm[j], c, s }
+                let (sn, cs) = sin_cos_all($q);
+                let $r: [PermRz; N] = std::array::from_fn(|j| PermRz {
+                    p: perm[j],
+                    c: cs[j],
+                    s: sn[j],
                 });
                 $body
             }
             None => {
+                let (sn, cs) = sin_cos_all($q);
                 let $r: [Dense; N] = std::array::from_fn(|j| {
-                    let (s, c) = $q[j].sin_cos();
+                    let (s, c) = (sn[j], cs[j]);
                     let rp = &$self.rot_p[j];
                     let a = rp.column(0);
                     let b = rp.column(1);
@@ -253,7 +321,7 @@ impl<const N: usize> FixedModel<N> {
             .collect();
         Ok(Self {
             rot_p: std::array::from_fn(|j| model.joints[j].rot),
-            perm: (perms.len() == N).then(|| std::array::from_fn(|j| perms[j])),
+            perm: (perms.len() == N).then(|| std::array::from_fn(|j| Place::from_perm(perms[j]))),
             trans: std::array::from_fn(|j| model.joints[j].trans),
             mass: std::array::from_fn(|j| model.bodies[j].mass),
             h: std::array::from_fn(|j| model.bodies[j].h),
@@ -468,54 +536,127 @@ impl<const N: usize> FixedModel<N> {
 }
 
 /// Solves A·x = b for a symmetric positive definite A by the square-root-free Cholesky
-/// factorisation A = L·D·Lᵀ (stack only, one division per pivot). A non-positive pivot means A
-/// is not positive definite.
+/// factorisation A = L·D·Lᵀ (Golub & Van Loan, *Matrix Computations*, 4th ed., §4.1), in place
+/// on the lower triangle of the column-major `a`: right-looking, so that every update runs down
+/// a contiguous column, and one division per pivot. A non-positive pivot means A is not
+/// positive definite (a typed error, never a NaN).
+#[inline]
 pub(crate) fn solve_spd<const N: usize>(
-    a: SMatrix<f64, N, N>,
-    b: SVector<f64, N>,
+    mut a: SMatrix<f64, N, N>,
+    mut b: SVector<f64, N>,
 ) -> Result<SVector<f64, N>> {
-    // Unit lower factor L (row-major, below the diagonal), D and 1/D.
-    let mut l = [[0.0; N]; N];
-    let mut dg = [0.0; N];
     let mut inv = [0.0; N];
     for j in 0..N {
-        // w_p = L_jp·D_p
-        let mut w = [0.0; N];
-        let mut d = a[(j, j)];
-        for p in 0..j {
-            w[p] = l[j][p] * dg[p];
-            d -= l[j][p] * w[p];
-        }
+        let d = a[(j, j)];
         if d.is_nan() || d <= 0.0 || !d.is_finite() {
             return Err(DynamicsError::NotPositiveDefinite { pivot: j, value: d });
         }
-        dg[j] = d;
         inv[j] = 1.0 / d;
+        // Trailing update A_ki −= (A_kj·A_ij)/D_j for i ≤ k, column by column; A_·j still
+        // holds L_·j·D_j here.
         for i in j + 1..N {
-            let mut s = a[(i, j)];
-            for p in 0..j {
-                s -= l[i][p] * w[p];
+            let t = a[(i, j)] * inv[j];
+            for k in i..N {
+                a[(k, i)] -= a[(k, j)] * t;
             }
-            l[i][j] = s * inv[j];
+        }
+        for i in j + 1..N {
+            a[(i, j)] *= inv[j];
         }
     }
-    let mut y = [0.0; N];
+    // L·y = b (column-oriented), then D, then Lᵀ·x = y.
+    for j in 0..N {
+        let y = b[j];
+        for i in j + 1..N {
+            b[i] -= a[(i, j)] * y;
+        }
+    }
     for i in 0..N {
-        let mut s = b[i];
-        for p in 0..i {
-            s -= l[i][p] * y[p];
-        }
-        y[i] = s;
+        b[i] *= inv[i];
     }
-    let mut x = SVector::<f64, N>::zeros();
     for i in (0..N).rev() {
-        let mut s = y[i] * inv[i];
-        for p in i + 1..N {
-            s -= l[p][i] * x[p];
+        let mut s = b[i];
+        for k in i + 1..N {
+            s -= a[(k, i)] * b[k];
         }
-        x[i] = s;
+        b[i] = s;
     }
-    Ok(x)
+    Ok(b)
+}
+
+/// sin and cos of every entry, as one branch-free loop the compiler can vectorise; std's
+/// `sin_cos` is one libm call per angle, a fifth of the dynamics step on five joints.
+///
+/// Cody–Waite reduction by π/2 with the three-part constant of fdlibm's `__ieee754_rem_pio2`
+/// (exact products for |k| < 2²⁰), then fdlibm's minimax kernels `__kernel_sin` /
+/// `__kernel_cos` on [−π/4, π/4] (Sun Microsystems, 1993; errors below 1 ulp on the kernel
+/// interval). Angles beyond ±10⁵ rad — no joint gets there, but the input is data — fall back
+/// to std.
+// fdlibm's constants are kept digit for digit, so that they can be checked against its source.
+#[allow(clippy::excessive_precision)]
+#[inline(always)]
+pub(crate) fn sin_cos_all<const N: usize>(q: &SVector<f64, N>) -> ([f64; N], [f64; N]) {
+    const PIO2_1: f64 = 1.570_796_326_734_125_614_17; // first 33 bits of π/2
+    const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11; // next 33 bits
+    const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21; // next 33 bits
+    const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²
+    const S: [f64; 6] = [
+        -1.666_666_666_666_663_243_48e-01,
+        8.333_333_333_322_489_461_24e-03,
+        -1.984_126_982_985_794_931_34e-04,
+        2.755_731_370_707_006_767_89e-06,
+        -2.505_076_025_340_686_341_95e-08,
+        1.589_690_995_211_550_102_21e-10,
+    ];
+    const C: [f64; 6] = [
+        4.166_666_666_666_660_190_37e-02,
+        -1.388_888_888_887_410_957_49e-03,
+        2.480_158_728_947_672_941_78e-05,
+        -2.755_731_435_139_066_330_35e-07,
+        2.087_572_321_298_174_827_90e-09,
+        -1.135_964_755_778_819_482_65e-11,
+    ];
+    let mut sn = [0.0; N];
+    let mut cs = [0.0; N];
+    for j in 0..N {
+        let x = q[j];
+        // Round to nearest by the 1.5·2⁵² shift: `f64::round` is a libm call without SSE4.1.
+        let k = (x * INV_PIO2 + SHIFT) - SHIFT;
+        let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+        let z = r * r;
+        let ps = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5]))));
+        let sr = r + r * z * ps;
+        let pc = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5]))));
+        // 1 − z/2 split as fdlibm does: w = 1 − hz carries the big part exactly.
+        let hz = 0.5 * z;
+        let w = 1.0 - hz;
+        let cr = w + (((1.0 - w) - hz) + z * z * pc);
+        // Quadrant k mod 4: (sin, cos) = (s, c), (c, −s), (−s, −c), (−c, s).
+        let quadrant = (k as i64) & 3;
+        let (a, b) = if quadrant & 1 == 0 {
+            (sr, cr)
+        } else {
+            (cr, sr)
+        };
+        sn[j] = if quadrant >= 2 { -a } else { a };
+        cs[j] = if quadrant == 1 || quadrant == 2 {
+            -b
+        } else {
+            b
+        };
+    }
+    // Outside the loop, so that the loop stays branch-free.
+    // (NaN compares false: it takes the std path too and stays NaN.)
+    let outside = |x: f64| x.is_nan() || x.abs() > 1e5;
+    if q.iter().any(|&x| outside(x)) {
+        for j in 0..N {
+            if outside(q[j]) {
+                (sn[j], cs[j]) = q[j].sin_cos();
+            }
+        }
+    }
+    (sn, cs)
 }
 
 #[cfg(test)]
@@ -537,13 +678,44 @@ mod tests {
     }
 
     #[test]
+    fn sin_cos_all_matches_std() {
+        // Across many quadrants, at the multiples of π/4 where the kernels meet, near the
+        // zeros, and past the fallback bound; 2 ulp of 1 is 4.4e-16.
+        let mut xs: Vec<f64> = (-4000..=4000)
+            .map(|i| i as f64 * 0.001_234_567 * 7.3)
+            .collect();
+        for k in -40..=40 {
+            let b = k as f64 * std::f64::consts::FRAC_PI_4;
+            xs.extend([b, b + 1e-9, b - 1e-9, b + 1e-300]);
+        }
+        xs.extend([0.0, -0.0, 1e-310, 3e4, -7.77e4, 2e5, -1e9]);
+        for chunk in xs.chunks(7) {
+            let mut a = [0.0; 7];
+            a[..chunk.len()].copy_from_slice(chunk);
+            let (s, c) = sin_cos_all(&SVector::<f64, 7>::from(a));
+            for (j, x) in a.iter().enumerate() {
+                let (es, ec) = x.sin_cos();
+                assert!((s[j] - es).abs() <= 4.5e-16, "sin {x}: {} vs {es}", s[j]);
+                assert!((c[j] - ec).abs() <= 4.5e-16, "cos {x}: {} vs {ec}", c[j]);
+            }
+        }
+        let (s, c) = sin_cos_all(&SVector::<f64, 2>::new(f64::NAN, f64::INFINITY));
+        assert!(s.iter().chain(&c).all(|v| v.is_nan()));
+    }
+
+    #[test]
     fn signed_permutations_are_recognised() {
         // Rx(90°) = [[1, 0, 0], [0, 0, −1], [0, 1, 0]]: P·v = (v0, −v2, v1).
         let rx =
             nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
         let p = SignedPerm::from_matrix(rx.matrix()).unwrap();
         let v = Vector3::new(1.0, 2.0, 3.0);
-        let r = PermRz { p, c: 1.0, s: 0.0 };
+        assert_eq!(Place::from_perm(p), Place::Xp90);
+        let r = PermRz {
+            p: Place::from_perm(p),
+            c: 1.0,
+            s: 0.0,
+        };
         assert!((r.mul(&v) - rx * v).norm() < 1e-15);
         assert!((r.tr_mul(&v) - rx.transpose() * v).norm() < 1e-15);
         let r30 = nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), 0.5);
@@ -552,19 +724,43 @@ mod tests {
 
     #[test]
     fn perm_rz_products_equal_dense_ones() {
-        // R = P·Rz(θ): R v, Rᵀ v and R J Rᵀ agree with the dense matrix.
-        let rx =
-            nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), -std::f64::consts::FRAC_PI_2);
-        let p = SignedPerm::from_matrix(rx.matrix()).unwrap();
-        let (s, c) = 0.7f64.sin_cos();
-        let pr = PermRz { p, c, s };
-        let dense = Dense(
-            rx.matrix() * nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 0.7).matrix(),
-        );
+        // R = P·Rz(θ): R v, Rᵀ v and R J Rᵀ agree with the dense matrix, for each shortcut
+        // variant and for general signed permutations (index tables).
+        use nalgebra::Rotation3;
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let rx = |a: f64| Rotation3::from_axis_angle(&Vector3::x_axis(), a);
+        let cases = [
+            (Rotation3::identity(), Some(Place::Id)),
+            (rx(FRAC_PI_2), Some(Place::Xp90)),
+            (rx(-FRAC_PI_2), Some(Place::Xm90)),
+            (rx(PI), Some(Place::X180)),
+            (
+                Rotation3::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2),
+                None,
+            ),
+            (
+                rx(FRAC_PI_2) * Rotation3::from_axis_angle(&Vector3::z_axis(), -FRAC_PI_2),
+                None,
+            ),
+        ];
         let v = Vector3::new(0.3, -1.2, 2.0);
         let j = Matrix3::new(2.0, 0.1, -0.3, 0.1, 1.5, 0.2, -0.3, 0.2, 1.0);
-        assert!((pr.mul(&v) - dense.mul(&v)).norm() < 1e-14);
-        assert!((pr.tr_mul(&v) - dense.tr_mul(&v)).norm() < 1e-14);
-        assert!((pr.conj(&j) - dense.conj(&j)).norm() < 1e-14);
+        for (rot, variant) in cases {
+            let m = rot.matrix();
+            let place = Place::from_perm(SignedPerm::from_matrix(m).unwrap());
+            match variant {
+                Some(v) => assert_eq!(place, v),
+                None => assert!(matches!(place, Place::Perm(_)), "{place:?}"),
+            }
+            for theta in [0.7, -2.9] {
+                let (s, c) = f64::sin_cos(theta);
+                let pr = PermRz { p: place, c, s };
+                let dense =
+                    Dense(m * Rotation3::from_axis_angle(&Vector3::z_axis(), theta).matrix());
+                assert!((pr.mul(&v) - dense.mul(&v)).norm() < 1e-14);
+                assert!((pr.tr_mul(&v) - dense.tr_mul(&v)).norm() < 1e-14);
+                assert!((pr.conj(&j) - dense.conj(&j)).norm() < 1e-14);
+            }
+        }
     }
 }
