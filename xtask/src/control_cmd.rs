@@ -81,7 +81,9 @@ pub struct PlaceArgs {
     pub point: PointArgs,
     /// JSON file `{"controller": [[re, im], …], "observer": [[re, im], …], "observer_factor": 4}`
     /// (every key optional; poles [rad/s], joint by joint for the canonical method). Defaults:
-    /// joint 1 (−7, −9), joints 2–3 (−12, −14), joints 4–5 (−30, −40), observer 4× faster.
+    /// joint 1 (−7, −9), joint 2 (−14, −16), joint 3 (−13, −15), joints 4–5 (−30, −40),
+    /// observer 4× faster (the (−12, −14) on joints 2–3, made stiffer so that every
+    /// Coulomb dead band is below 0.5°; see docs/control.md).
     #[arg(long)]
     pub poles: Option<PathBuf>,
     /// Placement method of the controller: `canonical` (the paper's controllability canonical

@@ -202,12 +202,13 @@ fn linearise_at_other_points() {
 
 #[test]
 fn place_default_poles_on_the_printed_model() {
-    // v = v_e − K·(x − x_e): eig(A − B·K) = the defaults; eig(A − L·C) = 4× the defaults.
+    // v = v_e − K·(x − x_e): eig(A − B·K) = the documented defaults (docs/control.md);
+    // eig(A − L·C) = 4× them.
     let robot = fixture("sirts.json");
     let lin = json_of(&xtask(&["linearise", "--robot", &robot, "--json"]));
     let (a, b, c) = (matrix(&lin["A"]), matrix(&lin["B"]), matrix(&lin["C"]));
     let defaults: Vec<Complex<f64>> = [
-        -7.0, -9.0, -12.0, -14.0, -12.0, -14.0, -30.0, -40.0, -30.0, -40.0,
+        -7.0, -9.0, -14.0, -16.0, -13.0, -15.0, -30.0, -40.0, -30.0, -40.0,
     ]
     .iter()
     .map(|r| Complex::new(*r, 0.0))

@@ -101,10 +101,18 @@ fn paper_scenario_end_to_end() {
     }
     // The reduced controller has 8 states and the full arm's poles minus joint 3's pair.
     assert_eq!(rep.reduced_states, 8);
-    assert_eq!(
-        rep.reduced_poles,
-        vec![-7.0, -9.0, -12.0, -14.0, -30.0, -40.0, -30.0, -40.0]
-    );
+    // (The control crate's defaults, joint by joint: pair j is entries 2j and 2j + 1.)
+    let full: Vec<f64> = ftarm_control::default_controller_poles()
+        .iter()
+        .map(|p| p.re)
+        .collect();
+    let expected: Vec<f64> = full
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| i / 2 != 2)
+        .map(|(_, p)| *p)
+        .collect();
+    assert_eq!(rep.reduced_poles, expected);
     // The CSV has one row per sample and a header.
     assert_eq!(s.to_csv(true).lines().count(), s.len() + 1);
 }
