@@ -227,3 +227,89 @@ fn fmea_check_rejects_zero_runs() {
     assert!(stderr.contains("--runs must be at least 1"), "{stderr}");
     assert!(!dir.exists());
 }
+
+/// `scenario accommodation` end to end (§5, Fig. 9): the fault is detected within 20 ms, the
+/// joint is braked and locked at 0° (the file's `lock_at: initial`), the arm ends at the §5.1
+/// alternative (60, 18, 0, −8, 0)° within half a degree, and the tool error the summary reports
+/// is the one FK of the final angles gives (checked by the `fk` command, an independent path).
+#[test]
+fn accommodation_scenario_end_to_end() {
+    let dir = scratch("accommodation").join("out");
+    let out = run(&[
+        "scenario",
+        "accommodation",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = summary(&dir);
+    let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", s[k]));
+    let t_alarm = f("detection_time");
+    assert!(t_alarm > 3.0 && t_alarm <= 3.02, "{t_alarm}");
+    assert!(f("task_resumed_time") > t_alarm);
+    assert_eq!(s["limits_respected"], true);
+    assert_eq!(s["end_to_end"]["lock_angle_deg"], 0.0);
+    let q: Vec<f64> = s["final_q"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    for (a, b) in q.iter().zip([60.0, 18.4, 0.0, -8.4, 0.0]) {
+        assert!((a - b).abs() < 0.5, "{q:?}");
+    }
+    let qs: Vec<String> = q.iter().map(|x| x.to_string()).collect();
+    let fk = run(&[
+        "fk",
+        "--robot",
+        "fixtures/sirts.json",
+        "--q",
+        &qs.join(","),
+        "--deg",
+        "--json",
+    ]);
+    let fk: serde_json::Value = serde_json::from_slice(&fk.stdout).unwrap();
+    let p: Vec<f64> = fk["position"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let target = [0.30, 0.519_615_242_270_663_2, 0.80];
+    let e = (0..3)
+        .map(|i| (p[i] - target[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    // final_q is rounded to 0.001°: about 1e-5 m of tool position at this reach.
+    assert!(
+        (e - f("final_position_error")).abs() < 2e-4,
+        "{e} vs {}",
+        f("final_position_error")
+    );
+    // The CSV: a header and one row per recorded tick, with the phase column.
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .starts_with("t_s,phase,theta1_deg")
+    );
+    assert!(csv.lines().count() > 5000 && csv.contains(",reconfiguring,"));
+    for svg in [
+        "end_to_end_angles.svg",
+        "end_to_end_voltages.svg",
+        "tool_error.svg",
+        "configurations.svg",
+    ] {
+        let text = std::fs::read_to_string(dir.join(svg)).unwrap();
+        assert!(
+            text.contains("time t [s]") || svg == "configurations.svg",
+            "{svg}"
+        );
+    }
+}

@@ -5,19 +5,28 @@
 //!
 //! The static analysis locks the faulty joint at its initial angle, the paper's assumption that
 //! the arm is brought back there during the maintenance stop.
+//!
+//! The end-to-end run (the accommodation crate's [`accommodation_scenario`]) then simulates
+//! what the paper only draws: the move to θe, the fault, its detection by the fdi monitor, the
+//! power cut that engages the failed joint's brake, the lock (where braked, or brought back
+//! during maintenance, as the file's `lock_at` says), the controller redesigned for the reduced
+//! arm and the planned move to the alternative configuration. It writes `timeseries.csv`, its
+//! figures under `end_to_end` in the summary, and plots of the angles, voltages and tool error.
 
 use super::RunOptions;
 use super::arm;
 use super::output::{Outputs, round, round_all};
-use super::plot::{self, Stroke, Target as Cross};
-use super::spec::Scenario;
+use super::plot::{self, Mark, Stroke, Target as Cross};
+use super::series::{self, Curve, DEG, Quantity};
+use super::spec::{self, LockAt, Scenario};
 use anyhow::{Context, Result, bail};
 use ftarm_accommodation::{
-    Arm5R, LimitSide, Lock, LockedIk, LockedIkOptions, LockedIkRequest, LockedIkSolution, Priority,
-    Target,
+    Arm5R, LimitSide, Lock, LockMode, LockedIk, LockedIkOptions, LockedIkRequest, LockedIkSolution,
+    Priority, ScenarioOptions, ScenarioRun, Target, accommodation_scenario,
 };
 use ftarm_kinematics::Sirts5r;
 use nalgebra::Vector3;
+use plotters::style::RGBColor;
 use serde_json::{Value, json};
 
 /// The tool target of the scenario file: a position with pitch and yaw (§4.1), or the pose of
@@ -197,5 +206,228 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
             )
         },
     )?;
+    end_to_end(scn, &mut out)?;
     Ok(out)
+}
+
+/// The end-to-end run of §5 (see the module docs), its summary figures and plots.
+fn end_to_end(scn: &Scenario, out: &mut Outputs) -> Result<()> {
+    let f = scn
+        .file
+        .faults
+        .first()
+        .context("accommodation needs a fault")?;
+    let policy = scn
+        .file
+        .accommodation
+        .as_ref()
+        .context("accommodation policy missing")?;
+    let joint = f.model.joint();
+    let q0 = scn.q0();
+    let opts = ScenarioOptions {
+        q0: Some(q0.clone()),
+        q_e: healthy_q(scn),
+        fault: super::faults::to_dynamics(&f.model, f.onset_s)?,
+        lock_mode: match policy.lock_at {
+            LockAt::Initial => LockMode::Original { angle: q0[joint] },
+            LockAt::WhereBraked => LockMode::WhereBraked,
+        },
+        priority: match policy.priority {
+            spec::Priority::Pose => Priority::Pose,
+            spec::Priority::Position => Priority::PositionFirst,
+            spec::Priority::Orientation => Priority::OrientationFirst,
+        },
+        ..ScenarioOptions::default()
+    };
+    let run = accommodation_scenario(&scn.robot, &opts).context("end-to-end accommodation")?;
+    let r = &run.report;
+    out.say(format!(
+        "end to end: {} at {} s, alarm at {:.3} s ({} channel, joint {}), power cut, joint {} braked to {:.2}° by {:.3} s, locked at {:.2}°{}",
+        r.fault,
+        r.fault_onset_s,
+        r.detection.time_s,
+        r.detection.channel,
+        r.detection.joint,
+        r.locked_joint,
+        r.braking_angle_deg,
+        r.stopped_s,
+        r.lock_angle_deg,
+        match policy.lock_at {
+            LockAt::Initial =>
+                " (brought back during the maintenance stop, which the simulation makes instantaneous)",
+            LockAt::WhereBraked => " (where the brake stopped it)",
+        }
+    ));
+    out.say(format!(
+        "reconfigured: reduced controller ({} states), move from {:.2} s for {:.2} s, task resumed {}, final tool error {:.1} mm and {:.2}°, limits {}",
+        r.reduced_states,
+        r.trajectory_start_s,
+        r.trajectory_duration_s,
+        r.task_resumed_s
+            .map_or("never".into(), |t| format!("at {t:.2} s")),
+        r.final_position_error_m * 1e3,
+        r.final_orientation_error_rad.to_degrees(),
+        if r.limits_respected {
+            "respected"
+        } else {
+            "VIOLATED"
+        }
+    ));
+    // Flat figures for the report (Fig. 9), then the whole report.
+    out.summary
+        .put("detection_time", round(r.detection.time_s, 4), "s");
+    out.summary
+        .put("braking_angle", round(r.braking_angle_deg, 3), "deg");
+    out.summary
+        .put("end_lock_angle", round(r.lock_angle_deg, 3), "deg");
+    out.summary.put(
+        "task_resumed_time",
+        r.task_resumed_s.map(|t| round(t, 3)),
+        "s",
+    );
+    out.summary
+        .put("final_q", round_all(&r.final_q_deg, 3), "deg");
+    out.summary.put(
+        "final_position_error",
+        round(r.final_position_error_m, 6),
+        "m",
+    );
+    out.summary.put(
+        "final_orientation_error",
+        round(r.final_orientation_error_rad.to_degrees(), 4),
+        "deg",
+    );
+    out.summary.put("limits_respected", r.limits_respected, "");
+    out.summary.put(
+        "end_to_end",
+        serde_json::to_value(r).context("end-to-end report")?,
+        "degrees and seconds as the field names say",
+    );
+    let s = &run.series;
+    out.text("timeseries.csv", || s.to_csv(true));
+    let marks = marks(&run);
+    let n = scn.robot.dof();
+    let pos_err: Vec<Vec<f64>> = s.position_error.iter().map(|e| vec![e * 1e3]).collect();
+    let ori_err: Vec<Vec<f64>> = s
+        .orientation_error
+        .iter()
+        .map(|e| vec![e.to_degrees()])
+        .collect();
+    out.svg(
+        "end_to_end_angles.svg",
+        "Fig. 9 end to end: joint angles θ and the reference through the fault, the braking, the hold and the move to the alternative configuration",
+        || {
+            let curves = [
+                Curve {
+                    quantity: Quantity { name: "theta", unit: "deg", rows: &s.q, scale: DEG },
+                    label: "θ{j}".into(),
+                    color: None,
+                    stroke: Stroke::Solid,
+                },
+                Curve {
+                    quantity: Quantity { name: "theta_ref", unit: "deg", rows: &s.q_ref, scale: DEG },
+                    label: "reference".into(),
+                    color: Some(RGBColor(0, 0, 0)),
+                    stroke: Stroke::Thin,
+                },
+            ];
+            let mut panels = series::joint_panels(&s.t, &curves, n, "θ", "deg");
+            for p in panels.iter_mut() {
+                p.vlines = marks.clone();
+                p.y_min_span = 2.0;
+            }
+            plot::time_series(
+                &format!("{} → joint {} braked and locked → reconfigured arm", r.fault, r.locked_joint),
+                "time t [s]",
+                &panels,
+            )
+        },
+    )?;
+    out.svg(
+        "end_to_end_voltages.svg",
+        "Commanded motor voltages: the failed joint's power is cut at the alarm; the reduced controller drives the others",
+        || {
+            let curves = [Curve {
+                quantity: Quantity { name: "v", unit: "V", rows: &s.v_command, scale: 1.0 },
+                label: "v{j} commanded".into(),
+                color: None,
+                stroke: Stroke::Solid,
+            }];
+            let panel = plot::Panel {
+                title: "commanded to each amplifier".into(),
+                y_label: "voltage v [V]".into(),
+                series: series::joint_panels(&s.t, &curves, n, "v", "V")
+                    .into_iter()
+                    .flat_map(|p| p.series)
+                    .collect(),
+                vlines: marks.clone(),
+                ..Default::default()
+            };
+            plot::time_series("Commanded voltages", "time t [s]", &[panel])
+        },
+    )?;
+    out.svg(
+        "tool_error.svg",
+        "The tool's distance from the target pose through the run: the task resumes when the arm reaches the alternative configuration",
+        || {
+            let panel = |title: &str, y: &str, rows: &[Vec<f64>], label: &str| plot::Panel {
+                title: title.into(),
+                y_label: y.into(),
+                series: vec![plot::Series::solid(
+                    label,
+                    series::decimate(
+                        s.t.iter().zip(rows).map(|(&t, r)| (t, r[0])).collect(),
+                        2000,
+                    ),
+                    plot::COLORS[0],
+                )],
+                vlines: marks.clone(),
+                ..Default::default()
+            };
+            plot::time_series(
+                "Tool error with respect to the operating point's pose",
+                "time t [s]",
+                &[
+                    panel("position", "position error [mm]", &pos_err, "‖p − p*‖"),
+                    panel("orientation", "orientation error [deg]", &ori_err, "rotation angle to R*"),
+                ],
+            )
+        },
+    )?;
+    Ok(())
+}
+
+/// Vertical marks of the run's events: fault, alarm, brake, trajectory start, task resumed.
+fn marks(run: &ScenarioRun) -> Vec<Mark> {
+    let r = &run.report;
+    let mut m = vec![
+        Mark::new(
+            format!("fault at {} s", r.fault_onset_s),
+            r.fault_onset_s,
+            RGBColor(0, 0, 0),
+        ),
+        Mark::new(
+            format!("alarm, power cut at {:.3} s", r.detection.time_s),
+            r.detection.time_s,
+            plot::COLORS[3],
+        ),
+        Mark::new(
+            format!("joint {} stopped at {:.2} s", r.locked_joint, r.stopped_s),
+            r.stopped_s,
+            plot::COLORS[7],
+        ),
+        Mark::new(
+            format!("move starts at {:.2} s", r.trajectory_start_s),
+            r.trajectory_start_s,
+            plot::COLORS[2],
+        ),
+    ];
+    if let Some(t) = r.task_resumed_s {
+        m.push(Mark::new(
+            format!("task resumed at {t:.2} s"),
+            t,
+            plot::COLORS[1],
+        ));
+    }
+    m
 }

@@ -429,7 +429,19 @@ fn fig9(all: &Value) -> Row {
                 pe * 1e3,
                 oe
             ),
-            verdict: "not comparable because the paper draws the configuration only; we simulate detection, braking, reconfiguration and the move".into(),
+            verdict: {
+                // §5.1 prints (60°, 18°, 0°, −8°, 0°): the run reproduces it if the arm ends
+                // there to the printed rounding (half a degree).
+                let paper_q = [60.0, 18.0, 0.0, -8.0, 0.0];
+                if q.len() == 5 && q.iter().zip(paper_q).all(|(a, b)| (a - b).abs() <= 0.5) {
+                    "reproduced: the arm ends in §5.1's configuration to the printed rounding, reached by simulating what the paper only draws (detection, power cut and brake, reconfigured controller, the planned move)".into()
+                } else {
+                    format!(
+                        "differs: the arm ends at {} instead of §5.1's (60, 18, 0, −8, 0)°; the paper draws the configuration only",
+                        deg_list(&q, 1)
+                    )
+                }
+            },
             scenario: "accommodation".into(),
         };
     }
