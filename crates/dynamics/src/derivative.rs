@@ -65,14 +65,19 @@ pub fn state_derivative(
         x.len() == 2 * n && v.len() == n && xdot.len() == 2 * n && effects.dof() == n,
         "state_derivative: wrong vector length"
     );
-    if let Some(i) = x.iter().position(|a| !a.is_finite()) {
-        return Err(DynamicsError::NonFiniteInput {
-            what: "x".into(),
-            index: i,
-            value: x[i],
-        });
+    // One branch for the common case: x·0 is 0 for a finite x and NaN for NaN or ±∞, so the
+    // sum is 0 exactly when every input is finite; the slow scans then name the culprit.
+    let probe: f64 = x.iter().chain(v).map(|a| a * 0.0).sum();
+    if probe != 0.0 {
+        if let Some(i) = x.iter().position(|a| !a.is_finite()) {
+            return Err(DynamicsError::NonFiniteInput {
+                what: "x".into(),
+                index: i,
+                value: x[i],
+            });
+        }
+        check_vec("voltage", v, n)?;
     }
-    check_vec("voltage", v, n)?;
     let (q, qd) = x.split_at(n);
     if let (Some(fm), Some(fd)) = (model.fast.as_ref(), data.fast.as_mut()) {
         // Fixed-size path: M and C·θ̇ + g on the stack; solved there unless a joint may stick.

@@ -391,14 +391,21 @@ impl FaultEffects {
     }
     /// Whether no fault acts on the dynamics (sensor offsets aside).
     pub fn is_nominal_dynamics(&self) -> bool {
-        self.additive_torque.iter().all(|&x| x == 0.0)
-            && self.additive_acceleration.iter().all(|&x| x == 0.0)
-            && self.coulomb_scale.iter().all(|&x| x == 1.0)
-            && self.viscous_scale.iter().all(|&x| x == 1.0)
-            && self.gain_scale.iter().all(|&x| x == 1.0)
-            && self.stuck_voltage.iter().all(Option::is_none)
-            && !self.torque_lost.iter().any(|&x| x)
-            && !self.locked.iter().any(|&x| x)
+        // One pass with non-short-circuit ors: this runs on every dynamics step, and eight
+        // early-exit scans cost more than the loads they save.
+        let n = self.dof();
+        let mut off = false;
+        for i in 0..n {
+            off |= (self.additive_torque[i] != 0.0)
+                | (self.additive_acceleration[i] != 0.0)
+                | (self.coulomb_scale[i] != 1.0)
+                | (self.viscous_scale[i] != 1.0)
+                | (self.gain_scale[i] != 1.0)
+                | self.stuck_voltage[i].is_some()
+                | self.torque_lost[i]
+                | self.locked[i];
+        }
+        !off
     }
     /// Back to no fault.
     pub fn reset(&mut self) {
