@@ -493,3 +493,50 @@ fn free_fall_does_not_depend_on_the_integrator() {
         );
     }
 }
+
+/// Every non-finite entry of x or v — NaN, +∞, −∞, on either the fixed-size or the general
+/// path — is a typed error naming the vector and the index. (+∞ volts would otherwise be
+/// clamped to the rail and pass as a valid command.)
+#[test]
+fn non_finite_inputs_are_named_on_both_paths() {
+    for model in [model(), general_model()] {
+        let mut data = Data::new(&model);
+        let opts = DynamicsOptions::default();
+        let effects = FaultEffects::nominal(N);
+        let mut xd = [7.0; 2 * N];
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in 0..2 * N {
+                let mut x = [0.1; 2 * N];
+                x[i] = bad;
+                let e = ftarm_dynamics::state_derivative(
+                    &model, &mut data, &opts, &x, &[1.0; N], &effects, &mut xd,
+                );
+                match e {
+                    Err(DynamicsError::NonFiniteInput { what, index, .. }) => {
+                        assert_eq!((what.as_str(), index), ("x", i))
+                    }
+                    other => panic!("x[{i}] = {bad}: {other:?}"),
+                }
+            }
+            for j in 0..N {
+                let mut v = [1.0; N];
+                v[j] = bad;
+                let e = ftarm_dynamics::state_derivative(
+                    &model,
+                    &mut data,
+                    &opts,
+                    &[0.1; 2 * N],
+                    &v,
+                    &effects,
+                    &mut xd,
+                );
+                match e {
+                    Err(DynamicsError::NonFiniteInput { what, index, .. }) => {
+                        assert_eq!((what.as_str(), index), ("voltage", j))
+                    }
+                    other => panic!("v[{j}] = {bad}: {other:?}"),
+                }
+            }
+        }
+    }
+}
