@@ -313,3 +313,18 @@ fn accommodation_scenario_end_to_end() {
         );
     }
 }
+
+/// An accommodation run too short for its own reconfigured move is refused, not cut short.
+#[test]
+fn accommodation_shorter_than_its_move_is_refused() {
+    let mut v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo().join("fixtures/scenarios/accommodation.json")).unwrap(),
+    )
+    .unwrap();
+    v["duration_s"] = serde_json::json!(4.0);
+    refused(
+        "accommodation-short",
+        v,
+        "ends before the reconfigured move",
+    );
+}

@@ -239,7 +239,23 @@ fn end_to_end(scn: &Scenario, out: &mut Outputs) -> Result<()> {
         },
         ..ScenarioOptions::default()
     };
-    let run = accommodation_scenario(&scn.robot, &opts).context("end-to-end accommodation")?;
+    let mut opts = opts;
+    if let Some(h) = scn.file.step_s {
+        opts.design.dt = h;
+    }
+    let mut run = accommodation_scenario(&scn.robot, &opts).context("end-to-end accommodation")?;
+    // The run's phases fix when the reconfigured move ends; the file's duration_s sets how
+    // long it settles after that (the phases before do not depend on it).
+    if let Some(d) = scn.file.duration_s {
+        let move_end = run.report.trajectory_start_s + run.report.trajectory_duration_s;
+        if d <= move_end {
+            bail!("duration_s = {d} s ends before the reconfigured move does (at {move_end:.3} s)");
+        }
+        if (run.report.duration_s - d).abs() > 0.5 * opts.design.dt {
+            opts.settle_time = d - move_end;
+            run = accommodation_scenario(&scn.robot, &opts).context("end-to-end accommodation")?;
+        }
+    }
     let r = &run.report;
     out.say(format!(
         "end to end: {} at {} s, alarm at {:.3} s ({} channel, joint {}), power cut, joint {} braked to {:.2}° by {:.3} s, locked at {:.2}°{}",
