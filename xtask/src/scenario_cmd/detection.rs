@@ -233,7 +233,7 @@ pub fn plots(out: &mut Outputs, run: &DetectionRun, n: usize, limits: &[f64]) ->
     )?;
     out.svg(
         "fault_torque.svg",
-        "The detection stage: estimated fault torque per joint with its threshold (which follows the motion), and the alarm",
+        "The detection stage: estimated fault torque per joint with its threshold, and the alarm",
         || {
             let curves = [
                 Curve {

@@ -339,11 +339,13 @@ fn fig8(all: &Value) -> Row {
     let locked = at(all, "workspace", "locks.0");
     let kept = locked.and_then(|l| l["kept_fraction"].as_f64());
     let lv = locked.and_then(|l| l["volume_m3"].as_f64());
+    let uv = locked.and_then(|l| l["full_volume_with_locked_m3"].as_f64());
     Row {
         item: item.into(),
         paper: paper.into(),
         ours: format!(
-            "volume ≈ {v:.3} m³; with joint 3 locked at 0°: {} m³, {} of the workspace kept",
+            "volume ≈ {v:.3} m³ from the healthy arm's samples, {} m³ with the voxels the locked arm's denser samples add (sampling undercounts); with joint 3 locked at 0°: {} m³, {} of that union kept",
+            uv.map_or("?".into(), |x| format!("{x:.3}")),
             lv.map_or("?".into(), |x| format!("{x:.3}")),
             kept.map_or("?".into(), |k| format!("{:.0} %", 100.0 * k))
         ),
