@@ -171,7 +171,9 @@ impl CampaignSetup {
                     first_false.get_or_insert(e.time);
                 }
             } else {
-                if detection.is_none() && m.alarm {
+                // An alarm raised at or after the onset, on any channel: a false alarm still
+                // up from before the onset is not a detection of the fault.
+                if detection.is_none() && m.raised.is_some() {
                     detection = Some(tk.t);
                 }
                 if tk.t <= effect_end

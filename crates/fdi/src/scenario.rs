@@ -367,16 +367,12 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
         if before && m.raised.is_some() {
             false_alarms += 1;
         }
-        if !before && detection.is_none() && m.alarm {
-            let c = m
-                .raised
-                .map(|(c, _)| c)
-                .or_else(|| {
-                    (0..DOF)
-                        .find(|&j| m.torque_alarm[j])
-                        .or_else(|| (0..DOF).find(|&j| m.innovation_alarm[j]).map(|j| DOF + j))
-                })
-                .unwrap_or(0);
+        // An alarm raised at or after the fault time: one still up from a false alarm before
+        // it does not count as detecting the fault.
+        if !before
+            && detection.is_none()
+            && let Some((c, _)) = m.raised
+        {
             detection = Some((t, c));
         }
         if limit_exceeded.is_none() && tk.q[2] > limit {
