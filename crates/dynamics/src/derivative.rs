@@ -86,8 +86,10 @@ pub fn state_derivative(
             m[(j, j)] += fm.reflected_inertia[j];
         }
         // Plain slice copies: nalgebra's generic `copy_from` walks strides element by element.
-        data.M.as_mut_slice().copy_from_slice(m.as_slice());
-        data.nle.as_mut_slice().copy_from_slice(b.as_slice());
+        // Fixed-length sub-slices: the compiler sees 25 and 5 and inlines the moves (a
+        // runtime length would call memcpy).
+        data.M.as_mut_slice()[..25].copy_from_slice(&m.as_slice()[..25]);
+        data.nle.as_mut_slice()[..5].copy_from_slice(&b.as_slice()[..5]);
         if options.stops.is_none() && effects.is_nominal_dynamics() {
             // Nominal arm: the joint torques as fixed-size vector operations.
             let qd_s = sv(qd);
@@ -109,21 +111,15 @@ pub fn state_derivative(
             if let Some(friction) = friction {
                 let tau = motor - fm.viscous_joint.component_mul(&qd_s) - b + friction;
                 let qdd = solve_spd(m, tau)?;
-                data.applied_voltage
-                    .as_mut_slice()
-                    .copy_from_slice(va.as_slice());
-                data.motor_torque
-                    .as_mut_slice()
-                    .copy_from_slice(motor.as_slice());
-                data.friction_torque
-                    .as_mut_slice()
-                    .copy_from_slice(friction.as_slice());
-                data.stop_torque.fill(0.0);
-                data.lock_torque.fill(0.0);
-                data.stuck.fill(false);
-                data.qdd.as_mut_slice().copy_from_slice(qdd.as_slice());
-                xdot[..n].copy_from_slice(qd);
-                xdot[n..].copy_from_slice(qdd.as_slice());
+                data.applied_voltage.as_mut_slice()[..5].copy_from_slice(&va.as_slice()[..5]);
+                data.motor_torque.as_mut_slice()[..5].copy_from_slice(&motor.as_slice()[..5]);
+                data.friction_torque.as_mut_slice()[..5].copy_from_slice(&friction.as_slice()[..5]);
+                data.stop_torque.as_mut_slice()[..5].fill(0.0);
+                data.lock_torque.as_mut_slice()[..5].fill(0.0);
+                data.stuck[..5].fill(false);
+                data.qdd.as_mut_slice()[..5].copy_from_slice(&qdd.as_slice()[..5]);
+                xdot[..5].copy_from_slice(&qd[..5]);
+                xdot[5..10].copy_from_slice(&qdd.as_slice()[..5]);
                 return Ok(());
             }
         }

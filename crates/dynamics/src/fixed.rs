@@ -408,9 +408,11 @@ impl<const N: usize> FixedModel<N> {
     /// CRBA (see [`crate::crba`]) with the rotations given.
     #[inline(always)]
     fn crba_pass<R: JointRot>(&self, d: &mut FixedData<N>, rot: &[R; N]) -> SMatrix<f64, N, N> {
-        d.cm = self.mass;
-        d.ch = self.h;
-        d.cj = self.j_o;
+        // Composite bodies j…n, built from the tip: entry j−1 is written once, as link j−1's
+        // own terms plus the carried composite (no bulk copy of the link terms first).
+        d.cm[N - 1] = self.mass[N - 1];
+        d.ch[N - 1] = self.h[N - 1];
+        d.cj[N - 1] = self.j_o[N - 1];
         for j in (1..N).rev() {
             // Carry the composite body j…n into frame j−1 (see crba::carry_inertia); the
             // m_c(|p|²·1 − p·pᵀ) part is constant (composite masses do not change with θ).
@@ -433,9 +435,9 @@ impl<const N: usize> FixedModel<N> {
             jp[(2, 0)] -= x02;
             jp[(1, 2)] -= x12;
             jp[(2, 1)] -= x12;
-            d.cm[j - 1] += m;
-            d.ch[j - 1] += rh + m * p;
-            d.cj[j - 1] += jp;
+            d.cm[j - 1] = self.mass[j - 1] + m;
+            d.ch[j - 1] = self.h[j - 1] + rh + m * p;
+            d.cj[j - 1] = self.j_o[j - 1] + jp;
         }
         let mut hm = SMatrix::<f64, N, N>::zeros();
         for j in 0..N {
