@@ -131,6 +131,18 @@ fn unknown_scenario_name_is_refused() {
     );
 }
 
+/// Runs the named scenario into a fresh folder `case/out` and checks it succeeded.
+fn run_named(name: &str, case: &str) -> PathBuf {
+    let dir = scratch(case).join("out");
+    let out = run(&["scenario", name, "--out", dir.to_str().unwrap(), "--quiet"]);
+    assert!(
+        out.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dir
+}
+
 fn summary(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     serde_json::from_str(&text).unwrap()
@@ -138,19 +150,7 @@ fn summary(dir: &Path) -> serde_json::Value {
 
 #[test]
 fn fmea_scenario_end_to_end() {
-    let dir = scratch("fmea").join("out");
-    let out = run(&[
-        "scenario",
-        "fmea",
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let dir = run_named("fmea", "fmea");
     let s = summary(&dir);
     assert_eq!(s["kind"], "fmea");
     // Table 1 as printed: RPN = O·S·D, the brake's deterioration (2·3·2 = 12) first.
@@ -179,19 +179,7 @@ fn fmea_scenario_end_to_end() {
 
 #[test]
 fn workspace_scenario_end_to_end() {
-    let dir = scratch("workspace").join("out");
-    let out = run(&[
-        "scenario",
-        "workspace",
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let dir = run_named("workspace", "workspace");
     let s = summary(&dir);
     assert_eq!(s["kind"], "workspace");
     assert_eq!(s["units"]["full_volume"], "m^3");
@@ -234,19 +222,7 @@ fn fmea_check_rejects_zero_runs() {
 /// is the one FK of the final angles gives (checked by the `fk` command, an independent path).
 #[test]
 fn accommodation_scenario_end_to_end() {
-    let dir = scratch("accommodation").join("out");
-    let out = run(&[
-        "scenario",
-        "accommodation",
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let dir = run_named("accommodation", "accommodation");
     let s = summary(&dir);
     let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", s[k]));
     let t_alarm = f("detection_time");

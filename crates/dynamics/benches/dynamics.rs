@@ -64,24 +64,6 @@ fn benches(c: &mut Criterion) {
     let mut data = Data::new(&model);
     let mut xd = [0.0; 2 * N];
     let mut k = 0;
-    c.bench_function("state_derivative (full actuator model, faults off)", |b| {
-        b.iter(|| {
-            let (x, v) = &st[k % st.len()];
-            k += 1;
-            state_derivative(
-                &model,
-                &mut data,
-                &opts,
-                black_box(x),
-                black_box(v),
-                &effects,
-                &mut xd,
-            )
-            .unwrap();
-            black_box(xd[N])
-        })
-    });
-
     // The same states with joint 3 almost still (inside the band): the Karnopp stick test
     // and the reduced solve of the stick–slip path.
     let sticky: Vec<_> = st
@@ -92,23 +74,28 @@ fn benches(c: &mut Criterion) {
             (x, *v)
         })
         .collect();
-    c.bench_function("state_derivative (joint 3 inside the stick band)", |b| {
-        b.iter(|| {
-            let (x, v) = &sticky[k % sticky.len()];
-            k += 1;
-            state_derivative(
-                &model,
-                &mut data,
-                &opts,
-                black_box(x),
-                black_box(v),
-                &effects,
-                &mut xd,
-            )
-            .unwrap();
-            black_box(xd[N])
-        })
-    });
+    for (name, set) in [
+        ("state_derivative (full actuator model, faults off)", &st),
+        ("state_derivative (joint 3 inside the stick band)", &sticky),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let (x, v) = &set[k % set.len()];
+                k += 1;
+                state_derivative(
+                    &model,
+                    &mut data,
+                    &opts,
+                    black_box(x),
+                    black_box(v),
+                    &effects,
+                    &mut xd,
+                )
+                .unwrap();
+                black_box(xd[N])
+            })
+        });
+    }
 
     let mut fd = FixedData::<N>::default();
     c.bench_function("H + C·qd + g (fixed, FixedModel::terms)", |b| {
