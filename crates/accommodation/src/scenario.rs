@@ -28,7 +28,7 @@
 use crate::error::{AccommodationError, Result};
 use crate::fault_tolerance::{FaultTolerance, TaskSpace, fault_tolerance};
 use crate::locked_ik::{LockedIk, LockedIkOptions, LockedIkRequest, Met};
-use crate::reconfigure::{ReducedArm, ReducedController, control_err, reduce, reduced_poles};
+use crate::reconfigure::{ReducedArm, ReducedController, control_err, reduce};
 use crate::task::{Lock, Priority, Target, pitch_yaw_of};
 use crate::trajectory::{JointTrajectory, Profile, TrajectoryLimits};
 use ftarm_control::{
@@ -618,10 +618,6 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
         .map_err(dyn_err)?;
     let lim = chain.joints()[jf].limits;
     let angle_at_detection = sim.q()[jf];
-    let mut poles_full = opts.design.controller_poles.clone();
-    if poles_full.len() != 2 * DOF {
-        poles_full = ftarm_control::default_controller_poles();
-    }
     let hold_design =
         |q_hold: &[f64], lock: Lock, y: &[f64]| -> Result<(ReducedController, Vec<f64>)> {
             let red = ReducedArm::new(robot, lock)?;
@@ -752,10 +748,8 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
     let red = ReducedArm::new(robot, lock)?;
     let d_alt = red.redesign(&q_alt, &opts.design)?;
     let reduced_states = d_alt.lin.A.nrows();
-    let rp: Vec<f64> = reduced_poles(&poles_full, lock)
-        .iter()
-        .map(|p| p.re)
-        .collect();
+    // The poles the reduced design actually placed (not a recomputation from the options).
+    let rp: Vec<f64> = d_alt.controller.requested.iter().map(|p| p.re).collect();
     sim.measured_q_into(&mut y);
     let mut ctrl = ReducedController::new(d_alt, &red, &y, &r_hold);
     let limits = opts

@@ -237,19 +237,34 @@ pub fn plots(out: &mut Outputs, run: &DetectionRun, n: usize, limits: &[f64]) ->
         || {
             let curves = [
                 Curve {
-                    quantity: Quantity { name: "tau_f", unit: "N·m", rows: &tau, scale: 1.0 },
+                    quantity: Quantity {
+                        name: "tau_f",
+                        unit: "N·m",
+                        rows: &tau,
+                        scale: 1.0,
+                    },
                     label: "τ̂f{j} estimate".into(),
                     color: None,
                     stroke: Stroke::Solid,
                 },
                 Curve {
-                    quantity: Quantity { name: "h", unit: "N·m", rows: &tau_h, scale: 1.0 },
+                    quantity: Quantity {
+                        name: "h",
+                        unit: "N·m",
+                        rows: &tau_h,
+                        scale: 1.0,
+                    },
                     label: "± threshold".into(),
                     color: Some(plot::COLORS[7]),
                     stroke: Stroke::Thin,
                 },
                 Curve {
-                    quantity: Quantity { name: "h", unit: "N·m", rows: &tau_h, scale: -1.0 },
+                    quantity: Quantity {
+                        name: "h",
+                        unit: "N·m",
+                        rows: &tau_h,
+                        scale: -1.0,
+                    },
                     label: "".into(),
                     color: Some(plot::COLORS[7]),
                     stroke: Stroke::Thin,
