@@ -125,6 +125,43 @@ fn progress_bar(quiet: bool, total: usize) -> ProgressBar {
     bar
 }
 
+/// The copy of the robot file kept with a campaign's runs.
+const ROBOT_COPY: &str = "robot_file.json";
+
+/// With `--resume`, before anything is recomputed or written: the folder's spec and robot must
+/// be this campaign's, or its runs would be mixed with another campaign's (and its
+/// calibration.json overwritten).
+fn check_resume(a: &CampaignArgs, spec: &ftarm_fdi::CampaignSpec) -> Result<()> {
+    if !a.resume {
+        return Ok(());
+    }
+    let spec_path = a.out.join(ftarm_fdi::runner::SPEC_FILE);
+    if let Ok(text) = std::fs::read_to_string(&spec_path) {
+        let old: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("--resume: {}", spec_path.display()))?;
+        if old != serde_json::to_value(spec)? {
+            anyhow::bail!(
+                "--resume: {} holds another campaign's spec; use a new --out folder",
+                spec_path.display()
+            );
+        }
+    }
+    let robot_copy = a.out.join(ROBOT_COPY);
+    if let Ok(old) = std::fs::read(&robot_copy) {
+        let now =
+            std::fs::read(&a.robot).with_context(|| format!("robot file {}", a.robot.display()))?;
+        if old != now {
+            anyhow::bail!(
+                "--resume: the campaign in {} was run on another robot file ({} differs from {})",
+                a.out.display(),
+                robot_copy.display(),
+                a.robot.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 fn campaign(a: &CampaignArgs) -> Result<()> {
     let started = Instant::now();
     let spec = load_spec(a)?;
@@ -137,6 +174,7 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
     if a.jobs == Some(0) {
         anyhow::bail!("--jobs must be at least 1");
     }
+    check_resume(a, &spec)?;
     let setup = CampaignSetup::new(&arm, &spec, None).context("campaign setup")?;
     let pool = match a.jobs {
         Some(j) => Some(
@@ -151,7 +189,16 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
         .as_ref()
         .map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
 
-    // Calibration on fault-free runs.
+    // The robot the runs are made on, so that `--resume` can refuse another one.
+    let robot_copy = a.out.join(ROBOT_COPY);
+    if !robot_copy.exists() {
+        std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+        let text =
+            std::fs::read(&a.robot).with_context(|| format!("robot file {}", a.robot.display()))?;
+        cli_util::write_atomic(&robot_copy, &text)?;
+    }
+
+    // Calibration on fault-free runs (seeded: a resumed campaign gets the same thresholds).
     let (calibration, setup) = if spec.calibration.runs > 0 {
         let cal_bar = progress_bar(a.quiet, 1);
         cal_bar.set_prefix("calibrating");

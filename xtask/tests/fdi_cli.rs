@@ -109,6 +109,40 @@ fn tiny_campaign_end_to_end_and_resume() {
     // Without --resume the directory is refused.
     let o = xtask(&["campaign", "--spec", spec_s, "--out", out_s, "--quiet"]);
     assert_one_line_error(&o, &["--resume"]);
+
+    // Resuming with another seed (another spec) or another robot file is refused before
+    // anything is recomputed: the calibration and the runs on record stay as they were.
+    let calibration = std::fs::read(out.join("calibration.json")).unwrap();
+    let runs = std::fs::read(out.join("runs.jsonl")).unwrap();
+    let o = xtask(&[
+        "campaign", "--spec", spec_s, "--out", out_s, "--quiet", "--resume", "--seed", "99",
+    ]);
+    assert_one_line_error(&o, &["--resume", "another campaign's spec"]);
+    let other_robot = dir.join("robot.json");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../fixtures/sirts.json"
+    ))
+    .unwrap()
+    .replacen("\"name\": \"sirts\"", "\"name\": \"sirts-copy\"", 1);
+    std::fs::write(&other_robot, text).unwrap();
+    let o = xtask(&[
+        "campaign",
+        "--spec",
+        spec_s,
+        "--out",
+        out_s,
+        "--quiet",
+        "--resume",
+        "--robot",
+        other_robot.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, &["--resume", "another robot file"]);
+    assert_eq!(
+        std::fs::read(out.join("calibration.json")).unwrap(),
+        calibration
+    );
+    assert_eq!(std::fs::read(out.join("runs.jsonl")).unwrap(), runs);
 }
 
 #[test]
