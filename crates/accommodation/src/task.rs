@@ -10,7 +10,7 @@
 //! rotation of eq. 8 with θ1 = atan2(Py, Px) (§4.1's first equation), as the paper does.
 
 use crate::error::{AccommodationError, Result};
-use nalgebra::{Isometry3, Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Rotation3, Unit, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Which task comes first when both cannot be met (paper-notes #6).
@@ -182,23 +182,9 @@ pub struct Lock {
 
 /// Eq. 8's tool rotation `[s n a]` of the 5R arm from θ1, the pitch θ234 and the yaw θ5 [rad].
 pub fn eq8_rotation(theta1: f64, pitch: f64, yaw: f64) -> UnitQuaternion<f64> {
-    let (s1, c1) = theta1.sin_cos();
-    let (s234, c234) = pitch.sin_cos();
-    let (s5, c5) = yaw.sin_cos();
-    let s = Vector3::new(
-        c1 * c234 * c5 + s1 * s5,
-        s1 * c234 * c5 - c1 * s5,
-        s234 * c5,
-    );
-    let n = Vector3::new(
-        -c1 * c234 * s5 + s1 * c5,
-        -s1 * c234 * s5 - c1 * c5,
-        -s234 * s5,
-    );
-    let a = Vector3::new(s234 * c1, s234 * s1, -c234);
-    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(
-        &[s, n, a],
-    )))
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+        ftarm_kinematics::Sirts5r::rotation(theta1, pitch, yaw),
+    ))
 }
 
 /// Pitch θ234 and yaw θ5 [rad] of a tool rotation of the 5R arm, relative to the vertical arm
