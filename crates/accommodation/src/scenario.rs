@@ -410,6 +410,39 @@ fn non_negative(what: &str, v: f64) -> Result<()> {
     }
 }
 
+/// One control period of the reduced controller after the power cut: measure, command, advance
+/// the arm, predict, and record the state the period started from. `reference` is the reduced
+/// (θ, θ̇, θ̈) reference, `q_ref_full` the same θ with the locked joint put back.
+#[allow(clippy::too_many_arguments)]
+fn reduced_tick(
+    sim: &mut SimulatedArm,
+    ctrl: &mut ReducedController,
+    rec: &mut Recorder<'_>,
+    y: &mut [f64],
+    v: &mut [f64],
+    reference: (&[f64], &[f64], &[f64]),
+    q_ref_full: &[f64],
+    phase: Phase,
+    dt: f64,
+) -> Result<()> {
+    sim.measured_q_into(y);
+    ctrl.command(y, reference.0, reference.1, reference.2, v);
+    let (t, q, qd) = (sim.t(), sim.q().to_vec(), sim.qd().to_vec());
+    sim.advance(v, dt).map_err(dyn_err)?;
+    ctrl.predict();
+    rec.push(
+        t,
+        phase,
+        &q,
+        &qd,
+        q_ref_full,
+        v,
+        sim.applied_voltage(),
+        false,
+    );
+    Ok(())
+}
+
 /// Recording helper.
 struct Recorder<'a> {
     robot: &'a Robot,
@@ -638,26 +671,24 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
         },
         &y,
     )?;
-    let zeros = vec![0.0; DOF - 1];
+    let zeros = [0.0; DOF - 1];
     let mut v = vec![0.0; DOF];
     let expand_ref = |r: &[f64], lock: Lock| crate::reconfigure::expand(r, lock);
     let mut still = 0usize;
     let stopped_at = loop {
-        sim.measured_q_into(&mut y);
-        ctrl.command(&y, &r_hold, &zeros, &zeros, &mut v);
-        let (t, q, qd) = (sim.t(), sim.q().to_vec(), sim.qd().to_vec());
-        sim.advance(&v, dt).map_err(dyn_err)?;
-        ctrl.predict();
-        rec.push(
-            t,
+        let q_ref = expand_ref(&r_hold, ctrl.lock());
+        let reference = (&r_hold[..], &zeros[..], &zeros[..]);
+        reduced_tick(
+            &mut sim,
+            &mut ctrl,
+            &mut rec,
+            &mut y,
+            &mut v,
+            reference,
+            &q_ref,
             Phase::Braking,
-            &q,
-            &qd,
-            &expand_ref(&r_hold, ctrl.lock()),
-            &v,
-            sim.applied_voltage(),
-            false,
-        );
+            dt,
+        )?;
         if sim.t() >= t_brake && sim.qd()[jf].abs() < opts.stop_speed {
             still += 1;
         } else {
@@ -717,21 +748,19 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
             0.0
         };
     while sim.t() < hold_until - 0.5 * dt {
-        sim.measured_q_into(&mut y);
-        ctrl.command(&y, &r_hold, &zeros, &zeros, &mut v);
-        let (t, q, qd) = (sim.t(), sim.q().to_vec(), sim.qd().to_vec());
-        sim.advance(&v, dt).map_err(dyn_err)?;
-        ctrl.predict();
-        rec.push(
-            t,
+        let q_ref = expand_ref(&r_hold, lock);
+        let reference = (&r_hold[..], &zeros[..], &zeros[..]);
+        reduced_tick(
+            &mut sim,
+            &mut ctrl,
+            &mut rec,
+            &mut y,
+            &mut v,
+            reference,
+            &q_ref,
             Phase::Hold,
-            &q,
-            &qd,
-            &expand_ref(&r_hold, lock),
-            &v,
-            sim.applied_voltage(),
-            false,
-        );
+            dt,
+        )?;
     }
 
     // 6: the alternative configuration, the redesigned controller, the trajectory.
@@ -765,12 +794,6 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
         let tau = sim.t() - t_move;
         traj.sample_into(tau, &mut qr, &mut qdr, &mut qddr);
         let (rq, rqd, rqdd) = (reduce(&qr, lock), reduce(&qdr, lock), reduce(&qddr, lock));
-        sim.measured_q_into(&mut y);
-        ctrl.command(&y, &rq, &rqd, &rqdd, &mut v);
-        max_v = v.iter().fold(max_v, |m, x| m.max(x.abs()));
-        let (t, q, qd) = (sim.t(), sim.q().to_vec(), sim.qd().to_vec());
-        sim.advance(&v, dt).map_err(dyn_err)?;
-        ctrl.predict();
         let phase = if tau < traj.duration {
             Phase::Reconfiguring
         } else {
@@ -778,16 +801,11 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
         };
         let mut qref_full = qr.clone();
         qref_full[jf] = lock_angle;
-        rec.push(
-            t,
-            phase,
-            &q,
-            &qd,
-            &qref_full,
-            &v,
-            sim.applied_voltage(),
-            false,
-        );
+        let reference = (&rq[..], &rqd[..], &rqdd[..]);
+        reduced_tick(
+            &mut sim, &mut ctrl, &mut rec, &mut y, &mut v, reference, &qref_full, phase, dt,
+        )?;
+        max_v = v.iter().fold(max_v, |m, x| m.max(x.abs()));
     }
 
     // 7: when the task resumed, and the final state.
