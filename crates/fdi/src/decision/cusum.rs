@@ -68,12 +68,7 @@ impl DecisionRule for Cusum {
             self.down = (self.down + self.gain * (-d - half)).max(0.0);
         }
         let g = self.up.max(self.down);
-        Decision {
-            statistic: g,
-            threshold: self.h,
-            score: g,
-            exceeded: g > self.h,
-        }
+        Decision::against(g, self.h)
     }
     fn threshold(&self) -> f64 {
         self.h

@@ -64,12 +64,7 @@ impl DecisionRule for Glr {
             }
             idx = if idx == 0 { w - 1 } else { idx - 1 };
         }
-        Decision {
-            statistic: g,
-            threshold: self.h,
-            score: g,
-            exceeded: g > self.h,
-        }
+        Decision::against(g, self.h)
     }
     fn threshold(&self) -> f64 {
         self.h

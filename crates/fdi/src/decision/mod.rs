@@ -43,6 +43,19 @@ pub struct Decision {
     pub exceeded: bool,
 }
 
+impl Decision {
+    /// The decision of a rule whose score is its statistic, compared with `threshold`. A NaN
+    /// statistic counts as exceeding: a broken sensor path must not silence the detector.
+    pub fn against(statistic: f64, threshold: f64) -> Self {
+        Self {
+            statistic,
+            threshold,
+            score: statistic,
+            exceeded: statistic > threshold || statistic.is_nan(),
+        }
+    }
+}
+
 /// A decision rule on one scalar residual channel.
 ///
 /// `step` is called once per sample, in time order; rules keep whatever memory they need

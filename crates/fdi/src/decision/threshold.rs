@@ -19,15 +19,7 @@ impl FixedThreshold {
 
 impl DecisionRule for FixedThreshold {
     fn step(&mut self, x: f64, _s: f64) -> Decision {
-        let a = x.abs();
-        Decision {
-            statistic: a,
-            threshold: self.h,
-            score: a,
-            // NaN never compares greater: a NaN residual is treated as exceeding, so a broken
-            // sensor path cannot silence the detector.
-            exceeded: a > self.h || a.is_nan(),
-        }
+        Decision::against(x.abs(), self.h)
     }
     fn threshold(&self) -> f64 {
         self.h
