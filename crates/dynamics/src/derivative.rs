@@ -81,18 +81,17 @@ pub fn state_derivative(
     let (q, qd) = x.split_at(n);
     if let (Some(fm), Some(fd)) = (model.fast.as_ref(), data.fast.as_mut()) {
         // Fixed-size path: M and C·θ̇ + g on the stack; solved there unless a joint may stick.
-        let (mut m, b) = fm.terms(fd, &sv(q), &sv(qd));
+        let qd_s = sv(qd);
+        let (mut m, b) = fm.terms(fd, &sv(q), &qd_s);
         for j in 0..5 {
             m[(j, j)] += fm.reflected_inertia[j];
         }
-        // Plain slice copies: nalgebra's generic `copy_from` walks strides element by element.
-        // Fixed-length sub-slices: the compiler sees 25 and 5 and inlines the moves (a
-        // runtime length would call memcpy).
+        // Fixed-length slice copies: the compiler sees 25 and 5 and inlines the moves
+        // (nalgebra's `copy_from` walks strides, a runtime length calls memcpy).
         data.M.as_mut_slice()[..25].copy_from_slice(&m.as_slice()[..25]);
         data.nle.as_mut_slice()[..5].copy_from_slice(&b.as_slice()[..5]);
         if options.stops.is_none() && effects.is_nominal_dynamics() {
             // Nominal arm: the joint torques as fixed-size vector operations.
-            let qd_s = sv(qd);
             let va = sv(v).zip_map(&fm.voltage_limit, |x, l| x.clamp(-l, l));
             let motor = fm.input_gain.component_mul(&va);
             let band = options.stick.velocity_band;
