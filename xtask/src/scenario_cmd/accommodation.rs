@@ -363,22 +363,15 @@ fn end_to_end(scn: &Scenario, out: &mut Outputs) -> Result<()> {
         "end_to_end_voltages.svg",
         "Commanded motor voltages: the failed joint's power is cut at the alarm; the reduced controller drives the others",
         || {
-            let curves = [Curve {
-                quantity: Quantity { name: "v", unit: "V", rows: &s.v_command, scale: 1.0 },
-                label: "v{j} commanded".into(),
-                color: None,
-                stroke: Stroke::Solid,
-            }];
-            let panel = plot::Panel {
-                title: "commanded to each amplifier".into(),
-                y_label: "voltage v [V]".into(),
-                series: series::joint_panels(&s.t, &curves, n, "v", "V")
-                    .into_iter()
-                    .flat_map(|p| p.series)
-                    .collect(),
-                vlines: marks.clone(),
-                ..Default::default()
-            };
+            let panel = series::voltage_panel(
+                &s.t,
+                &s.v_command,
+                n,
+                "commanded to each amplifier",
+                " commanded",
+                None,
+                marks.clone(),
+            );
             plot::time_series("Commanded voltages", "time t [s]", &[panel])
         },
     )?;

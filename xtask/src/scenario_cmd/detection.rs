@@ -321,34 +321,16 @@ pub fn plots(out: &mut Outputs, run: &DetectionRun, n: usize, limits: &[f64]) ->
         "voltages.svg",
         "Applied motor voltages: amplifier 3 stuck at +5 V after the fault",
         || {
-            let curves = [Curve {
-                quantity: Quantity {
-                    name: "v",
-                    unit: "V",
-                    rows: &v,
-                    scale: 1.0,
-                },
-                label: "v{j}".into(),
-                color: None,
-                stroke: Stroke::Solid,
-            }];
-            let mut panel = plot::Panel {
-                title: "applied to each motor".into(),
-                y_label: "voltage v [V]".into(),
-                series: series::joint_panels(&s.t, &curves, n, "v", "V")
-                    .into_iter()
-                    .flat_map(|p| p.series)
-                    .collect(),
-                vlines: marks.clone(),
-                ..Default::default()
-            };
-            let l = limits.iter().copied().fold(0.0_f64, f64::max);
-            panel.hlines.push(Mark::new(
-                format!("amplifier range ±{l} V"),
-                l,
-                plot::COLORS[3],
-            ));
-            panel.hlines.push(Mark::new("", -l, plot::COLORS[3]));
+            let range = limits.iter().copied().fold(0.0_f64, f64::max);
+            let panel = series::voltage_panel(
+                &s.t,
+                &v,
+                n,
+                "applied to each motor",
+                "",
+                Some(range),
+                marks.clone(),
+            );
             plot::time_series("Applied motor voltages", "time t [s]", &[panel])
         },
     )?;

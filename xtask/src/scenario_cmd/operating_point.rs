@@ -144,31 +144,16 @@ pub fn angle_plot(s: &Series, q_e_deg: &[f64], n: usize, title: &str) -> Result<
 
 /// Applied voltage of every joint in one panel, with the amplifier range.
 pub fn voltage_plot(s: &Series, limits: &[f64], n: usize, title: &str) -> Result<String> {
-    let curves = [Curve {
-        quantity: Quantity {
-            name: "v_applied",
-            unit: "V",
-            rows: &s.v_applied,
-            scale: 1.0,
-        },
-        label: "v{j}".into(),
-        color: None,
-        stroke: Stroke::Solid,
-    }];
-    let per_joint = series::joint_panels(&s.t, &curves, n, "v", "V");
-    let mut panel = plot::Panel {
-        title: "applied to each motor (after saturation and faults)".into(),
-        y_label: "voltage v [V]".into(),
-        series: per_joint.into_iter().flat_map(|p| p.series).collect(),
-        ..Default::default()
-    };
-    let l = limits.iter().copied().fold(0.0_f64, f64::max);
-    panel.hlines.push(Mark::new(
-        format!("amplifier range ±{l} V"),
-        l,
-        plot::COLORS[3],
-    ));
-    panel.hlines.push(Mark::new("", -l, plot::COLORS[3]));
+    let range = limits.iter().copied().fold(0.0_f64, f64::max);
+    let panel = series::voltage_panel(
+        &s.t,
+        &s.v_applied,
+        n,
+        "applied to each motor (after saturation and faults)",
+        "",
+        Some(range),
+        vec![],
+    );
     plot::time_series(title, "time t [s]", &[panel])
 }
 

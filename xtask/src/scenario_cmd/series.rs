@@ -2,7 +2,7 @@
 //! and per-joint plot panels.
 
 use super::output::Table;
-use super::plot::{self, Panel, Series, Stroke};
+use super::plot::{self, Mark, Panel, Series, Stroke};
 use plotters::style::RGBColor;
 
 /// Most points drawn per curve; longer curves are thinned keeping each bucket's extremes, so
@@ -124,6 +124,49 @@ pub fn joint_panels(t: &[f64], curves: &[Curve<'_>], n: usize, y: &str, unit: &s
             y_min_span: 0.0,
         })
         .collect()
+}
+
+/// Every joint's voltage in one panel (legend `v{j}` followed by `legend`), with the amplifier
+/// range ±`range` [V] when given and the event lines `vlines`.
+pub fn voltage_panel(
+    t: &[f64],
+    rows: &[Vec<f64>],
+    n: usize,
+    title: &str,
+    legend: &str,
+    range: Option<f64>,
+    vlines: Vec<Mark>,
+) -> Panel {
+    let curves = [Curve {
+        quantity: Quantity {
+            name: "v",
+            unit: "V",
+            rows,
+            scale: 1.0,
+        },
+        label: format!("v{{j}}{legend}"),
+        color: None,
+        stroke: Stroke::Solid,
+    }];
+    let mut panel = Panel {
+        title: title.into(),
+        y_label: "voltage v [V]".into(),
+        series: joint_panels(t, &curves, n, "v", "V")
+            .into_iter()
+            .flat_map(|p| p.series)
+            .collect(),
+        vlines,
+        ..Default::default()
+    };
+    if let Some(l) = range {
+        panel.hlines.push(Mark::new(
+            format!("amplifier range ±{l} V"),
+            l,
+            plot::COLORS[3],
+        ));
+        panel.hlines.push(Mark::new("", -l, plot::COLORS[3]));
+    }
+    panel
 }
 
 #[cfg(test)]
