@@ -160,21 +160,7 @@ impl Arm5R {
         priority: Priority,
     ) -> Result<ClosedForm> {
         target.validate()?;
-        if lock.joint >= 5 {
-            return Err(AccommodationError::NoSuchJoint {
-                joint: lock.joint,
-                dof: 5,
-            });
-        }
-        let lj = self.limits[lock.joint];
-        if !lock.angle.is_finite() || !lj.contains(lock.angle) {
-            return Err(AccommodationError::LockOutsideLimits {
-                joint: lock.joint,
-                angle_rad: lock.angle,
-                min_rad: lj.min,
-                max_rad: lj.max,
-            });
-        }
+        lock.check(5, |j| self.limits[j])?;
         let orientation_first = priority == Priority::OrientationFirst;
         let p = target.position;
         let mut theta1s: Vec<f64> = Vec::new();

@@ -316,24 +316,9 @@ impl LockedIk {
 
     /// Solves one request (module docs).
     pub fn solve(&self, req: &LockedIkRequest) -> Result<LockedIkSolution> {
-        let n = self.chain.dof();
         req.target.validate()?;
         let lock = req.lock;
-        if lock.joint >= n {
-            return Err(AccommodationError::NoSuchJoint {
-                joint: lock.joint,
-                dof: n,
-            });
-        }
-        let lj = self.original.joints()[lock.joint].limits;
-        if !lock.angle.is_finite() || !lj.contains(lock.angle) {
-            return Err(AccommodationError::LockOutsideLimits {
-                joint: lock.joint,
-                angle_rad: lock.angle,
-                min_rad: lj.min,
-                max_rad: lj.max,
-            });
-        }
+        lock.check_in(&self.original)?;
         if let Some(t) = req.tolerance
             && !(t.is_finite() && t > 0.0)
         {

@@ -27,25 +27,11 @@ use nalgebra::{Complex, Isometry3, Matrix3, UnitQuaternion, Vector3};
 pub fn reduced_robot(robot: &Robot, lock: Lock) -> Result<Robot> {
     let n = robot.dof();
     let chain = robot.chain();
-    if lock.joint >= n {
-        return Err(AccommodationError::NoSuchJoint {
-            joint: lock.joint,
-            dof: n,
-        });
-    }
+    lock.check_in(chain)?;
     if n < 2 {
         return Err(AccommodationError::InvalidInput {
             what: "a reduced arm needs at least two joints".into(),
             value: n as f64,
-        });
-    }
-    let lim = chain.joints()[lock.joint].limits;
-    if !lock.angle.is_finite() || !lim.contains(lock.angle) {
-        return Err(AccommodationError::LockOutsideLimits {
-            joint: lock.joint,
-            angle_rad: lock.angle,
-            min_rad: lim.min,
-            max_rad: lim.max,
         });
     }
     let k = lock.joint;

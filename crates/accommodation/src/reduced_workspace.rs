@@ -15,7 +15,7 @@
 //! (`position_rank < 3`) and their kept volume fraction is reported as exactly 0, the voxel
 //! ratio being kept alongside for what it is (an area-like figure, voxel-size dependent).
 
-use crate::error::{AccommodationError, Result};
+use crate::error::Result;
 use crate::task::Lock;
 use ftarm_kinematics::Chain;
 use ftarm_kinematics::workspace::{self, Sampling, WorkspaceOptions};
@@ -139,21 +139,7 @@ pub fn reduced_workspace(
     locks: &[Lock],
 ) -> Result<ReducedWorkspace> {
     for l in locks {
-        if l.joint >= chain.dof() {
-            return Err(AccommodationError::NoSuchJoint {
-                joint: l.joint,
-                dof: chain.dof(),
-            });
-        }
-        let lim = chain.joints()[l.joint].limits;
-        if !l.angle.is_finite() || !lim.contains(l.angle) {
-            return Err(AccommodationError::LockOutsideLimits {
-                joint: l.joint,
-                angle_rad: l.angle,
-                min_rad: lim.min,
-                max_rad: lim.max,
-            });
-        }
+        l.check_in(chain)?;
     }
     let full = workspace::sample(chain, &opts.workspace, None)?;
     let sampled: Vec<Result<(workspace::Workspace, usize)>> = locks

@@ -710,14 +710,7 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
     let lock_angle = match opts.lock_mode {
         LockMode::WhereBraked => lim.clamp(braking_angle),
         LockMode::Original { angle } => {
-            if !lim.contains(angle) {
-                return Err(AccommodationError::LockOutsideLimits {
-                    joint: jf,
-                    angle_rad: angle,
-                    min_rad: lim.min,
-                    max_rad: lim.max,
-                });
-            }
+            Lock { joint: jf, angle }.check_in(chain)?;
             let mut q = sim.q().to_vec();
             q[jf] = angle;
             let mut qd = sim.qd().to_vec();

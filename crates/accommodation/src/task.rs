@@ -180,6 +180,40 @@ pub struct Lock {
     pub angle: f64,
 }
 
+impl Lock {
+    /// Checks the lock against an arm whose joint `j` has the limits `limits(j)`, for `dof`
+    /// joints: [`AccommodationError::NoSuchJoint`] for a joint past the last,
+    /// [`AccommodationError::LockOutsideLimits`] for an angle that is not finite or outside the
+    /// closed range (eq. 7).
+    pub fn check(
+        &self,
+        dof: usize,
+        limits: impl Fn(usize) -> ftarm_kinematics::Limits,
+    ) -> Result<()> {
+        if self.joint >= dof {
+            return Err(AccommodationError::NoSuchJoint {
+                joint: self.joint,
+                dof,
+            });
+        }
+        let lim = limits(self.joint);
+        if !self.angle.is_finite() || !lim.contains(self.angle) {
+            return Err(AccommodationError::LockOutsideLimits {
+                joint: self.joint,
+                angle_rad: self.angle,
+                min_rad: lim.min,
+                max_rad: lim.max,
+            });
+        }
+        Ok(())
+    }
+
+    /// [`Lock::check`] against the joints of `chain`.
+    pub fn check_in(&self, chain: &ftarm_kinematics::Chain) -> Result<()> {
+        self.check(chain.dof(), |j| chain.joints()[j].limits)
+    }
+}
+
 /// Eq. 8's tool rotation `[s n a]` of the 5R arm from θ1, the pitch θ234 and the yaw θ5 [rad].
 pub fn eq8_rotation(theta1: f64, pitch: f64, yaw: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
