@@ -4,42 +4,9 @@
 //! gives one line on stderr with exit code 2.
 
 use nalgebra::{Complex, DMatrix};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn fixture(name: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../fixtures")
-        .join(name)
-        .display()
-        .to_string()
-}
-
-fn xtask(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .output()
-        .expect("the xtask binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).expect("UTF-8 output")
-}
-
-fn json_of(o: &Output) -> serde_json::Value {
-    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(o));
-    let out = String::from_utf8(o.stdout.clone()).expect("UTF-8 output");
-    assert_eq!(out.lines().count(), 1, "one JSON line expected: {out}");
-    serde_json::from_str(&out).expect("valid JSON")
-}
-
-fn floats(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array()
-        .expect("an array")
-        .iter()
-        .map(|x| x.as_f64().expect("a number"))
-        .collect()
-}
+mod common;
+use common::*;
 
 fn matrix(v: &serde_json::Value) -> DMatrix<f64> {
     let rows: Vec<Vec<f64>> = v.as_array().expect("rows").iter().map(floats).collect();
@@ -58,25 +25,6 @@ fn poles(v: &serde_json::Value) -> Vec<Complex<f64>> {
             Complex::new(p[0], p[1])
         })
         .collect()
-}
-
-/// Exit code 2 and exactly one line on stderr containing every `needle`.
-fn assert_one_line_error(o: &Output, needles: &[&str]) {
-    assert_eq!(o.status.code(), Some(2), "stderr: {}", stderr(o));
-    let err = stderr(o);
-    assert_eq!(err.lines().count(), 1, "one line expected, got: {err}");
-    for n in needles {
-        assert!(err.contains(n), "'{n}' not in: {err}");
-    }
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("control_cli")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// Every requested pole λ is an eigenvalue of `m`: σ_min(m − λI) is negligible (an independent

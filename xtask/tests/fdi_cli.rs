@@ -1,29 +1,9 @@
 //! `cargo xtask campaign`: the built binary on a tiny campaign and on bad specs.
 
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn xtask(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .args(args)
-        .output()
-        .expect("the xtask binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).expect("UTF-8 output")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("fdi_cli")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::*;
 
 /// A small campaign: 0.5 s runs, onsets 0.2–0.3 s, the three kinds on joints 2 and 3, one
 /// fault-free run per cycle, thresholds calibrated on 2 fault-free runs (blocks of 50 ms).
@@ -40,16 +20,6 @@ fn tiny_spec(families_joints: &str) -> String {
   "calibration": {{"runs": 2, "options": {{"block_s": 0.05, "floor": 0.5, "persistence": 2}}}}
 }}"#
     )
-}
-
-/// Exit code 2 and one line on stderr containing every needle.
-fn assert_one_line_error(o: &Output, needles: &[&str]) {
-    assert_eq!(o.status.code(), Some(2), "stderr: {}", stderr(o));
-    let err = stderr(o);
-    assert_eq!(err.lines().count(), 1, "one line expected, got: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{n:?} not in {err}");
-    }
 }
 
 #[test]
