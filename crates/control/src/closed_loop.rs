@@ -285,8 +285,14 @@ impl Controller {
         for i in 0..n {
             x0[i] = y0[i] - design.op.q_e[i];
         }
+        // The digital loop runs the gain designed for the sampled system (LQR: the DARE's);
+        // the continuous implementation the continuous one.
+        let k = match implementation {
+            Implementation::Discrete => design.k_digital(),
+            Implementation::Continuous { .. } => design.k(),
+        };
         Ok(Self {
-            k: design.k(),
+            k,
             k_i: design.k_i(),
             band: design.integral.as_ref().map_or(0.0, |i| i.band),
             state: ObserverState::new(x0, n),

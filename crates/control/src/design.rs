@@ -26,10 +26,12 @@ use crate::arm::Arm;
 use crate::discretise::{Discrete, map_poles, zoh};
 use crate::error::{ControlError, Result};
 use crate::linearise::{LinearModel, linearise_at};
+use crate::lqr::{KalmanWeights, LqrWeights, dkalman, dlqr, kalman, lqr};
 use crate::observer::{DiscreteObserver, Observer};
 use crate::operating_point::OperatingPoint;
 use crate::place::{Method, PlaceOptions, Placement, canonical, place, place_observer};
 use crate::poles::{PoleSet, eigenvalues, match_poles};
+use crate::riccati::RiccatiOptions;
 use crate::structure::{StructureReport, controllability, observability};
 use nalgebra::{Complex, DMatrix};
 
@@ -104,6 +106,14 @@ pub struct DesignOptions {
     pub integral: Option<IntegralOptions>,
     /// Placement tunables.
     pub place: PlaceOptions,
+    /// LQR weights, used when `method` is [`Method::Lqr`] (then `controller_poles` is
+    /// ignored). Default `None`.
+    pub lqr: Option<LqrWeights>,
+    /// Kalman noise covariances, used when `observer_method` is [`Method::Kalman`] (then
+    /// `observer_poles` and `observer_factor` are ignored). Default `None`.
+    pub kalman: Option<KalmanWeights>,
+    /// Riccati solver tunables (LQR and Kalman).
+    pub riccati: RiccatiOptions,
 }
 
 impl Default for DesignOptions {
@@ -117,6 +127,9 @@ impl Default for DesignOptions {
             dt: DEFAULT_PERIOD,
             integral: None,
             place: PlaceOptions::default(),
+            lqr: None,
+            kalman: None,
+            riccati: RiccatiOptions::default(),
         }
     }
 }
@@ -126,12 +139,15 @@ impl Default for DesignOptions {
 pub struct DigitalDesign {
     /// ZOH model (Φ, Γ) of the linear model.
     pub model: Discrete,
-    /// The exact discrete observer (poles e^{p·T}).
+    /// The exact discrete observer (poles e^{p·T}), or the sampled Kalman predictor.
     pub observer: DiscreteObserver,
     /// Its placement on (Φ, C): L_d, and the achieved discrete poles.
     pub observer_placement: Placement,
-    /// Closed-loop poles of the sampled controller + plant, eig(Φ − Γ·K) (state feedback on the
-    /// true state; emulation of the continuous K).
+    /// With LQR: the sampled regulator on (Φ, Γ) (the DARE), which the digital loop runs; `None`
+    /// for pole placement (the digital loop emulates the continuous K).
+    pub controller_placement: Option<Placement>,
+    /// Closed-loop poles of the sampled controller + plant, eig(Φ − Γ·K) with the K the digital
+    /// loop runs (state feedback on the true state).
     pub controller_poles_z: Vec<Complex<f64>>,
 }
 
@@ -169,6 +185,15 @@ impl Design {
     pub fn k(&self) -> DMatrix<f64> {
         let n = self.dof();
         self.controller.k.columns(0, 2 * n).into_owned()
+    }
+
+    /// The gain the digital loop runs: the sampled LQR gain (DARE on the ZOH model) with
+    /// [`Method::Lqr`], else the continuous K (emulation).
+    pub fn k_digital(&self) -> DMatrix<f64> {
+        match &self.digital.controller_placement {
+            Some(p) => p.k.clone(),
+            None => self.k(),
+        }
     }
 
     /// The integral gain K_i (n×n) [V/(rad·s)], if the design has integral action.
@@ -249,42 +274,84 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
     let lin = linearise_at(arm, op)?;
     let ctrb = controllability(&lin.A, &lin.B, &opts.place.structure)?;
     let obsv = observability(&lin.A, &lin.C, &opts.place.structure)?;
-    let cp = &opts.controller_poles;
-    if cp.len() != 2 * n {
-        return Err(ControlError::PoleCount {
-            expected: 2 * n,
-            got: cp.len(),
+    if !(opts.dt.is_finite() && opts.dt > 0.0) {
+        return Err(ControlError::InvalidOption {
+            name: "dt".to_owned(),
+            reason: format!("{} s is not a positive number", opts.dt),
         });
     }
-    let controller = match &opts.integral {
-        None => place(&lin.A, &lin.B, cp, opts.method, &opts.place)?,
-        Some(int) => place_integral(&lin, cp, int, opts)?,
-    };
-    let observer_poles: Vec<Complex<f64>> = match &opts.observer_poles {
-        Some(p) => p.clone(),
-        None => cp.iter().map(|p| p * opts.observer_factor).collect(),
-    };
-    let observer = place_observer(
-        &lin.A,
-        &lin.C,
-        &observer_poles,
-        opts.observer_method,
-        &opts.place,
-    )?;
-
-    // Digital: ZOH model, exact discrete observer (poles e^{pT}), emulated controller.
     let model = zoh(&lin.A, &lin.B, opts.dt)?;
-    let zpoles = map_poles(&observer_poles, opts.dt);
-    let observer_placement = place_observer(
-        &model.phi,
-        &lin.C,
-        &zpoles,
-        opts.observer_method,
-        &opts.place,
-    )?;
+    let (controller, controller_d) = if opts.method == Method::Lqr {
+        let w = opts.lqr.as_ref().ok_or_else(|| ControlError::InvalidOption {
+            name: "lqr".to_owned(),
+            reason: "the LQR method needs the weights Q and R".to_owned(),
+        })?;
+        if opts.integral.is_some() {
+            return Err(ControlError::InvalidOption {
+                name: "integral".to_owned(),
+                reason: "integral action is designed by pole placement, not with the LQR method"
+                    .to_owned(),
+            });
+        }
+        let c = lqr(&lin.A, &lin.B, w, &opts.riccati)?.placement;
+        let d = dlqr(&model.phi, &model.gamma, w, opts.dt, &opts.riccati)?.placement;
+        (c, Some(d))
+    } else {
+        let cp = &opts.controller_poles;
+        if cp.len() != 2 * n {
+            return Err(ControlError::PoleCount {
+                expected: 2 * n,
+                got: cp.len(),
+            });
+        }
+        let c = match &opts.integral {
+            None => place(&lin.A, &lin.B, cp, opts.method, &opts.place)?,
+            Some(int) => place_integral(&lin, cp, int, opts)?,
+        };
+        (c, None)
+    };
+    // The controller's poles: requested ones, or for LQR the Hamiltonian's stable eigenvalues
+    // (which the default observer poles are a multiple of).
+    let cp: Vec<Complex<f64>> = controller.requested.iter().take(2 * n).copied().collect();
+    let (observer, observer_poles, observer_placement) = if opts.observer_method == Method::Kalman
+    {
+        let w = opts.kalman.as_ref().ok_or_else(|| ControlError::InvalidOption {
+            name: "kalman".to_owned(),
+            reason: "the Kalman observer needs the noise covariances W and V".to_owned(),
+        })?;
+        let o = kalman(&lin.A, &lin.C, w, &opts.riccati)?.placement;
+        let d = dkalman(&lin.A, &lin.B, &lin.C, w, opts.dt, &opts.riccati)?.placement;
+        let poles = o.requested.clone();
+        (o, poles, d)
+    } else {
+        let observer_poles: Vec<Complex<f64>> = match &opts.observer_poles {
+            Some(p) => p.clone(),
+            None => cp.iter().map(|p| p * opts.observer_factor).collect(),
+        };
+        let observer = place_observer(
+            &lin.A,
+            &lin.C,
+            &observer_poles,
+            opts.observer_method,
+            &opts.place,
+        )?;
+        // Digital: exact discrete observer (poles e^{pT}).
+        let zpoles = map_poles(&observer_poles, opts.dt);
+        let observer_placement = place_observer(
+            &model.phi,
+            &lin.C,
+            &zpoles,
+            opts.observer_method,
+            &opts.place,
+        )?;
+        (observer, observer_poles, observer_placement)
+    };
     let observer_d =
         DiscreteObserver::exact(&lin.A, &lin.B, &lin.C, &observer_placement.k, opts.dt)?;
-    let k = controller.k.columns(0, 2 * n).into_owned();
+    let k = match &controller_d {
+        Some(d) => d.k.clone(),
+        None => controller.k.columns(0, 2 * n).into_owned(),
+    };
     let controller_poles_z = eigenvalues(&(&model.phi - &model.gamma * &k))?;
     Ok(Design {
         op: op.clone(),
@@ -299,6 +366,7 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
             model,
             observer: observer_d,
             observer_placement,
+            controller_placement: controller_d,
             controller_poles_z,
         },
     })
@@ -338,7 +406,9 @@ fn place_integral(
         all.extend_from_slice(&[cp[2 * i], cp[2 * i + 1], int.poles[i]]);
     }
     match opts.method {
-        Method::Robust => place(&aa, &ba, &all, Method::Robust, &opts.place),
+        Method::Robust | Method::Lqr | Method::Kalman => {
+            place(&aa, &ba, &all, opts.method, &opts.place)
+        }
         Method::Canonical => {
             PoleSet::new(&all)?;
             crate::structure::require_controllable(&aa, &ba, &opts.place.structure)?;

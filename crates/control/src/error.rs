@@ -152,6 +152,64 @@ pub enum ControlError {
         /// Why it is invalid.
         reason: String,
     },
+    /// A weight or noise matrix that must be symmetric is not.
+    #[error("{what} is not symmetric (‖{what} − {what}ᵀ‖_F = {asymmetry:e})")]
+    NotSymmetric {
+        /// Which matrix (Q, R, W, V).
+        what: String,
+        /// ‖M − Mᵀ‖_F.
+        asymmetry: f64,
+    },
+    /// A state weight or process-noise covariance that must be positive semi-definite has a
+    /// negative eigenvalue.
+    #[error("{what} is not positive semi-definite (smallest eigenvalue {min_eigenvalue:e})")]
+    NotPositiveSemiDefinite {
+        /// Which matrix (Q or W).
+        what: String,
+        /// Its smallest eigenvalue.
+        min_eigenvalue: f64,
+    },
+    /// An input weight or measurement-noise covariance that must be positive definite is not.
+    #[error("{what} is not positive definite (smallest eigenvalue {min_eigenvalue:e})")]
+    NotPositiveDefinite {
+        /// Which matrix (R or V).
+        what: String,
+        /// Its smallest eigenvalue.
+        min_eigenvalue: f64,
+    },
+    /// A pair is not stabilisable: a mode the input (or noise) cannot reach is not stable.
+    #[error("the pair {pair} is not stabilisable: unreachable modes {modes} are not stable")]
+    NotStabilisable {
+        /// The pair, e.g. `(A, B)` or `(A, W)`.
+        pair: String,
+        /// The unreachable modes that are not stable, as text.
+        modes: String,
+    },
+    /// A pair is not detectable: a mode the output (or weight) cannot see is not stable.
+    #[error("the pair {pair} is not detectable: unobservable modes {modes} are not stable")]
+    NotDetectable {
+        /// The pair, e.g. `(A, C)` or `(A, Q)`.
+        pair: String,
+        /// The unobservable modes that are not stable, as text.
+        modes: String,
+    },
+    /// The Hamiltonian matrix of a continuous Riccati equation has an eigenvalue on the imaginary
+    /// axis (or the symplectic pencil of a discrete one an eigenvalue on the unit circle): there is
+    /// no stabilising solution.
+    #[error(
+        "the {what} has an eigenvalue {eigenvalue} on the {boundary} (relative distance \
+         {margin:e}): no stabilising Riccati solution"
+    )]
+    HamiltonianOnBoundary {
+        /// `Hamiltonian matrix` or `symplectic pencil`.
+        what: String,
+        /// `imaginary axis` or `unit circle`.
+        boundary: String,
+        /// The offending eigenvalue, as text.
+        eigenvalue: String,
+        /// Its distance to the boundary, relative to the matrix norm.
+        margin: f64,
+    },
     /// An error from the kinematics crate (IK, limits, lengths).
     #[error(transparent)]
     Kinematics(#[from] ftarm_kinematics::KinematicsError),

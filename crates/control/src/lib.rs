@@ -46,13 +46,15 @@ pub mod arm;
 pub mod closed_loop;
 pub mod design;
 pub mod discretise;
-pub mod eigen;
 pub mod error;
+pub mod linalg;
 pub mod linearise;
+pub mod lqr;
 pub mod observer;
 pub mod operating_point;
 pub mod place;
 pub mod poles;
+pub mod riccati;
 pub mod scenario;
 pub mod step_response;
 pub mod structure;
@@ -66,10 +68,12 @@ pub use design::{
 pub use discretise::{Discrete, zoh};
 pub use error::{ControlError, Result};
 pub use linearise::{LinearModel, gravity_jacobian, linearise, linearise_at};
+pub use lqr::{KalmanWeights, LqrWeights, dkalman, dlqr, kalman, lqr};
 pub use observer::{DiscreteObserver, Observer, ObserverState};
 pub use operating_point::OperatingPoint;
 pub use place::{Method, PlaceOptions, Placement, place, place_observer};
 pub use poles::{PoleMatch, PoleSet, eigenvalues, match_poles};
+pub use riccati::{RiccatiOptions, RiccatiSolution, care, dare};
 pub use scenario::{
     ScenarioOptions, ScenarioReport, ScenarioRun, Target, operating_point_scenario,
 };

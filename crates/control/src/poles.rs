@@ -113,7 +113,7 @@ impl PoleSet {
     }
 }
 
-pub use crate::eigen::eigenvalues;
+pub use crate::linalg::eigenvalues;
 
 /// How close the achieved poles are to the requested ones.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -13,10 +13,11 @@
 //!
 //! Observability is controllability of the dual pair (Aᵀ, Cᵀ).
 //!
-//! Every rank is counted with singular values above `rel_tol · scale`, where
+//! Every SVD is faer's (through [`crate::linalg`]). Every rank is counted with singular values above `rel_tol · scale`, where
 //! `scale = max(‖A‖_F, ‖B‖_F)` (the convention of SLICOT's AB01ND).
 
 use crate::error::{ControlError, Result, format_poles};
+use crate::linalg;
 use crate::poles::{eigenvalues, to_pairs};
 use nalgebra::{Complex, DMatrix};
 use serde::{Deserialize, Serialize};
@@ -76,16 +77,6 @@ impl StructureReport {
     }
 }
 
-fn check_finite(what: &str, m: &DMatrix<f64>) -> Result<()> {
-    match m.iter().find(|v| !v.is_finite()) {
-        Some(v) => Err(ControlError::NonFinite {
-            what: what.to_owned(),
-            value: *v,
-        }),
-        None => Ok(()),
-    }
-}
-
 pub(crate) fn check_shape(what: &str, m: &DMatrix<f64>, rows: usize, cols: usize) -> Result<()> {
     if m.nrows() != rows || m.ncols() != cols {
         return Err(ControlError::Dimension {
@@ -96,18 +87,7 @@ pub(crate) fn check_shape(what: &str, m: &DMatrix<f64>, rows: usize, cols: usize
             cols: m.ncols(),
         });
     }
-    check_finite(what, m)
-}
-
-/// Singular values of a real matrix (descending), or an error if the SVD does not converge.
-pub(crate) fn singular_values(m: &DMatrix<f64>) -> Result<Vec<f64>> {
-    let svd =
-        nalgebra::SVD::try_new(m.clone(), false, false, f64::EPSILON, 0).ok_or_else(|| {
-            ControlError::NoConvergence {
-                what: "SVD".to_owned(),
-            }
-        })?;
-    Ok(svd.singular_values.iter().copied().collect())
+    linalg::check_finite(what, m)
 }
 
 /// The staircase reduction: returns (dimension of the controllable part, transformed A).
@@ -130,20 +110,13 @@ fn staircase(a: &DMatrix<f64>, b: &DMatrix<f64>, abs_tol: f64) -> Result<(usize,
         } else {
             at.view((k, prev), (rows, k - prev)).into_owned()
         };
-        // Pad with zero columns so that the SVD returns a full square U.
-        let cols = x.ncols().max(rows);
-        let mut xp = DMatrix::zeros(rows, cols);
-        xp.view_mut((0, 0), (rows, x.ncols())).copy_from(&x);
-        let svd = nalgebra::SVD::try_new(xp, true, false, f64::EPSILON, 0).ok_or_else(|| {
-            ControlError::NoConvergence {
-                what: "SVD (staircase form)".to_owned(),
-            }
-        })?;
-        let r = svd.singular_values.iter().filter(|&&s| s > abs_tol).count();
+        // The full SVD (faer) gives a square U whose first r columns span the block's range.
+        let svd = linalg::svd("staircase form", &x)?;
+        let r = svd.s.iter().filter(|&&s| s > abs_tol).count();
         if r == 0 {
             break;
         }
-        let u = svd.u.expect("U was requested");
+        let u = svd.u;
         // Similarity with T = diag(I_k, Uᵀ): A ← T A Tᵀ (and the input ← T input).
         let mut t = DMatrix::identity(n, n);
         t.view_mut((k, k), (rows, rows)).copy_from(&u.transpose());
@@ -213,12 +186,7 @@ pub fn controllability(
                 pm[(i, n + j)] = Complex::new(b[(i, j)], 0.0);
             }
         }
-        let svd = nalgebra::SVD::try_new(pm, false, false, f64::EPSILON, 0).ok_or_else(|| {
-            ControlError::NoConvergence {
-                what: "SVD (PBH test)".to_owned(),
-            }
-        })?;
-        let sv = &svd.singular_values;
+        let sv = linalg::singular_values("PBH test", &pm)?;
         let smin = sv.iter().copied().fold(f64::INFINITY, f64::min);
         pbh.push(PbhTest {
             eigenvalue: [lambda.re, lambda.im],
@@ -238,7 +206,7 @@ pub fn controllability(
         kal.view_mut((0, i * m), (n, m)).copy_from(&blk);
         blk = a * &blk;
     }
-    let ks = singular_values(&kal)?;
+    let ks = linalg::singular_values("Kalman matrix", &kal)?;
     let kmax = ks.first().copied().unwrap_or(0.0);
     let kalman_rank = ks.iter().filter(|&&s| s > opts.rel_tol * kmax).count();
 

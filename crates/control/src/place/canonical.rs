@@ -28,7 +28,7 @@
 
 use crate::error::{ControlError, Result};
 use crate::poles::CONJUGATE_TOL;
-use crate::structure::{StructureOptions, singular_values};
+use crate::structure::StructureOptions;
 use nalgebra::{Complex, DMatrix};
 
 /// The blocks of a second-order system, if (A, B) has that form within `rel_tol · scale`.
@@ -100,7 +100,7 @@ pub fn place_second_order(
             reason: format!("the input block B2 is {}×{}, not square", h, so.b2.ncols()),
         });
     }
-    let sv = singular_values(&so.b2)?;
+    let sv = crate::linalg::singular_values("input block B2", &so.b2)?;
     let rcond = sv.last().copied().unwrap_or(0.0) / sv[0].max(f64::MIN_POSITIVE);
     if rcond <= opts.rel_tol {
         return Err(ControlError::Singular {
@@ -259,7 +259,7 @@ pub fn observer_positions_measured(
     let a12 = a.view((0, h), (h, h)).into_owned();
     let a21 = a.view((h, 0), (h, h)).into_owned();
     let a22 = a.view((h, h), (h, h)).into_owned();
-    let sv = singular_values(&a12)?;
+    let sv = crate::linalg::singular_values("block A12", &a12)?;
     let rcond = sv.last().copied().unwrap_or(0.0) / sv[0].max(f64::MIN_POSITIVE);
     if rcond <= opts.rel_tol {
         return Ok(None);

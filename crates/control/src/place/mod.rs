@@ -34,6 +34,10 @@ pub enum Method {
     Canonical,
     /// Kautsky–Nichols–Van Dooren / Tits–Yang robust eigenstructure assignment.
     Robust,
+    /// Linear–quadratic regulator (a controller from weights, not poles; [`crate::lqr`]).
+    Lqr,
+    /// Steady-state Kalman observer (an observer from noise covariances; [`crate::lqr`]).
+    Kalman,
 }
 
 impl Method {
@@ -42,6 +46,8 @@ impl Method {
         match self {
             Method::Canonical => "canonical",
             Method::Robust => "robust",
+            Method::Lqr => "lqr",
+            Method::Kalman => "kalman",
         }
     }
 }
@@ -52,9 +58,11 @@ impl std::str::FromStr for Method {
         match s {
             "canonical" => Ok(Method::Canonical),
             "robust" => Ok(Method::Robust),
+            "lqr" => Ok(Method::Lqr),
+            "kalman" => Ok(Method::Kalman),
             _ => Err(ControlError::InvalidOption {
                 name: "method".to_owned(),
-                reason: format!("'{s}' is neither 'canonical' nor 'robust'"),
+                reason: format!("'{s}' is not one of 'canonical', 'robust', 'lqr', 'kalman'"),
             }),
         }
     }
@@ -139,6 +147,14 @@ pub fn place(
         Method::Robust => {
             let r = robust::place(a, b, &set, opts)?;
             (r.k, "knv0_yt", Some(r.condition), r.sweeps)
+        }
+        Method::Lqr | Method::Kalman => {
+            return Err(ControlError::Structure {
+                method: method.name().to_owned(),
+                reason: "it designs from weights, not poles: use ftarm_control::lqr (or \
+                         DesignOptions::lqr / DesignOptions::kalman)"
+                    .to_owned(),
+            });
         }
     };
     finish(a, b, k, poles, method, variant, cond, sweeps)

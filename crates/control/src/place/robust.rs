@@ -21,9 +21,12 @@
 //! changes |det X| by less than `rtol` (relative), or after `max_sweeps`. A pole may be repeated at
 //! most rank(B) times: S_j has dimension r, and the closed loop is diagonalisable.
 //!
+//! Every SVD and the symmetric eigendecomposition are faer's (through [`crate::linalg`]).
+//!
 //! When rank B = n the choice X = I is optimal and K = Z⁺·U0ᵀ·(A − Λ) directly.
 
 use crate::error::{ControlError, Result};
+use crate::linalg;
 use crate::place::PlaceOptions;
 use crate::poles::PoleSet;
 use nalgebra::{Complex, DMatrix};
@@ -41,32 +44,20 @@ pub struct RobustGain {
 /// Norm below which an update direction counts as zero (the columns have unit norm).
 const NEGLIGIBLE: f64 = 1e-12;
 
-fn svd_failed(what: &str) -> ControlError {
-    ControlError::NoConvergence {
-        what: format!("SVD ({what})"),
-    }
-}
-
-/// Orthonormal basis (n × (n−k)) of the orthogonal complement of the columns of y (n × k).
+/// Orthonormal basis (n × (n−k)) of the orthogonal complement of the columns of y (n × k):
+/// the last n − k left singular vectors of y (faer's full SVD).
 fn complement(y: &DMatrix<f64>) -> Result<DMatrix<f64>> {
     let (n, k) = y.shape();
-    let mut p = DMatrix::zeros(n, n);
-    p.view_mut((0, 0), (n, k)).copy_from(y);
-    let svd = nalgebra::SVD::try_new(p, true, false, f64::EPSILON, 0)
-        .ok_or_else(|| svd_failed("complement"))?;
-    let u = svd.u.expect("U requested");
-    Ok(u.columns(k, n - k).into_owned())
+    let svd = linalg::svd("complement", y)?;
+    Ok(svd.u.columns(k, n - k).into_owned())
 }
 
-/// Orthonormal basis (n × dim) of the null space of `nm` (rows × n, rank n − dim).
-fn null_space_c(nm: &DMatrix<Complex<f64>>, dim: usize) -> Result<DMatrix<Complex<f64>>> {
+/// Orthonormal basis (n × dim) of the null space of `nm` (rows × n, rank n − dim): the last
+/// `dim` right singular vectors (faer's full SVD; real or complex).
+fn null_space<T: linalg::Scalar>(nm: &DMatrix<T>, dim: usize) -> Result<DMatrix<T>> {
     let n = nm.ncols();
-    let mut p = DMatrix::zeros(n, n);
-    p.view_mut((0, 0), (nm.nrows(), n)).copy_from(nm);
-    let svd = nalgebra::SVD::try_new(p, false, true, f64::EPSILON, 0)
-        .ok_or_else(|| svd_failed("pole kernel"))?;
-    let vt = svd.v_t.expect("Vᴴ requested");
-    Ok(vt.rows(n - dim, dim).adjoint())
+    let svd = linalg::svd("pole kernel", nm)?;
+    Ok(svd.v.columns(n - dim, dim).into_owned())
 }
 
 fn to_complex(m: &DMatrix<f64>) -> DMatrix<Complex<f64>> {
@@ -94,23 +85,17 @@ pub fn place(
 ) -> Result<RobustGain> {
     let n = a.nrows();
     let m = b.ncols();
-    // B = U Σ Vᵀ with a full U.
-    let cols = m.max(n);
-    let mut bp = DMatrix::zeros(n, cols);
-    bp.view_mut((0, 0), (n, m)).copy_from(b);
-    let svd = nalgebra::SVD::try_new(bp, true, true, f64::EPSILON, 0)
-        .ok_or_else(|| svd_failed("input matrix"))?;
+    // B = U Σ Vᵀ with a full U (faer).
+    let svd = linalg::svd("input matrix", b)?;
     let tol = opts.structure.rel_tol * a.norm().max(b.norm());
-    let r = svd.singular_values.iter().filter(|&&s| s > tol).count();
-    let u = svd.u.expect("U requested");
-    let vt = svd.v_t.expect("Vᵀ requested");
-    let u0 = u.columns(0, r).into_owned();
-    let u1 = u.columns(r, n - r).into_owned();
-    // Z⁺ = V_r Σ_r⁻¹ (m×r), restricted to the m real input columns.
+    let r = svd.s.iter().filter(|&&s| s > tol).count();
+    let u0 = svd.u.columns(0, r).into_owned();
+    let u1 = svd.u.columns(r, n - r).into_owned();
+    // Z = Σ_r V_rᵀ, Z⁺ = V_r Σ_r⁻¹ (m×r).
     let mut zpinv = DMatrix::zeros(m, r);
     for i in 0..r {
         for row in 0..m {
-            zpinv[(row, i)] = vt[(i, row)] / svd.singular_values[i];
+            zpinv[(row, i)] = svd.v[(row, i)] / svd.s[i];
         }
     }
 
@@ -169,7 +154,7 @@ pub fn place(
             for i in 0..n {
                 nm[(i, i)] -= p.re;
             }
-            let s = null_space_r(&(&u1t * nm), r)?;
+            let s = null_space(&(&u1t * nm), r)?;
             let xr = initial_column(&s, occurrence);
             x.set_column(j, &xr.column(0));
             slots.push((j, Slot::Real(s)));
@@ -179,7 +164,7 @@ pub fn place(
             for i in 0..n {
                 nm[(i, i)] -= p;
             }
-            let s = null_space_c(&(to_complex(&u1t) * nm), r)?;
+            let s = null_space(&(to_complex(&u1t) * nm), r)?;
             let v = initial_column(&s, occurrence);
             x.set_column(j, &v.map(|c| c.re).column(0));
             x.set_column(j + 1, &v.map(|c| c.im).column(0));
@@ -221,21 +206,15 @@ pub fn place(
                             emb[(p + r, q)] = hv.im;
                         }
                     }
-                    let emb = (&emb + emb.transpose()) * 0.5;
-                    let eig = nalgebra::SymmetricEigen::try_new(emb, f64::EPSILON, 0).ok_or_else(
-                        || ControlError::NoConvergence {
-                            what: "symmetric eigendecomposition (pair update)".to_owned(),
-                        },
-                    )?;
-                    let (best, val) = eig
-                        .eigenvalues
+                    let (values, vectors) = linalg::symmetric_eigen("pair update", &emb)?;
+                    let (best, val) = values
                         .iter()
                         .enumerate()
                         .map(|(i, v)| (i, v.abs()))
                         .max_by(|p, q| p.1.total_cmp(&q.1))
                         .expect("r ≥ 1");
                     if val > NEGLIGIBLE {
-                        let ev = eig.eigenvectors.column(best);
+                        let ev = vectors.column(best);
                         let mu = DMatrix::from_fn(r, 1, |p, _| Complex::new(ev[p], ev[p + r]));
                         let mut v = s * mu;
                         v /= Complex::new(v.norm(), 0.0);
@@ -284,9 +263,7 @@ pub fn place(
             }
         }
     }
-    let sv = nalgebra::SVD::try_new(xc, false, false, f64::EPSILON, 0)
-        .ok_or_else(|| svd_failed("eigenvector matrix"))?
-        .singular_values;
+    let sv = linalg::singular_values("eigenvector matrix", &xc)?;
     let smin = sv.iter().copied().fold(f64::INFINITY, f64::min);
     let smax = sv.iter().copied().fold(0.0, f64::max);
     Ok(RobustGain {
@@ -298,17 +275,6 @@ pub fn place(
         },
         sweeps,
     })
-}
-
-/// Orthonormal basis (n × dim) of the null space of the real matrix `nm` (rows × n, rank n − dim).
-fn null_space_r(nm: &DMatrix<f64>, dim: usize) -> Result<DMatrix<f64>> {
-    let n = nm.ncols();
-    let mut p = DMatrix::zeros(n, n);
-    p.view_mut((0, 0), (nm.nrows(), n)).copy_from(nm);
-    let svd = nalgebra::SVD::try_new(p, false, true, f64::EPSILON, 0)
-        .ok_or_else(|| svd_failed("pole kernel"))?;
-    let vt = svd.v_t.expect("Vᵀ requested");
-    Ok(vt.rows(n - dim, dim).transpose())
 }
 
 /// The starting eigenvector in the kernel basis `s`: the normalised sum of the basis vectors
