@@ -1,5 +1,5 @@
 //! Control subcommands: `linearise` (eqs. 5–6 at an operating point) and `place` (state-feedback
-//! and observer gains by pole placement, §4.2).
+//! and observer gains by pole placement, §4.2, or by LQR and Kalman designs).
 //!
 //! The operating point is the paper's θe = (60°, −4°, 45°, −31°, 0°) unless `--q` gives joint
 //! angles or `--position`/`--pitch`/`--yaw` a Cartesian target (closed-form IK of §4.1). Angles on
@@ -10,7 +10,8 @@
 use crate::cli_util;
 use anyhow::{Context, Result, bail};
 use ftarm_control::{
-    Arm, DesignOptions, Method, OperatingPoint, controllability, design, linearise, linearise_at,
+    Arm, DesignOptions, KalmanWeights, LqrWeights, Method, OperatingPoint, controllability,
+    design, linearise, linearise_at,
     observability, operating_point, poles::to_pairs, scenario::rows,
 };
 use nalgebra::Complex;
@@ -25,8 +26,9 @@ pub enum Cmd {
     /// A (2n×2n), B (2n×n), C = [I 0]; with --qd/--v at a non-equilibrium point, with the drift
     /// f(x0, v0).
     Linearise(LineariseArgs),
-    /// Pole placement at an operating point: state feedback v = v_e − K·(x − x_e) and a
-    /// full-order observer with error dynamics A − L·C.
+    /// Controller and observer design at an operating point (pole placement, LQR, Kalman):
+    /// state feedback v = v_e − K·(x − x_e) and a full-order observer with error dynamics
+    /// A − L·C.
     Place(PlaceArgs),
 }
 
@@ -86,14 +88,30 @@ pub struct PlaceArgs {
     /// Coulomb dead band is below 0.5°; see docs/control.md).
     #[arg(long)]
     pub poles: Option<PathBuf>,
-    /// Placement method of the controller: `canonical` (the paper's controllability canonical
-    /// form) or `robust` (Kautsky–Nichols–Van Dooren / Tits–Yang).
+    /// Design method of the controller: `canonical` (the paper's controllability canonical
+    /// form), `robust` (Kautsky–Nichols–Van Dooren / Tits–Yang) or `lqr` (linear–quadratic
+    /// regulator, with --q-diag and --r-diag).
     #[arg(long, default_value = "canonical")]
     pub method: String,
-    /// Placement method of the observer; default: the same as --method.
-    #[arg(long)]
+    /// Design method of the observer: `canonical`, `robust` or `kalman` (steady-state Kalman,
+    /// with --w-diag and --v-diag); default: the same as --method (`canonical` with `lqr`).
+    #[arg(long, visible_alias = "observer")]
     pub observer_method: Option<String>,
-    /// Sampling period of the digital implementation [s] (reported: discrete observer gain).
+    /// LQR state weights Q = diag(Q1,…,Q2n), ≥ 0 (positions [1/rad²], then speeds [s²/rad²]).
+    #[arg(long, allow_hyphen_values = true)]
+    pub q_diag: Option<String>,
+    /// LQR input weights R = diag(R1,…,Rn), > 0 [1/V²].
+    #[arg(long, allow_hyphen_values = true)]
+    pub r_diag: Option<String>,
+    /// Kalman process-noise intensities W = diag(W1,…,W2n), ≥ 0 (on θ̇ [rad²/s], then θ̈
+    /// [rad²/s³]).
+    #[arg(long, allow_hyphen_values = true)]
+    pub w_diag: Option<String>,
+    /// Kalman measurement-noise intensities V = diag(V1,…,Vn), > 0 [rad²·s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub v_diag: Option<String>,
+    /// Sampling period of the digital implementation [s]: the discrete observer gain L_d, and
+    /// with `lqr` the sampled regulator K_d (DARE on the ZOH model the closed loop uses).
     #[arg(long, default_value_t = ftarm_control::design::DEFAULT_PERIOD)]
     pub dt: f64,
     /// One JSON object on stdout.
@@ -216,18 +234,96 @@ fn to_complex(v: &[[f64; 2]]) -> Vec<Complex<f64>> {
     v.iter().map(|&[r, i]| Complex::new(r, i)).collect()
 }
 
+/// A diagonal weight from `--flag v1,…,vk`: exactly `count` finite entries, each ≥ 0, or > 0
+/// when `definite` (R and V must be positive definite).
+fn weight_diag(text: &str, flag: &str, count: usize, what: &str, definite: bool) -> Result<Vec<f64>> {
+    let v = cli_util::parse_list(text, flag)?;
+    if v.len() != count {
+        bail!("{flag}: expected {count} values (the diagonal of {what}), got {}", v.len());
+    }
+    for (i, &x) in v.iter().enumerate() {
+        if definite && x <= 0.0 {
+            bail!(
+                "{flag}: entry {} is {x}: {what} must be positive definite (every entry > 0)",
+                i + 1
+            );
+        }
+        if x < 0.0 {
+            bail!(
+                "{flag}: entry {} is {x}: {what} must be positive semi-definite (every entry ≥ 0)",
+                i + 1
+            );
+        }
+    }
+    Ok(v)
+}
+
+/// Both flags of a weight pair, or neither (an error naming the method they belong to).
+fn weight_pair<'a>(
+    a: &'a Option<String>,
+    b: &'a Option<String>,
+    used: bool,
+    names: [&str; 2],
+    method: &str,
+) -> Result<Option<(&'a str, &'a str)>> {
+    match (a, b, used) {
+        (Some(x), Some(y), true) => Ok(Some((x, y))),
+        (None, None, false) => Ok(None),
+        (_, _, true) => bail!("{method} needs both {} and {}", names[0], names[1]),
+        (_, _, false) => bail!("{} and {} are only used with {method}", names[0], names[1]),
+    }
+}
+
 fn place_cmd(a: &PlaceArgs) -> Result<()> {
     let arm = load_arm(&a.point.robot)?;
     let op = operating_point(&arm, &a.point)?;
+    let n = arm.dof();
     let method: Method = a.method.parse()?;
+    if method == Method::Kalman {
+        bail!("--method kalman: the Kalman design is an observer; use --observer kalman");
+    }
     let observer_method: Method = match &a.observer_method {
         Some(m) => m.parse()?,
+        None if method == Method::Lqr => Method::Canonical,
         None => method,
     };
+    if observer_method == Method::Lqr {
+        bail!("--observer lqr: the LQR design is a controller; use --observer kalman");
+    }
+    let lqr = weight_pair(
+        &a.q_diag,
+        &a.r_diag,
+        method == Method::Lqr,
+        ["--q-diag", "--r-diag"],
+        "--method lqr",
+    )?
+    .map(|(q, r)| -> Result<LqrWeights> {
+        Ok(LqrWeights::diagonal(
+            &weight_diag(q, "--q-diag", 2 * n, "Q", false)?,
+            &weight_diag(r, "--r-diag", n, "R", true)?,
+        )?)
+    })
+    .transpose()?;
+    let kalman = weight_pair(
+        &a.w_diag,
+        &a.v_diag,
+        observer_method == Method::Kalman,
+        ["--w-diag", "--v-diag"],
+        "--observer kalman",
+    )?
+    .map(|(w, v)| -> Result<KalmanWeights> {
+        Ok(KalmanWeights::diagonal(
+            &weight_diag(w, "--w-diag", 2 * n, "W", false)?,
+            &weight_diag(v, "--v-diag", n, "V", true)?,
+        )?)
+    })
+    .transpose()?;
     let mut opts = DesignOptions {
         method,
         observer_method,
         dt: a.dt,
+        lqr,
+        kalman,
         ..DesignOptions::default()
     };
     if let Some(path) = &a.poles {
@@ -245,9 +341,9 @@ fn place_cmd(a: &PlaceArgs) -> Result<()> {
             opts.observer_factor = f;
         }
     }
-    let d = design(&arm, &op, &opts).context("pole placement")?;
+    let d = design(&arm, &op, &opts).context("controller design")?;
     if a.json {
-        return cli_util::print_json(&json!({
+        let mut out = json!({
             "robot": arm.robot().name(),
             "q_e": op.q_e.as_slice(),
             "v_e": op.v_e.as_slice(),
@@ -267,7 +363,15 @@ fn place_cmd(a: &PlaceArgs) -> Result<()> {
             "dt": d.digital.model.dt,
             "L_d": rows(&d.digital.observer_placement.k),
             "achieved_observer_poles_z": d.digital.observer_placement.achieved.matched,
-        }));
+        });
+        // The sampled regulator (LQR only): the gain the digital loop runs, and its poles.
+        if let Some(kd) = &d.digital.controller_placement {
+            out["K_d"] = json!(rows(&kd.k));
+            out["controller_poles_z"] = json!(to_pairs(&kd.requested));
+            out["achieved_poles_z"] = json!(kd.achieved.matched);
+            out["max_rel_error_z"] = json!(kd.achieved.max_rel_error);
+        }
+        return cli_util::print_json(&out);
     }
     println!(
         "operating point θe = {:.4?} deg, v_e = {:.4?} V",

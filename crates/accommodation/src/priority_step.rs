@@ -12,8 +12,19 @@
 //! and `⁺` the exact pseudo-inverse with singular values below the rank tolerance treated as
 //! zero, so that the secondary task acts only in the primary task's null space. The two parts
 //! `Δq1` and `Δq2 = (J2 N1)# (…)` are returned separately so that each can be capped.
+//!
+//! The SVDs are faer's thin SVD, through the control crate's bridge (`ftarm_control::linalg`),
+//! which checks for non-finite entries first. Should one fail (a non-finite Jacobian, or no
+//! convergence), the step is zero — no motion — and the descent reports it did not converge,
+//! instead of panicking inside the decomposition as nalgebra's `svd` can.
 
+use ftarm_control::linalg::{Svd, thin_svd};
 use nalgebra::{DMatrix, DVector};
+
+/// The thin SVD of a task Jacobian, `None` when it cannot be computed (see the module docs).
+fn svd(j: &DMatrix<f64>) -> Option<Svd<f64>> {
+    thin_svd("task Jacobian", j).ok()
+}
 
 /// Damping and rank settings of the step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,9 +47,9 @@ pub(crate) fn damped_solve(
     if j.ncols() == 0 || j.nrows() == 0 {
         return DVector::zeros(j.ncols());
     }
-    let svd = j.clone().svd(true, true);
-    let (u, vt) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v_t"));
-    let s = &svd.singular_values;
+    let Some(Svd { u, s, v }) = svd(j) else {
+        return DVector::zeros(j.ncols());
+    };
     let smin = s.iter().copied().fold(f64::INFINITY, f64::min);
     let lambda2 = mu * mu
         + if smin < d.threshold {
@@ -57,7 +68,7 @@ pub(crate) fn damped_solve(
             continue;
         }
         let c = u.column(i).dot(e) * f;
-        out.axpy(c, &vt.row(i).transpose(), 1.0);
+        out.axpy(c, &v.column(i), 1.0);
     }
     out
 }
@@ -69,12 +80,14 @@ pub(crate) fn null_projector(j: &DMatrix<f64>, d: &Damping) -> DMatrix<f64> {
     if k == 0 || j.nrows() == 0 {
         return n;
     }
-    let svd = j.clone().svd(false, true);
-    let vt = svd.v_t.as_ref().expect("v_t");
-    for i in 0..svd.singular_values.len() {
-        if svd.singular_values[i] > d.rank_tolerance {
-            let v = vt.row(i).transpose();
-            n -= &v * v.transpose();
+    // No decomposition, no null space to move in: the secondary task is frozen.
+    let Some(Svd { s, v, .. }) = svd(j) else {
+        return DMatrix::zeros(k, k);
+    };
+    for i in 0..s.len() {
+        if s[i] > d.rank_tolerance {
+            let vi = v.column(i);
+            n -= vi * vi.transpose();
         }
     }
     n
@@ -128,6 +141,16 @@ mod tests {
         // Two free directions are left for a 2-row secondary: it is met exactly too.
         let r = &j2 * &dq - &e2;
         assert!(r.norm() < 1e-12, "{r}");
+    }
+
+    #[test]
+    fn non_finite_jacobian_gives_no_step() {
+        // A NaN Jacobian (never produced by finite joint angles) must not panic in the SVD:
+        // the step is zero and the secondary task is frozen.
+        let j = DMatrix::from_row_slice(1, 2, &[f64::NAN, 1.0]);
+        let e = DVector::from_vec(vec![1.0]);
+        assert_eq!(damped_solve(&j, &e, &D, 0.0), DVector::zeros(2));
+        assert_eq!(null_projector(&j, &D), DMatrix::zeros(2, 2));
     }
 
     #[test]

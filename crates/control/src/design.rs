@@ -312,7 +312,11 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
     };
     // The controller's poles: requested ones, or for LQR the Hamiltonian's stable eigenvalues
     // (which the default observer poles are a multiple of).
-    let cp: Vec<Complex<f64>> = controller.requested.iter().take(2 * n).copied().collect();
+    let cp: Vec<Complex<f64>> = if opts.method == Method::Lqr {
+        controller.requested.clone()
+    } else {
+        opts.controller_poles.clone()
+    };
     let (observer, observer_poles, observer_placement) = if opts.observer_method == Method::Kalman
     {
         let w = opts.kalman.as_ref().ok_or_else(|| ControlError::InvalidOption {

@@ -87,13 +87,13 @@ impl LqrWeights {
 
     /// Bryson's rule (Bryson & Ho 1975, §5.4; Franklin, Powell & Emami-Naeini, §7.6): each state
     /// and input weighted by the inverse square of its largest acceptable value,
-    /// Q = diag(1/x_max²), R = diag(1/u_max²).
+    /// Q = diag(1/x_max²), R = diag(1/u_max²). An infinite x_max leaves that state unweighted.
     pub fn bryson(x_max: &[f64], u_max: &[f64]) -> Result<Self> {
         let inv = |what: &str, v: &[f64]| -> Result<Vec<f64>> {
             v.iter()
                 .enumerate()
                 .map(|(i, &x)| {
-                    if x.is_finite() && x > 0.0 {
+                    if x > 0.0 && (x.is_finite() || what == "x_max") {
                         Ok(1.0 / (x * x))
                     } else {
                         Err(ControlError::InvalidOption {

@@ -270,10 +270,21 @@ pub fn solve(
         });
     }
 
-    // G = B·R⁻¹·Bᵀ.
+    // G = B·R⁻¹·Bᵀ, then the weights scaled by α (Q → α·Q, G → G/α) so that ‖α·Q‖_F = ‖G/α‖_F:
+    // both equations are homogeneous of degree one in (X, Q, R), so X(α·Q, α·R) = α·X and K is
+    // unchanged, while H is no longer dominated by one block (a Kalman filter with encoder-level
+    // measurement noise has ‖G‖ ≈ 1e13 against ‖W‖ ≈ 1, and the imaginary-axis test and the sign
+    // iteration would work at the rounding level of the larger block).
     let rinv_bt = linalg::solve(names.r, r, &b.transpose())?;
     let g = b * &rinv_bt;
     let g = (&g + g.transpose()) * 0.5;
+    let alpha = match (g.norm(), q.norm()) {
+        (gn, qn) if gn > 0.0 && qn > 0.0 => (gn / qn).sqrt(),
+        _ => 1.0,
+    };
+    let g = &g / alpha;
+    let q_orig = q;
+    let q = &(q * alpha);
 
     // The matrix whose stable invariant subspace is span [I; X].
     let mut h = DMatrix::zeros(2 * n, 2 * n);
@@ -361,8 +372,8 @@ pub fn solve(
         &(-rhs),
         f64::EPSILON * (2 * n) as f64,
     )?;
-    let x = (&x + x.transpose()) * 0.5;
-    let relative_residual = residual(time, a, b, q, r, &x)?;
+    let x = (&x + x.transpose()) * (0.5 / alpha);
+    let relative_residual = residual(time, a, b, q_orig, r, &x)?;
     Ok(RiccatiSolution {
         x,
         stable_eigenvalues,

@@ -7,10 +7,12 @@ use super::arm;
 use super::output::{Outputs, round, round_all};
 use super::plot::{self, Mark, Stroke, Target as Cross};
 use super::series::{self, Curve, DEG, Quantity};
-use super::spec::{Method as SpecMethod, Scenario};
+use super::spec::{Method as SpecMethod, ObserverMethod, Scenario};
 use anyhow::{Context, Result};
 use ftarm_control::scenario::{ScenarioOptions, ScenarioRun, Target};
-use ftarm_control::{Arm, IntegralOptions, Method, Series, operating_point_scenario};
+use ftarm_control::{
+    Arm, IntegralOptions, KalmanWeights, LqrWeights, Method, Series, operating_point_scenario,
+};
 use nalgebra::Complex;
 use serde_json::json;
 
@@ -53,7 +55,33 @@ pub fn control_options(scn: &Scenario) -> Result<ScenarioOptions> {
             o.design.method = match m {
                 SpecMethod::Canonical => Method::Canonical,
                 SpecMethod::Robust => Method::Robust,
+                SpecMethod::Lqr => Method::Lqr,
             };
+        }
+        let n = scn.q0().len();
+        o.design.lqr = match (&c.q_diag, &c.r_diag, &c.bryson) {
+            (Some(q), Some(r), _) => Some(LqrWeights::diagonal(q, r)?),
+            // Bryson's rule: positions weighted by 1/θ_max², speeds by 1/θ̇_max² (0 when not
+            // given), inputs by 1/v_max².
+            (_, _, Some(b)) => {
+                let speed = b
+                    .max_joint_speed_deg_s
+                    .map_or(f64::INFINITY, f64::to_radians);
+                let mut x_max = vec![b.max_joint_error_deg.to_radians(); n];
+                x_max.extend(std::iter::repeat_n(speed, n));
+                Some(LqrWeights::bryson(&x_max, &vec![b.max_voltage_v; n])?)
+            }
+            _ => None,
+        };
+        if let Some(m) = c.observer {
+            o.design.observer_method = match m {
+                ObserverMethod::Canonical => Method::Canonical,
+                ObserverMethod::Robust => Method::Robust,
+                ObserverMethod::Kalman => Method::Kalman,
+            };
+        }
+        if let (Some(w), Some(v)) = (&c.w_diag, &c.v_diag) {
+            o.design.kalman = Some(KalmanWeights::diagonal(w, v)?);
         }
         if c.integral == Some(true) {
             o.design.integral = Some(IntegralOptions::default());

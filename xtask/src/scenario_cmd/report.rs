@@ -510,6 +510,60 @@ pub fn rows(all: &Value) -> Vec<Row> {
     r
 }
 
+/// The operating-point move under the paper's pole placement and under LQR, side by side: the
+/// scenarios `operating-point` and `operating-point-lqr` (same move, arm, observer design rule,
+/// period and encoders; only the controller's design differs). `None` unless both ran.
+fn placement_against_lqr(all: &Value) -> Option<String> {
+    const PP: &str = "operating-point";
+    const LQR: &str = "operating-point-lqr";
+    all.get(PP)?;
+    all.get(LQR)?;
+    let joints = |name: &str, key: &str| -> Option<Vec<f64>> {
+        at(all, name, "joints")?
+            .as_array()?
+            .iter()
+            .map(|j| j.get(key).and_then(Value::as_f64))
+            .collect()
+    };
+    let max = |v: &[f64]| v.iter().copied().fold(0.0_f64, f64::max);
+    let mut s = String::new();
+    let _ = writeln!(s, "## Pole placement against LQR on the operating-point move
+");
+    let _ = writeln!(
+        s,
+        "The same move θ0 = 0 → θe on the nonlinear arm (stick–slip friction, quantised encoders, \
+         1 ms), the controller designed two ways: the paper's pole placement (canonical form, the \
+         control crate's default poles) and the linear–quadratic regulator on the sampled model \
+         (DARE on the ZOH model). LQR weights by Bryson's rule, not tuned: Q = diag(1/θ_max²) on the \
+         joint angles with θ_max the largest joint move of this scenario (60°, so the starting \
+         error alone asks for about the whole voltage budget), speeds unweighted, and \
+         R = diag(1/v_max²) with v_max = 10 V, the amplifier range. Both observers are placed \
+         4× faster than their controller's poles (for LQR: the stable eigenvalues of the \
+         Hamiltonian).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| design | within 1° after [s] | peak commanded voltage [V] | time above the range [s] | largest steady error [°] | steady error per joint [°] |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for (label, name) in [("pole placement (canonical)", PP), ("LQR (Bryson's rule)", LQR)] {
+        let settle = num(all, name, "settling_time")
+            .map_or_else(|| "not within 1°".to_string(), |t| format!("{t:.3}"));
+        let peak = max(&joints(name, "peak_command_v")?);
+        let sat = max(&joints(name, "time_saturated_s")?);
+        let steady = joints(name, "steady_state_error_deg")?;
+        let _ = writeln!(
+            s,
+            "| {label} ([{name}](#{})) | {settle} | {peak:.2} | {sat:.3} | {:.3} | {} |",
+            anchor(name),
+            max(&steady),
+            deg_list(&steady, 3)
+        );
+    }
+    let _ = writeln!(s);
+    Some(s)
+}
+
 fn cell(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }
@@ -556,6 +610,10 @@ pub fn markdown(rep: &Reproduction, rows: &[Row]) -> String {
         );
     }
     let _ = writeln!(s);
+    let all = rep.summaries();
+    if let Some(section) = placement_against_lqr(&all) {
+        s.push_str(&section);
+    }
     let mut names: Vec<&String> = rep.outputs.keys().collect();
     names.sort_by_key(|n| {
         (

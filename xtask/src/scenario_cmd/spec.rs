@@ -179,9 +179,44 @@ pub struct ControllerSpec {
     /// Integral action (default off).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub integral: Option<bool>,
+    /// With `"method": "lqr"`: the state weights Q = diag(q_diag), 2n entries ≥ 0 (positions
+    /// [1/rad²], then speeds [s²/rad²]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q_diag: Option<Vec<f64>>,
+    /// With `"method": "lqr"`: the input weights R = diag(r_diag), n entries > 0 [1/V²].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_diag: Option<Vec<f64>>,
+    /// With `"method": "lqr"`, instead of q_diag/r_diag: the weights by Bryson's rule.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bryson: Option<BrysonSpec>,
+    /// Observer design (default: canonical pole placement, `observer_speedup` × the
+    /// controller's poles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observer: Option<ObserverMethod>,
+    /// With `"observer": "kalman"`: process-noise intensities W = diag(w_diag), 2n entries ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w_diag: Option<Vec<f64>>,
+    /// With `"observer": "kalman"`: measurement-noise intensities V = diag(v_diag), n entries
+    /// > 0 [rad²·s].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_diag: Option<Vec<f64>>,
 }
 
-/// Pole-placement method.
+/// Bryson's rule for the LQR weights: Q = diag(1/θ_max², …, 1/θ̇_max², …), R = diag(1/v_max²),
+/// every joint alike.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BrysonSpec {
+    /// The largest joint error the loop is meant to take at full voltage [deg].
+    pub max_joint_error_deg: f64,
+    /// The largest acceptable joint speed [deg/s]; absent: speeds are not weighted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_joint_speed_deg_s: Option<f64>,
+    /// The voltage budget [V] (typically the amplifier range).
+    pub max_voltage_v: f64,
+}
+
+/// Controller design method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
@@ -189,6 +224,20 @@ pub enum Method {
     Canonical,
     /// Robust eigenstructure assignment.
     Robust,
+    /// Linear–quadratic regulator (weights q_diag/r_diag or bryson).
+    Lqr,
+}
+
+/// Observer design method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObserverMethod {
+    /// Observability canonical form (§4.2).
+    Canonical,
+    /// Robust eigenstructure assignment on the dual.
+    Robust,
+    /// Steady-state Kalman observer (w_diag/v_diag).
+    Kalman,
 }
 
 /// One fault and when it starts.
@@ -372,6 +421,64 @@ fn per_joint(name: &str, v: &[f64], dof: usize) -> Result<()> {
     Ok(())
 }
 
+/// Entries of a diagonal weight: `count` finite values, ≥ 0 (or > 0 when `definite`).
+fn weight(name: &str, v: &[f64], count: usize, definite: bool) -> Result<()> {
+    if v.len() != count {
+        bail!("{name} has {} entries: expected {count}", v.len());
+    }
+    for (i, &x) in v.iter().enumerate() {
+        if !x.is_finite() || x < 0.0 || (definite && x == 0.0) {
+            let need = if definite { "> 0 (positive definite)" } else { "≥ 0" };
+            bail!("{name}[{}] = {x}: every entry must be finite and {need}", i + 1);
+        }
+    }
+    Ok(())
+}
+
+/// The LQR and Kalman fields of a controller block: present exactly with their method.
+fn check_weights(c: &ControllerSpec, dof: usize) -> Result<()> {
+    let lqr = c.method == Some(Method::Lqr);
+    match (&c.q_diag, &c.r_diag, &c.bryson, lqr) {
+        (Some(q), Some(r), None, true) => {
+            weight("controller.q_diag", q, 2 * dof, false)?;
+            weight("controller.r_diag", r, dof, true)?;
+        }
+        (None, None, Some(b), true) => {
+            positive("controller.bryson.max_joint_error_deg", b.max_joint_error_deg, "deg")?;
+            positive("controller.bryson.max_voltage_v", b.max_voltage_v, "V")?;
+            if let Some(s) = b.max_joint_speed_deg_s {
+                positive("controller.bryson.max_joint_speed_deg_s", s, "deg/s")?;
+            }
+        }
+        (None, None, None, false) => {}
+        (_, _, _, true) => {
+            bail!("controller: \"method\": \"lqr\" needs either q_diag and r_diag, or bryson")
+        }
+        (_, _, _, false) => {
+            bail!("controller: q_diag, r_diag and bryson are only used with \"method\": \"lqr\"")
+        }
+    }
+    if c.poles.is_some() && lqr {
+        bail!("controller: poles are not used with \"method\": \"lqr\" (give weights)");
+    }
+    if c.integral == Some(true) && lqr {
+        bail!("controller: integral action is designed by pole placement, not with \"method\": \"lqr\"");
+    }
+    let kalman = c.observer == Some(ObserverMethod::Kalman);
+    match (&c.w_diag, &c.v_diag, kalman) {
+        (Some(w), Some(v), true) => {
+            weight("controller.w_diag", w, 2 * dof, false)?;
+            weight("controller.v_diag", v, dof, true)?;
+        }
+        (None, None, false) => {}
+        (_, _, true) => bail!("controller: \"observer\": \"kalman\" needs w_diag and v_diag"),
+        (_, _, false) => {
+            bail!("controller: w_diag and v_diag are only used with \"observer\": \"kalman\"")
+        }
+    }
+    Ok(())
+}
+
 fn check_joint(what: &str, joint: usize, dof: usize) -> Result<()> {
     if joint == 0 || joint > dof {
         bail!("{what}: joint {joint} does not exist (the robot has joints 1…{dof})");
@@ -466,6 +573,7 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
         if let Some(s) = c.observer_speedup {
             positive("controller.observer_speedup", s, "")?;
         }
+        check_weights(c, dof)?;
     }
     if let Some(d) = &f.detector {
         if let Some(t) = d.threshold {
