@@ -299,3 +299,88 @@ fn bad_input_is_one_line_and_exit_code_2() {
         &["operating point"],
     );
 }
+
+/// `--q-diag`/`--r-diag` and `--w-diag`/`--v-diag` lists for the 5-joint arm.
+const Q: &str = "3282.8,3282.8,3282.8,3282.8,3282.8,1,1,1,1,1";
+const R: &str = "0.01,0.01,0.01,0.01,0.01";
+const W: &str = "0,0,0,0,0,1,1,1,1,1";
+const V: &str = "1e-6,1e-6,1e-6,1e-6,1e-6";
+
+#[test]
+fn place_lqr_and_kalman_on_the_printed_model() {
+    // From the printed A, B, C, K, L alone: eig(A − B·K) and eig(A − L·C) are the printed
+    // "requested" poles (the Hamiltonians' stable eigenvalues), all stable; the sampled K_d
+    // places eig(Φ − Γ·K_d) inside the unit circle. (K against scipy: the crate's tests/lqr.rs.)
+    let robot = fixture("sirts.json");
+    let j = json_of(&xtask(&[
+        "place", "--robot", &robot, "--method", "lqr", "--q-diag", Q, "--r-diag", R,
+        "--observer", "kalman", "--w-diag", W, "--v-diag", V, "--json",
+    ]));
+    assert_eq!(j["method"], "lqr");
+    assert_eq!(j["observer_method"], "kalman");
+    let lin = json_of(&xtask(&["linearise", "--robot", &robot, "--json"]));
+    let (a, b, c) = (matrix(&lin["A"]), matrix(&lin["B"]), matrix(&lin["C"]));
+    let (k, l) = (matrix(&j["K"]), matrix(&j["L"]));
+    let want = poles(&j["controller_poles"]);
+    assert!(want.iter().all(|p| p.re < 0.0));
+    assert_eigenvalues(&(&a - &b * &k), &want);
+    let want = poles(&j["observer_poles"]);
+    assert!(want.iter().all(|p| p.re < 0.0));
+    assert_eigenvalues(&(&a - &l * &c), &want);
+    assert!(j["max_rel_error"].as_f64().unwrap() < 1e-8);
+    let kd = matrix(&j["K_d"]);
+    assert_eq!(kd.shape(), (5, 10));
+    for z in poles(&j["achieved_poles_z"]) {
+        assert!(z.norm() < 1.0, "{z}");
+    }
+    // --dt designs the sampled regulator: 1 ms and 0.1 ms differ in K_d, not in K.
+    let j2 = json_of(&xtask(&[
+        "place", "--robot", &robot, "--method", "lqr", "--q-diag", Q, "--r-diag", R, "--dt",
+        "1e-4", "--json",
+    ]));
+    assert_eq!(matrix(&j2["K"]), k);
+    assert!((matrix(&j2["K_d"]) - &kd).amax() > 1e-6 * kd.amax());
+}
+
+#[test]
+fn bad_weights_are_one_line_and_exit_code_2() {
+    let robot = fixture("sirts.json");
+    let lqr = |q: &str, r: &str| {
+        xtask(&[
+            "place", "--robot", &robot, "--method", "lqr", "--q-diag", q, "--r-diag", r, "--json",
+        ])
+    };
+    assert_one_line_error(&lqr("1,2", R), &["--q-diag", "expected 10", "got 2"]);
+    assert_one_line_error(&lqr(Q, "1,1,1"), &["--r-diag", "expected 5"]);
+    assert_one_line_error(
+        &lqr("1,1,1,1,1,1,1,1,1,-1", R),
+        &["--q-diag", "entry 10", "positive semi-definite"],
+    );
+    assert_one_line_error(&lqr("1,1,1,1,1,1,1,1,1,nan", R), &["--q-diag", "not finite"]);
+    assert_one_line_error(&lqr(Q, "1,1,0,1,1"), &["--r-diag", "entry 3", "positive definite"]);
+    assert_one_line_error(&lqr(Q, "1,1,-2,1,1"), &["--r-diag", "positive definite"]);
+    assert_one_line_error(&lqr(Q, "1,x,1,1,1"), &["--r-diag", "'x' is not a number"]);
+    // Weights without their method, a method without its weights.
+    assert_one_line_error(
+        &xtask(&["place", "--robot", &robot, "--q-diag", Q, "--json"]),
+        &["only used with --method lqr"],
+    );
+    assert_one_line_error(
+        &xtask(&["place", "--robot", &robot, "--method", "lqr", "--json"]),
+        &["--method lqr needs both --q-diag and --r-diag"],
+    );
+    let kalman = |w: &str, v: &str| {
+        xtask(&[
+            "place", "--robot", &robot, "--observer", "kalman", "--w-diag", w, "--v-diag", v,
+            "--json",
+        ])
+    };
+    assert_one_line_error(&kalman(W, "1e-6,1e-6,0,1e-6,1e-6"), &["--v-diag", "positive definite"]);
+    assert_one_line_error(&kalman("1,1,1", V), &["--w-diag", "expected 10"]);
+    // Position-only weights with zero joint-1 weight leave joint 1's free double integrator
+    // undetectable: the crate's typed error, one line.
+    assert_one_line_error(
+        &lqr("0,1,1,1,1,0,0,0,0,0", R),
+        &["not detectable", "(A, Q)"],
+    );
+}

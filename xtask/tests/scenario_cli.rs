@@ -304,3 +304,47 @@ fn accommodation_shorter_than_its_move_is_refused() {
         "ends before the reconfigured move",
     );
 }
+
+#[test]
+fn bad_lqr_and_kalman_weights_are_refused() {
+    let with = |controller: serde_json::Value| {
+        let mut v = good();
+        v["kind"] = "operating-point".into();
+        v["faults"] = serde_json::json!([]);
+        v["controller"] = controller;
+        v
+    };
+    let q = serde_json::json!([1, 1, 1, 1, 1, 0, 0, 0, 0, 0]);
+    refused(
+        "lqr-short-q",
+        with(serde_json::json!({"method": "lqr", "q_diag": [1, 1], "r_diag": [1, 1, 1, 1, 1]})),
+        "controller.q_diag has 2 entries: expected 10",
+    );
+    refused(
+        "lqr-zero-r",
+        with(serde_json::json!({"method": "lqr", "q_diag": q, "r_diag": [1, 1, 0, 1, 1]})),
+        "controller.r_diag[3] = 0",
+    );
+    refused(
+        "lqr-no-weights",
+        with(serde_json::json!({"method": "lqr"})),
+        "needs either q_diag and r_diag, or bryson",
+    );
+    refused(
+        "weights-without-lqr",
+        with(serde_json::json!({"q_diag": q, "r_diag": [1, 1, 1, 1, 1]})),
+        "only used with \"method\": \"lqr\"",
+    );
+    refused(
+        "kalman-negative-w",
+        with(serde_json::json!({"observer": "kalman", "w_diag": [0, 0, 0, 0, 0, 1, 1, 1, 1, -1], "v_diag": [1, 1, 1, 1, 1]})),
+        "controller.w_diag[10] = -1",
+    );
+    // Position weights that leave joint 1 (a free double integrator about the vertical)
+    // unweighted: the control crate's typed error, on one line.
+    refused(
+        "lqr-undetectable",
+        with(serde_json::json!({"method": "lqr", "q_diag": [0, 1, 1, 1, 1, 0, 0, 0, 0, 0], "r_diag": [1, 1, 1, 1, 1]})),
+        "not detectable",
+    );
+}
