@@ -10,9 +10,8 @@
 use crate::cli_util;
 use anyhow::{Context, Result, bail};
 use ftarm_control::{
-    Arm, DesignOptions, KalmanWeights, LqrWeights, Method, OperatingPoint, controllability,
-    design, linearise, linearise_at,
-    observability, operating_point, poles::to_pairs, scenario::rows,
+    Arm, DesignOptions, KalmanWeights, LqrWeights, Method, OperatingPoint, controllability, design,
+    linearise, linearise_at, observability, operating_point, poles::to_pairs, scenario::rows,
 };
 use nalgebra::Complex;
 use serde::Deserialize;
@@ -236,10 +235,19 @@ fn to_complex(v: &[[f64; 2]]) -> Vec<Complex<f64>> {
 
 /// A diagonal weight from `--flag v1,…,vk`: exactly `count` finite entries, each ≥ 0, or > 0
 /// when `definite` (R and V must be positive definite).
-fn weight_diag(text: &str, flag: &str, count: usize, what: &str, definite: bool) -> Result<Vec<f64>> {
+fn weight_diag(
+    text: &str,
+    flag: &str,
+    count: usize,
+    what: &str,
+    definite: bool,
+) -> Result<Vec<f64>> {
     let v = cli_util::parse_list(text, flag)?;
     if v.len() != count {
-        bail!("{flag}: expected {count} values (the diagonal of {what}), got {}", v.len());
+        bail!(
+            "{flag}: expected {count} values (the diagonal of {what}), got {}",
+            v.len()
+        );
     }
     for (i, &x) in v.iter().enumerate() {
         if definite && x <= 0.0 {

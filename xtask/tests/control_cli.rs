@@ -313,8 +313,22 @@ fn place_lqr_and_kalman_on_the_printed_model() {
     // places eig(Φ − Γ·K_d) inside the unit circle. (K against scipy: the crate's tests/lqr.rs.)
     let robot = fixture("sirts.json");
     let j = json_of(&xtask(&[
-        "place", "--robot", &robot, "--method", "lqr", "--q-diag", Q, "--r-diag", R,
-        "--observer", "kalman", "--w-diag", W, "--v-diag", V, "--json",
+        "place",
+        "--robot",
+        &robot,
+        "--method",
+        "lqr",
+        "--q-diag",
+        Q,
+        "--r-diag",
+        R,
+        "--observer",
+        "kalman",
+        "--w-diag",
+        W,
+        "--v-diag",
+        V,
+        "--json",
     ]));
     assert_eq!(j["method"], "lqr");
     assert_eq!(j["observer_method"], "kalman");
@@ -356,8 +370,14 @@ fn bad_weights_are_one_line_and_exit_code_2() {
         &lqr("1,1,1,1,1,1,1,1,1,-1", R),
         &["--q-diag", "entry 10", "positive semi-definite"],
     );
-    assert_one_line_error(&lqr("1,1,1,1,1,1,1,1,1,nan", R), &["--q-diag", "not finite"]);
-    assert_one_line_error(&lqr(Q, "1,1,0,1,1"), &["--r-diag", "entry 3", "positive definite"]);
+    assert_one_line_error(
+        &lqr("1,1,1,1,1,1,1,1,1,nan", R),
+        &["--q-diag", "not finite"],
+    );
+    assert_one_line_error(
+        &lqr(Q, "1,1,0,1,1"),
+        &["--r-diag", "entry 3", "positive definite"],
+    );
     assert_one_line_error(&lqr(Q, "1,1,-2,1,1"), &["--r-diag", "positive definite"]);
     assert_one_line_error(&lqr(Q, "1,x,1,1,1"), &["--r-diag", "'x' is not a number"]);
     // Weights without their method, a method without its weights.
@@ -371,11 +391,22 @@ fn bad_weights_are_one_line_and_exit_code_2() {
     );
     let kalman = |w: &str, v: &str| {
         xtask(&[
-            "place", "--robot", &robot, "--observer", "kalman", "--w-diag", w, "--v-diag", v,
+            "place",
+            "--robot",
+            &robot,
+            "--observer",
+            "kalman",
+            "--w-diag",
+            w,
+            "--v-diag",
+            v,
             "--json",
         ])
     };
-    assert_one_line_error(&kalman(W, "1e-6,1e-6,0,1e-6,1e-6"), &["--v-diag", "positive definite"]);
+    assert_one_line_error(
+        &kalman(W, "1e-6,1e-6,0,1e-6,1e-6"),
+        &["--v-diag", "positive definite"],
+    );
     assert_one_line_error(&kalman("1,1,1", V), &["--w-diag", "expected 10"]);
     // Position-only weights with zero joint-1 weight leave joint 1's free double integrator
     // undetectable: the crate's typed error, one line.

@@ -337,14 +337,18 @@ fn bad_lqr_and_kalman_weights_are_refused() {
     );
     refused(
         "kalman-negative-w",
-        with(serde_json::json!({"observer": "kalman", "w_diag": [0, 0, 0, 0, 0, 1, 1, 1, 1, -1], "v_diag": [1, 1, 1, 1, 1]})),
+        with(
+            serde_json::json!({"observer": "kalman", "w_diag": [0, 0, 0, 0, 0, 1, 1, 1, 1, -1], "v_diag": [1, 1, 1, 1, 1]}),
+        ),
         "controller.w_diag[10] = -1",
     );
     // Position weights that leave joint 1 (a free double integrator about the vertical)
     // unweighted: the control crate's typed error, on one line.
     refused(
         "lqr-undetectable",
-        with(serde_json::json!({"method": "lqr", "q_diag": [0, 1, 1, 1, 1, 0, 0, 0, 0, 0], "r_diag": [1, 1, 1, 1, 1]})),
+        with(
+            serde_json::json!({"method": "lqr", "q_diag": [0, 1, 1, 1, 1, 0, 0, 0, 0, 0], "r_diag": [1, 1, 1, 1, 1]}),
+        ),
         "not detectable",
     );
 }

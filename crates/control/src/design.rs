@@ -282,10 +282,13 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
     }
     let model = zoh(&lin.A, &lin.B, opts.dt)?;
     let (controller, controller_d) = if opts.method == Method::Lqr {
-        let w = opts.lqr.as_ref().ok_or_else(|| ControlError::InvalidOption {
-            name: "lqr".to_owned(),
-            reason: "the LQR method needs the weights Q and R".to_owned(),
-        })?;
+        let w = opts
+            .lqr
+            .as_ref()
+            .ok_or_else(|| ControlError::InvalidOption {
+                name: "lqr".to_owned(),
+                reason: "the LQR method needs the weights Q and R".to_owned(),
+            })?;
         if opts.integral.is_some() {
             return Err(ControlError::InvalidOption {
                 name: "integral".to_owned(),
@@ -317,12 +320,14 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
     } else {
         opts.controller_poles.clone()
     };
-    let (observer, observer_poles, observer_placement) = if opts.observer_method == Method::Kalman
-    {
-        let w = opts.kalman.as_ref().ok_or_else(|| ControlError::InvalidOption {
-            name: "kalman".to_owned(),
-            reason: "the Kalman observer needs the noise covariances W and V".to_owned(),
-        })?;
+    let (observer, observer_poles, observer_placement) = if opts.observer_method == Method::Kalman {
+        let w = opts
+            .kalman
+            .as_ref()
+            .ok_or_else(|| ControlError::InvalidOption {
+                name: "kalman".to_owned(),
+                reason: "the Kalman observer needs the noise covariances W and V".to_owned(),
+            })?;
         let o = kalman(&lin.A, &lin.C, w, &opts.riccati)?.placement;
         let d = dkalman(&lin.A, &lin.B, &lin.C, w, opts.dt, &opts.riccati)?.placement;
         let poles = o.requested.clone();

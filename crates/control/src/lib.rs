@@ -9,9 +9,11 @@
 //! | A_lin, B_lin, C_lin (analytic, FD-tested) | [`linearise`] | eqs. 5–6 |
 //! | controllable / observable (staircase, PBH, Kalman) | [`structure`] | — |
 //! | K by the canonical form or robustly (KNV0 / Tits–Yang) | [`place`] | §4.2 |
+//! | K by LQR (CARE / DARE), L by a steady-state Kalman observer | [`lqr`], [`riccati`] | — |
 //! | L by the observability form or duality; digital observer | [`observer`], [`design`] | §4.2 |
 //! | Φ, Γ by ZOH | [`discretise`] | — |
 //! | controller + observer on the simulated arm | [`closed_loop`], [`scenario`] | Fig. 5 |
+//! | eigenvalues, SVD, QR, LU through faer | [`linalg`] | — |
 //!
 //! The generic linear-systems part works on any (A, B, C) given as `nalgebra::DMatrix<f64>`:
 //!

@@ -318,14 +318,29 @@ mod tests {
     fn nan_is_an_error_everywhere() {
         let mut m = DMatrix::<f64>::identity(3, 3);
         m[(1, 2)] = f64::NAN;
-        assert!(matches!(eigenvalues(&m), Err(ControlError::NonFinite { .. })));
+        assert!(matches!(
+            eigenvalues(&m),
+            Err(ControlError::NonFinite { .. })
+        ));
         assert!(matches!(svd("m", &m), Err(ControlError::NonFinite { .. })));
-        assert!(matches!(singular_values("m", &m), Err(ControlError::NonFinite { .. })));
-        assert!(matches!(symmetric_eigen("m", &m), Err(ControlError::NonFinite { .. })));
+        assert!(matches!(
+            singular_values("m", &m),
+            Err(ControlError::NonFinite { .. })
+        ));
+        assert!(matches!(
+            symmetric_eigen("m", &m),
+            Err(ControlError::NonFinite { .. })
+        ));
         let i = DMatrix::<f64>::identity(3, 3);
-        assert!(matches!(solve("m", &m, &i), Err(ControlError::NonFinite { .. })));
+        assert!(matches!(
+            solve("m", &m, &i),
+            Err(ControlError::NonFinite { .. })
+        ));
         let mc = m.map(|v| Complex::new(0.0, v));
-        assert!(matches!(svd("mc", &mc), Err(ControlError::NonFinite { .. })));
+        assert!(matches!(
+            svd("mc", &mc),
+            Err(ControlError::NonFinite { .. })
+        ));
     }
 
     #[test]
@@ -335,13 +350,19 @@ mod tests {
             solve("s", &s, &DMatrix::identity(2, 2)),
             Err(ControlError::Singular { .. })
         ));
-        assert!(matches!(inverse("s", &s), Err(ControlError::Singular { .. })));
+        assert!(matches!(
+            inverse("s", &s),
+            Err(ControlError::Singular { .. })
+        ));
         assert_eq!(qr_rank("s", &s, 1e-12).unwrap(), 1);
         let a = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
         let b = DMatrix::from_row_slice(3, 1, &[1.0, 2.0, 3.0]);
         // Normal equations: (AᵀA) x = Aᵀ b.
         let x = least_squares("a", &a, &b, 1e-12).unwrap();
-        let y = (a.transpose() * &a).lu().solve(&(a.transpose() * &b)).unwrap();
+        let y = (a.transpose() * &a)
+            .lu()
+            .solve(&(a.transpose() * &b))
+            .unwrap();
         assert!((x - y).norm() < 1e-12);
     }
 }

@@ -71,9 +71,9 @@ fn diagonal(what: &str, d: &[f64]) -> Result<DMatrix<f64>> {
             value: *v,
         });
     }
-    Ok(DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(
-        d,
-    )))
+    Ok(DMatrix::from_diagonal(
+        &nalgebra::DVector::from_column_slice(d),
+    ))
 }
 
 impl LqrWeights {
@@ -225,7 +225,14 @@ pub fn kalman(
     // L = P Cᵀ V⁻¹  ⇔  V Lᵀ = C P (V = Vᵀ, P = Pᵀ).
     let l = linalg::solve("V", &w.v, &(c * &s.x))?.transpose();
     let acl = a - &l * c;
-    record(Time::Continuous, l, &acl, Method::Kalman, "care_sign_dual", s)
+    record(
+        Time::Continuous,
+        l,
+        &acl,
+        Method::Kalman,
+        "care_sign_dual",
+        s,
+    )
 }
 
 /// The sampled noise covariances at period `dt`: W_d = ∫₀ᵀ e^{Aτ}·W·e^{Aᵀτ} dτ from
@@ -275,5 +282,12 @@ pub fn dkalman(
     let sm = &cp * c.transpose() + &vd;
     let ld = linalg::solve("C·P·Cᵀ + V_d", &sm, &(&cp * phi.transpose()))?.transpose();
     let acl = &phi - &ld * c;
-    record(Time::Discrete, ld, &acl, Method::Kalman, "dare_sign_dual", s)
+    record(
+        Time::Discrete,
+        ld,
+        &acl,
+        Method::Kalman,
+        "dare_sign_dual",
+        s,
+    )
 }

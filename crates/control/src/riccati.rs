@@ -180,7 +180,7 @@ pub(crate) fn check_weights(q: &DMatrix<f64>, r: &DMatrix<f64>, names: Names) ->
         });
     }
     let rmin = symmetric_min_eigenvalue(names.r, r)?;
-    if !(rmin > 1e-14 * r.norm()) || r.nrows() == 0 {
+    if rmin <= 1e-14 * r.norm() || r.nrows() == 0 {
         return Err(ControlError::NotPositiveDefinite {
             what: names.r.to_owned(),
             min_eigenvalue: rmin,
@@ -303,23 +303,29 @@ pub fn solve(
             lm.view_mut((0, 0), (n, n)).copy_from(&(a - &id));
             lm.view_mut((0, n), (n, n)).copy_from(&(-&g));
             lm.view_mut((n, 0), (n, n)).copy_from(&(-q));
-            lm.view_mut((n, n), (n, n)).copy_from(&(&id - a.transpose()));
+            lm.view_mut((n, n), (n, n))
+                .copy_from(&(&id - a.transpose()));
             let mut lp = DMatrix::zeros(2 * n, 2 * n);
             lp.view_mut((0, 0), (n, n)).copy_from(&(a + &id));
             lp.view_mut((0, n), (n, n)).copy_from(&g);
             lp.view_mut((n, 0), (n, n)).copy_from(&(-q));
-            lp.view_mut((n, n), (n, n)).copy_from(&(&id + a.transpose()));
-            h = linalg::solve("L − M (Cayley transform of the symplectic pencil)", &lm, &lp)
-                .map_err(|e| match e {
-                    // L − M singular: the pencil has the eigenvalue 1.
-                    ControlError::Singular { rcond, .. } => ControlError::HamiltonianOnBoundary {
-                        what: "symplectic pencil".to_owned(),
-                        boundary: "unit circle".to_owned(),
-                        eigenvalue: "1".to_owned(),
-                        margin: rcond,
-                    },
-                    e => e,
-                })?;
+            lp.view_mut((n, n), (n, n))
+                .copy_from(&(&id + a.transpose()));
+            h = linalg::solve(
+                "L − M (Cayley transform of the symplectic pencil)",
+                &lm,
+                &lp,
+            )
+            .map_err(|e| match e {
+                // L − M singular: the pencil has the eigenvalue 1.
+                ControlError::Singular { rcond, .. } => ControlError::HamiltonianOnBoundary {
+                    what: "symplectic pencil".to_owned(),
+                    boundary: "unit circle".to_owned(),
+                    eigenvalue: "1".to_owned(),
+                    margin: rcond,
+                },
+                e => e,
+            })?;
             ("symplectic pencil", "unit circle")
         }
     };
@@ -357,11 +363,15 @@ pub fn solve(
     let (s, iterations) = sign(&h, opts)?;
     // (S + I)·[I; X] = 0  ⇒  [S12; S22 + I]·X = −[S11 + I; S21].
     let mut lhs = DMatrix::zeros(2 * n, n);
-    lhs.view_mut((0, 0), (n, n)).copy_from(&s.view((0, n), (n, n)));
-    lhs.view_mut((n, 0), (n, n)).copy_from(&s.view((n, n), (n, n)));
+    lhs.view_mut((0, 0), (n, n))
+        .copy_from(&s.view((0, n), (n, n)));
+    lhs.view_mut((n, 0), (n, n))
+        .copy_from(&s.view((n, n), (n, n)));
     let mut rhs = DMatrix::zeros(2 * n, n);
-    rhs.view_mut((0, 0), (n, n)).copy_from(&s.view((0, 0), (n, n)));
-    rhs.view_mut((n, 0), (n, n)).copy_from(&s.view((n, 0), (n, n)));
+    rhs.view_mut((0, 0), (n, n))
+        .copy_from(&s.view((0, 0), (n, n)));
+    rhs.view_mut((n, 0), (n, n))
+        .copy_from(&s.view((n, 0), (n, n)));
     for i in 0..n {
         lhs[(n + i, i)] += 1.0;
         rhs[(i, i)] += 1.0;
@@ -481,7 +491,11 @@ mod tests {
         .unwrap();
         let (p2, p1, p0) = (b * b, r * (1.0 - a * a) - q * b * b, -q * r);
         let x = (-p1 + (p1 * p1 - 4.0 * p2 * p0).sqrt()) / (2.0 * p2);
-        assert!((s.x[(0, 0)] - x).abs() < 1e-12 * x, "{} vs {x}", s.x[(0, 0)]);
+        assert!(
+            (s.x[(0, 0)] - x).abs() < 1e-12 * x,
+            "{} vs {x}",
+            s.x[(0, 0)]
+        );
         // The closed-loop pole a − b·k, k = b x a/(r + b² x), is the stable pencil eigenvalue.
         let k = b * x * a / (r + b * b * x);
         assert!((s.stable_eigenvalues[0].re - (a - b * k)).abs() < 1e-12);

@@ -62,8 +62,11 @@ fn clustered_decoupled_blocks() {
 fn repeated_poles_on_decoupled_joints_of_the_arm() {
     // The canonical placement decouples the joints; the same pair on every joint makes every
     // closed-loop eigenvalue five-fold. eig(A − B·K) must come back, and match.
-    let arm = Arm::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/sirts.json"))
-        .unwrap();
+    let arm = Arm::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/sirts.json"
+    ))
+    .unwrap();
     let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
     let mut poles = Vec::new();
     for _ in 0..5 {
@@ -76,7 +79,11 @@ fn repeated_poles_on_decoupled_joints_of_the_arm() {
     let d = design(&arm, &op, &opts).unwrap();
     // Each joint's (s + 10)² is a Jordan block of size 2: the computed eigenvalues spread by
     // O(√u·‖A‖) around −10, so 1e-6 relative is the honest bound.
-    assert!(d.controller.achieved.max_rel_error < 1e-6, "{:?}", d.controller.achieved);
+    assert!(
+        d.controller.achieved.max_rel_error < 1e-6,
+        "{:?}",
+        d.controller.achieved
+    );
     // And directly: ten eigenvalues, all at −10.
     let acl = &d.lin.A - &d.lin.B * d.k();
     let e = eigenvalues(&acl).unwrap();
@@ -91,7 +98,9 @@ fn same_real_pole_repeated_with_the_robust_method() {
     let a = DMatrix::from_row_slice(
         4,
         4,
-        &[0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0, 0.0],
+        &[
+            0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0, 0.0,
+        ],
     );
     let b = DMatrix::from_row_slice(4, 2, &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
     let p = re(&[-2.0, -2.0, -5.0, -7.0]);
@@ -119,6 +128,9 @@ fn small_and_degenerate_sizes() {
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         let mut m = DMatrix::zeros(2, 2);
         m[(0, 0)] = bad;
-        assert!(matches!(eigenvalues(&m), Err(ControlError::NonFinite { .. })));
+        assert!(matches!(
+            eigenvalues(&m),
+            Err(ControlError::NonFinite { .. })
+        ));
     }
 }

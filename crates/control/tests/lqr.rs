@@ -26,13 +26,23 @@ fn matrix(v: &Value) -> DMatrix<f64> {
         .as_array()
         .unwrap()
         .iter()
-        .map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect())
+        .map(|r| {
+            r.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        })
         .collect();
     DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
 }
 
 fn list(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 /// max |got − want| relative to max |want| (entries of one gain share one scale: a gain entry
@@ -88,7 +98,11 @@ fn continuous_lqr_matches_scipy() {
     let e = rel(&d.placement.k, &matrix(&r.j["K"]));
     assert!(e < 1e-6, "K relative error {e:e}");
     // The achieved closed loop has the Hamiltonian's stable eigenvalues.
-    assert!(d.placement.achieved.max_rel_error < 1e-8, "{:?}", d.placement.achieved);
+    assert!(
+        d.placement.achieved.max_rel_error < 1e-8,
+        "{:?}",
+        d.placement.achieved
+    );
     assert!(d.riccati.relative_residual < 1e-12);
     assert_eq!(d.placement.method, Method::Lqr);
 }
@@ -101,15 +115,25 @@ fn sampled_lqr_matches_scipy() {
     let d = dlqr(&m.phi, &m.gamma, &r.lqr, r.dt, &RiccatiOptions::default()).unwrap();
     let e = rel(&d.placement.k, &matrix(&r.j["K_d"]));
     assert!(e < 1e-6, "K_d relative error {e:e}");
-    assert!(d.placement.achieved.max_rel_error < 1e-8, "{:?}", d.placement.achieved);
+    assert!(
+        d.placement.achieved.max_rel_error < 1e-8,
+        "{:?}",
+        d.placement.achieved
+    );
     // As T → 0 the sampled regulator tends to the continuous one (with per-sample weights
     // (Q·T, R·T)): K_d − K = O(T·|p|), p the fastest closed-loop pole (−1140 rad/s here, so
     // 1 ms is far from the limit, and 1 µs within about 1e-3).
-    let kc = lqr(&r.a, &r.b, &r.lqr, &RiccatiOptions::default()).unwrap().placement.k;
+    let kc = lqr(&r.a, &r.b, &r.lqr, &RiccatiOptions::default())
+        .unwrap()
+        .placement
+        .k;
     let mut last = f64::INFINITY;
     for t in [1e-3, 1e-4, 1e-5, 1e-6] {
         let m = zoh(&r.a, &r.b, t).unwrap();
-        let k = dlqr(&m.phi, &m.gamma, &r.lqr, t, &RiccatiOptions::default()).unwrap().placement.k;
+        let k = dlqr(&m.phi, &m.gamma, &r.lqr, t, &RiccatiOptions::default())
+            .unwrap()
+            .placement
+            .k;
         let e = rel(&k, &kc);
         assert!(e < last, "T = {t}: {e} not below {last}");
         last = e;
@@ -126,11 +150,19 @@ fn kalman_gains_match_scipy() {
     let e = rel(&l.placement.k, &matrix(&r.j["L"]));
     assert!(e < 1e-6, "L relative error {e:e}");
     assert!(rel(&l.riccati.x, &matrix(&r.j["P"])) < 1e-6);
-    assert!(l.placement.achieved.max_rel_error < 1e-8, "{:?}", l.placement.achieved);
+    assert!(
+        l.placement.achieved.max_rel_error < 1e-8,
+        "{:?}",
+        l.placement.achieved
+    );
     let ld = dkalman(&r.a, &r.b, &r.c, &r.kalman, r.dt, &o).unwrap();
     let e = rel(&ld.placement.k, &matrix(&r.j["L_d"]));
     assert!(e < 1e-6, "L_d relative error {e:e}");
-    assert!(ld.placement.achieved.max_rel_error < 1e-8, "{:?}", ld.placement.achieved);
+    assert!(
+        ld.placement.achieved.max_rel_error < 1e-8,
+        "{:?}",
+        ld.placement.achieved
+    );
 }
 
 #[test]
@@ -245,7 +277,13 @@ fn ill_posed_problems_are_typed_errors() {
         Err(ControlError::NotStabilisable { .. })
     ));
     assert!(matches!(
-        dare(&m(2, 2, &[1.5, 0.0, 0.0, 0.5]), &b, &DMatrix::identity(2, 2), &r1, &o),
+        dare(
+            &m(2, 2, &[1.5, 0.0, 0.0, 0.5]),
+            &b,
+            &DMatrix::identity(2, 2),
+            &r1,
+            &o
+        ),
         Err(ControlError::NotStabilisable { .. })
     ));
     // Not detectable: Q does not weight the unstable mode +1 (input reaches it).
@@ -301,7 +339,7 @@ fn well_controllable(a: &DMatrix<f64>, b: &DMatrix<f64>) -> bool {
 }
 
 proptest! {
-    #![proptest_config(Config { cases: 96, rng_seed: RngSeed::Fixed(0x15_1a_c0de), ..Config::default() })]
+    #![proptest_config(Config { cases: 96, rng_seed: RngSeed::Fixed(0x151a_c0de), ..Config::default() })]
 
     /// CARE: Aᵀ X + X A − X B R⁻¹ Bᵀ X + Q = 0, X = Xᵀ ⪰ 0, A − B K stable, and the closed-loop
     /// Lyapunov identity (A − BK)ᵀ X + X (A − BK) + Q + Kᵀ R K = 0 (the optimal cost-to-go).

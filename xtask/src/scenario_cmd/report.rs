@@ -527,8 +527,11 @@ fn placement_against_lqr(all: &Value) -> Option<String> {
     };
     let max = |v: &[f64]| v.iter().copied().fold(0.0_f64, f64::max);
     let mut s = String::new();
-    let _ = writeln!(s, "## Pole placement against LQR on the operating-point move
-");
+    let _ = writeln!(
+        s,
+        "## Pole placement against LQR on the operating-point move
+"
+    );
     let _ = writeln!(
         s,
         "The same move θ0 = 0 → θe on the nonlinear arm (stick–slip friction, quantised encoders, \
@@ -546,7 +549,10 @@ fn placement_against_lqr(all: &Value) -> Option<String> {
         "| design | within 1° after [s] | peak commanded voltage [V] | time above the range [s] | largest steady error [°] | steady error per joint [°] |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|");
-    for (label, name) in [("pole placement (canonical)", PP), ("LQR (Bryson's rule)", LQR)] {
+    for (label, name) in [
+        ("pole placement (canonical)", PP),
+        ("LQR (Bryson's rule)", LQR),
+    ] {
         let settle = num(all, name, "settling_time")
             .map_or_else(|| "not within 1°".to_string(), |t| format!("{t:.3}"));
         let peak = max(&joints(name, "peak_command_v")?);

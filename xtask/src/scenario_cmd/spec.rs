@@ -428,8 +428,15 @@ fn weight(name: &str, v: &[f64], count: usize, definite: bool) -> Result<()> {
     }
     for (i, &x) in v.iter().enumerate() {
         if !x.is_finite() || x < 0.0 || (definite && x == 0.0) {
-            let need = if definite { "> 0 (positive definite)" } else { "≥ 0" };
-            bail!("{name}[{}] = {x}: every entry must be finite and {need}", i + 1);
+            let need = if definite {
+                "> 0 (positive definite)"
+            } else {
+                "≥ 0"
+            };
+            bail!(
+                "{name}[{}] = {x}: every entry must be finite and {need}",
+                i + 1
+            );
         }
     }
     Ok(())
@@ -444,7 +451,11 @@ fn check_weights(c: &ControllerSpec, dof: usize) -> Result<()> {
             weight("controller.r_diag", r, dof, true)?;
         }
         (None, None, Some(b), true) => {
-            positive("controller.bryson.max_joint_error_deg", b.max_joint_error_deg, "deg")?;
+            positive(
+                "controller.bryson.max_joint_error_deg",
+                b.max_joint_error_deg,
+                "deg",
+            )?;
             positive("controller.bryson.max_voltage_v", b.max_voltage_v, "V")?;
             if let Some(s) = b.max_joint_speed_deg_s {
                 positive("controller.bryson.max_joint_speed_deg_s", s, "deg/s")?;
@@ -462,7 +473,9 @@ fn check_weights(c: &ControllerSpec, dof: usize) -> Result<()> {
         bail!("controller: poles are not used with \"method\": \"lqr\" (give weights)");
     }
     if c.integral == Some(true) && lqr {
-        bail!("controller: integral action is designed by pole placement, not with \"method\": \"lqr\"");
+        bail!(
+            "controller: integral action is designed by pole placement, not with \"method\": \"lqr\""
+        );
     }
     let kalman = c.observer == Some(ObserverMethod::Kalman);
     match (&c.w_diag, &c.v_diag, kalman) {
