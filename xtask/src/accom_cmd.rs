@@ -223,14 +223,14 @@ fn print_text(v: &Value, deg: bool) {
                 .collect()
         })
         .unwrap_or_default();
-    println!(
+    outln!(
         "joint {} locked at {}{unit}, priority {}",
         v["lock"]["joint"],
         v["lock"]["angle"],
         v["priority"].as_str().unwrap_or("")
     );
-    println!("q = ({}){unit}", q.join(", "));
-    println!(
+    outln!("q = ({}){unit}", q.join(", "));
+    outln!(
         "position error {:.6} m, orientation error {:.6} rad, met: {}",
         v["position_error"].as_f64().unwrap_or(f64::NAN),
         v["orientation_error"].as_f64().unwrap_or(f64::NAN),
@@ -238,10 +238,10 @@ fn print_text(v: &Value, deg: bool) {
     );
     let active = v["active_limits"].as_array().cloned().unwrap_or_default();
     if active.is_empty() {
-        println!("no joint on a limit");
+        outln!("no joint on a limit");
     } else {
         for a in active {
-            println!(
+            outln!(
                 "joint {} on its {} limit ({}{unit})",
                 a["joint"],
                 a["side"].as_str().unwrap_or(""),

@@ -1,8 +1,9 @@
-//! Helpers shared by the subcommands: number lists, angle units, robot loading, JSON output and
-//! whole-or-nothing file writes.
+//! Helpers shared by the subcommands: number lists, angle units, robot loading, stdout output
+//! that ends quietly on a closed pipe, and the one whole-or-nothing writer of every output.
 
 use anyhow::{Context, Result, bail};
-use std::path::Path;
+use std::io::Write;
+use std::path::{Component, Path, PathBuf};
 
 /// Parses a comma-separated list of finite numbers (`"60,-4,45"`), naming `what` in errors.
 pub fn parse_list(text: &str, what: &str) -> Result<Vec<f64>> {
@@ -42,24 +43,249 @@ pub fn load_robot(path: &Path) -> Result<ftarm_kinematics::Robot> {
 
 /// Prints one JSON object (compact, one line) on stdout.
 pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
-    println!("{}", serde_json::to_string(value)?);
+    out(format_args!("{}\n", serde_json::to_string(value)?));
     Ok(())
 }
 
-/// Writes `bytes` to `path` whole or not at all: a temporary file in the same folder, then a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+/// Writes to stdout. A closed pipe (`cargo xtask fmea … | head`) is a quiet end: the reader
+/// wanted no more, every file was written before anything is printed, so the process exits 0.
+/// Rust ignores SIGPIPE, so `println!` would panic there instead; every command prints
+/// through this (the macros `outln!` and `outp!` of main.rs). Any other
+/// write error is the usual one `error:` line and exit 2.
+pub fn out(args: std::fmt::Arguments<'_>) {
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_fmt(args).and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to stdout: {e}");
+        std::process::exit(2);
+    }
+}
+
+/// What kind of thing an existing output path is, for the refusal message.
+fn kind_of(meta: &std::fs::Metadata) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    let t = meta.file_type();
+    if t.is_dir() {
+        "a folder"
+    } else if t.is_file() {
+        "a regular file"
+    } else if t.is_char_device() || t.is_block_device() {
+        "a device"
+    } else if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Refuses an output folder that exists and is not a folder (a file, a device, a FIFO, …).
+fn check_out_dir(dir: &Path) -> Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(m) => bail!(
+            "output folder {} is {}; give a folder (or a new name)",
+            dir.display(),
+            kind_of(&m)
+        ),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e).with_context(|| format!("output folder {}", dir.display())),
+    }
+}
+
+/// Refuses an output file that exists and is not a regular file: writing "into" `/dev/null`, a
+/// FIFO, a socket or a folder would replace it (as root, the device node) or fail half-way.
+fn check_out_file(path: &Path) -> Result<()> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => Ok(()),
+        Ok(m) => bail!(
+            "output {} is {}: only a regular file (or a new name) can be written",
+            path.display(),
+            kind_of(&m)
+        ),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e).with_context(|| format!("output {}", path.display())),
+    }
+}
+
+/// Writes `bytes` to `path` whole or not at all ([`write_set`] with one file). An existing
+/// `path` that is not a regular file is refused.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    let name = path
+        .file_name()
+        .with_context(|| format!("output {} has no file name", path.display()))?;
+    check_out_file(path)?;
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let name = path.file_name().context("output path has no file name")?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming into {}", path.display()))?;
+    write_set(dir, &[(name.to_string_lossy().into_owned(), bytes.to_vec())])?;
     Ok(())
 }
+
+/// The one writer of every output: writes `files` (paths relative to `dir`) under `dir` whole
+/// or not at all, and on any error leaves `dir` exactly as it was.
+///
+/// Every check comes first (each path relative, inside `dir`, named once; `dir` a folder or
+/// new; each target absent or a regular file, each folder on the way absent or a folder). The
+/// files are then written into a staging folder on the same file system:
+/// - a new `dir`: the staging folder is created next to it and renamed into place as a whole
+///   (one atomic rename), and any missing parent created for it is removed again on failure;
+/// - an existing `dir` (other files of the user's are kept): the staging folder is inside it,
+///   and each file is renamed into place, the file it replaces moved aside first; if any rename
+///   fails, the new files are taken out and the old ones put back.
+///
+/// Returns the paths written.
+pub fn write_set(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBuf>> {
+    let mut seen = std::collections::BTreeSet::new();
+    for (rel, _) in files {
+        let p = Path::new(rel);
+        if p.as_os_str().is_empty()
+            || p.is_absolute()
+            || p.components().any(|c| !matches!(c, Component::Normal(_)))
+        {
+            bail!("output path '{rel}' must be relative and stay inside the output folder");
+        }
+        if !seen.insert(p.to_path_buf()) {
+            bail!(
+                "output file '{rel}' would be written twice in {}",
+                dir.display()
+            );
+        }
+    }
+    check_out_dir(dir)?;
+    let exists = dir.is_dir();
+    if exists {
+        for (rel, _) in files {
+            let mut at = dir.to_path_buf();
+            let parts: Vec<_> = Path::new(rel).components().collect();
+            for (k, c) in parts.iter().enumerate() {
+                at.push(c);
+                if k + 1 < parts.len() {
+                    check_out_dir(&at)?;
+                } else {
+                    check_out_file(&at)?;
+                }
+            }
+        }
+    }
+    let pid = std::process::id();
+    let tag = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let staging = if exists {
+        dir.join(format!(".staging-{pid}"))
+    } else {
+        let parent = dir
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        parent.join(format!(".{tag}.staging-{pid}"))
+    };
+    // The first missing ancestor of the staging folder: created here, removed on failure.
+    let created = staging
+        .ancestors()
+        .skip(1)
+        .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+        .last()
+        .map(Path::to_path_buf);
+    let stage = || -> Result<()> {
+        std::fs::create_dir_all(&staging)
+            .with_context(|| format!("creating {}", staging.display()))?;
+        for (rel, bytes) in files {
+            let p = staging.join(rel);
+            if let Some(parent) = p.parent() {
+                std::fs::create_dir_all(parent)
+                    .with_context(|| format!("creating {}", parent.display()))?;
+            }
+            std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
+        }
+        Ok(())
+    };
+    let undo_stage = || {
+        let _ = std::fs::remove_dir_all(&staging);
+        if let Some(c) = &created {
+            let _ = std::fs::remove_dir_all(c);
+        }
+    };
+    if let Err(e) = stage() {
+        undo_stage();
+        return Err(e);
+    }
+    let written: Vec<PathBuf> = files.iter().map(|(rel, _)| dir.join(rel)).collect();
+    if !exists {
+        if let Err(e) = std::fs::rename(&staging, dir) {
+            undo_stage();
+            return Err(e).with_context(|| format!("renaming into {}", dir.display()));
+        }
+        return Ok(written);
+    }
+    let r = commit_into(dir, &staging, files);
+    let _ = std::fs::remove_dir_all(&staging);
+    r.map(|()| written)
+}
+
+/// Moves the staged files into the existing `dir`, or none of them: see [`write_set`].
+fn commit_into(dir: &Path, staging: &Path, files: &[(String, Vec<u8>)]) -> Result<()> {
+    let aside = staging.join(".replaced");
+    // What was done, to undo in reverse: a folder created, or a file placed (with where the
+    // file it replaced was put).
+    enum Step {
+        Folder(PathBuf),
+        Placed(PathBuf, Option<PathBuf>),
+    }
+    let mut done: Vec<Step> = Vec::new();
+    let place = |done: &mut Vec<Step>| -> Result<()> {
+        for (k, (rel, _)) in files.iter().enumerate() {
+            let to = dir.join(rel);
+            if let Some(parent) = Path::new(rel).parent() {
+                let mut at = dir.to_path_buf();
+                for c in parent.components() {
+                    at.push(c);
+                    if !at.exists() {
+                        std::fs::create_dir(&at)
+                            .with_context(|| format!("creating {}", at.display()))?;
+                        done.push(Step::Folder(at.clone()));
+                    }
+                }
+            }
+            let old = if to.exists() {
+                std::fs::create_dir_all(&aside)
+                    .with_context(|| format!("creating {}", aside.display()))?;
+                let keep = aside.join(k.to_string());
+                std::fs::rename(&to, &keep)
+                    .with_context(|| format!("moving the old {} aside", to.display()))?;
+                Some(keep)
+            } else {
+                None
+            };
+            let r = std::fs::rename(staging.join(rel), &to);
+            done.push(Step::Placed(to.clone(), old));
+            r.with_context(|| format!("renaming into {}", to.display()))?;
+        }
+        Ok(())
+    };
+    let r = place(&mut done);
+    if r.is_err() {
+        for step in done.into_iter().rev() {
+            match step {
+                Step::Placed(to, old) => {
+                    if let Some(old) = old {
+                        let _ = std::fs::rename(old, &to);
+                    } else {
+                        let _ = std::fs::remove_file(&to);
+                    }
+                }
+                Step::Folder(f) => {
+                    let _ = std::fs::remove_dir(f);
+                }
+            }
+        }
+    }
+    r
+}
+

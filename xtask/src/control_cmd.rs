@@ -194,18 +194,18 @@ fn linearise_cmd(a: &LineariseArgs) -> Result<()> {
         }
         return cli_util::print_json(&out);
     }
-    println!(
+    outln!(
         "robot {}, operating point θe = {:.4?} deg",
         arm.robot().name(),
         deg_list(op.q_e.as_slice())
     );
-    println!("v_e = {:.4?} V", op.v_e.as_slice());
+    outln!("v_e = {:.4?} V", op.v_e.as_slice());
     if !equilibrium {
-        println!("non-equilibrium point: drift f(x0, v0) = {:.4e}", lin.drift);
+        outln!("non-equilibrium point: drift f(x0, v0) = {:.4e}", lin.drift);
     }
-    println!("A_lin = {:.6}", lin.A);
-    println!("B_lin = {:.6}", lin.B);
-    println!(
+    outln!("A_lin = {:.6}", lin.A);
+    outln!("B_lin = {:.6}", lin.B);
+    outln!(
         "controllable subspace {} of {}, observable {} of {} (tolerance {:e})",
         ctrb.rank, ctrb.n, obsv.rank, obsv.n, opts.rel_tol
     );
@@ -269,28 +269,28 @@ fn place_cmd(a: &PlaceArgs) -> Result<()> {
             "achieved_observer_poles_z": d.digital.observer_placement.achieved.matched,
         }));
     }
-    println!(
+    outln!(
         "operating point θe = {:.4?} deg, v_e = {:.4?} V",
         deg_list(op.q_e.as_slice()),
         op.v_e.as_slice()
     );
-    println!(
+    outln!(
         "controller: {} ({}), v = v_e − K·(x − x_e)",
         d.controller.method.name(),
         d.controller.variant
     );
-    println!("K = {:.6}", d.k());
-    println!(
+    outln!("K = {:.6}", d.k());
+    outln!(
         "achieved poles {:.4?} (largest relative error {:.2e})",
         d.controller.achieved.matched, d.controller.achieved.max_rel_error
     );
-    println!(
+    outln!(
         "observer: {} ({}), error dynamics A − L·C",
         d.observer.method.name(),
         d.observer.variant
     );
-    println!("L = {:.6}", d.observer.k);
-    println!(
+    outln!("L = {:.6}", d.observer.k);
+    outln!(
         "achieved observer poles {:.4?} (largest relative error {:.2e})",
         d.observer.achieved.matched, d.observer.achieved.max_rel_error
     );

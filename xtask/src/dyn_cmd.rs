@@ -3,9 +3,12 @@
 //! state (`--q`, `--qd`, `--v`) or at every state of a JSON file (`--states`).
 //!
 //! Inputs: θ [rad] (or [deg] with `--deg`), θ̇ [rad/s] (or [deg/s] with `--deg`), amplifier
-//! voltages v [V] as the motors get them (no saturation applied). Outputs always SI: H [kg·m²]
+//! voltages v [V] as commanded: the amplifier saturation of the simulation (±voltage_limit of
+//! each actuator) is applied and the applied voltage is printed beside the commanded one; θ̈ is
+//! for the applied voltage. Outputs always SI: H [kg·m²]
 //! (rotor inertia not included: M = Ia·N² + H), C [N·m·s/rad], C·θ̇ and g [N·m], θ̈ [rad/s²];
-//! matrices as row-major nested arrays. Joints are numbered 1…n.
+//! matrices as row-major nested arrays. Joints are numbered 1…n. A result that is not finite
+//! (θ̇ so large that C·θ̇ overflows, …) is an error naming the quantity, not a `NaN` printed.
 
 use crate::cli_util;
 use anyhow::{Context, Result, bail};
@@ -70,6 +73,45 @@ struct Terms {
     Cqd: Vec<f64>,
     g: Vec<f64>,
     qdd: Vec<f64>,
+    /// The commanded voltages [V].
+    v: Vec<f64>,
+    /// The voltages the amplifiers output: the commanded ones clamped to ±voltage_limit [V].
+    v_applied: Vec<f64>,
+}
+
+/// Budget of the ∂H/∂θ the Christoffel form of C needs: n³ values of 8 bytes, allocated before
+/// anything is computed. 256 MiB allows 322 joints; a larger robot is refused with the figures.
+const DH_BUDGET_BYTES: usize = 256 << 20;
+
+/// Refuses a robot whose n³ ∂H/∂θ would exceed [`DH_BUDGET_BYTES`].
+fn check_budget(n: usize) -> Result<()> {
+    let bytes = n
+        .checked_pow(3)
+        .and_then(|c| c.checked_mul(std::mem::size_of::<f64>()));
+    if bytes.is_none_or(|b| b > DH_BUDGET_BYTES) {
+        let max = (1..).take_while(|k: &usize| k.pow(3) * 8 <= DH_BUDGET_BYTES).last().unwrap_or(0);
+        bail!(
+            "the robot has {n} joints: C(θ, θ̇) needs ∂H/∂θ, {n}³ values ({:.3e} bytes), over the budget of {DH_BUDGET_BYTES} bytes (at most {max} joints)",
+            (n as f64).powi(3) * 8.0
+        );
+    }
+    Ok(())
+}
+
+/// Refuses a result that is not finite, naming the quantity and the entry.
+fn finite(what: &str, v: &[f64], cols: usize) -> Result<()> {
+    if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+        let at = if cols > 1 {
+            format!("[{}][{}]", k / cols + 1, k % cols + 1)
+        } else {
+            format!("[{}]", k + 1)
+        };
+        bail!(
+            "{what}{at} = {} is not finite at this state (inputs too large for f64)",
+            v[k]
+        );
+    }
+    Ok(())
 }
 
 fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -92,19 +134,33 @@ fn check(what: &str, v: &[f64], n: usize) -> Result<()> {
 }
 
 fn terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], v: &[f64]) -> Result<Terms> {
-    let h = rows(crba(model, data, q));
-    let c = rows(coriolis_matrix(model, data, q, qd));
+    let n = model.dof();
+    let hm = crba(model, data, q);
+    finite("H", hm.transpose().as_slice(), n)?;
+    let h = rows(hm);
+    let cm = coriolis_matrix(model, data, q, qd);
+    finite("C", cm.transpose().as_slice(), n)?;
+    let c = rows(cm);
     let cqd = coriolis_torque(model, data, q, qd).as_slice().to_vec();
+    finite("C·qd", &cqd, 1)?;
     let g = gravity(model, data, q).as_slice().to_vec();
-    let qdd = actuated_forward_dynamics(model, data, q, qd, v, true)?
+    finite("g", &g, 1)?;
+    // The amplifier saturation the simulation applies (derivative::applied_voltage without
+    // faults): θ̈ is the arm's response to what the motors actually get.
+    let lim = model.voltage_limit();
+    let v_applied: Vec<f64> = v.iter().zip(lim.iter()).map(|(x, l)| x.clamp(-l, *l)).collect();
+    let qdd = actuated_forward_dynamics(model, data, q, qd, &v_applied, true)?
         .as_slice()
         .to_vec();
+    finite("qdd", &qdd, 1)?;
     Ok(Terms {
         H: h,
         C: c,
         Cqd: cqd,
         g,
         qdd,
+        v: v.to_vec(),
+        v_applied,
     })
 }
 
@@ -122,24 +178,39 @@ fn print_human(t: &Terms, label: &str) {
             .collect::<Vec<_>>()
             .join(" ")
     };
-    println!("{label}");
-    println!("  H [kg·m²]:");
+    outln!("{label}");
+    outln!("  H [kg·m²]:");
     for r in &t.H {
-        println!("    {}", fmt(r));
+        outln!("    {}", fmt(r));
     }
-    println!("  C [N·m·s/rad]:");
+    outln!("  C [N·m·s/rad]:");
     for r in &t.C {
-        println!("    {}", fmt(r));
+        outln!("    {}", fmt(r));
     }
-    println!("  C·qd [N·m]:   {}", fmt(&t.Cqd));
-    println!("  g [N·m]:      {}", fmt(&t.g));
-    println!("  qdd [rad/s²]: {}", fmt(&t.qdd));
+    outln!("  C·qd [N·m]:   {}", fmt(&t.Cqd));
+    outln!("  g [N·m]:      {}", fmt(&t.g));
+    outln!("  v [V]:        {} (commanded)", fmt(&t.v));
+    let saturated: Vec<String> = (0..t.v.len())
+        .filter(|&i| t.v_applied[i] != t.v[i])
+        .map(|i| (i + 1).to_string())
+        .collect();
+    if saturated.is_empty() {
+        outln!("  v [V]:        {} (applied)", fmt(&t.v_applied));
+    } else {
+        outln!(
+            "  v [V]:        {} (applied: saturated on joint(s) {})",
+            fmt(&t.v_applied),
+            saturated.join(", ")
+        );
+    }
+    outln!("  qdd [rad/s²]: {}", fmt(&t.qdd));
 }
 
 fn dynamics(a: DynArgs) -> Result<()> {
     let robot = cli_util::load_robot(&a.robot)?;
     let model = Model::new(&robot).with_context(|| format!("robot file {}", a.robot.display()))?;
     let n = model.dof();
+    check_budget(n)?;
     let mut data = Data::new(&model);
     if let Some(path) = &a.states {
         let text = std::fs::read_to_string(path)

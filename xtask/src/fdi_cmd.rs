@@ -171,10 +171,22 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
     let limits = CampaignSetup::limits(&arm);
     // Validate before anything is written or simulated.
     spec.validate(&limits).context("campaign spec")?;
-    if a.jobs == Some(0) {
-        anyhow::bail!("--jobs must be at least 1");
+    ftarm_fdi::runner::check_jobs(a.jobs).context("--jobs")?;
+    if std::fs::metadata(&a.out).is_ok_and(|m| !m.is_dir()) {
+        anyhow::bail!("--out {} exists and is not a folder", a.out.display());
     }
     check_resume(a, &spec)?;
+    // A finished or started campaign without --resume is refused now, before the calibration
+    // would rewrite its calibration.json.
+    if !a.resume {
+        let done = ftarm_fdi::runner::count_runs(&a.out).context("campaign")?;
+        if done > 0 {
+            anyhow::bail!(
+                "campaign: {} already holds {done} runs; pass --resume to continue it, or use another --out",
+                a.out.join(ftarm_fdi::runner::RUNS_FILE).display()
+            );
+        }
+    }
     let setup = CampaignSetup::new(&arm, &spec, None).context("campaign setup")?;
     let pool = match a.jobs {
         Some(j) => Some(
@@ -189,16 +201,8 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
         .as_ref()
         .map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
 
-    // The robot the runs are made on, so that `--resume` can refuse another one.
-    let robot_copy = a.out.join(ROBOT_COPY);
-    if !robot_copy.exists() {
-        std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-        let text =
-            std::fs::read(&a.robot).with_context(|| format!("robot file {}", a.robot.display()))?;
-        cli_util::write_atomic(&robot_copy, &text)?;
-    }
-
-    // Calibration on fault-free runs (seeded: a resumed campaign gets the same thresholds).
+    // Calibration on fault-free runs (seeded: a resumed campaign gets the same thresholds),
+    // in memory: nothing is written, no folder created, until it has succeeded.
     let (calibration, setup) = if spec.calibration.runs > 0 {
         let cal_bar = progress_bar(a.quiet, 1);
         cal_bar.set_prefix("calibrating");
@@ -209,15 +213,28 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
         }
         .context("threshold calibration")?;
         cal_bar.finish_and_clear();
-        std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-        cli_util::write_atomic(
-            &a.out.join("calibration.json"),
-            serde_json::to_string_pretty(&cal)?.as_bytes(),
-        )?;
         (Some(cal), setup.with_monitor(monitor))
     } else {
         (None, setup)
     };
+
+    // The robot the runs are made on (so that `--resume` can refuse another one) and the
+    // thresholds, written as one set.
+    let mut files = Vec::new();
+    if !a.out.join(ROBOT_COPY).exists() {
+        let text =
+            std::fs::read(&a.robot).with_context(|| format!("robot file {}", a.robot.display()))?;
+        files.push((ROBOT_COPY.to_string(), text));
+    }
+    if let Some(cal) = &calibration {
+        files.push((
+            "calibration.json".to_string(),
+            serde_json::to_string_pretty(cal)?.into_bytes(),
+        ));
+    }
+    if !files.is_empty() {
+        cli_util::write_set(&a.out, &files)?;
+    }
 
     let bar = progress_bar(a.quiet, spec.runs);
     bar.set_prefix("campaign");
@@ -249,7 +266,7 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
         stats: &stats,
     };
     let path = a.out.join("summary.json");
-    cli_util::write_atomic(&path, serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    cli_util::write_file(&path, serde_json::to_string_pretty(&summary)?.as_bytes())?;
     if a.json {
         cli_util::print_json(&summary)?;
     } else {
@@ -263,11 +280,11 @@ fn ms(x: Option<f64>) -> String {
 }
 
 fn print_human(s: &CampaignStats, summary: &Summary<'_>, path: &Path) {
-    println!(
+    outln!(
         "{} runs ({} faulty, {} fault-free, {} failed) in {:.1} s on {} threads",
         s.runs, s.faulty_runs, s.fault_free_runs, s.failed_runs, summary.wall_time_s, summary.jobs
     );
-    println!(
+    outln!(
         "detected within {:.0} ms: {}/{} ({:.1} %), late {}, missed {}",
         s.deadline_s * 1e3,
         s.detected,
@@ -276,33 +293,33 @@ fn print_human(s: &CampaignStats, summary: &Summary<'_>, path: &Path) {
         s.late,
         s.missed
     );
-    println!(
+    outln!(
         "  of the {} faults whose effect exceeded the threshold: {} detected ({:.1} %)",
         s.effective_faulty_runs,
         s.detected_effective,
         100.0 * s.detection_rate_effective
     );
-    println!(
+    outln!(
         "delay: median {}, 95th percentile {}, max {}",
         ms(s.delay.median_s),
         ms(s.delay.p95_s),
         ms(s.delay.max_s)
     );
-    println!(
+    outln!(
         "false alarms: {} in {:.3} h of fault-free operation ({:.1} per hour, 95 % upper bound {:.1})",
         s.false_alarms,
         s.fault_free_hours,
         s.false_alarms_per_hour,
         s.false_alarms_per_hour_upper95
     );
-    println!(
+    outln!(
         "isolation: {}/{} correct ({:.1} %)",
         s.isolated,
         s.detected,
         100.0 * s.isolation_accuracy
     );
     for (k, g) in &s.by_kind {
-        println!(
+        outln!(
             "  {k}: detected {}/{} ({:.1} %; {}/{} with an effect above threshold), isolated {:.1} %, median delay {}",
             g.detected,
             g.runs,
@@ -313,5 +330,5 @@ fn print_human(s: &CampaignStats, summary: &Summary<'_>, path: &Path) {
             ms(g.delay.median_s)
         );
     }
-    println!("summary: {}", path.display());
+    outln!("summary: {}", path.display());
 }

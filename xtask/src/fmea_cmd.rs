@@ -79,7 +79,7 @@ fn rank_file(file: &std::path::Path, format: OutFormat, threshold: Option<u32>) 
         .with_context(|| format!("{}", file.display()))?;
     match format {
         OutFormat::Json => cli_util::print_json(&report.to_json())?,
-        other => print!("{}", report.render(other.into())),
+        other => outp!("{}", report.render(other.into())),
     }
     Ok(())
 }

@@ -214,21 +214,21 @@ fn fk(a: &FkArgs) -> Result<()> {
         }
         return cli_util::print_json(&out);
     }
-    println!("robot {} — forward kinematics", robot.name());
-    println!(
+    outln!("robot {} — forward kinematics", robot.name());
+    outln!(
         "q [{}]: {}",
         unit(a.deg),
         join(q.iter().map(|v| out_angle(*v, a.deg)), 4)
     );
-    println!("position [m]: ({:.5}, {:.5}, {:.5})", p.x, p.y, p.z);
-    println!("rotation [s n a]:");
+    outln!("position [m]: ({:.5}, {:.5}, {:.5})", p.x, p.y, p.z);
+    outln!("rotation [s n a]:");
     for i in 0..3 {
-        println!("  {:>9.5} {:>9.5} {:>9.5}", r[(i, 0)], r[(i, 1)], r[(i, 2)]);
+        outln!("  {:>9.5} {:>9.5} {:>9.5}", r[(i, 0)], r[(i, 1)], r[(i, 2)]);
     }
     if a.frames {
         for (i, f) in frames.iter().enumerate() {
             let o = f.translation.vector;
-            println!(
+            outln!(
                 "frame {}: origin ({:.5}, {:.5}, {:.5}) m",
                 i + 1,
                 o.x,
@@ -238,9 +238,9 @@ fn fk(a: &FkArgs) -> Result<()> {
         }
     }
     if violations.is_empty() {
-        println!("within the joint limits");
+        outln!("within the joint limits");
     } else {
-        println!("OUTSIDE the limits of joint(s) {violations:?}");
+        outln!("OUTSIDE the limits of joint(s) {violations:?}");
     }
     Ok(())
 }
@@ -334,7 +334,7 @@ fn print_ik(robot: &Robot, a: &IkArgs, sols: &ClosedIkSolutions) -> Result<()> {
         }));
     }
     let p = sols.target.translation.vector;
-    println!(
+    outln!(
         "robot {} — closed-form IK (§4.1) for P = ({:.5}, {:.5}, {:.5}) m, pitch {} {u}, yaw {} {u}",
         robot.name(),
         p.x,
@@ -351,7 +351,7 @@ fn print_ik(robot: &Robot, a: &IkArgs, sols: &ClosedIkSolutions) -> Result<()> {
             let v: Vec<usize> = s.violations.iter().map(|i| i + 1).collect();
             format!("OUTSIDE limits of joint(s) {v:?}")
         };
-        println!(
+        outln!(
             "  q [{}] = ({})  base {:?}, elbow {:?}{}: {flag}",
             unit(deg),
             join(s.q.iter().map(|v| out_angle(*v, deg)), 4),
@@ -365,7 +365,7 @@ fn print_ik(robot: &Robot, a: &IkArgs, sols: &ClosedIkSolutions) -> Result<()> {
         );
     }
     if sols.theta1_free {
-        println!("  note: P and the approach vector lie on the base axis: θ1 is free (shown as 0)");
+        outln!("  note: P and the approach vector lie on the base axis: θ1 is free (shown as 0)");
     }
     Ok(())
 }
@@ -455,17 +455,20 @@ fn workspace_cmd(a: &WorkspaceArgs) -> Result<()> {
             (w, None)
         }
     };
-    cli_util::write_atomic(&a.out.join("points.csv"), &points_csv(&asked)?)?;
+    // The run's files as one set: all of them, or none (nothing half-written, no stray
+    // temporary file).
+    let mut files = vec![("points.csv".to_string(), points_csv(&asked)?)];
     if let Some(f) = &full {
-        cli_util::write_atomic(&a.out.join("points_full.csv"), &points_csv(f)?)?;
+        files.push(("points_full.csv".to_string(), points_csv(f)?));
     }
     let text = serde_json::to_string_pretty(&summary)?;
-    cli_util::write_atomic(&a.out.join("summary.json"), text.as_bytes())?;
+    files.push(("summary.json".to_string(), text.into_bytes()));
+    cli_util::write_set(&a.out, &files)?;
     if a.json {
         return cli_util::print_json(&summary);
     }
     let w = &summary["full"];
-    println!(
+    outln!(
         "robot {} — workspace: {} points, volume ≈ {:.4} m³ ({} voxels of {} m), bbox {:?} … {:?} m",
         robot.name(),
         w["points"],
@@ -476,7 +479,7 @@ fn workspace_cmd(a: &WorkspaceArgs) -> Result<()> {
         vec3(&full.as_ref().unwrap_or(&asked).bbox_max),
     );
     if let Some(l) = lock {
-        println!(
+        outln!(
             "joint {} locked at {} {}: volume ≈ {:.4} m³, {:.1} % of the workspace kept",
             l.joint + 1,
             out_angle(l.angle, a.deg),
@@ -485,7 +488,7 @@ fn workspace_cmd(a: &WorkspaceArgs) -> Result<()> {
             100.0 * summary["kept_fraction"].as_f64().unwrap_or(f64::NAN)
         );
     }
-    println!("wrote {}", a.out.display());
+    outln!("wrote {}", a.out.display());
     Ok(())
 }
 
@@ -500,9 +503,9 @@ fn urdf(a: &UrdfArgs) -> Result<()> {
         load(&a.robot)?.to_urdf()
     };
     match &a.out {
-        Some(path) => cli_util::write_atomic(path, text.as_bytes()),
+        Some(path) => cli_util::write_file(path, text.as_bytes()),
         None => {
-            print!("{text}");
+            outp!("{text}");
             Ok(())
         }
     }

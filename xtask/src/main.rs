@@ -6,6 +6,18 @@
 //!
 //! Every error reaches [`main`], which prints it on one line to stderr and exits with code 2.
 
+// Every command prints through these (declared before the modules so that they see them).
+/// `println!` through `cli_util::out`: a closed pipe ends the program quietly (exit 0).
+macro_rules! outln {
+    () => { $crate::cli_util::out(format_args!("\n")) };
+    ($($arg:tt)*) => { $crate::cli_util::out(format_args!("{}\n", format_args!($($arg)*))) };
+}
+
+/// `print!` through `cli_util::out`.
+macro_rules! outp {
+    ($($arg:tt)*) => { $crate::cli_util::out(format_args!($($arg)*)) };
+}
+
 mod accom_cmd;
 #[allow(dead_code)] // shared helpers; each subcommand uses some of them
 mod cli_util;
@@ -42,8 +54,55 @@ enum Command {
     Scenario(scenario_cmd::Cmd),
 }
 
+/// clap's error as one line: its first line (the message), then where to look. `--help` and
+/// `--version` are not errors: clap prints them as usual and exits 0.
+fn parse_or_exit() -> Cli {
+    use clap::CommandFactory;
+    use clap::error::ErrorKind;
+    match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion
+            ) {
+                e.exit();
+            }
+            let text = e.render().to_string();
+            // The message is the first paragraph (up to the blank line before `Usage:`); a
+            // list such as "the following required arguments were not provided:" continues
+            // on indented lines, joined here.
+            let message = text
+                .lines()
+                .map(str::trim)
+                .skip_while(|l| l.is_empty())
+                .take_while(|l| !l.is_empty())
+                .collect::<Vec<_>>()
+                .join(" ");
+            let message = message.strip_prefix("error:").unwrap_or(&message).trim();
+            let first = match e.kind() {
+                // clap would print the whole help on stderr here.
+                ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => "no command given",
+                _ if message.is_empty() => "invalid command line",
+                _ => message,
+            };
+            // The subcommand given, if any, so that the hint names its own --help.
+            let cmd = Cli::command();
+            let sub = std::env::args()
+                .nth(1)
+                .filter(|a| cmd.get_subcommands().any(|s| s.get_name() == a));
+            let help = match sub {
+                Some(s) => format!("cargo xtask {s} --help"),
+                None => "cargo xtask --help".to_string(),
+            };
+            eprintln!("error: {first} (see `{help}`)");
+            std::process::exit(2);
+        }
+    }
+}
+
 fn main() {
-    let cli = Cli::parse();
+    let cli = parse_or_exit();
     let result = match cli.command {
         Command::Kinematics(c) => kin_cmd::run(c),
         Command::Dynamics(c) => dyn_cmd::run(c),

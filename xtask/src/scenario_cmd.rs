@@ -29,7 +29,8 @@ mod spec;
 mod workspace;
 
 use anyhow::{Context, Result, bail};
-use output::{Outputs, write_set};
+use crate::cli_util::write_set;
+use output::Outputs;
 use spec::{Kind, Scenario};
 use std::path::{Path, PathBuf};
 
@@ -182,7 +183,7 @@ pub fn run_scenario(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
 
 /// The headline figures of a run, for the terminal.
 fn print_summary(out: &Outputs, dir: &Path, n_files: usize) {
-    println!(
+    outln!(
         "scenario {} ({}): {} files in {}",
         out.name,
         out.kind,
@@ -190,14 +191,14 @@ fn print_summary(out: &Outputs, dir: &Path, n_files: usize) {
         dir.display()
     );
     for line in &out.headline {
-        println!("  {line}");
+        outln!("  {line}");
     }
 }
 
 fn scenario(args: ScenarioArgs) -> Result<()> {
     if args.list {
         for n in scenario_names()? {
-            println!("{n}");
+            outln!("{n}");
         }
         return Ok(());
     }

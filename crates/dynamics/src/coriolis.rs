@@ -86,6 +86,10 @@ pub fn inertia_derivatives<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> 
     };
     let ic =
         |data: &Data, k: usize, m: &Motion| apply_inertia(data.cm[k], &data.ch[k], &data.cj[k], m);
+    if data.dH.shape() != (n, n * n) {
+        // Sized on first use (Data::new leaves it empty): n³ values.
+        data.dH = DMatrix::zeros(n, n * n);
+    }
     data.dH.fill(0.0);
     for i in 0..n {
         let si = s(data, i);

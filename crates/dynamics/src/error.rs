@@ -63,6 +63,21 @@ pub enum DynamicsError {
         /// The error ratio of the last rejected step (1 = tolerance).
         error_ratio: f64,
     },
+    /// The smooth Coulomb model is too stiff for the fixed integration step: the step would give
+    /// a wrong trajectory (see [`crate::SimulatedArm::new`]).
+    #[error(
+        "joint {joint}: the smooth Coulomb friction is too stiff for the RK4 step {step} s (its damping decays speeds at {rate:.4e} 1/s; RK4 is stable up to a step of {max_step:.3e} s): use a smaller step, the stick–slip model or the adaptive integrator"
+    )]
+    TooStiff {
+        /// The joint (1-based).
+        joint: usize,
+        /// The RK4 step asked for [s].
+        step: f64,
+        /// The longest stable step [s].
+        max_step: f64,
+        /// Decay rate (M⁻¹)_jj·N·Fs/σ of the joint's speed [1/s].
+        rate: f64,
+    },
     /// The mass matrix is not positive definite (Cholesky found a non-positive pivot).
     #[error("mass matrix is not positive definite (pivot {pivot} = {value})")]
     NotPositiveDefinite {

@@ -91,4 +91,4 @@ pub use gravity::gravity;
 pub use integrate::{DormandPrince, DormandPrinceOptions, Integrator, Rk4, StepStats};
 pub use model::{Data, Model};
 pub use rnea::{coriolis_torque, nonlinear_effects, rnea};
-pub use sim::{Sample, SimOptions, SimulatedArm, TimeSeries, simulate};
+pub use sim::{RK4_STABILITY_LIMIT, Sample, SimOptions, SimulatedArm, TimeSeries, simulate};

@@ -202,7 +202,9 @@ impl Model {
 
 /// Mutable scratch and results of the algorithms (Pinocchio's `Data`). Create one per thread
 /// with [`Data::new`]; every algorithm writes its result into the field named after it and
-/// returns a reference to it. Nothing here allocates after construction.
+/// returns a reference to it. Nothing here allocates after construction, except `dH` (n³
+/// values): it is sized by the first [`crate::inertia_derivatives`], so that a simulation of a
+/// many-joint arm never holds it.
 #[derive(Debug, Clone)]
 #[allow(non_snake_case)]
 pub struct Data {
@@ -214,7 +216,8 @@ pub struct Data {
     pub M: DMatrix<f64>,
     /// Coriolis/centrifugal matrix C(θ, θ̇) (Christoffel form) [N·m·s/rad].
     pub C: DMatrix<f64>,
-    /// ∂H/∂θ_k, stored as n blocks of n×n side by side (block k = columns k·n…k·n+n−1).
+    /// ∂H/∂θ_k, stored as n blocks of n×n side by side (block k = columns k·n…k·n+n−1); empty
+    /// until the first [`crate::inertia_derivatives`].
     pub dH: DMatrix<f64>,
     /// Gravity torques g(θ) [N·m].
     pub g: DVector<f64>,
@@ -266,7 +269,7 @@ impl Data {
             H: DMatrix::zeros(n, n),
             M: DMatrix::zeros(n, n),
             C: DMatrix::zeros(n, n),
-            dH: DMatrix::zeros(n, n * n),
+            dH: DMatrix::zeros(0, 0),
             g: DVector::zeros(n),
             nle: DVector::zeros(n),
             qdd: DVector::zeros(n),

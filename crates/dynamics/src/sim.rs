@@ -4,14 +4,18 @@
 
 use crate::derivative::state_derivative;
 use crate::error::{DynamicsError, Result, check_vec};
-use crate::fault::{Fault, FaultEffects, FaultSet};
-use crate::friction::DynamicsOptions;
+use crate::fault::{Fault, FaultEffects, FaultKind, FaultSet};
+use crate::friction::{CoulombFriction, DynamicsOptions};
 use crate::integrate::{DormandPrince, Integrator, Rk4, StepStats};
 use crate::mass_matrix_actuated;
 use crate::model::{Data, Model};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
+
+/// The real-axis edge of classic RK4's stability region: a mode decaying at rate λ [1/s] is
+/// integrated stably only with a step h ≤ 2.785/λ (Hairer & Wanner, Solving ODEs II, §IV.2).
+pub const RK4_STABILITY_LIMIT: f64 = 2.785;
 
 /// Options of a simulation.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -99,7 +103,54 @@ impl SimulatedArm {
             model,
         };
         arm.refresh(&vec![0.0; n])?;
+        arm.check_stiffness(None)?;
         Ok(arm)
+    }
+
+    /// Refuses a smooth Coulomb model too stiff for the fixed RK4 step: near θ̇ = 0 the term
+    /// N·Fs·tanh(θ̇/σ) is a damping N·Fs/σ, so joint j's speed decays at the rate
+    /// λ_j = (M⁻¹)_jj·N·Fs_j/σ (with every Coulomb-scale fault on it, whatever its onset), and
+    /// RK4 is stable only for h·λ ≤ [`RK4_STABILITY_LIMIT`] (the real-axis edge of its
+    /// stability region). Beyond it the joint does not stick or creep: it oscillates and
+    /// drifts, and the trajectory is wrong. Checked at the current posture; the adaptive
+    /// integrator needs no check (it shrinks its step, or reports a step underflow).
+    fn check_stiffness(&mut self, extra: Option<&Fault>) -> Result<()> {
+        let CoulombFriction::Smooth { velocity_scale } = self.options.dynamics.coulomb else {
+            return Ok(());
+        };
+        let Integrator::Rk4 { max_step } = self.options.integrator else {
+            return Ok(());
+        };
+        let n = self.dof();
+        let q = self.x[..n].to_vec();
+        let m = mass_matrix_actuated(&self.model, &mut self.data, &q).clone();
+        let Some(chol) = m.cholesky() else {
+            return Err(DynamicsError::NotPositiveDefinite {
+                pivot: 0,
+                value: f64::NAN,
+            });
+        };
+        let m_inv = chol.inverse();
+        for j in 0..n {
+            let mut level = self.model.coulomb_joint()[j];
+            for f in self.faults.faults().iter().chain(extra) {
+                if let FaultKind::CoulombScale { joint, factor } = f.kind
+                    && joint == j
+                {
+                    level *= factor;
+                }
+            }
+            let rate = m_inv[(j, j)] * level / velocity_scale;
+            if max_step * rate > RK4_STABILITY_LIMIT {
+                return Err(DynamicsError::TooStiff {
+                    joint: j + 1,
+                    step: max_step,
+                    max_step: RK4_STABILITY_LIMIT / rate,
+                    rate,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The model.
@@ -196,6 +247,7 @@ impl SimulatedArm {
     /// from now on, except for the drift which counts from its onset).
     pub fn add_fault(&mut self, fault: Fault) -> Result<()> {
         fault.validate(self.dof())?;
+        self.check_stiffness(Some(&fault))?;
         self.faults.push(fault);
         Ok(())
     }

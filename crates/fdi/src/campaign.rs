@@ -14,6 +14,19 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+/// Most runs one campaign may have: every record is kept in memory for the summary (a few
+/// hundred bytes each) and the run ids are listed before the runs start. A larger `runs` is
+/// refused with the number and the limit.
+pub const MAX_RUNS: usize = 1_000_000;
+
+/// Most samples (`duration_s / dt_s`) one run may have: a calibration run keeps every sample of
+/// its 2n residual channels, so 10⁶ samples are 80 MB for the five-joint arm.
+pub const MAX_STEPS_PER_RUN: f64 = 1e6;
+
+/// Most samples all the calibration runs together may keep (`calibration.runs` × samples per
+/// run): 2 × 10⁶ are 160 MB of residuals for the five-joint arm.
+pub const MAX_CALIBRATION_SAMPLES: f64 = 2e6;
+
 /// A family of faults: one kind, on some joints, with onset and magnitude ranges.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -165,6 +178,12 @@ impl CampaignSpec {
         if self.runs == 0 {
             return Err(invalid("runs", "must be at least 1"));
         }
+        if self.runs > MAX_RUNS {
+            return Err(invalid(
+                "runs",
+                format!("{} is over the limit of {MAX_RUNS} runs", self.runs),
+            ));
+        }
         positive("duration_s", self.duration_s)?;
         positive("dt_s", self.dt_s)?;
         if self.dt_s > self.duration_s {
@@ -176,8 +195,36 @@ impl CampaignSpec {
                 ),
             ));
         }
+        let steps = self.duration_s / self.dt_s;
+        if steps > MAX_STEPS_PER_RUN {
+            return Err(invalid(
+                "dt_s",
+                format!(
+                    "{} s over a {} s run is {steps:.3e} samples, over the limit of {MAX_STEPS_PER_RUN:e} per run",
+                    self.dt_s, self.duration_s
+                ),
+            ));
+        }
+        let cal = self.calibration.runs as f64 * steps;
+        if cal > MAX_CALIBRATION_SAMPLES {
+            return Err(invalid(
+                "calibration.runs",
+                format!(
+                    "{} runs of {steps:.0} samples keep {cal:.3e} samples, over the limit of {MAX_CALIBRATION_SAMPLES:e}",
+                    self.calibration.runs
+                ),
+            ));
+        }
         positive("deadline_s", self.deadline_s)?;
         non_negative("start_offset_rad", self.start_offset_rad)?;
+        // An offset beyond half a turn means nothing for a revolute joint, and a huge one
+        // would make the uniform draw's range overflow to infinity.
+        if self.start_offset_rad > std::f64::consts::PI {
+            return Err(invalid(
+                "start_offset_rad",
+                format!("{} rad is more than half a turn (π)", self.start_offset_rad),
+            ));
+        }
         non_negative("noise.gaussian_std_rad", self.noise.gaussian_std_rad)?;
         if self.families.is_empty() && self.fault_free_per_cycle == 0 {
             return Err(invalid(

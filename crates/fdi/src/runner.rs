@@ -22,6 +22,10 @@ pub const SPEC_FILE: &str = "spec.json";
 /// File name of the per-run records in the output directory.
 pub const RUNS_FILE: &str = "runs.jsonl";
 
+/// Most worker threads a campaign starts (each holds a simulated arm and its residual
+/// buffers); a larger `jobs` is refused with the number and the limit.
+pub const MAX_JOBS: usize = 256;
+
 /// Tunables of [`run_campaign`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RunnerOptions {
@@ -101,8 +105,33 @@ pub fn read_runs(path: &Path) -> Result<Vec<RunRecord>> {
     Ok(records)
 }
 
-/// Writes `bytes` to `path` whole or not at all (temporary file, then rename).
+/// Checks a worker count: at least 1, at most [`MAX_JOBS`].
+pub fn check_jobs(jobs: Option<usize>) -> Result<()> {
+    match jobs {
+        Some(0) => Err(crate::error::invalid("jobs", "must be at least 1")),
+        Some(j) if j > MAX_JOBS => Err(crate::error::invalid(
+            "jobs",
+            format!("{j} is over the limit of {MAX_JOBS} worker threads"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Writes `bytes` to `path` whole or not at all (temporary file, then rename; the temporary
+/// file is removed when the rename fails). An existing `path` that is not a regular file is
+/// refused.
 pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Ok(m) = std::fs::metadata(path)
+        && !m.is_file()
+    {
+        return Err(FdiError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "exists and is not a regular file",
+            ),
+        });
+    }
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -113,8 +142,28 @@ pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
         name.unwrap_or_default(),
         std::process::id()
     ));
-    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io(path))
+    let r = std::fs::write(&tmp, bytes)
+        .map_err(io(&tmp))
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(io(path)));
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r
+}
+
+/// How many complete runs the runs file of `dir` holds, without touching it (a torn last line
+/// is not counted). 0 when there is no file.
+pub fn count_runs(dir: &Path) -> Result<usize> {
+    let path = dir.join(RUNS_FILE);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(e) => return Err(io(&path)(e)),
+    };
+    Ok(text
+        .split_inclusive('\n')
+        .filter(|l| l.ends_with('\n') && serde_json::from_str::<RunRecord>(l.trim_end()).is_ok())
+        .count())
 }
 
 /// Runs (or resumes) the campaign `spec` in `dir`, calling `simulate` once per pending run on
@@ -132,9 +181,7 @@ where
     F: Fn(&RunSpec) -> Result<RunRecord> + Sync,
 {
     spec.validate(arm)?;
-    if opts.jobs == Some(0) {
-        return Err(crate::error::invalid("jobs", "must be at least 1"));
-    }
+    check_jobs(opts.jobs)?;
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let spec_path = dir.join(SPEC_FILE);
     let runs_path = dir.join(RUNS_FILE);

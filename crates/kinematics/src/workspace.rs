@@ -34,6 +34,12 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::HashSet;
 
+/// Most joint samples one workspace estimate takes (random samples, or grid points). Every
+/// tool position is kept ([`Workspace::points`], 24 bytes each, and written out whole by the
+/// command line), so a larger request is refused before anything is allocated: 2 × 10⁶ points
+/// are about 50 MB and a few seconds of forward kinematics.
+pub const MAX_SAMPLES: usize = 2_000_000;
+
 /// How the joint space is sampled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Sampling {
@@ -145,6 +151,7 @@ pub fn sample(chain: &Chain, opts: &WorkspaceOptions, lock: Option<Lock>) -> Res
     let mut points = Vec::new();
     match opts.sampling {
         Sampling::Random { samples, seed } => {
+            check_budget(samples, "random samples")?;
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             points.reserve(samples);
             for _ in 0..samples {
@@ -171,6 +178,7 @@ pub fn sample(chain: &Chain, opts: &WorkspaceOptions, lock: Option<Lock>) -> Res
                 .ok_or_else(|| KinematicsError::InvalidTarget {
                     reason: format!("{per_joint}^{} grid points overflow", free.len()),
                 })?;
+            check_budget(total, &format!("grid points ({per_joint}^{})", free.len()))?;
             points.reserve(total);
             let value = |i: usize, k: usize| {
                 let lim = chain.joints()[i].limits;
@@ -220,6 +228,18 @@ pub fn compare_locked(
         full_voxels,
         kept_fraction,
     })
+}
+
+/// Refuses more than [`MAX_SAMPLES`] samples, naming the number and the limit.
+fn check_budget(samples: usize, what: &str) -> Result<()> {
+    if samples > MAX_SAMPLES {
+        return Err(KinematicsError::InvalidTarget {
+            reason: format!(
+                "{samples} {what} exceed the budget of {MAX_SAMPLES} per workspace (every tool position is kept)"
+            ),
+        });
+    }
+    Ok(())
 }
 
 fn check_lock(chain: &Chain, l: Lock) -> Result<()> {

@@ -17,7 +17,8 @@
 
 use super::faults::to_dynamics;
 use super::fmea::{load_report, stem};
-use super::output::{Table, progress, round, write_set};
+use super::output::{Table, progress, round};
+use crate::cli_util::write_set;
 use super::plot::{self, Bar, Mark};
 use anyhow::{Context, Result};
 use ftarm_control::Arm;
@@ -549,7 +550,7 @@ pub fn run_args(a: &super::FmeaCheckArgs) -> Result<()> {
 pub fn run(file: &Path, out: &Path, robot: &Path, opts: &CheckOptions, quiet: bool) -> Result<()> {
     let c = check(file, robot, opts, quiet)?;
     write_set(out, &c.files)?;
-    println!(
+    outln!(
         "fmea-check {}: {} linked rows, {} runs, written to {}",
         file.display(),
         c.rows.len(),
@@ -557,7 +558,7 @@ pub fn run(file: &Path, out: &Path, robot: &Path, opts: &CheckOptions, quiet: bo
         out.display()
     );
     for r in &c.rows {
-        println!(
+        outln!(
             "  {:<24} D = {}  detected {:>5}  delay {:>4} ms  isolated {:>5}  → {}",
             r.id,
             r.detection,

@@ -1,5 +1,6 @@
-//! Scenario `free-fall` (§3.2, Fig. 3): every motor input at 0 V for 5 s from θ0, nominal arm
-//! against the arm whose joint-2 Coulomb friction is × 100, for each friction treatment the
+//! Scenario `free-fall` (§3.2, Fig. 3): every motor input at 0 V for `duration_s` (5 s in the
+//! paper) from θ0, nominal arm against the arm whose Coulomb friction on one joint is scaled
+//! (joint 2 × 100 in the paper), for each friction treatment the
 //! dynamics crate offers (the faulty case sits near the stick limit, so the treatment matters).
 
 use super::RunOptions;
@@ -104,7 +105,8 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
             "deg",
         );
         out.say(format!(
-            "{name:>10} {tag:>7}: θ(5 s) = {}",
+            "{name:>10} {tag:>7}: θ({} s) = {}",
+            report.duration,
             arm::angles_text(&c.final_q_rad)
         ));
     }
@@ -142,10 +144,11 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
             },
         )?);
     }
-    out.svg(
-        "postures.svg",
-        "Fig. 3: postures after 5 s at 0 V, nominal (solid) and joint-2 Coulomb × 100 (dashed)",
-        || {
+    let caption = format!(
+        "Fig. 3: postures after {} s at 0 V, nominal (solid) and joint-{fj} Coulomb × {} (dashed)",
+        report.duration, report.coulomb_factor
+    );
+    out.svg("postures.svg", &caption, || {
             plot::stick_figures(
                 &format!(
                     "Free fall at 0 V (§3.2, Fig. 3): postures at t = {} s, limits {}",
@@ -159,8 +162,7 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
                 &postures,
                 &[],
             )
-        },
-    )?;
+    })?;
 
     // Joint angles over time for joints 2…4.
     let n = scn.robot.dof();
@@ -205,7 +207,10 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
         "Joint angles during the free fall, nominal (solid) and faulty (dashed)",
         || {
             plot::time_series(
-                "Free fall at 0 V: joint angles, nominal vs Coulomb × 100 on joint 2",
+                &format!(
+                    "Free fall at 0 V: joint angles, nominal vs Coulomb × {} on joint {fj}",
+                    report.coulomb_factor
+                ),
                 "time t [s]",
                 &panels,
             )

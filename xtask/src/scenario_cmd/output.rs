@@ -2,11 +2,10 @@
 //! CSV time series and SVG plots — held in memory until the run has succeeded, then written
 //! whole or not at all.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use serde_json::{Map, Value};
-use std::path::{Path, PathBuf};
 
 /// The summary of one scenario: named figures, each with its unit in `units`.
 #[derive(Debug, Clone, Default)]
@@ -164,56 +163,6 @@ impl Outputs {
         v.extend(self.files.iter().map(|(f, b)| (join(f), b.clone())));
         Ok(v)
     }
-}
-
-/// Writes a set of files under `dir` whole or not at all: every file is first written into a
-/// staging folder inside `dir`; only when all are there are they renamed into place (a rename
-/// within one file system is atomic). On failure the staging folder is removed and `dir` keeps
-/// what it had. Returns the paths written.
-pub fn write_set(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBuf>> {
-    for (rel, _) in files {
-        let p = Path::new(rel);
-        if p.is_absolute()
-            || p.components()
-                .any(|c| !matches!(c, std::path::Component::Normal(_)))
-        {
-            bail!("output path '{rel}' must be relative and stay inside the output folder");
-        }
-    }
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let staging = dir.join(format!(".staging-{}", std::process::id()));
-    let stage = || -> Result<()> {
-        for (rel, bytes) in files {
-            let p = staging.join(rel);
-            if let Some(parent) = p.parent() {
-                std::fs::create_dir_all(parent)
-                    .with_context(|| format!("creating {}", parent.display()))?;
-            }
-            std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
-        }
-        Ok(())
-    };
-    if let Err(e) = stage() {
-        let _ = std::fs::remove_dir_all(&staging);
-        return Err(e);
-    }
-    let mut written = Vec::with_capacity(files.len());
-    let commit = |written: &mut Vec<PathBuf>| -> Result<()> {
-        for (rel, _) in files {
-            let to = dir.join(rel);
-            if let Some(parent) = to.parent() {
-                std::fs::create_dir_all(parent)
-                    .with_context(|| format!("creating {}", parent.display()))?;
-            }
-            std::fs::rename(staging.join(rel), &to)
-                .with_context(|| format!("renaming into {}", to.display()))?;
-            written.push(to);
-        }
-        Ok(())
-    };
-    let r = commit(&mut written);
-    let _ = std::fs::remove_dir_all(&staging);
-    r.map(|()| written)
 }
 
 /// A progress bar on stderr (hidden with `quiet`, or when stderr is not a terminal).

@@ -153,7 +153,8 @@ fn fig3_nominal(all: &Value) -> Row {
         item: item.into(),
         paper: paper.into(),
         ours: format!(
-            "θ(5 s) = {} stick–slip, {} smooth",
+            "θ({} s) = {} stick–slip, {} smooth",
+            num(all, "free-fall", "duration").unwrap_or(f64::NAN),
             deg_list(&q, 1),
             deg_list(&qs, 1)
         ),
@@ -196,8 +197,11 @@ fn fig3_faulty(all: &Value) -> Row {
         item: item.into(),
         paper: paper.into(),
         ours: format!(
-            "θ2(5 s) = {:.1}° (stick–slip), {:.1}° (smooth) against {:.1}° nominal; gravity on joint 2 at θ0 {g:.1} N·m vs faulty friction {lvl:.1} N·m",
-            f[1], fs[1], n[1]
+            "θ2({} s) = {:.1}° (stick–slip), {:.1}° (smooth) against {:.1}° nominal; gravity on joint 2 at θ0 {g:.1} N·m vs faulty friction {lvl:.1} N·m",
+            num(all, "free-fall", "duration").unwrap_or(f64::NAN),
+            f[1],
+            fs[1],
+            n[1]
         ),
         verdict: if smaller {
             "reproduced (qualitatively: the paper gives a drawing, no angle); both friction treatments agree".into()

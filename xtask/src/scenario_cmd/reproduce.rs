@@ -5,7 +5,8 @@
 //! with the committed copy in `docs/reproduction/`). Nothing is written unless every scenario
 //! succeeded, and then everything is written whole.
 
-use super::output::{Outputs, progress, write_set};
+use super::output::{Outputs, progress};
+use crate::cli_util::write_set;
 use super::report;
 use super::{RunOptions, load_named, run_scenario, scenario_names};
 use anyhow::{Context, Result};
@@ -78,7 +79,7 @@ pub fn reproduce(dir: &Path, ro: &RunOptions, no_csv: bool) -> Result<()> {
         report::markdown(&rep, &rows).into_bytes(),
     ));
     write_set(dir, &files).with_context(|| format!("writing the report into {}", dir.display()))?;
-    println!("{}", report::terminal_table(&rows));
-    println!("report: {}", dir.join("report.md").display());
+    outln!("{}", report::terminal_table(&rows));
+    outln!("report: {}", dir.join("report.md").display());
     Ok(())
 }

@@ -29,6 +29,11 @@ use ftarm_kinematics::Robot;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// Most integration steps (and CSV rows) one scenario may take, `duration_s / step_s`: a
+/// simulating scenario keeps its time series in memory until it is written, and 10⁷ steps are
+/// already minutes of simulation. A finer step is refused with the count and this limit.
+pub const MAX_STEPS: f64 = 1e7;
+
 /// What a scenario computes; one runner per kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -413,6 +418,22 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
         if h > d {
             bail!("step_s = {h} s is longer than duration_s = {d} s");
         }
+        // A step that passes `> 0` can still mean forever (5e-324 s): refuse a step count over
+        // the stated budget before anything runs.
+        let steps = d / h;
+        if steps > MAX_STEPS {
+            bail!(
+                "step_s = {h} s over duration_s = {d} s is {steps:.3e} steps, over the limit of {MAX_STEPS:e}"
+            );
+        }
+        if let Some(o) = f.output_step_s
+            && d / o > MAX_STEPS
+        {
+            bail!(
+                "output_step_s = {o} s over duration_s = {d} s is {:.3e} rows, over the limit of {MAX_STEPS:e}",
+                d / o
+            );
+        }
         if let Some(o) = f.output_step_s
             && o < h
         {
@@ -513,6 +534,24 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
     if let Some(w) = &f.workspace {
         if w.samples == 0 {
             bail!("workspace.samples must be at least 1");
+        }
+        let max = ftarm_kinematics::workspace::MAX_SAMPLES;
+        if w.samples > max {
+            bail!(
+                "workspace.samples = {} is over the limit of {max} samples per workspace",
+                w.samples
+            );
+        }
+        // Each lock's points go to points_lock<joint>.csv: one lock per joint.
+        for (i, l) in w.locks.iter().enumerate() {
+            if let Some(k) = w.locks[..i].iter().position(|o| o.joint == l.joint) {
+                bail!(
+                    "workspace.locks[{}] and workspace.locks[{}] both lock joint {}: one lock per joint",
+                    k + 1,
+                    i + 1,
+                    l.joint
+                );
+            }
         }
         if let Some(v) = w.voxel_m {
             positive("workspace.voxel_m", v, "m")?;
