@@ -56,7 +56,10 @@ pub mod stats;
 
 pub use alarm::{AlarmBank, AlarmEvent, Channel, ChannelOutput, PersistentAlarm};
 pub use calibrate::{Calibration, CalibrationOptions, calibrate};
-pub use campaign::{ArmLimits, CalibrationSpec, CampaignSpec, FaultFamily, NoiseOptions, RunSpec};
+pub use campaign::{
+    ArmLimits, CalibrationSpec, CampaignSpec, FaultFamily, MAX_CALIBRATION_SAMPLES, MAX_RUNS,
+    MAX_STEPS_PER_RUN, NoiseOptions, RunSpec,
+};
 pub use campaign_sim::{CampaignSetup, MonitorCalibration};
 pub use decision::{
     AdaptiveThreshold, Cusum, Decision, DecisionRule, FixedThreshold, Glr, Rule, RuleSpec,
@@ -67,7 +70,7 @@ pub use isolation::{Diagnosis, IsolationOptions, Isolator};
 pub use monitor::{Monitor, MonitorOptions, MonitorSample, ScaleOptions, Scales};
 pub use monitored_loop::{LoopOptions, LoopTick, MonitoredLoop};
 pub use record::{Component, FaultKind, FaultLocation, InjectedFault, RunRecord};
-pub use runner::{CampaignOutcome, RunnerOptions, run_campaign};
+pub use runner::{CampaignOutcome, MAX_JOBS, RunnerOptions, run_campaign};
 pub use scenario::{
     DetectionOptions, DetectionReport, DetectionRun, DetectionSeries, detection_scenario,
 };

@@ -423,14 +423,14 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
         let steps = d / h;
         if steps > MAX_STEPS {
             bail!(
-                "step_s = {h} s over duration_s = {d} s is {steps:.3e} steps, over the limit of {MAX_STEPS:e}"
+                "step_s = {h:e} s over duration_s = {d} s is {steps:.3e} steps, over the limit of {MAX_STEPS:e}"
             );
         }
         if let Some(o) = f.output_step_s
             && d / o > MAX_STEPS
         {
             bail!(
-                "output_step_s = {o} s over duration_s = {d} s is {:.3e} rows, over the limit of {MAX_STEPS:e}",
+                "output_step_s = {o:e} s over duration_s = {d} s is {:.3e} rows, over the limit of {MAX_STEPS:e}",
                 d / o
             );
         }
@@ -604,4 +604,50 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
         robot,
         fmea_paths,
     })
+}
+
+#[cfg(test)]
+mod hostile {
+    //! The scenario loader under seeded mutations of every named scenario (issue 16): a typed
+    //! error or a valid scenario, never a panic; a valid one respects the step budget.
+
+    #[path = "../../../tests/common/mutate.rs"]
+    mod mutate;
+
+    use super::*;
+    use mutate::{config, edits, mutate};
+    use proptest::prelude::*;
+
+    fn bases() -> Vec<String> {
+        let dir = crate::scenario_cmd::scenarios_dir();
+        let mut v: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| std::fs::read_to_string(e.path()).unwrap())
+            .collect();
+        v.sort();
+        v
+    }
+
+    proptest! {
+        #![proptest_config(config())]
+
+        #[test]
+        fn mutated_scenarios_load_or_are_refused(which in 0usize..7, e in edits()) {
+            let all = bases();
+            let text = mutate(&all[which % all.len()], &e);
+            let Ok(file) = serde_json::from_str::<ScenarioFile>(&text) else {
+                return Ok(());
+            };
+            let root = crate::scenario_cmd::repo_root();
+            if let Ok(s) = validate(file, &crate::scenario_cmd::scenarios_dir(), &root)
+                && s.file.kind.simulates()
+            {
+                let d = s.duration();
+                let h = s.file.step_s.unwrap_or(1e-3);
+                prop_assert!(d.is_finite() && h > 0.0 && d / h <= MAX_STEPS);
+                prop_assert_eq!(s.robot.dof(), s.q0().len());
+            }
+        }
+    }
 }
