@@ -289,3 +289,121 @@ fn commit_into(dir: &Path, staging: &Path, files: &[(String, Vec<u8>)]) -> Resul
     r
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("ftarm-cli-util-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn tree(dir: &Path) -> BTreeMap<String, String> {
+        let mut m = BTreeMap::new();
+        let mut stack = vec![dir.to_path_buf()];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap().flatten() {
+                let p = e.path();
+                let rel = p.strip_prefix(dir).unwrap().display().to_string();
+                if p.is_dir() {
+                    m.insert(rel + "/", String::new());
+                    stack.push(p);
+                } else {
+                    m.insert(rel, std::fs::read_to_string(&p).unwrap());
+                }
+            }
+        }
+        m
+    }
+
+    fn set(files: &[(&str, &str)]) -> Vec<(String, Vec<u8>)> {
+        files
+            .iter()
+            .map(|(a, b)| (a.to_string(), b.as_bytes().to_vec()))
+            .collect()
+    }
+
+    #[test]
+    fn a_new_folder_is_renamed_into_place_whole() {
+        let root = scratch("new");
+        let dir = root.join("a/b/out");
+        write_set(&dir, &set(&[("x.txt", "1"), ("sub/y.txt", "2")])).unwrap();
+        assert_eq!(
+            tree(&dir),
+            BTreeMap::from([
+                ("x.txt".into(), "1".into()),
+                ("sub/".into(), String::new()),
+                ("sub/y.txt".into(), "2".into())
+            ])
+        );
+        // No staging folder left beside it.
+        assert_eq!(tree(&root.join("a/b")).len(), 4);
+    }
+
+    #[test]
+    fn an_existing_folder_keeps_the_users_files() {
+        let dir = scratch("existing");
+        std::fs::write(dir.join("mine.txt"), "keep").unwrap();
+        std::fs::write(dir.join("x.txt"), "old").unwrap();
+        write_set(&dir, &set(&[("x.txt", "new")])).unwrap();
+        assert_eq!(
+            tree(&dir),
+            BTreeMap::from([
+                ("mine.txt".into(), "keep".into()),
+                ("x.txt".into(), "new".into())
+            ])
+        );
+    }
+
+    #[test]
+    fn a_failing_rename_puts_everything_back() {
+        let dir = scratch("rollback");
+        std::fs::write(dir.join("a.txt"), "old a").unwrap();
+        let before = tree(&dir);
+        // Staged: a.txt and new/b.txt, but c.txt is missing, so its rename fails after the
+        // first two were placed.
+        let staging = dir.join(".staging-test");
+        std::fs::create_dir_all(staging.join("new")).unwrap();
+        std::fs::write(staging.join("a.txt"), "new a").unwrap();
+        std::fs::write(staging.join("new/b.txt"), "b").unwrap();
+        let files = set(&[("a.txt", ""), ("new/b.txt", ""), ("c.txt", "")]);
+        let e = commit_into(&dir, &staging, &files).unwrap_err();
+        assert!(format!("{e:#}").contains("c.txt"), "{e:#}");
+        std::fs::remove_dir_all(&staging).unwrap();
+        assert_eq!(tree(&dir), before);
+    }
+
+    #[test]
+    fn bad_sets_and_targets_are_refused_before_anything_is_written() {
+        let dir = scratch("refused");
+        for files in [
+            set(&[("x", "1"), ("x", "2")]),
+            set(&[("../x", "1")]),
+            set(&[("/etc/x", "1")]),
+            set(&[("", "1")]),
+        ] {
+            assert!(write_set(&dir.join("out"), &files).is_err());
+        }
+        std::fs::create_dir_all(dir.join("d/x.txt")).unwrap();
+        let e = write_set(&dir.join("d"), &set(&[("y.txt", "1"), ("x.txt", "2")])).unwrap_err();
+        assert!(format!("{e:#}").contains("is a folder"), "{e:#}");
+        let e = write_file(&dir.join("d"), b"1").unwrap_err();
+        assert!(format!("{e:#}").contains("is a folder"), "{e:#}");
+        std::fs::write(dir.join("f"), "file").unwrap();
+        let e = write_set(&dir.join("f"), &set(&[("y.txt", "1")])).unwrap_err();
+        assert!(format!("{e:#}").contains("is a regular file"), "{e:#}");
+        assert!(!dir.join("out").exists());
+        assert_eq!(
+            tree(&dir),
+            BTreeMap::from([
+                ("d/".into(), String::new()),
+                ("d/x.txt/".into(), String::new()),
+                ("f".into(), "file".into())
+            ])
+        );
+    }
+}

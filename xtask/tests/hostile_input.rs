@@ -59,7 +59,7 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 /// A small campaign spec (two joints, four runs, two calibration runs) with `patch` applied.
 fn campaign_spec(patch: serde_json::Value) -> String {
     let mut spec = serde_json::json!({
-        "runs": 4, "seed": 1, "duration_s": 0.6, "dt_s": 1e-3, "deadline_s": 0.05,
+        "runs": 4, "seed": 1, "duration_s": 1.2, "dt_s": 1e-3, "deadline_s": 0.05,
         "families": [{"kind": "actuator_stuck", "joints": [1, 2], "magnitude": [2, 10],
                       "signed": true, "onset_s": [0.2, 0.4]}],
         "fault_free_per_cycle": 1, "start_offset_rad": 0.01,
@@ -184,6 +184,20 @@ fn class2_campaign_steps_and_runs_over_the_budget_are_refused() {
     );
     assert_one_line_error(&o, &["18446744073709551615", "limit of 1000000 runs"]);
     assert!(!out.exists());
+    let o = within(
+        QUICK,
+        &[
+            "fmea-check",
+            "fixtures/fmea/sirts.json",
+            "--runs",
+            "18446744073709551615",
+            "--out",
+            out_s,
+            "--quiet",
+        ],
+    );
+    assert_one_line_error(&o, &["--runs", "limit of 10000"]);
+    assert!(!out.exists());
 }
 
 #[test]
@@ -221,7 +235,7 @@ fn class3_a_denormal_step_is_refused_at_once() {
         QUICK,
         &["scenario", "--file", &f, "--out", out.to_str().unwrap(), "--quiet"],
     );
-    assert_one_line_error(&o, &["step_s", "steps", "limit of 1e7"]);
+    assert_one_line_error(&o, &["step_s", "steps", "limit of 1e6"]);
     assert!(!out.exists());
 }
 
@@ -349,9 +363,9 @@ fn class5_a_folder_in_the_way_leaves_scenario_and_fmea_check_outputs_as_they_wer
     assert_one_line_error(&o, &["angles.svg", "is a folder"]);
     assert_eq!(snapshot(&out), before);
 
-    // fmea-check: the report in the way.
+    // fmea-check: its report in the way.
     let fc = dir.join("fmea_check");
-    std::fs::create_dir_all(fc.join("report.md")).unwrap();
+    std::fs::create_dir_all(fc.join("fmea_check.md")).unwrap();
     std::fs::write(fc.join("keep.txt"), "mine").unwrap();
     let before = snapshot(&fc);
     let o = xtask(&[
@@ -498,6 +512,20 @@ mod mutated {
         std::fs::read_to_string(fixture(name)).unwrap()
     }
 
+    /// A loaded analysis is a valid value: it validates, its ranking is a permutation of its
+    /// rows, by RPN = S·O·D.
+    fn valid_analysis(a: &ftarm_fmea::Analysis) -> Result<(), TestCaseError> {
+        prop_assert!(a.validate().is_ok());
+        let order = ftarm_fmea::rank(&a.rows);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        prop_assert_eq!(sorted, (0..a.rows.len()).collect::<Vec<_>>());
+        for w in order.windows(2) {
+            prop_assert!(a.rows[w[0]].rpn() >= a.rows[w[1]].rpn());
+        }
+        Ok(())
+    }
+
     proptest! {
         #![proptest_config(config())]
 
@@ -531,7 +559,7 @@ mod mutated {
         fn fmea_json_files(e in edits()) {
             let text = mutate(&read("fmea/sirts.json"), &e);
             if let Ok(a) = ftarm_fmea::Analysis::from_json_str(&text) {
-                prop_assert!(!format!("{a:?}").is_empty());
+                valid_analysis(&a)?;
             }
         }
 
@@ -539,7 +567,7 @@ mod mutated {
         fn fmea_csv_files(e in edits()) {
             let text = mutate(&read("fmea/actuators.csv"), &e);
             if let Ok(a) = ftarm_fmea::Analysis::from_csv_str(&text) {
-                prop_assert!(!format!("{a:?}").is_empty());
+                valid_analysis(&a)?;
             }
         }
 

@@ -525,10 +525,20 @@ pub fn check(file: &Path, robot: &Path, opts: &CheckOptions, quiet: bool) -> Res
     })
 }
 
+/// Most seeded runs per failure mode: each is a simulation of the whole task, listed before
+/// the runs start, so a larger `--runs` is refused with the number and this limit.
+pub const MAX_RUNS_PER_ROW: usize = 10_000;
+
 /// The `fmea-check` subcommand from its arguments.
 pub fn run_args(a: &super::FmeaCheckArgs) -> Result<()> {
     if a.runs == 0 {
         anyhow::bail!("--runs must be at least 1");
+    }
+    if a.runs > MAX_RUNS_PER_ROW {
+        anyhow::bail!(
+            "--runs {} is over the limit of {MAX_RUNS_PER_ROW} runs per failure mode",
+            a.runs
+        );
     }
     if !(a.window.is_finite() && a.window > 0.0) {
         anyhow::bail!("--window {} s: must be positive", a.window);

@@ -30,9 +30,10 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Most integration steps (and CSV rows) one scenario may take, `duration_s / step_s`: a
-/// simulating scenario keeps its time series in memory until it is written, and 10⁷ steps are
-/// already minutes of simulation. A finer step is refused with the count and this limit.
-pub const MAX_STEPS: f64 = 1e7;
+/// simulating scenario keeps its time series in memory until it is written (a few hundred bytes
+/// a row), and 10⁶ steps are already seconds of simulation per case; the committed scenarios
+/// take at most 10⁴. A finer step is refused with the count and this limit.
+pub const MAX_STEPS: f64 = 1e6;
 
 /// What a scenario computes; one runner per kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
