@@ -607,16 +607,19 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
     })
 }
 
+// The seeded mutations shared with xtask/tests/hostile_input.rs (a path relative to this file's
+// folder: the loader lives in the binary, so its property test is a unit test).
+#[cfg(test)]
+#[path = "../../tests/common/mutate.rs"]
+mod mutate;
+
 #[cfg(test)]
 mod hostile {
     //! The scenario loader under seeded mutations of every named scenario (issue 16): a typed
     //! error or a valid scenario, never a panic; a valid one respects the step budget.
 
-    #[path = "../../../tests/common/mutate.rs"]
-    mod mutate;
-
+    use super::mutate::{config, edits, mutate};
     use super::*;
-    use mutate::{config, edits, mutate};
     use proptest::prelude::*;
 
     fn bases() -> Vec<String> {
