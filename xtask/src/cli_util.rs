@@ -122,7 +122,10 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    write_set(dir, &[(name.to_string_lossy().into_owned(), bytes.to_vec())])?;
+    write_set(
+        dir,
+        &[(name.to_string_lossy().into_owned(), bytes.to_vec())],
+    )?;
     Ok(())
 }
 
@@ -288,7 +291,6 @@ fn commit_into(dir: &Path, staging: &Path, files: &[(String, Vec<u8>)]) -> Resul
     }
     r
 }
-
 
 #[cfg(test)]
 mod tests {

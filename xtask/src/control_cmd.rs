@@ -207,7 +207,11 @@ fn linearise_cmd(a: &LineariseArgs) -> Result<()> {
     outln!("B_lin = {:.6}", lin.B);
     outln!(
         "controllable subspace {} of {}, observable {} of {} (tolerance {:e})",
-        ctrb.rank, ctrb.n, obsv.rank, obsv.n, opts.rel_tol
+        ctrb.rank,
+        ctrb.n,
+        obsv.rank,
+        obsv.n,
+        opts.rel_tol
     );
     Ok(())
 }
@@ -282,7 +286,8 @@ fn place_cmd(a: &PlaceArgs) -> Result<()> {
     outln!("K = {:.6}", d.k());
     outln!(
         "achieved poles {:.4?} (largest relative error {:.2e})",
-        d.controller.achieved.matched, d.controller.achieved.max_rel_error
+        d.controller.achieved.matched,
+        d.controller.achieved.max_rel_error
     );
     outln!(
         "observer: {} ({}), error dynamics A − L·C",
@@ -292,7 +297,8 @@ fn place_cmd(a: &PlaceArgs) -> Result<()> {
     outln!("L = {:.6}", d.observer.k);
     outln!(
         "achieved observer poles {:.4?} (largest relative error {:.2e})",
-        d.observer.achieved.matched, d.observer.achieved.max_rel_error
+        d.observer.achieved.matched,
+        d.observer.achieved.max_rel_error
     );
     Ok(())
 }

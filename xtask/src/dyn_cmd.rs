@@ -89,7 +89,10 @@ fn check_budget(n: usize) -> Result<()> {
         .checked_pow(3)
         .and_then(|c| c.checked_mul(std::mem::size_of::<f64>()));
     if bytes.is_none_or(|b| b > DH_BUDGET_BYTES) {
-        let max = (1..).take_while(|k: &usize| k.pow(3) * 8 <= DH_BUDGET_BYTES).last().unwrap_or(0);
+        let max = (1..)
+            .take_while(|k: &usize| k.pow(3) * 8 <= DH_BUDGET_BYTES)
+            .last()
+            .unwrap_or(0);
         bail!(
             "the robot has {n} joints: C(θ, θ̇) needs ∂H/∂θ, {n}³ values ({:.3e} bytes), over the budget of {DH_BUDGET_BYTES} bytes (at most {max} joints)",
             (n as f64).powi(3) * 8.0
@@ -148,7 +151,11 @@ fn terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], v: &[f64]) -> Re
     // The amplifier saturation the simulation applies (derivative::applied_voltage without
     // faults): θ̈ is the arm's response to what the motors actually get.
     let lim = model.voltage_limit();
-    let v_applied: Vec<f64> = v.iter().zip(lim.iter()).map(|(x, l)| x.clamp(-l, *l)).collect();
+    let v_applied: Vec<f64> = v
+        .iter()
+        .zip(lim.iter())
+        .map(|(x, l)| x.clamp(-l, *l))
+        .collect();
     let qdd = actuated_forward_dynamics(model, data, q, qd, &v_applied, true)?
         .as_slice()
         .to_vec();

@@ -282,7 +282,12 @@ fn ms(x: Option<f64>) -> String {
 fn print_human(s: &CampaignStats, summary: &Summary<'_>, path: &Path) {
     outln!(
         "{} runs ({} faulty, {} fault-free, {} failed) in {:.1} s on {} threads",
-        s.runs, s.faulty_runs, s.fault_free_runs, s.failed_runs, summary.wall_time_s, summary.jobs
+        s.runs,
+        s.faulty_runs,
+        s.fault_free_runs,
+        s.failed_runs,
+        summary.wall_time_s,
+        summary.jobs
     );
     outln!(
         "detected within {:.0} ms: {}/{} ({:.1} %), late {}, missed {}",

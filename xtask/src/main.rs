@@ -62,10 +62,7 @@ fn parse_or_exit() -> Cli {
     match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
-            if matches!(
-                e.kind(),
-                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion
-            ) {
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
                 e.exit();
             }
             let text = e.render().to_string();

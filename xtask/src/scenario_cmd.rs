@@ -28,8 +28,8 @@ mod series;
 mod spec;
 mod workspace;
 
-use anyhow::{Context, Result, bail};
 use crate::cli_util::write_set;
+use anyhow::{Context, Result, bail};
 use output::Outputs;
 use spec::{Kind, Scenario};
 use std::path::{Path, PathBuf};

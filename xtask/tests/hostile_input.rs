@@ -95,7 +95,14 @@ fn class1_a_huge_start_offset_is_an_error_not_a_panic_per_run() {
     let out = dir.join("out");
     let o = within(
         QUICK,
-        &["campaign", "--spec", &spec, "--out", out.to_str().unwrap(), "--quiet"],
+        &[
+            "campaign",
+            "--spec",
+            &spec,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
     );
     assert_one_line_error(&o, &["start_offset_rad", "half a turn"]);
     assert!(!out.exists(), "nothing written for a refused spec");
@@ -155,12 +162,28 @@ fn class2_workspace_samples_and_grid_over_the_budget_are_refused() {
     let out = out.to_str().unwrap();
     let o = within(
         QUICK,
-        &["workspace", "--robot", "fixtures/sirts.json", "--samples", "1000000000", "--out", out],
+        &[
+            "workspace",
+            "--robot",
+            "fixtures/sirts.json",
+            "--samples",
+            "1000000000",
+            "--out",
+            out,
+        ],
     );
     assert_one_line_error(&o, &["1000000000", "budget of 2000000"]);
     let o = within(
         QUICK,
-        &["workspace", "--robot", "fixtures/sirts.json", "--grid", "1000", "--out", out],
+        &[
+            "workspace",
+            "--robot",
+            "fixtures/sirts.json",
+            "--grid",
+            "1000",
+            "--out",
+            out,
+        ],
     );
     assert_one_line_error(&o, &["1000^5", "budget of 2000000"]);
     assert!(!dir.join("w").exists());
@@ -176,11 +199,21 @@ fn class2_campaign_steps_and_runs_over_the_budget_are_refused() {
     );
     let out = dir.join("out");
     let out_s = out.to_str().unwrap();
-    let o = within(QUICK, &["campaign", "--spec", &spec, "--out", out_s, "--quiet"]);
+    let o = within(
+        QUICK,
+        &["campaign", "--spec", &spec, "--out", out_s, "--quiet"],
+    );
     assert_one_line_error(&o, &["dt_s", "samples", "limit of 1e6"]);
     let o = within(
         QUICK,
-        &["campaign", "--runs", "18446744073709551615", "--out", out_s, "--quiet"],
+        &[
+            "campaign",
+            "--runs",
+            "18446744073709551615",
+            "--out",
+            out_s,
+            "--quiet",
+        ],
     );
     assert_one_line_error(&o, &["18446744073709551615", "limit of 1000000 runs"]);
     assert!(!out.exists());
@@ -233,7 +266,14 @@ fn class3_a_denormal_step_is_refused_at_once() {
     let out = dir.join("out");
     let o = within(
         QUICK,
-        &["scenario", "--file", &f, "--out", out.to_str().unwrap(), "--quiet"],
+        &[
+            "scenario",
+            "--file",
+            &f,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
     );
     assert_one_line_error(&o, &["step_s", "steps", "limit of 1e6"]);
     assert!(!out.exists());
@@ -262,15 +302,40 @@ fn class3_jobs_are_capped() {
 fn class4_command_line_errors_are_one_line_naming_help() {
     let cases: [(&[&str], &str); 5] = [
         (
-            &["workspace", "--robot", "fixtures/sirts.json", "--samples", "-1", "--out", "x"],
+            &[
+                "workspace",
+                "--robot",
+                "fixtures/sirts.json",
+                "--samples",
+                "-1",
+                "--out",
+                "x",
+            ],
             "'-1'",
         ),
         (
-            &["fk", "--robot", "fixtures/sirts.json", "--q", "0,0,0,0,0", "--bogus"],
+            &[
+                "fk",
+                "--robot",
+                "fixtures/sirts.json",
+                "--q",
+                "0,0,0,0,0",
+                "--bogus",
+            ],
             "--bogus",
         ),
         (
-            &["ik", "--robot", "fixtures/sirts.json", "--position", "0.3,0.5,0.8", "--pitch", "ten", "--yaw", "0"],
+            &[
+                "ik",
+                "--robot",
+                "fixtures/sirts.json",
+                "--position",
+                "0.3,0.5,0.8",
+                "--pitch",
+                "ten",
+                "--yaw",
+                "0",
+            ],
             "invalid value 'ten' for '--pitch",
         ),
         (&["workspace"], "--robot <ROBOT>"),
@@ -303,7 +368,14 @@ fn class5_a_refused_calibration_creates_no_folder() {
     let out = dir.join("out");
     let o = within(
         Duration::from_secs(60),
-        &["campaign", "--spec", &spec, "--out", out.to_str().unwrap(), "--quiet"],
+        &[
+            "campaign",
+            "--spec",
+            &spec,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
     );
     assert_one_line_error(&o, &["calibration"]);
     assert!(!out.exists(), "folder created: {:?}", snapshot(&out).keys());
@@ -315,7 +387,9 @@ fn class5_a_refused_rerun_leaves_a_finished_campaign_untouched() {
     let spec = write(&dir, "spec.json", &campaign_spec(serde_json::json!({})));
     let out = dir.join("out");
     let out_s = out.to_str().unwrap();
-    let o = xtask(&["campaign", "--spec", &spec, "--out", out_s, "--quiet", "--json"]);
+    let o = xtask(&[
+        "campaign", "--spec", &spec, "--out", out_s, "--quiet", "--json",
+    ]);
     json_of(&o);
     let before = snapshot(&out);
     assert!(before.contains_key("calibration.json"));
@@ -337,7 +411,14 @@ fn class5_two_locks_on_one_joint_are_refused_before_anything_is_written() {
     let f = write(&dir, "ws.json", &s.to_string());
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
-    let o = xtask(&["scenario", "--file", &f, "--out", out.to_str().unwrap(), "--quiet"]);
+    let o = xtask(&[
+        "scenario",
+        "--file",
+        &f,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert_one_line_error(&o, &["locks[1]", "locks[2]", "joint 3"]);
     assert!(snapshot(&out).is_empty());
 }
@@ -415,7 +496,13 @@ fn class5_out_naming_a_fifo_a_socket_or_a_folder_is_refused() {
     for (t, what) in targets {
         let o = within(
             QUICK,
-            &["urdf", "--robot", "fixtures/sirts.json", "--out", t.to_str().unwrap()],
+            &[
+                "urdf",
+                "--robot",
+                "fixtures/sirts.json",
+                "--out",
+                t.to_str().unwrap(),
+            ],
         );
         assert_one_line_error(&o, &[what]);
     }
@@ -442,7 +529,14 @@ fn class5_out_naming_a_fifo_a_socket_or_a_folder_is_refused() {
 fn class6_non_finite_dynamics_results_name_the_quantity() {
     let big = "1e154,1e154,1e154,1e154,1e154";
     let o = xtask(&[
-        "dynamics", "--robot", "fixtures/sirts.json", "--q", "0,0,0,0,0", "--qd", big, "--json",
+        "dynamics",
+        "--robot",
+        "fixtures/sirts.json",
+        "--q",
+        "0,0,0,0,0",
+        "--qd",
+        big,
+        "--json",
     ]);
     assert_one_line_error(&o, &["C·qd", "not finite"]);
     assert!(o.stdout.is_empty());
@@ -452,7 +546,13 @@ fn class6_non_finite_dynamics_results_name_the_quantity() {
 fn class6_voltage_beyond_the_amplifier_limit_is_saturated_and_reported() {
     let run = |v: &str| {
         json_of(&xtask(&[
-            "dynamics", "--robot", "fixtures/sirts.json", "--q", "0.1,0.2,0.3,0.4,0.5", "--v", v,
+            "dynamics",
+            "--robot",
+            "fixtures/sirts.json",
+            "--q",
+            "0.1,0.2,0.3,0.4,0.5",
+            "--v",
+            v,
             "--json",
         ]))
     };
@@ -477,7 +577,14 @@ fn class6_a_smooth_friction_too_stiff_for_the_step_is_refused() {
     let out = dir.join("out");
     let o = within(
         Duration::from_secs(60),
-        &["scenario", "--file", &f, "--out", out.to_str().unwrap(), "--quiet"],
+        &[
+            "scenario",
+            "--file",
+            &f,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
     );
     assert_one_line_error(&o, &["joint 2", "too stiff", "stick–slip"]);
     assert!(!out.exists());
@@ -492,7 +599,14 @@ fn class6_free_fall_headline_and_caption_use_the_real_duration() {
         &free_fall_spec(serde_json::json!({"duration_s": 0.4})),
     );
     let out = dir.join("out");
-    let o = xtask(&["scenario", "--file", &f, "--out", out.to_str().unwrap(), "--quiet"]);
+    let o = xtask(&[
+        "scenario",
+        "--file",
+        &f,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(text.contains("θ(0.4 s)"), "{text}");

@@ -87,8 +87,7 @@ fn a_stiff_fault_added_during_a_run_is_refused_and_not_kept() {
         },
         ..Default::default()
     };
-    let mut arm =
-        SimulatedArm::new(model, &[0.0; 5], &[0.0; 5], FaultSet::new(), options).unwrap();
+    let mut arm = SimulatedArm::new(model, &[0.0; 5], &[0.0; 5], FaultSet::new(), options).unwrap();
     let fault = Fault::new(
         FaultKind::CoulombScale {
             joint: 1,

@@ -222,7 +222,10 @@ impl CampaignSpec {
         if self.start_offset_rad > std::f64::consts::PI {
             return Err(invalid(
                 "start_offset_rad",
-                format!("{:e} rad is more than half a turn (π)", self.start_offset_rad),
+                format!(
+                    "{:e} rad is more than half a turn (π)",
+                    self.start_offset_rad
+                ),
             ));
         }
         non_negative("noise.gaussian_std_rad", self.noise.gaussian_std_rad)?;

@@ -18,8 +18,8 @@
 use super::faults::to_dynamics;
 use super::fmea::{load_report, stem};
 use super::output::{Table, progress, round};
-use crate::cli_util::write_set;
 use super::plot::{self, Bar, Mark};
+use crate::cli_util::write_set;
 use anyhow::{Context, Result};
 use ftarm_control::Arm;
 use ftarm_fdi::{Component, DetectionOptions, NoiseOptions, detection_scenario};

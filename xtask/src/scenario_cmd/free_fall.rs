@@ -149,19 +149,19 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
         report.duration, report.coulomb_factor
     );
     out.svg("postures.svg", &caption, || {
-            plot::stick_figures(
-                &format!(
-                    "Free fall at 0 V (§3.2, Fig. 3): postures at t = {} s, limits {}",
-                    report.duration,
-                    if report.stops {
-                        "enforced"
-                    } else {
-                        "ignored (paper-notes #8)"
-                    }
-                ),
-                &postures,
-                &[],
-            )
+        plot::stick_figures(
+            &format!(
+                "Free fall at 0 V (§3.2, Fig. 3): postures at t = {} s, limits {}",
+                report.duration,
+                if report.stops {
+                    "enforced"
+                } else {
+                    "ignored (paper-notes #8)"
+                }
+            ),
+            &postures,
+            &[],
+        )
     })?;
 
     // Joint angles over time for joints 2…4.

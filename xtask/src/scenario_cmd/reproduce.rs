@@ -6,9 +6,9 @@
 //! succeeded, and then everything is written whole.
 
 use super::output::{Outputs, progress};
-use crate::cli_util::write_set;
 use super::report;
 use super::{RunOptions, load_named, run_scenario, scenario_names};
+use crate::cli_util::write_set;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use std::collections::BTreeMap;

@@ -83,8 +83,7 @@ pub fn mutate(text: &str, edits: &[Edit]) -> String {
                         {
                             let s = i;
                             i += 1;
-                            while i < b.len()
-                                && (b[i].is_ascii_digit() || b"+-.eE".contains(&b[i]))
+                            while i < b.len() && (b[i].is_ascii_digit() || b"+-.eE".contains(&b[i]))
                             {
                                 i += 1;
                             }
@@ -117,7 +116,6 @@ pub fn mutate(text: &str, edits: &[Edit]) -> String {
     }
     t
 }
-
 
 /// Seeded: the same cases on every run and machine.
 pub fn config() -> Config {
