@@ -17,8 +17,9 @@
 
 use super::faults::to_dynamics;
 use super::fmea::{load_report, stem};
-use super::output::{Table, progress, round, write_set};
+use super::output::{Table, progress, round};
 use super::plot::{self, Bar, Mark};
+use crate::cli_util::write_set;
 use anyhow::{Context, Result};
 use ftarm_control::Arm;
 use ftarm_fdi::{Component, DetectionOptions, NoiseOptions, detection_scenario};
@@ -524,10 +525,20 @@ pub fn check(file: &Path, robot: &Path, opts: &CheckOptions, quiet: bool) -> Res
     })
 }
 
+/// Most seeded runs per failure mode: each is a simulation of the whole task, listed before
+/// the runs start, so a larger `--runs` is refused with the number and this limit.
+pub const MAX_RUNS_PER_ROW: usize = 10_000;
+
 /// The `fmea-check` subcommand from its arguments.
 pub fn run_args(a: &super::FmeaCheckArgs) -> Result<()> {
     if a.runs == 0 {
         anyhow::bail!("--runs must be at least 1");
+    }
+    if a.runs > MAX_RUNS_PER_ROW {
+        anyhow::bail!(
+            "--runs {} is over the limit of {MAX_RUNS_PER_ROW} runs per failure mode",
+            a.runs
+        );
     }
     if !(a.window.is_finite() && a.window > 0.0) {
         anyhow::bail!("--window {} s: must be positive", a.window);
@@ -549,7 +560,7 @@ pub fn run_args(a: &super::FmeaCheckArgs) -> Result<()> {
 pub fn run(file: &Path, out: &Path, robot: &Path, opts: &CheckOptions, quiet: bool) -> Result<()> {
     let c = check(file, robot, opts, quiet)?;
     write_set(out, &c.files)?;
-    println!(
+    outln!(
         "fmea-check {}: {} linked rows, {} runs, written to {}",
         file.display(),
         c.rows.len(),
@@ -557,7 +568,7 @@ pub fn run(file: &Path, out: &Path, robot: &Path, opts: &CheckOptions, quiet: bo
         out.display()
     );
     for r in &c.rows {
-        println!(
+        outln!(
             "  {:<24} D = {}  detected {:>5}  delay {:>4} ms  isolated {:>5}  → {}",
             r.id,
             r.detection,

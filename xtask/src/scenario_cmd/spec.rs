@@ -29,6 +29,12 @@ use ftarm_kinematics::Robot;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// Most integration steps (and CSV rows) one scenario may take, `duration_s / step_s`: a
+/// simulating scenario keeps its time series in memory until it is written (a few hundred bytes
+/// a row), and 10⁶ steps are already seconds of simulation per case; the committed scenarios
+/// take at most 10⁴. A finer step is refused with the count and this limit.
+pub const MAX_STEPS: f64 = 1e6;
+
 /// What a scenario computes; one runner per kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -533,6 +539,22 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
         if h > d {
             bail!("step_s = {h} s is longer than duration_s = {d} s");
         }
+        // A step that passes `> 0` can still mean forever (5e-324 s): refuse a step count over
+        // the stated budget before anything runs.
+        let steps = d / h;
+        if steps > MAX_STEPS {
+            bail!(
+                "step_s = {h:e} s over duration_s = {d} s is {steps:.3e} steps, over the limit of {MAX_STEPS:e}"
+            );
+        }
+        if let Some(o) = f.output_step_s
+            && d / o > MAX_STEPS
+        {
+            bail!(
+                "output_step_s = {o:e} s over duration_s = {d} s is {:.3e} rows, over the limit of {MAX_STEPS:e}",
+                d / o
+            );
+        }
         if let Some(o) = f.output_step_s
             && o < h
         {
@@ -635,6 +657,24 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
         if w.samples == 0 {
             bail!("workspace.samples must be at least 1");
         }
+        let max = ftarm_kinematics::workspace::MAX_SAMPLES;
+        if w.samples > max {
+            bail!(
+                "workspace.samples = {} is over the limit of {max} samples per workspace",
+                w.samples
+            );
+        }
+        // Each lock's points go to points_lock<joint>.csv: one lock per joint.
+        for (i, l) in w.locks.iter().enumerate() {
+            if let Some(k) = w.locks[..i].iter().position(|o| o.joint == l.joint) {
+                bail!(
+                    "workspace.locks[{}] and workspace.locks[{}] both lock joint {}: one lock per joint",
+                    k + 1,
+                    i + 1,
+                    l.joint
+                );
+            }
+        }
         if let Some(v) = w.voxel_m {
             positive("workspace.voxel_m", v, "m")?;
         }
@@ -686,4 +726,53 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
         robot,
         fmea_paths,
     })
+}
+
+// The seeded mutations shared with xtask/tests/hostile_input.rs (a path relative to this file's
+// folder: the loader lives in the binary, so its property test is a unit test).
+#[cfg(test)]
+#[path = "../../tests/common/mutate.rs"]
+mod mutate;
+
+#[cfg(test)]
+mod hostile {
+    //! The scenario loader under seeded mutations of every named scenario (issue 16): a typed
+    //! error or a valid scenario, never a panic; a valid one respects the step budget.
+
+    use super::mutate::{config, edits, mutate};
+    use super::*;
+    use proptest::prelude::*;
+
+    fn bases() -> Vec<String> {
+        let dir = crate::scenario_cmd::scenarios_dir();
+        let mut v: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| std::fs::read_to_string(e.path()).unwrap())
+            .collect();
+        v.sort();
+        v
+    }
+
+    proptest! {
+        #![proptest_config(config())]
+
+        #[test]
+        fn mutated_scenarios_load_or_are_refused(which in 0usize..7, e in edits()) {
+            let all = bases();
+            let text = mutate(&all[which % all.len()], &e);
+            let Ok(file) = serde_json::from_str::<ScenarioFile>(&text) else {
+                return Ok(());
+            };
+            let root = crate::scenario_cmd::repo_root();
+            if let Ok(s) = validate(file, &crate::scenario_cmd::scenarios_dir(), &root)
+                && s.file.kind.simulates()
+            {
+                let d = s.duration();
+                let h = s.file.step_s.unwrap_or(1e-3);
+                prop_assert!(d.is_finite() && h > 0.0 && d / h <= MAX_STEPS);
+                prop_assert_eq!(s.robot.dof(), s.q0().len());
+            }
+        }
+    }
 }
