@@ -19,7 +19,7 @@
 use crate::error::{AccommodationError, Result};
 use crate::task::Lock;
 use ftarm_control::{Arm, Design, DesignOptions, OperatingPoint, design, operating_point};
-use ftarm_kinematics::robot::{GeneralPlacement, JointFile, LinkFile, Placement};
+use ftarm_kinematics::robot::{GeneralPlacement, JointFile, JointKind, LinkFile, Placement};
 use ftarm_kinematics::{Robot, RobotFile};
 use nalgebra::{Complex, Isometry3, Matrix3, UnitQuaternion, Vector3};
 
@@ -59,7 +59,12 @@ pub fn reduced_robot(robot: &Robot, lock: Lock) -> Result<Robot> {
         };
         joints.push(JointFile {
             name: Some(joint.name.clone()),
-            kind: Default::default(),
+            // A joint without limits stays continuous (its ±∞ limits are not written).
+            kind: if joint.limits.min.is_finite() || joint.limits.max.is_finite() {
+                JointKind::Revolute
+            } else {
+                JointKind::Continuous
+            },
             placement: Placement::General(general(&placement, joint.axis.into_inner())),
             limits_deg: [joint.limits.min.to_degrees(), joint.limits.max.to_degrees()],
             link,
@@ -225,6 +230,7 @@ fn link_file(l: &ftarm_kinematics::LinkInertia) -> LinkFile {
             [i[(1, 0)], i[(1, 1)], i[(1, 2)]],
             [i[(2, 0)], i[(2, 1)], i[(2, 2)]],
         ],
+        triangle_inequality: true,
     }
 }
 
@@ -252,6 +258,7 @@ fn transformed(l: &LinkFile, x: &Isometry3<f64>) -> LinkFile {
         mass: l.mass,
         com: [c.x, c.y, c.z],
         inertia: from_matrix(&(r * to_matrix(&l.inertia) * r.transpose())),
+        triangle_inequality: l.triangle_inequality,
     }
 }
 
@@ -263,7 +270,13 @@ fn merge(a: Option<LinkFile>, b: Option<LinkFile>) -> Option<LinkFile> {
         (Some(a), Some(b)) => {
             let m = a.mass + b.mass;
             let (ca, cb) = (Vector3::from(a.com), Vector3::from(b.com));
-            let c = (ca * a.mass + cb * b.mass) / m;
+            // Two massless links (mass 0 is valid) have no centre of mass to average: any
+            // point serves, the shift terms vanish.
+            let c = if m > 0.0 {
+                (ca * a.mass + cb * b.mass) / m
+            } else {
+                Vector3::zeros()
+            };
             let shift = |d: Vector3<f64>, mass: f64| {
                 (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * mass
             };
@@ -275,6 +288,7 @@ fn merge(a: Option<LinkFile>, b: Option<LinkFile>) -> Option<LinkFile> {
                 mass: m,
                 com: [c.x, c.y, c.z],
                 inertia: from_matrix(&i),
+                triangle_inequality: true,
             })
         }
     }

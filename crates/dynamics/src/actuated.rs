@@ -71,6 +71,7 @@ pub fn voltage_to_torque(model: &Model, v: &[f64]) -> DVector<f64> {
 /// Voltages that hold the arm at rest at `q` [rad]: v_e = (N·Kc·K)⁻¹·g(θ) [V] (§4.2 of the
 /// paper; Coulomb friction could hold it with less, this is the friction-free value).
 pub fn equilibrium_voltage(model: &Model, data: &mut Data, q: &[f64]) -> Result<DVector<f64>> {
+    model.check_actuated()?;
     check_vec("q", q, model.dof())?;
     let g = gravity(model, data, q);
     Ok(g.component_div(model.input_gain()))
@@ -111,6 +112,7 @@ pub fn actuated_forward_dynamics<'a>(
     v: &[f64],
     with_coulomb: bool,
 ) -> Result<&'a DVector<f64>> {
+    model.check_actuated()?;
     let n = model.dof();
     check_vec("q", q, n)?;
     check_vec("qd", qd, n)?;
@@ -213,6 +215,7 @@ pub fn output(x: &[f64], km_fm: Option<&[f64]>) -> DVector<f64> {
 
 /// The matrices A(θ, θ̇), B(θ), G(θ) of eq. 3 at `q` [rad], `qd` [rad/s].
 pub fn state_space(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> Result<StateSpace> {
+    model.check_actuated()?;
     let n = model.dof();
     check_vec("q", q, n)?;
     check_vec("qd", qd, n)?;

@@ -65,6 +65,7 @@ pub fn state_derivative(
         x.len() == 2 * n && v.len() == n && xdot.len() == 2 * n && effects.dof() == n,
         "state_derivative: wrong vector length"
     );
+    model.check_actuated()?;
     // One branch for the common case: x·0 is 0 for a finite x and NaN for NaN or ±∞, so the
     // sum is 0 exactly when every input is finite; the slow scans then name the culprit.
     let probe: f64 = x.iter().chain(v).map(|a| a * 0.0).sum();

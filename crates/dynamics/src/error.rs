@@ -15,11 +15,16 @@ pub enum DynamicsError {
         /// The joint (1-based) whose link is missing.
         joint: usize,
     },
-    /// The robot file gives no actuator for a joint.
-    #[error("joint {joint}: the robot file gives no actuator")]
+    /// An actuated quantity (eq. 1–3, the simulator) asked of a robot with a joint that has no
+    /// actuator. Rigid-body dynamics (H, C, g, RNEA, rigid forward dynamics) need none.
+    #[error(
+        "joint {joint} ('{name}') has no actuator: the actuated model (eq. 1-3, simulation) needs motor and gear data on every joint (a robot file over the URDF can add them by joint name); rigid-body dynamics need none"
+    )]
     MissingActuator {
-        /// The joint (1-based).
+        /// The first joint (1-based) without an actuator.
         joint: usize,
+        /// Its name.
+        name: String,
     },
     /// A vector of the wrong length (from a file, a command line, a controller).
     #[error("{what}: expected {expected} values, got {got}")]

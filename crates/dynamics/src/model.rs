@@ -5,8 +5,14 @@
 //! The model holds, per joint: the constant placement in the parent frame and the rotation axis
 //! (from the kinematic chain), the link's inertial parameters in the joint frame (mass m, first
 //! moment h = m·c and the inertia J_O about the frame origin, Khalil–Dombre's "standard
-//! inertial parameters"), the actuator (motor side, eq. 1 notation), and the joint-side
-//! diagonal terms of eq. 1 precomputed: Ia·N², N²·Fv, N·Fs and N·Kc·K.
+//! inertial parameters"), the actuator (motor side, eq. 1 notation) where the robot gives one,
+//! and the joint-side diagonal terms of eq. 1 precomputed: Ia·N², N²·Fv, N·Fs and N·Kc·K.
+//!
+//! Rigid-body dynamics need no motor data: a robot without actuators (a URDF, a published DH
+//! table) gives H, C, C·θ̇, g, RNEA and rigid forward dynamics. The actuated quantities (eq. 1–3,
+//! the simulator) need an actuator on every joint and say which joint lacks one
+//! ([`Model::check_actuated`], [`DynamicsError::MissingActuator`]). Massless links (mass 0,
+//! possibly with an inertia) are fine everywhere: no algorithm divides by a mass.
 
 use crate::error::{DynamicsError, Result};
 use crate::fixed::{FixedData, FixedModel};
@@ -41,7 +47,8 @@ pub(crate) struct BodyModel {
 
 /// The immutable dynamic model of a revolute serial arm with DC motors and gears (§3.1).
 ///
-/// Built from a [`Robot`] whose every joint has link and actuator parameters. When the arm has
+/// Built from a [`Robot`] whose every joint has link parameters; actuators are needed only for
+/// the actuated quantities (module docs). When the arm has
 /// five joints, all about their frame's z axis (any DH or modified-DH arm, such as the paper's),
 /// the model also carries a fixed-size fast path ([`FixedModel<5>`]) that the free functions of
 /// this crate use automatically; [`Model::new_general`] builds a model without it (same
@@ -49,11 +56,14 @@ pub(crate) struct BodyModel {
 #[derive(Debug, Clone)]
 pub struct Model {
     name: String,
+    joint_names: Vec<String>,
     gravity: Vector3<f64>,
     pub(crate) joints: Vec<JointModel>,
     pub(crate) bodies: Vec<BodyModel>,
     limits: Vec<Limits>,
-    actuators: Vec<Actuator>,
+    actuators: Vec<Option<Actuator>>,
+    /// The first joint (0-based) without an actuator, if any.
+    unactuated: Option<usize>,
     reflected_inertia: DVector<f64>,
     viscous_joint: DVector<f64>,
     coulomb_joint: DVector<f64>,
@@ -66,8 +76,9 @@ pub struct Model {
 impl Model {
     /// Builds the model of `robot`, with the fixed-size fast path when it applies.
     ///
-    /// Errors: [`DynamicsError::MissingLink`] / [`DynamicsError::MissingActuator`] naming the
-    /// first joint whose parameters the robot file does not give.
+    /// Errors: [`DynamicsError::MissingLink`] naming the first joint whose link parameters the
+    /// robot file does not give. Joints without actuators are accepted (see
+    /// [`Model::check_actuated`]).
     pub fn new(robot: &Robot) -> Result<Self> {
         let mut m = Self::new_general(robot)?;
         m.fast = FixedModel::<5>::from_model(&m).ok();
@@ -85,9 +96,7 @@ impl Model {
             let link = robot
                 .link(j)
                 .ok_or(DynamicsError::MissingLink { joint: j + 1 })?;
-            let act = robot
-                .actuator(j)
-                .ok_or(DynamicsError::MissingActuator { joint: j + 1 })?;
+            let act = robot.actuator(j).copied();
             joints.push(JointModel {
                 rot: *joint.placement.rotation.to_rotation_matrix().matrix(),
                 trans: joint.placement.translation.vector,
@@ -103,11 +112,16 @@ impl Model {
                 h: link.mass * c,
                 j_o,
             });
-            actuators.push(*act);
+            actuators.push(act);
         }
-        let col = |f: &dyn Fn(&Actuator) -> f64| DVector::from_iterator(n, actuators.iter().map(f));
+        // Joints without an actuator get 0 in the actuated terms; every function that uses
+        // them checks `unactuated` first.
+        let col = |f: &dyn Fn(&Actuator) -> f64| {
+            DVector::from_iterator(n, actuators.iter().map(|a| a.as_ref().map_or(0.0, f)))
+        };
         Ok(Self {
             name: robot.name().to_owned(),
+            joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
             gravity: robot.gravity(),
             limits: chain.joints().iter().map(|j| j.limits).collect(),
             reflected_inertia: col(&|a| a.rotor_inertia * a.gear_ratio * a.gear_ratio),
@@ -118,6 +132,7 @@ impl Model {
             encoder_resolution: col(&|a| a.encoder_resolution()),
             joints,
             bodies,
+            unactuated: actuators.iter().position(Option::is_none),
             actuators,
             fast: None,
         })
@@ -147,15 +162,36 @@ impl Model {
     pub fn limits(&self) -> &[Limits] {
         &self.limits
     }
-    /// Actuator of joint `j` (0-based), motor-side figures. Panics if `j` ≥ n.
+    /// Actuator of joint `j` (0-based), motor-side figures, if the robot gives one. Panics if
+    /// `j` ≥ n.
     #[track_caller]
-    pub fn actuator(&self, j: usize) -> &Actuator {
-        &self.actuators[j]
+    pub fn actuator(&self, j: usize) -> Option<&Actuator> {
+        self.actuators[j].as_ref()
     }
-    /// Whether joint `j` (0-based) has a brake (joints 2 and 3 of the paper's arm).
+    /// Whether every joint has an actuator (the actuated model of eq. 1–3 exists).
+    pub fn is_actuated(&self) -> bool {
+        self.unactuated.is_none()
+    }
+    /// `Ok` when every joint has an actuator, else [`DynamicsError::MissingActuator`] naming
+    /// the first joint without one. Every actuated quantity checks this.
+    pub fn check_actuated(&self) -> Result<()> {
+        match self.unactuated {
+            None => Ok(()),
+            Some(j) => Err(DynamicsError::MissingActuator {
+                joint: j + 1,
+                name: self.joint_names[j].clone(),
+            }),
+        }
+    }
+    /// Names of the joints (from the robot), base to tip.
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+    /// Whether joint `j` (0-based) has a brake (joints 2 and 3 of the paper's arm); false
+    /// without an actuator.
     #[track_caller]
     pub fn has_brake(&self, j: usize) -> bool {
-        self.actuators[j].brake
+        self.actuators[j].is_some_and(|a| a.brake)
     }
     /// Link mass of joint `j` (0-based) [kg].
     #[track_caller]

@@ -68,6 +68,7 @@ impl SimulatedArm {
         options: SimOptions,
     ) -> Result<Self> {
         let model: Arc<Model> = model.into();
+        model.check_actuated()?;
         let n = model.dof();
         check_vec("q0", q0, n)?;
         check_vec("qd0", qd0, n)?;

@@ -164,7 +164,7 @@ fn encoder_quantisation_rounds_to_the_resolution() {
     let y = a.measured_q();
     let m = model();
     for i in 0..N {
-        let res = std::f64::consts::TAU / (2000.0 * m.actuator(i).gear_ratio);
+        let res = std::f64::consts::TAU / (2000.0 * m.actuator(i).unwrap().gear_ratio);
         assert!((res - m.encoder_resolution()[i]).abs() < 1e-18);
         let counts = y[i] / res;
         assert!((counts - counts.round()).abs() < 1e-6);

@@ -53,13 +53,42 @@ fn fixed_path_refuses_other_arms() {
 
 #[test]
 fn missing_link_or_actuator_is_a_typed_error() {
+    // Without joint 3's actuator the rigid model exists, the actuated one does not: every
+    // actuated entry point names joint 3.
     let mut file = robot().description().clone();
     file.joints[2].actuator = None;
     let r = Robot::new(file).unwrap();
+    let m = Model::new(&r).unwrap();
+    let missing = DynamicsError::MissingActuator {
+        joint: 3,
+        name: r.chain().joints()[2].name.clone(),
+    };
+    assert_eq!(m.check_actuated().unwrap_err(), missing);
+    let mut d = Data::new(&m);
+    let n = m.dof();
+    let z = vec![0.0; n];
     assert_eq!(
-        Model::new(&r).unwrap_err(),
-        DynamicsError::MissingActuator { joint: 3 }
+        ftarm_dynamics::actuated_forward_dynamics(&m, &mut d, &z, &z, &z, true).unwrap_err(),
+        missing
     );
+    assert_eq!(
+        ftarm_dynamics::state_space(&m, &mut d, &z, &z).unwrap_err(),
+        missing
+    );
+    assert_eq!(
+        ftarm_dynamics::SimulatedArm::new(
+            m.clone(),
+            &z,
+            &z,
+            ftarm_dynamics::FaultSet::new(),
+            Default::default()
+        )
+        .err(),
+        Some(missing)
+    );
+    // The rigid terms are there: H is symmetric positive definite.
+    let h = ftarm_dynamics::crba(&m, &mut d, &z).clone();
+    assert!(h.cholesky().is_some());
     let mut file = robot().description().clone();
     file.joints[3].link = None;
     let r = Robot::new(file).unwrap();

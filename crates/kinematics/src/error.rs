@@ -123,13 +123,55 @@ pub enum KinematicsError {
         /// Why, and what is supported.
         reason: String,
     },
-    /// A URDF whose links do not form a single serial chain (branching, several roots, loops).
-    #[error("URDF is not a serial chain at link '{link}': {reason}")]
+    /// A URDF whose links do not form one tree (an undefined link, several roots without a
+    /// chosen base, a link not connected to the others).
+    #[error("URDF is not a tree at link '{link}': {reason}")]
     UrdfNotSerial {
-        /// The link where the chain branches or breaks.
+        /// The link where the tree breaks.
         link: String,
         /// What is wrong.
         reason: String,
+    },
+    /// A URDF whose joints close a loop (a link that is the child of two joints, or a chain of
+    /// parents that comes back to itself). URDF describes trees only.
+    #[error("URDF joints form a cycle: {cycle}")]
+    UrdfCycle {
+        /// The links (and joints) of the loop, in order.
+        cycle: String,
+    },
+    /// A chain end (`--tip` / `"tip"`, `--base` / `"base"`) that is not a link of the URDF.
+    #[error("{role} '{link}' is not a link of the URDF (its links: {links})")]
+    UrdfNoSuchLink {
+        /// `"tip"` or `"base"`.
+        role: String,
+        /// The name given.
+        link: String,
+        /// The URDF's links.
+        links: String,
+    },
+    /// A tip link that does not hang below the chosen base link.
+    #[error(
+        "tip link '{tip}' is not below the base link '{base}' (the links above the tip: {above})"
+    )]
+    UrdfTipNotBelowBase {
+        /// The tip link.
+        tip: String,
+        /// The base link.
+        base: String,
+        /// The tip's ancestors, tip to root.
+        above: String,
+    },
+    /// No tip given and several leaves are reached through the same, largest number of
+    /// revolute joints.
+    #[error(
+        "several tips are reached through {joints} revolute joints: {} — choose one with --tip (robot file: \"tip\")",
+        candidates.join(", ")
+    )]
+    UrdfAmbiguousTip {
+        /// The number of revolute joints from the base.
+        joints: usize,
+        /// The candidate tip links.
+        candidates: Vec<String>,
     },
     /// An IK or workspace target that is not usable (NaN, infinite, zero axis, …).
     #[error("invalid target: {reason}")]

@@ -2,18 +2,34 @@
 //!
 //! A robot file holds the name, gravity, and for each joint its placement (modified DH after
 //! Khalil–Kleinfinger, standard DH, or a general URDF-like placement), its limits (eq. 7 of the
-//! paper, closed intervals — paper-notes #9) and, for the dynamics, the link's inertial parameters
-//! and the joint's actuator. Angles in files are in degrees (fields end in `_deg`), lengths in
-//! metres, everything else SI. `fixtures/sirts.json` is the paper's 5R arm.
+//! paper, closed intervals — paper-notes #9; a `continuous` joint has none) and, for the
+//! dynamics, the link's inertial parameters and the joint's actuator. Angles in files are in
+//! degrees (fields end in `_deg`), lengths in metres, everything else SI. `fixtures/sirts.json`
+//! is the paper's 5R arm.
 //!
-//! Loading ([`Robot::from_file`], [`Robot::from_json_str`], [`Robot::new`]) validates everything
-//! and names the joint and the field of the first problem it finds.
+//! Frames of a link's `com` and `inertia` (what published tables use):
+//! - `mdh` (Khalil–Kleinfinger): frame j, the frame whose z axis is joint j's axis;
+//! - `dh` (standard, distal): DH frame j, at the *far* end of link j (z along joint j+1), as in
+//!   Corke's Robotics Toolbox and Spong–Hutchinson–Vidyasagar. ftarm turns them into its own
+//!   joint frame (the proximal frame turned by θ_j) by the row's constant transform
+//!   Rz(offset)·Tz(d)·Tx(a)·Rx(α), so a table such as Corke's Puma 560 is typed as published;
+//! - `general`: the joint frame after its rotation (the URDF child link frame).
+//!
+//! A second form of robot file sits over a URDF ([`UrdfRobotFile`]): `{"urdf": "ur5.urdf",
+//! "tip": "tool0", "actuators": {"shoulder_pan_joint": {…}}}` — the URDF stays the single
+//! source of geometry and inertia, the robot file adds motor, gear and limit data by joint
+//! name. Its path is relative to the robot file.
+//!
+//! Loading ([`Robot::from_file`], [`Robot::from_json_str`], [`Robot::new`], [`load`]) validates
+//! everything and names the joint and the field of the first problem it finds.
 
 use crate::chain::{Chain, Joint, Limits};
 use crate::error::{KinematicsError, Result};
-use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+use crate::urdf::{ChainSelection, ImportSummary};
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 /// A robot file as written on disk (before validation).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,11 +53,23 @@ pub struct RobotFile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum JointKind {
-    /// Rotation about the joint axis.
+    /// Rotation about the joint axis, within `limits_deg`.
     #[default]
     Revolute,
+    /// Rotation about the joint axis without limits (URDF's `continuous`): limits ±∞, and the
+    /// file gives no `limits_deg`.
+    Continuous,
     /// Translation along the joint axis (accepted by the format, rejected by validation).
     Prismatic,
+}
+
+/// The `limits_deg` of a joint that has none (a `continuous` joint): ±∞.
+fn unbounded_deg() -> [f64; 2] {
+    [f64::NEG_INFINITY, f64::INFINITY]
+}
+
+fn is_unbounded(l: &[f64; 2]) -> bool {
+    *l == unbounded_deg()
 }
 
 /// One joint of a robot file.
@@ -56,7 +84,9 @@ pub struct JointFile {
     pub kind: JointKind,
     /// Where the joint sits relative to the previous frame.
     pub placement: Placement,
-    /// Joint limits `[min, max]` [deg], closed interval (paper eq. 7, paper-notes #9).
+    /// Joint limits `[min, max]` [deg], closed interval (paper eq. 7, paper-notes #9). Absent
+    /// (±∞) for a `continuous` joint, and only there.
+    #[serde(default = "unbounded_deg", skip_serializing_if = "is_unbounded")]
     pub limits_deg: [f64; 2],
     /// Inertial parameters of the link this joint moves.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -119,15 +149,31 @@ fn z_axis() -> [f64; 3] {
 }
 
 /// Inertial parameters of one link as written in a robot file.
+///
+/// The frame is the placement's (module docs): frame j for `mdh` and `general`, the distal DH
+/// frame j for `dh`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinkFile {
-    /// Mass [kg].
+    /// Mass [kg]; 0 for a massless link (it may still have an inertia, e.g. a rotor's).
     pub mass: f64,
-    /// Centre of mass in the link's joint frame [m].
+    /// Centre of mass in the link's frame [m].
     pub com: [f64; 3],
-    /// Inertia tensor about the centre of mass, in the joint frame's axes [kg·m²] (rows).
+    /// Inertia tensor about the centre of mass, in the link frame's axes [kg·m²] (rows).
     pub inertia: [[f64; 3]; 3],
+    /// Whether the principal moments must satisfy the triangle inequality I1 + I2 ≥ I3 (default
+    /// true). Set false only to keep published figures that violate it as they are (Corke's
+    /// Puma 560 links 1 and 3): the dynamics do not need it, a physical body does.
+    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    pub triangle_inequality: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_yes(b: &bool) -> bool {
+    *b
 }
 
 /// A joint's actuator (motor side, the paper's eq. 1 notation).
@@ -161,14 +207,16 @@ impl Actuator {
     }
 }
 
-/// Validated inertial parameters of one link.
+/// Validated inertial parameters of one link, in the chain's joint frame j (after the joint's
+/// rotation; for a standard-DH row converted from the distal DH frame, see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinkInertia {
-    /// Mass [kg].
+    /// Mass [kg] (≥ 0).
     pub mass: f64,
-    /// Centre of mass in the link's joint frame [m].
+    /// Centre of mass in the joint frame [m].
     pub com: Vector3<f64>,
-    /// Inertia tensor about the centre of mass, joint-frame axes [kg·m²].
+    /// Inertia tensor about the centre of mass, joint-frame axes [kg·m²] (positive
+    /// semi-definite, principal moments satisfying the triangle inequality).
     pub inertia: Matrix3<f64>,
 }
 
@@ -184,22 +232,17 @@ pub struct Robot {
 }
 
 impl Robot {
-    /// Reads and validates a robot file.
+    /// Reads and validates a robot file (either form: joints, or over a URDF, whose path is
+    /// then relative to the robot file's folder). See [`load`] for URDF files and the chain
+    /// selection.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| KinematicsError::Io {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        Self::from_json_str(&text)
+        Ok(load(path, &ChainSelection::default())?.robot)
     }
 
-    /// Parses and validates a robot description in JSON.
+    /// Parses and validates a robot description in JSON (either form; a URDF path is relative
+    /// to the working directory).
     pub fn from_json_str(text: &str) -> Result<Self> {
-        let file: RobotFile = serde_json::from_str(text).map_err(|e| KinematicsError::Parse {
-            reason: e.to_string(),
-        })?;
-        Self::new(file)
+        Ok(from_json_in(text, Path::new(""), &ChainSelection::default())?.robot)
     }
 
     /// Validates a description and builds the robot.
@@ -219,13 +262,35 @@ impl Robot {
         let mut carry = Isometry3::identity();
         for (i, jf) in file.joints.iter().enumerate() {
             let j = i + 1;
-            if jf.kind != JointKind::Revolute {
-                return Err(field_err(j, "kind", "only revolute joints are supported"));
-            }
             let (pre, post, axis) = placement_parts(j, &jf.placement)?;
             let [lo, hi] = jf.limits_deg;
-            if !lo.is_finite() || !hi.is_finite() {
-                return Err(field_err(j, "limits_deg", "limits must be finite"));
+            match jf.kind {
+                JointKind::Prismatic => {
+                    return Err(field_err(
+                        j,
+                        "kind",
+                        "only revolute (and continuous) joints are supported",
+                    ));
+                }
+                JointKind::Continuous if !is_unbounded(&jf.limits_deg) => {
+                    return Err(field_err(
+                        j,
+                        "limits_deg",
+                        "a continuous joint has no limits: drop limits_deg, or make it revolute",
+                    ));
+                }
+                JointKind::Revolute if is_unbounded(&jf.limits_deg) => {
+                    return Err(field_err(
+                        j,
+                        "limits_deg",
+                        "missing: a revolute joint needs limits (a joint without limits is \
+                         kind \"continuous\")",
+                    ));
+                }
+                JointKind::Revolute if !lo.is_finite() || !hi.is_finite() => {
+                    return Err(field_err(j, "limits_deg", "limits must be finite"));
+                }
+                _ => {}
             }
             if lo > hi {
                 return Err(field_err(j, "limits_deg", &format!("min {lo} > max {hi}")));
@@ -240,7 +305,13 @@ impl Robot {
                 },
             });
             carry = post;
-            links.push(jf.link.as_ref().map(|l| validate_link(j, l)).transpose()?);
+            // A standard-DH row gives its link in the distal frame, `post` past the joint frame.
+            links.push(
+                jf.link
+                    .as_ref()
+                    .map(|l| validate_link(j, l).map(|b| b.seen_from(&post)))
+                    .transpose()?,
+            );
             if let Some(a) = &jf.actuator {
                 validate_actuator(j, a)?;
             }
@@ -408,13 +479,26 @@ fn tr(x: f64, y: f64, z: f64) -> Isometry3<f64> {
     Isometry3::translation(x, y, z)
 }
 
+impl LinkInertia {
+    /// The same body seen from a frame in which the link's frame sits at `x`: COM moved, inertia
+    /// turned, `I' = R·I·Rᵀ`.
+    pub fn seen_from(&self, x: &Isometry3<f64>) -> Self {
+        let r = x.rotation.to_rotation_matrix();
+        Self {
+            mass: self.mass,
+            com: (x * Point3::from(self.com)).coords,
+            inertia: r.matrix() * self.inertia * r.matrix().transpose(),
+        }
+    }
+}
+
 fn validate_link(j: usize, l: &LinkFile) -> Result<LinkInertia> {
     check_finite(j, "link.mass", l.mass)?;
-    if l.mass <= 0.0 {
+    if l.mass < 0.0 {
         return Err(field_err(
             j,
             "link.mass",
-            &format!("{} kg is not positive", l.mass),
+            &format!("{} kg is negative", l.mass),
         ));
     }
     check_finite_vec(&l.com).map_err(|r| field_err(j, "link.com", &r))?;
@@ -425,25 +509,36 @@ fn validate_link(j: usize, l: &LinkFile) -> Result<LinkInertia> {
     if (i - i.transpose()).abs().max() > 1e-9 * scale {
         return Err(field_err(j, "link.inertia", "tensor is not symmetric"));
     }
-    let eig = nalgebra::SymmetricEigen::new(i).eigenvalues;
-    if eig.iter().any(|&e| e <= 0.0) {
+    let tol = 1e-9 * scale;
+    let mut eig: Vec<f64> = nalgebra::SymmetricEigen::new(i)
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
+    eig.sort_by(f64::total_cmp);
+    // Positive semi-definite: a point mass (zero inertia) and a massless link are allowed.
+    if eig[0] < -tol {
+        return Err(field_err(
+            j,
+            "link.inertia",
+            &format!("tensor is not positive semi-definite (principal moments {eig:?})"),
+        ));
+    }
+    // A physical body's principal moments satisfy I1 + I2 ≥ I3 (I3 the largest).
+    let (a, b, c) = (eig[0], eig[1], eig[2]);
+    if l.triangle_inequality && a + b < c - tol {
         return Err(field_err(
             j,
             "link.inertia",
             &format!(
-                "tensor is not positive definite (principal moments {:?})",
-                eig.as_slice()
+                "principal moments {a}, {b}, {c} violate the triangle inequality {a} + {b} ≥ {c} \
+                 (no rigid body has them). Fix: raise the two smaller moments until they sum to \
+                 at least {c}, e.g. both to {h} (where only the moment about the joint axis \
+                 matters, as for a first link turning about a fixed axis, no torque changes); or, \
+                 to keep published figures as they are (some tables violate it, e.g. Corke's \
+                 Puma 560), set \"triangle_inequality\": false in this link",
+                h = 0.5 * c
             ),
-        ));
-    }
-    // A physical body's principal moments satisfy I1 + I2 ≥ I3 for every permutation.
-    let (a, b, c) = (eig[0], eig[1], eig[2]);
-    let tol = 1e-9 * scale;
-    if a + b < c - tol || b + c < a - tol || a + c < b - tol {
-        return Err(field_err(
-            j,
-            "link.inertia",
-            &format!("principal moments {a}, {b}, {c} violate the triangle inequality"),
         ));
     }
     Ok(LinkInertia {
@@ -468,6 +563,19 @@ fn validate_actuator(j: usize, a: &Actuator) -> Result<()> {
     for (f, v) in positive.iter().chain(non_negative.iter()) {
         check_finite(j, f, *v)?;
     }
+    if a.gear_ratio < 0.0 {
+        return Err(field_err(
+            j,
+            "actuator.gear_ratio",
+            &format!(
+                "{} is negative: give |G| = {} (ftarm's N is the magnitude, motor angle = N · \
+                 joint angle; a negative G, as in the Robotics Toolbox, only says that the motor \
+                 turns the other way)",
+                a.gear_ratio,
+                a.gear_ratio.abs()
+            ),
+        ));
+    }
     for (f, v) in positive {
         if v <= 0.0 {
             return Err(field_err(j, f, &format!("{v} is not positive")));
@@ -486,4 +594,155 @@ fn validate_actuator(j: usize, a: &Actuator) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// A robot file over a URDF: the URDF gives the geometry, the inertia and the chain; this file
+/// adds what URDF lacks (actuators, tighter limits, gravity) by joint name.
+///
+/// ```json
+/// {"urdf": "ur5_robot.urdf", "tip": "tool0",
+///  "actuators": {"shoulder_pan_joint": {"rotor_inertia": 3e-5, "gear_ratio": 101, …}}}
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfRobotFile {
+    /// The URDF, relative to this file's folder.
+    pub urdf: PathBuf,
+    /// Name (default: the URDF's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Free text: provenance, what is assumed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+    /// Gravity in the base frame [m/s²] (default (0, 0, −9.81)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<[f64; 3]>,
+    /// Base link of the chain (default: the URDF's root).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<String>,
+    /// Tip link of the chain (default: the only leaf reached through the most revolute joints).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip: Option<String>,
+    /// Actuators by joint name.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub actuators: BTreeMap<String, Actuator>,
+    /// Joint limits by joint name [deg], replacing the URDF's (e.g. tighter working limits).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub limits_deg: BTreeMap<String, [f64; 2]>,
+}
+
+/// A loaded robot and, when it came from a URDF, what the import welded and lumped.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The validated robot.
+    pub robot: Robot,
+    /// The URDF import's summary (None for a robot file that lists its joints).
+    pub import: Option<ImportSummary>,
+}
+
+/// Loads a robot from a URDF (`.urdf`), a robot file listing its joints, or a robot file over
+/// a URDF, with the chain chosen by `selection` (base and tip links; for a robot file over a
+/// URDF, they replace the file's `base` and `tip`).
+///
+/// A selection given for a robot file that lists its joints is an error: such a file has no
+/// tree to choose from.
+pub fn load(path: impl AsRef<Path>, selection: &ChainSelection) -> Result<Loaded> {
+    let path = path.as_ref();
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+    {
+        let import = crate::urdf::import_file(path, selection)?;
+        let robot = Robot::new(import.file)?;
+        return Ok(Loaded {
+            robot,
+            import: Some(import.summary),
+        });
+    }
+    let text = read(path)?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    from_json_in(&text, dir, selection)
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| KinematicsError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })
+}
+
+fn parse_err(e: serde_json::Error) -> KinematicsError {
+    KinematicsError::Parse {
+        reason: e.to_string(),
+    }
+}
+
+/// Parses a robot file in either form; a URDF path is taken relative to `dir`.
+pub fn from_json_in(text: &str, dir: &Path, selection: &ChainSelection) -> Result<Loaded> {
+    let value: serde_json::Value = serde_json::from_str(text).map_err(parse_err)?;
+    if value.get("urdf").is_none() {
+        if let Some((field, _)) = selection.given() {
+            return Err(robot_err(
+                field,
+                "chooses a chain in a URDF tree; this robot file lists its joints (give a URDF, \
+                 or a robot file with \"urdf\")",
+            ));
+        }
+        let file: RobotFile = serde_json::from_value(value).map_err(parse_err)?;
+        return Ok(Loaded {
+            robot: Robot::new(file)?,
+            import: None,
+        });
+    }
+    let over: UrdfRobotFile = serde_json::from_value(value).map_err(parse_err)?;
+    let selection = ChainSelection {
+        base: selection.base.clone().or_else(|| over.base.clone()),
+        tip: selection.tip.clone().or_else(|| over.tip.clone()),
+    };
+    let urdf_path = dir.join(&over.urdf);
+    let import = crate::urdf::import_file(&urdf_path, &selection)?;
+    let mut file = import.file;
+    let names: Vec<String> = file
+        .joints
+        .iter()
+        .map(|j| j.name.clone().unwrap_or_default())
+        .collect();
+    let index = |field: &str, name: &str| {
+        names.iter().position(|n| n == name).ok_or_else(|| {
+            robot_err(
+                &format!("{field}.{name}"),
+                &format!(
+                    "no joint of that name on the chain {} → {} (its joints: {})",
+                    import.summary.base,
+                    import.summary.tip,
+                    names.join(", ")
+                ),
+            )
+        })
+    };
+    for (name, a) in &over.actuators {
+        let i = index("actuators", name)?;
+        file.joints[i].actuator = Some(*a);
+    }
+    for (name, l) in &over.limits_deg {
+        let i = index("limits_deg", name)?;
+        file.joints[i].kind = JointKind::Revolute;
+        file.joints[i].limits_deg = *l;
+    }
+    if let Some(n) = &over.name {
+        file.name = n.clone();
+    }
+    if let Some(g) = over.gravity {
+        file.gravity = g;
+    }
+    if let Some(n) = &over.note {
+        file.note = Some(match file.note.take() {
+            Some(imported) => format!("{n} {imported}"),
+            None => n.clone(),
+        });
+    }
+    Ok(Loaded {
+        robot: Robot::new(file)?,
+        import: Some(import.summary),
+    })
 }

@@ -1,24 +1,36 @@
-//! URDF in and out: load a revolute serial chain from URDF (via urdf-rs) into a [`RobotFile`]
-//! with general placements, and write any [`Robot`] out as URDF so it can be viewed in the usual
-//! tools (RViz, urdf-viz, …) and loaded in other libraries.
+//! URDF in and out: load a revolute chain out of a URDF tree (via urdf-rs) into a
+//! [`RobotFile`] with general placements, and write any [`Robot`] out as URDF so it can be
+//! viewed in the usual tools (RViz, urdf-viz, …) and loaded in other libraries.
 //!
-//! Reading. The links must form one serial chain from a single root: a link with two child
-//! joints is [`KinematicsError::UrdfNotSerial`]. Revolute joints become ftarm joints with a
-//! [`Placement::General`] (URDF origin xyz/rpy and axis; limits rad → deg). Continuous joints
-//! get the limits [−180°, 180°] (every angle of the joint has an equivalent there; the note of
-//! the file says so). Fixed joints are folded into the next joint's placement, or into the tool
-//! when they come last; the mass of a link fixed to a moving link is merged into it (parallel
-//! axis theorem), that of links fixed to the base is dropped (it never moves). Prismatic,
-//! floating, planar and spherical joints are [`KinematicsError::UrdfUnsupportedJoint`].
+//! Reading ([`import_str`], [`import_file`], [`Robot::from_urdf_str`]). A URDF is a tree of
+//! links; ftarm takes one chain out of it, as KDL's `Tree::getChain` and Pinocchio's
+//! `buildReducedModel` do ([`ChainSelection`]):
+//! - the chain runs from the base link (default: the root) to the tip link (default: the only
+//!   leaf reached through the most revolute joints; when several are, such as the UR5's
+//!   `ee_link` and `tool0`, [`KinematicsError::UrdfAmbiguousTip`] lists them);
+//! - its joints are the revolute and continuous joints on the path from base to tip. A
+//!   continuous joint is revolute with limits ±∞ ([`JointKind::Continuous`]). A prismatic,
+//!   planar or floating joint on the path is [`KinematicsError::UrdfUnsupportedJoint`];
+//! - fixed joints on the path are folded into the next joint's placement, or into the tool;
+//! - every other branch (fixed frames, fingers, mimic or prismatic joints off the chain, what
+//!   hangs below the tip) is welded at its zero, or at its `<mimic>` position
+//!   (multiplier · leader + offset, the leader itself welded), and its mass is lumped into the
+//!   chain link it hangs from (parallel axis theorem, Featherstone 2008 §2.13). Masses on the
+//!   base side of the first joint never move and are dropped; what lies above the base link
+//!   is the fixed world.
+//!
 //! Each link's `<inertial>` is expressed in the link frame (= the ftarm joint frame): the centre
-//! of mass is the inertial origin, the inertia tensor is rotated by its rpy, `I = R·I'·Rᵀ`.
-//! A massless link has no inertial parameters. URDF has no gravity (the file gets
-//! (0, 0, −9.81) m/s²) and no motor data (no actuators).
+//! of mass is the inertial origin, the inertia tensor is rotated by its rpy, `I = R·I'·Rᵀ`. A
+//! link without `<inertial>` is massless (mass 0). URDF has no gravity (the file gets
+//! (0, 0, −9.81) m/s²) and no motor data (no actuators: see [`crate::robot::UrdfRobotFile`]).
+//! The import returns an [`ImportSummary`] naming what was welded, lumped and dropped
+//! ([`ImportSummary::line`]).
 //!
 //! Writing ([`to_urdf`]). Links `base_link`, `link1` … `linkn`, `tool`; joints with their
-//! placement as origin xyz/rpy, axis, limits, `effort` = N·Kc·K·Vmax (the torque at full
-//! amplifier input) when the actuator is known, `<dynamics>` with the joint-side viscous
-//! N²·Fv and Coulomb N·Fs friction; a fixed joint `tool_joint` places the tool frame.
+//! placement as origin xyz/rpy, axis, limits (type `continuous` without limits), `effort` =
+//! N·Kc·K·Vmax (the torque at full amplifier input) when the actuator is known, `<dynamics>`
+//! with the joint-side viscous N²·Fv and Coulomb N·Fs friction; a fixed joint `tool_joint`
+//! places the tool frame.
 //!
 //! ```
 //! use ftarm_kinematics::Robot;
@@ -34,39 +46,167 @@
 use crate::chain::Chain;
 use crate::error::{KinematicsError, Result};
 use crate::robot::{GeneralPlacement, JointFile, JointKind, LinkFile, Placement, Robot, RobotFile};
-use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
-use std::collections::{HashMap, HashSet};
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// Gravity given to robots read from URDF, which has none [m/s²].
 pub const URDF_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 
-/// Reads a URDF document into a robot file (not yet validated: see [`Robot::from_urdf_str`]).
-pub fn robot_file_from_urdf_str(text: &str) -> Result<RobotFile> {
+/// Which chain of a URDF tree to take: its base and tip links (see the module docs for the
+/// defaults).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ChainSelection {
+    /// Base link (default: the URDF's root).
+    pub base: Option<String>,
+    /// Tip link (default: the only leaf reached through the most revolute joints).
+    pub tip: Option<String>,
+}
+
+impl ChainSelection {
+    /// The first end that is given, as (field name, link): `("base", …)` or `("tip", …)`.
+    pub fn given(&self) -> Option<(&'static str, &str)> {
+        self.base
+            .as_deref()
+            .map(|b| ("base", b))
+            .or(self.tip.as_deref().map(|t| ("tip", t)))
+    }
+}
+
+/// A joint off the chain, welded at a fixed position.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WeldedJoint {
+    /// The joint's name.
+    pub name: String,
+    /// Its URDF type (`revolute`, `prismatic`, …).
+    pub kind: String,
+    /// The position it is welded at [rad or m]: 0, or its `<mimic>` position.
+    pub value: f64,
+    /// The joint it mimics, if any.
+    pub mimics: Option<String>,
+}
+
+/// What an import took out of the tree, for the one line it prints.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ImportSummary {
+    /// The URDF's root link.
+    pub root: String,
+    /// The chain's base link.
+    pub base: String,
+    /// The chain's tip link.
+    pub tip: String,
+    /// The chain's joints, base to tip.
+    pub joints: Vec<String>,
+    /// Fixed joints on the path, folded into the placements.
+    pub folded: Vec<String>,
+    /// Joints off the chain, welded.
+    pub welded: Vec<WeldedJoint>,
+    /// Links with mass off the chain, each with the chain link it was lumped into.
+    pub lumped: Vec<(String, String)>,
+    /// Links with mass fixed to the base (never moving: their mass is dropped).
+    pub dropped: Vec<String>,
+    /// Continuous joints of the chain (limits ±∞).
+    pub continuous: Vec<String>,
+}
+
+impl ImportSummary {
+    /// One line naming the chain and what was welded, lumped and dropped.
+    pub fn line(&self) -> String {
+        let mut s = format!(
+            "URDF chain {} → {}: {} joints",
+            self.base,
+            self.tip,
+            self.joints.len()
+        );
+        if self.base != self.root {
+            let _ = write!(s, " (links above {} are the fixed world)", self.base);
+        }
+        if !self.welded.is_empty() {
+            let w: Vec<String> = self
+                .welded
+                .iter()
+                .map(|w| match &w.mimics {
+                    Some(m) => format!("{} at {} (mimics {m})", w.name, w.value),
+                    None => format!("{} at {}", w.name, w.value),
+                })
+                .collect();
+            let _ = write!(s, "; welded {}", w.join(", "));
+        }
+        if !self.lumped.is_empty() {
+            let mut by_into: Vec<(String, Vec<&str>)> = Vec::new();
+            for (link, into) in &self.lumped {
+                match by_into.iter_mut().find(|(i, _)| i == into) {
+                    Some((_, v)) => v.push(link),
+                    None => by_into.push((into.clone(), vec![link])),
+                }
+            }
+            let l: Vec<String> = by_into
+                .iter()
+                .map(|(into, v)| format!("{} into {into}", v.join(", ")))
+                .collect();
+            let _ = write!(s, "; lumped {}", l.join("; "));
+        }
+        if !self.dropped.is_empty() {
+            let _ = write!(
+                s,
+                "; fixed to the base (mass dropped): {}",
+                self.dropped.join(", ")
+            );
+        }
+        if !self.continuous.is_empty() {
+            let _ = write!(s, "; continuous (±∞): {}", self.continuous.join(", "));
+        }
+        s
+    }
+}
+
+/// A URDF import: the robot file and what was taken out of the tree.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfImport {
+    /// The robot file (not yet validated: see [`Robot::new`]).
+    pub file: RobotFile,
+    /// What was welded, lumped and dropped.
+    pub summary: ImportSummary,
+}
+
+/// Reads a URDF document and takes the chosen chain out of its tree.
+pub fn import_str(text: &str, selection: &ChainSelection) -> Result<UrdfImport> {
     let u = urdf_rs::read_from_string(text).map_err(|e| KinematicsError::UrdfParse {
         reason: e.to_string(),
     })?;
-    convert(&u)
+    let (file, summary) = convert_full(&u, selection)?;
+    Ok(UrdfImport { file, summary })
 }
 
-/// Reads a URDF file into a robot file.
-pub fn robot_file_from_urdf_file(path: impl AsRef<Path>) -> Result<RobotFile> {
+/// Reads a URDF file and takes the chosen chain out of its tree.
+pub fn import_file(path: impl AsRef<Path>, selection: &ChainSelection) -> Result<UrdfImport> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|e| KinematicsError::Io {
         path: path.display().to_string(),
         reason: e.to_string(),
     })?;
-    robot_file_from_urdf_str(&text)
+    import_str(&text, selection)
+}
+
+/// Reads a URDF document into a robot file, with the default chain (see [`import_str`]).
+pub fn robot_file_from_urdf_str(text: &str) -> Result<RobotFile> {
+    Ok(import_str(text, &ChainSelection::default())?.file)
+}
+
+/// Reads a URDF file into a robot file, with the default chain (see [`import_file`]).
+pub fn robot_file_from_urdf_file(path: impl AsRef<Path>) -> Result<RobotFile> {
+    Ok(import_file(path, &ChainSelection::default())?.file)
 }
 
 impl Robot {
-    /// Loads and validates a robot from a URDF document (see the [module docs](crate::urdf)).
+    /// Loads and validates a robot from a URDF document, default chain (see the
+    /// [module docs](crate::urdf)).
     pub fn from_urdf_str(text: &str) -> Result<Self> {
         Self::new(robot_file_from_urdf_str(text)?)
     }
 
-    /// Loads and validates a robot from a URDF file.
+    /// Loads and validates a robot from a URDF file, default chain.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self> {
         Self::new(robot_file_from_urdf_file(path)?)
     }
@@ -141,6 +281,7 @@ impl Body {
                 [i[(1, 0)], i[(1, 1)], i[(1, 2)]],
                 [i[(2, 0)], i[(2, 1)], i[(2, 2)]],
             ],
+            triangle_inequality: true,
         }
     }
 }
@@ -169,151 +310,379 @@ fn not_serial(link: &str, reason: String) -> KinematicsError {
     }
 }
 
-fn convert(u: &urdf_rs::Robot) -> Result<RobotFile> {
-    let links: HashMap<&str, &urdf_rs::Link> =
-        u.links.iter().map(|l| (l.name.as_str(), l)).collect();
-    let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
-    let mut parent_of: HashMap<&str, &str> = HashMap::new();
-    for j in &u.joints {
-        for l in [&j.parent.link, &j.child.link] {
-            if !links.contains_key(l.as_str()) {
-                return Err(not_serial(
-                    l,
-                    format!("joint '{}' names an undefined link", j.name),
-                ));
+fn urdf_kind(t: &urdf_rs::JointType) -> String {
+    format!("{t:?}").to_lowercase()
+}
+
+fn is_revolute(t: &urdf_rs::JointType) -> bool {
+    matches!(
+        t,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
+    )
+}
+
+/// The tree's structure, checked: every joint names defined links, no link has two parents,
+/// and no chain of parents comes back to itself.
+struct Tree<'a> {
+    links: HashMap<&'a str, &'a urdf_rs::Link>,
+    parent: HashMap<&'a str, &'a urdf_rs::Joint>,
+    children: HashMap<&'a str, Vec<&'a urdf_rs::Joint>>,
+    joints: HashMap<&'a str, &'a urdf_rs::Joint>,
+}
+
+impl<'a> Tree<'a> {
+    fn new(u: &'a urdf_rs::Robot) -> Result<Self> {
+        let links: HashMap<&str, &urdf_rs::Link> =
+            u.links.iter().map(|l| (l.name.as_str(), l)).collect();
+        let mut parent: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
+        let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
+        for j in &u.joints {
+            for l in [&j.parent.link, &j.child.link] {
+                if !links.contains_key(l.as_str()) {
+                    return Err(not_serial(
+                        l,
+                        format!("joint '{}' names an undefined link", j.name),
+                    ));
+                }
+            }
+            if let Some(other) = parent.insert(&j.child.link, j) {
+                return Err(KinematicsError::UrdfCycle {
+                    cycle: format!(
+                        "link '{}' is the child of two joints, '{}' (from '{}') and '{}' (from \
+                         '{}'): a closed loop",
+                        j.child.link, other.name, other.parent.link, j.name, j.parent.link
+                    ),
+                });
+            }
+            children.entry(&j.parent.link).or_default().push(j);
+        }
+        let tree = Self {
+            links,
+            parent,
+            children,
+            joints: u.joints.iter().map(|j| (j.name.as_str(), j)).collect(),
+        };
+        for l in &u.links {
+            tree.ancestors(&l.name)?;
+        }
+        Ok(tree)
+    }
+
+    /// The links from `link` up to its root, `link` first; a cycle is an error.
+    fn ancestors(&self, link: &'a str) -> Result<Vec<&'a str>> {
+        let mut up = vec![link];
+        let mut at = link;
+        while let Some(j) = self.parent.get(at) {
+            at = j.parent.link.as_str();
+            if let Some(k) = up.iter().position(|l| *l == at) {
+                let mut cycle: Vec<&str> = up[k..].to_vec();
+                cycle.reverse();
+                cycle.push(at);
+                return Err(KinematicsError::UrdfCycle {
+                    cycle: cycle.join(" → "),
+                });
+            }
+            up.push(at);
+        }
+        Ok(up)
+    }
+
+    fn check_link(&self, role: &str, link: &str, u: &urdf_rs::Robot) -> Result<()> {
+        if self.links.contains_key(link) {
+            return Ok(());
+        }
+        let names: Vec<&str> = u.links.iter().map(|l| l.name.as_str()).collect();
+        Err(KinematicsError::UrdfNoSuchLink {
+            role: role.to_owned(),
+            link: link.to_owned(),
+            links: names.join(", "),
+        })
+    }
+
+    fn kids(&self, link: &str) -> &[&'a urdf_rs::Joint] {
+        self.children
+            .get(link)
+            .map(Vec::as_slice)
+            .unwrap_or_default()
+    }
+
+    /// The default tip: the only leaf below `base` reached through the most revolute joints.
+    fn default_tip(&self, base: &'a str) -> Result<&'a str> {
+        let mut best: (usize, Vec<&str>) = (0, Vec::new());
+        let mut stack = vec![(base, 0usize)];
+        while let Some((link, n)) = stack.pop() {
+            let kids = self.kids(link);
+            if kids.is_empty() {
+                if n > best.0 || best.1.is_empty() {
+                    best = (n, vec![link]);
+                } else if n == best.0 {
+                    best.1.push(link);
+                }
+            }
+            for j in kids.iter().rev() {
+                stack.push((&j.child.link, n + usize::from(is_revolute(&j.joint_type))));
             }
         }
-        if let Some(other) = parent_of.insert(&j.child.link, &j.name) {
-            return Err(not_serial(
-                &j.child.link,
-                format!("it is the child of two joints, '{other}' and '{}'", j.name),
-            ));
+        match best.1.as_slice() {
+            [one] => Ok(one),
+            _ => Err(KinematicsError::UrdfAmbiguousTip {
+                joints: best.0,
+                candidates: best.1.iter().map(|s| (*s).to_owned()).collect(),
+            }),
         }
-        children.entry(&j.parent.link).or_default().push(j);
     }
+}
+
+/// The position an off-chain joint is welded at: its `<mimic>` position (multiplier · leader +
+/// offset, the leader welded too) or zero.
+fn weld_value(
+    tree: &Tree,
+    j: &urdf_rs::Joint,
+    chain: &HashMap<&str, usize>,
+    depth: usize,
+) -> Result<(f64, Option<String>)> {
+    let Some(m) = &j.mimic else {
+        return Ok((0.0, None));
+    };
+    if chain.contains_key(m.joint.as_str()) {
+        return Err(KinematicsError::UrdfUnsupportedJoint {
+            joint: j.name.clone(),
+            kind: "mimic".to_owned(),
+            reason: format!(
+                "it mimics the chain joint '{}': a coupled joint off the chain cannot be welded \
+                 (choose a tip that includes it, or a chain without it)",
+                m.joint
+            ),
+        });
+    }
+    let leader =
+        tree.joints
+            .get(m.joint.as_str())
+            .ok_or_else(|| KinematicsError::UrdfUnsupportedJoint {
+                joint: j.name.clone(),
+                kind: "mimic".to_owned(),
+                reason: format!("it mimics '{}', which is not a joint of the URDF", m.joint),
+            })?;
+    if depth > tree.joints.len() {
+        return Err(KinematicsError::UrdfCycle {
+            cycle: format!("the <mimic> joints through '{}' mimic each other", j.name),
+        });
+    }
+    let (lead, _) = weld_value(tree, leader, chain, depth + 1)?;
+    Ok((
+        m.multiplier.unwrap_or(1.0) * lead + m.offset.unwrap_or(0.0),
+        Some(m.joint.clone()),
+    ))
+}
+
+/// A joint's own motion at `value`: rotation about, or translation along, its axis.
+fn joint_motion(j: &urdf_rs::Joint, value: f64) -> Isometry3<f64> {
+    let axis = Vector3::from(*j.axis.xyz);
+    match j.joint_type {
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+            match Unit::try_new(axis, 1e-12) {
+                Some(a) => Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_axis_angle(&a, value),
+                ),
+                None => Isometry3::identity(),
+            }
+        }
+        urdf_rs::JointType::Prismatic => {
+            Isometry3::translation(axis.x * value, axis.y * value, axis.z * value)
+        }
+        _ => Isometry3::identity(),
+    }
+}
+
+fn convert_full(
+    u: &urdf_rs::Robot,
+    selection: &ChainSelection,
+) -> Result<(RobotFile, ImportSummary)> {
+    let tree = Tree::new(u)?;
     let roots: Vec<&str> = u
         .links
         .iter()
         .map(|l| l.name.as_str())
-        .filter(|l| !parent_of.contains_key(l))
+        .filter(|l| !tree.parent.contains_key(l))
         .collect();
-    let root = match roots.as_slice() {
-        [r] => *r,
-        [] => {
-            return Err(not_serial(
-                "",
-                "no root link (the joints form a loop)".to_owned(),
-            ));
+    let base: &str = match &selection.base {
+        Some(b) => {
+            tree.check_link("base", b, u)?;
+            tree.links
+                .get_key_value(b.as_str())
+                .map(|(k, _)| *k)
+                .unwrap_or_default()
         }
-        many => {
-            return Err(not_serial(
-                many[1],
-                format!("several root links: {}", many.join(", ")),
-            ));
-        }
-    };
-
-    let mut joints: Vec<JointFile> = Vec::new();
-    let mut continuous = Vec::new();
-    // Fixed transforms met since the last moving joint's child link (or the root).
-    let mut pending = Isometry3::identity();
-    // The current moving link's inertial parameters (in its frame), collected with its fixed
-    // children's.
-    let mut body: Option<Body> = None;
-    let mut visited = HashSet::new();
-    let mut link = root;
-    loop {
-        visited.insert(link);
-        let l = links[link];
-        if let Some(b) = Body::from_urdf(&l.inertial)
-            && !joints.is_empty()
-        {
-            let b = b.transformed(&pending);
-            body = Some(match body {
-                Some(acc) => acc.merged(&b),
-                None => b,
-            });
-        }
-        let next = children.get(link).map(Vec::as_slice).unwrap_or_default();
-        let j = match next {
-            [] => break,
-            [j] => *j,
+        None => match roots.as_slice() {
+            [r] => r,
+            [] => return Err(not_serial("", "no root link".to_owned())),
             many => {
-                let names: Vec<&str> = many.iter().map(|j| j.name.as_str()).collect();
                 return Err(not_serial(
-                    link,
-                    format!("it branches into the joints {}", names.join(", ")),
+                    many[1],
+                    format!(
+                        "several root links: {} (choose the base with --base)",
+                        many.join(", ")
+                    ),
                 ));
             }
-        };
-        let origin = pose_of(&j.origin);
+        },
+    };
+    let root = *tree.ancestors(base)?.last().unwrap_or(&base);
+    let tip: &str = match &selection.tip {
+        Some(t) => {
+            tree.check_link("tip", t, u)?;
+            tree.links
+                .get_key_value(t.as_str())
+                .map(|(k, _)| *k)
+                .unwrap_or_default()
+        }
+        None => tree.default_tip(base)?,
+    };
+    // The path base → tip, as joints.
+    let up = tree.ancestors(tip)?;
+    let Some(k) = up.iter().position(|l| *l == base) else {
+        return Err(KinematicsError::UrdfTipNotBelowBase {
+            tip: tip.to_owned(),
+            base: base.to_owned(),
+            above: up[1..].join(", "),
+        });
+    };
+    let path: Vec<&urdf_rs::Joint> = up[..k].iter().rev().map(|l| tree.parent[l]).collect();
+    let mut summary = ImportSummary {
+        root: root.to_owned(),
+        base: base.to_owned(),
+        tip: tip.to_owned(),
+        ..Default::default()
+    };
+    let mut chain: HashMap<&str, usize> = HashMap::new();
+    for j in &path {
         match j.joint_type {
-            urdf_rs::JointType::Fixed => {
-                pending *= origin;
-            }
+            urdf_rs::JointType::Fixed => summary.folded.push(j.name.clone()),
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                if let Some(prev) = joints.last_mut() {
-                    prev.link = body.take().map(Body::to_link_file);
-                }
-                let limits_deg = if j.joint_type == urdf_rs::JointType::Continuous {
-                    continuous.push(j.name.clone());
-                    [-180.0, 180.0]
-                } else {
-                    [j.limit.lower.to_degrees(), j.limit.upper.to_degrees()]
-                };
-                joints.push(JointFile {
-                    name: Some(j.name.clone()),
-                    kind: JointKind::Revolute,
-                    placement: Placement::General(general(&(pending * origin), *j.axis.xyz)),
-                    limits_deg,
-                    link: None,
-                    actuator: None,
-                });
-                pending = Isometry3::identity();
+                chain.insert(&j.name, chain.len() + 1);
+                summary.joints.push(j.name.clone());
             }
             ref other => {
                 return Err(KinematicsError::UrdfUnsupportedJoint {
                     joint: j.name.clone(),
-                    kind: format!("{other:?}").to_lowercase(),
-                    reason: "ftarm models revolute serial chains (revolute, continuous and \
-                             fixed joints)"
-                        .to_owned(),
+                    kind: urdf_kind(other),
+                    reason: format!(
+                        "it lies on the chain {base} → {tip}; ftarm models revolute chains \
+                         (revolute and continuous joints, fixed ones folded in); choose \
+                         another tip, or a base below it"
+                    ),
                 });
             }
         }
-        link = &j.child.link;
     }
-    if let Some(prev) = joints.last_mut() {
-        prev.link = body.take().map(Body::to_link_file);
+    let n = chain.len();
+    // Walk the base's subtree. Segment s (0 = fixed to the base, k = moved by chain joint k)
+    // and the link's pose in the segment's frame (the chain joint's frame after rotation).
+    let mut placements = vec![Isometry3::identity(); n];
+    let mut bodies: Vec<Option<Body>> = vec![None; n + 1];
+    let mut tool = Isometry3::identity();
+    let mut segment_link: Vec<&str> = vec![base; n + 1];
+    let mut stack: Vec<(&str, usize, Isometry3<f64>)> = vec![(base, 0, Isometry3::identity())];
+    while let Some((link, seg, x)) = stack.pop() {
+        if link == tip {
+            tool = x;
+        }
+        if let Some(b) = Body::from_urdf(&tree.links[link].inertial) {
+            if seg == 0 {
+                summary.dropped.push(link.to_owned());
+            } else {
+                if link != segment_link[seg] {
+                    summary
+                        .lumped
+                        .push((link.to_owned(), segment_link[seg].to_owned()));
+                }
+                let b = b.transformed(&x);
+                bodies[seg] = Some(match bodies[seg] {
+                    Some(acc) => acc.merged(&b),
+                    None => b,
+                });
+            }
+        }
+        // Children in document order; pushed reversed so that they are visited in that order.
+        let mut next = Vec::new();
+        for j in tree.kids(link) {
+            let origin = x * pose_of(&j.origin);
+            if let Some(&k) = chain.get(j.name.as_str()) {
+                placements[k - 1] = origin;
+                segment_link[k] = &j.child.link;
+                next.push((j.child.link.as_str(), k, Isometry3::identity()));
+            } else {
+                let on_path = path.iter().any(|p| p.name == j.name);
+                let motion = if j.joint_type == urdf_rs::JointType::Fixed {
+                    Isometry3::identity()
+                } else {
+                    let (value, mimics) = weld_value(&tree, j, &chain, 0)?;
+                    summary.welded.push(WeldedJoint {
+                        name: j.name.clone(),
+                        kind: urdf_kind(&j.joint_type),
+                        value,
+                        mimics,
+                    });
+                    joint_motion(j, value)
+                };
+                debug_assert!(!on_path || j.joint_type == urdf_rs::JointType::Fixed);
+                next.push((j.child.link.as_str(), seg, origin * motion));
+            }
+        }
+        stack.extend(next.into_iter().rev());
     }
-    if let Some(l) = u.links.iter().find(|l| !visited.contains(l.name.as_str())) {
-        return Err(not_serial(
-            &l.name,
-            "not connected to the root link".to_owned(),
-        ));
-    }
-    let mut note = format!(
-        "Imported from URDF (root link '{root}'); gravity assumed (0, 0, -9.81) m/s^2; no actuator data."
-    );
-    if !continuous.is_empty() {
-        let _ = write!(
-            note,
-            " Continuous joints given the limits [-180, 180] deg: {}.",
-            continuous.join(", ")
+    let mut joints = Vec::with_capacity(n);
+    for (i, j) in path
+        .iter()
+        .filter(|j| chain.contains_key(j.name.as_str()))
+        .enumerate()
+    {
+        let (kind, limits_deg) = if j.joint_type == urdf_rs::JointType::Continuous {
+            summary.continuous.push(j.name.clone());
+            (JointKind::Continuous, [f64::NEG_INFINITY, f64::INFINITY])
+        } else {
+            (
+                JointKind::Revolute,
+                [j.limit.lower.to_degrees(), j.limit.upper.to_degrees()],
+            )
+        };
+        // A link without mass is massless, not unknown: the dynamics can use it.
+        let link = bodies[i + 1].map_or(
+            LinkFile {
+                mass: 0.0,
+                com: [0.0; 3],
+                inertia: [[0.0; 3]; 3],
+                triangle_inequality: true,
+            },
+            Body::to_link_file,
         );
+        joints.push(JointFile {
+            name: Some(j.name.clone()),
+            kind,
+            placement: Placement::General(general(&placements[i], *j.axis.xyz)),
+            limits_deg,
+            link: Some(link),
+            actuator: None,
+        });
     }
+    let note = format!(
+        "Imported from URDF: {}; gravity assumed (0, 0, -9.81) m/s^2; no actuator data.",
+        summary.line()
+    );
     let name = if u.name.trim().is_empty() {
         "urdf".to_owned()
     } else {
         u.name.clone()
     };
-    Ok(RobotFile {
+    let file = RobotFile {
         name,
         note: Some(note),
         gravity: URDF_GRAVITY,
         joints,
-        tool: (pending != Isometry3::identity()).then(|| general(&pending, [0.0, 0.0, 1.0])),
-    })
+        tool: (tool != Isometry3::identity()).then(|| general(&tool, [0.0, 0.0, 1.0])),
+    };
+    Ok((file, summary))
 }
 
 /// XML attribute escaping.
@@ -412,7 +781,10 @@ pub fn to_urdf(robot: &Robot) -> String {
             ),
             None => (0.0, None),
         };
-        let _ = writeln!(s, r#"  <joint name="{}" type="revolute">"#, esc(&j.name));
+        // A joint without limits is URDF's `continuous` (its <limit> then carries only the effort).
+        let unbounded = !j.limits.min.is_finite() && !j.limits.max.is_finite();
+        let kind = if unbounded { "continuous" } else { "revolute" };
+        let _ = writeln!(s, r#"  <joint name="{}" type="{kind}">"#, esc(&j.name));
         let _ = writeln!(s, r#"    <parent link="{parent}"/>"#);
         let _ = writeln!(s, r#"    <child link="{child}"/>"#);
         let _ = writeln!(s, "    <origin {}/>", origin_attrs(&j.placement));
@@ -423,13 +795,17 @@ pub fn to_urdf(robot: &Robot) -> String {
             num(a.y),
             num(a.z)
         );
-        let _ = writeln!(
-            s,
-            r#"    <limit lower="{}" upper="{}" effort="{}" velocity="0"/>"#,
-            num(j.limits.min),
-            num(j.limits.max),
-            num(effort)
-        );
+        if unbounded {
+            let _ = writeln!(s, r#"    <limit effort="{}" velocity="0"/>"#, num(effort));
+        } else {
+            let _ = writeln!(
+                s,
+                r#"    <limit lower="{}" upper="{}" effort="{}" velocity="0"/>"#,
+                num(j.limits.min),
+                num(j.limits.max),
+                num(effort)
+            );
+        }
         if let Some((damping, friction)) = dynamics {
             let _ = writeln!(
                 s,

@@ -66,9 +66,14 @@ fn limits_min_above_max_names_the_joint() {
 }
 
 #[test]
-fn non_positive_mass_is_rejected() {
-    let e = load_edited(|v| v["joints"][2]["link"]["mass"] = serde_json::json!(0.0));
+fn negative_mass_is_rejected_and_zero_mass_accepted() {
+    let e = load_edited(|v| v["joints"][2]["link"]["mass"] = serde_json::json!(-1.0));
     assert_field(e, 3, "link.mass");
+    // A massless link (Corke's Puma link 1, a URDF link without <inertial>) is valid.
+    let mut v: serde_json::Value = serde_json::from_str(SIRTS).unwrap();
+    v["joints"][2]["link"]["mass"] = serde_json::json!(0.0);
+    let r = Robot::from_json_str(&v.to_string()).unwrap();
+    assert_eq!(r.link(2).unwrap().mass, 0.0);
 }
 
 #[test]
@@ -90,12 +95,20 @@ fn triangle_inequality_is_enforced() {
         v["joints"][3]["link"]["inertia"] =
             serde_json::json!([[0.001, 0, 0], [0, 0.001, 0], [0, 0, 0.01]])
     });
-    assert_field(e, 4, "link.inertia");
+    assert_field(e.clone(), 4, "link.inertia");
+    // The message names the fix: the two smaller moments must sum to the largest.
+    assert!(
+        e.to_string().contains("Fix: raise the two smaller moments"),
+        "{e}"
+    );
 }
 
 #[test]
-fn non_positive_gear_ratio_is_rejected() {
+fn negative_gear_ratio_asks_for_its_magnitude() {
     let e = load_edited(|v| v["joints"][1]["actuator"]["gear_ratio"] = serde_json::json!(-120));
+    assert!(e.to_string().contains("give |G| = 120"), "{e}");
+    assert_field(e, 2, "actuator.gear_ratio");
+    let e = load_edited(|v| v["joints"][1]["actuator"]["gear_ratio"] = serde_json::json!(0));
     assert_field(e, 2, "actuator.gear_ratio");
 }
 

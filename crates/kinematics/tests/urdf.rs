@@ -130,11 +130,13 @@ fn fixed_joints_fold_into_placements_and_merge_masses() {
     assert!((l.com - Vector3::new(0.1, 0.0, 0.0)).norm() < 1e-15);
     let want = Matrix3::from_diagonal(&Vector3::new(0.02, 0.04, 0.04));
     assert!((l.inertia - want).norm() < 1e-15, "{}", l.inertia);
-    assert!(r.link(1).is_none());
-    // Tool at 0.2 + 0.1 + 0.05 = 0.35 m along x at q = 0; continuous joint → [−180°, 180°].
+    // l2 has no <inertial>: massless, not missing.
+    assert_eq!(r.link(1).unwrap().mass, 0.0);
+    // Tool at 0.2 + 0.1 + 0.05 = 0.35 m along x at q = 0; continuous joint → limits ±∞.
     let p = r.chain().forward(&[0.0, 0.0]).unwrap().translation.vector;
     assert!((p - Vector3::new(0.35, 0.0, 0.0)).norm() < 1e-15);
-    assert!((r.chain().joints()[1].limits.max - PI).abs() < 1e-12);
+    let l = r.chain().joints()[1].limits;
+    assert_eq!((l.min, l.max), (f64::NEG_INFINITY, f64::INFINITY));
 }
 
 #[test]
@@ -151,13 +153,18 @@ fn prismatic_joint_is_a_typed_error() {
 }
 
 #[test]
-fn branching_tree_is_a_typed_error() {
+fn two_equal_tips_are_an_ambiguous_tip_listing_both() {
     let doc = r#"<robot name="tree"><link name="a"/><link name="b"/><link name="c"/>
       <joint name="ab" type="revolute"><parent link="a"/><child link="b"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
       <joint name="ac" type="revolute"><parent link="a"/><child link="c"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
     </robot>"#;
     match Robot::from_urdf_str(doc) {
-        Err(KinematicsError::UrdfNotSerial { link, .. }) => assert_eq!(link, "a"),
+        Err(KinematicsError::UrdfAmbiguousTip { joints, candidates }) => {
+            assert_eq!(
+                (joints, candidates),
+                (1, vec!["b".to_owned(), "c".to_owned()])
+            )
+        }
         other => panic!("{other:?}"),
     }
 }
@@ -205,6 +212,7 @@ fn general_robot(v: &[f64]) -> RobotFile {
                         [t[(1, 0)], t[(1, 1)], t[(1, 2)]],
                         [t[(2, 0)], t[(2, 1)], t[(2, 2)]],
                     ],
+                    triangle_inequality: true,
                 }),
                 actuator: None,
             }
