@@ -34,10 +34,65 @@ pub fn angle(value: f64, deg: bool) -> f64 {
     if deg { value.to_radians() } else { value }
 }
 
-/// Loads and validates a robot file.
+/// Which chain of a URDF tree a command takes (`--tip`, `--base`); for a robot file over a
+/// URDF they replace its `"tip"` and `"base"`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ChainArgs {
+    /// Tip link of the chain in a URDF tree (default: the only leaf reached through the most
+    /// revolute joints).
+    #[arg(long, value_name = "LINK")]
+    pub tip: Option<String>,
+    /// Base link of the chain in a URDF tree (default: the root link).
+    #[arg(long, value_name = "LINK")]
+    pub base: Option<String>,
+}
+
+/// Lines for stderr once the command has succeeded (so that an error stays one line).
+static NOTES: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// Queues a line for stderr, printed by [`print_notes`] when the command succeeds.
+pub fn note(line: String) {
+    if let Ok(mut n) = NOTES.lock() {
+        n.push(line);
+    }
+}
+
+/// Prints the queued notes to stderr.
+pub fn print_notes() {
+    if let Ok(n) = NOTES.lock() {
+        for line in n.iter() {
+            eprintln!("note: {line}");
+        }
+    }
+}
+
+/// Loads and validates a robot: a robot file (joints, or over a URDF) or a URDF (`.urdf`),
+/// default chain.
 pub fn load_robot(path: &Path) -> Result<ftarm_kinematics::Robot> {
-    ftarm_kinematics::Robot::from_file(path)
-        .with_context(|| format!("robot file {}", path.display()))
+    load_robot_in(path, &ChainArgs::default())
+}
+
+/// [`load_robot`] with the chain chosen by `chain`. A URDF import queues one note naming what
+/// was welded and lumped.
+pub fn load_robot_in(path: &Path, chain: &ChainArgs) -> Result<ftarm_kinematics::Robot> {
+    let selection = ftarm_kinematics::ChainSelection {
+        base: chain.base.clone(),
+        tip: chain.tip.clone(),
+    };
+    let what = if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+    {
+        "URDF"
+    } else {
+        "robot file"
+    };
+    let loaded = ftarm_kinematics::load(path, &selection)
+        .with_context(|| format!("{what} {}", path.display()))?;
+    if let Some(s) = &loaded.import {
+        note(s.line());
+    }
+    Ok(loaded.robot)
 }
 
 /// Prints one JSON object (compact, one line) on stdout.

@@ -1,16 +1,24 @@
-//! Dynamics subcommand: `dynamics` prints H(θ), C(θ, θ̇), C·θ̇, g(θ) and the actuated arm's
-//! accelerations θ̈ (eq. 2 of the paper with the Coulomb term N·Fs·sgn(θ̇), sgn(0) = 0) at one
-//! state (`--q`, `--qd`, `--v`) or at every state of a JSON file (`--states`).
+//! Dynamics subcommand: `dynamics` prints the rigid-body terms H(θ), C(θ, θ̇), C·θ̇, g(θ), the
+//! RNEA torque τ = H·θ̈ + C·θ̇ + g for a given θ̈ (`--qdd`), the rigid forward dynamics
+//! θ̈_rigid = H⁻¹(τ_applied − C·θ̇ − g) (`--tau`, default 0: the free arm), and — when every joint
+//! has an actuator — the actuated arm's accelerations θ̈ (eq. 2 of the paper with the Coulomb
+//! term N·Fs·sgn(θ̇), sgn(0) = 0), at one state (`--q`, `--qd`, `--qdd`, `--tau`, `--v`) or at
+//! every state of a JSON file (`--states`).
 //!
-//! Inputs: θ [rad] (or [deg] with `--deg`), θ̇ [rad/s] (or [deg/s] with `--deg`), amplifier
-//! voltages v [V] as the motors get them (no saturation applied). Outputs always SI: H [kg·m²]
-//! (rotor inertia not included: M = Ia·N² + H), C [N·m·s/rad], C·θ̇ and g [N·m], θ̈ [rad/s²];
-//! matrices as row-major nested arrays. Joints are numbered 1…n.
+//! `--robot` takes a robot file or a URDF (`--tip`, `--base` choose the chain): a robot without
+//! motor data (any URDF) gets the rigid terms, and `qdd` is left out with a `note` saying why.
+//!
+//! Inputs: θ [rad] (or [deg] with `--deg`), θ̇ [rad/s] (or [deg/s] with `--deg`), θ̈ [rad/s²]
+//! (or [deg/s²]), joint torques [N·m], amplifier voltages v [V] as the motors get them (no
+//! saturation applied). Outputs always SI: H [kg·m²] (rotor inertia not included: M = Ia·N² +
+//! H), C [N·m·s/rad], C·θ̇, g and τ [N·m], θ̈ [rad/s²]; matrices as row-major nested arrays.
+//! Joints are numbered 1…n.
 
 use crate::cli_util;
 use anyhow::{Context, Result, bail};
 use ftarm_dynamics::{
-    Data, Model, actuated_forward_dynamics, coriolis_matrix, coriolis_torque, crba, gravity,
+    Data, Model, actuated_forward_dynamics, coriolis_matrix, coriolis_torque, crba,
+    forward_dynamics, gravity, rnea,
 };
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -26,20 +34,33 @@ pub enum Cmd {
 /// Arguments of `dynamics`.
 #[derive(clap::Args, Debug)]
 pub struct DynArgs {
-    /// Robot file (.json) with link and actuator parameters for every joint.
+    /// Robot file (.json) or URDF (.urdf) with link parameters for every joint (actuators
+    /// only for the actuated θ̈).
     #[arg(long)]
     pub robot: PathBuf,
+    /// The chain in a URDF tree.
+    #[command(flatten)]
+    pub chain: cli_util::ChainArgs,
     /// Joint angles θ1,…,θn (comma-separated) [rad, or deg with --deg].
     #[arg(long, allow_hyphen_values = true, conflicts_with = "states")]
     pub q: Option<String>,
     /// Joint speeds (comma-separated) [rad/s, or deg/s with --deg]; default zero.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "states")]
     pub qd: Option<String>,
-    /// Amplifier voltages (comma-separated) [V]; default zero.
+    /// Joint accelerations (comma-separated) [rad/s², or deg/s² with --deg]: adds the RNEA
+    /// torque τ = H·θ̈ + C·θ̇ + g.
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "states")]
+    pub qdd: Option<String>,
+    /// Joint torques applied to the rigid arm (comma-separated) [N·m]; default zero.
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "states")]
+    pub tau: Option<String>,
+    /// Amplifier voltages (comma-separated) [V]; default zero. Needs an actuator on every
+    /// joint.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "states")]
     pub v: Option<String>,
-    /// A JSON file `[{"q": [..], "qd": [..], "v": [..]}, …]` (rad, rad/s, V; `--deg` applies
-    /// to q and qd); prints a JSON array of results in the same order.
+    /// A JSON file `[{"q": [..], "qd": [..], "qdd": [..], "tau": [..], "v": [..]}, …]` (rad,
+    /// rad/s, rad/s², N·m, V; only q required; `--deg` applies to q, qd and qdd); prints a JSON
+    /// array of results in the same order.
     #[arg(long)]
     pub states: Option<PathBuf>,
     /// Angles and speeds in degrees (input only; outputs stay SI).
@@ -58,6 +79,19 @@ struct StateIn {
     #[serde(default)]
     qd: Option<Vec<f64>>,
     #[serde(default)]
+    qdd: Option<Vec<f64>>,
+    #[serde(default)]
+    tau: Option<Vec<f64>>,
+    #[serde(default)]
+    v: Option<Vec<f64>>,
+}
+
+/// One state, in SI.
+struct State {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Option<Vec<f64>>,
+    tau: Vec<f64>,
     v: Option<Vec<f64>>,
 }
 
@@ -69,7 +103,17 @@ struct Terms {
     C: Vec<Vec<f64>>,
     Cqd: Vec<f64>,
     g: Vec<f64>,
-    qdd: Vec<f64>,
+    /// RNEA τ = H·θ̈ + C·θ̇ + g, when θ̈ is given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tau: Option<Vec<f64>>,
+    /// Rigid forward dynamics under the applied torque.
+    qdd_rigid: Vec<f64>,
+    /// The actuated θ̈ (eq. 2), when every joint has an actuator.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    qdd: Option<Vec<f64>>,
+    /// Why `qdd` is left out.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    note: Option<String>,
 }
 
 fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -91,21 +135,53 @@ fn check(what: &str, v: &[f64], n: usize) -> Result<()> {
     Ok(())
 }
 
-fn terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], v: &[f64]) -> Result<Terms> {
+fn terms(model: &Model, data: &mut Data, s: &State) -> Result<Terms> {
+    let (q, qd) = (&s.q[..], &s.qd[..]);
     let h = rows(crba(model, data, q));
     let c = rows(coriolis_matrix(model, data, q, qd));
     let cqd = coriolis_torque(model, data, q, qd).as_slice().to_vec();
     let g = gravity(model, data, q).as_slice().to_vec();
-    let qdd = actuated_forward_dynamics(model, data, q, qd, v, true)?
+    let tau = s
+        .qdd
+        .as_ref()
+        .map(|qdd| rnea(model, data, q, qd, qdd).as_slice().to_vec());
+    let qdd_rigid = forward_dynamics(model, data, q, qd, &s.tau)?
         .as_slice()
         .to_vec();
+    let (qdd, note) = match model.check_actuated() {
+        Ok(()) => {
+            let zero = vec![0.0; model.dof()];
+            let v = s.v.as_deref().unwrap_or(&zero);
+            let qdd = actuated_forward_dynamics(model, data, q, qd, v, true)?;
+            (Some(qdd.as_slice().to_vec()), None)
+        }
+        Err(e) if s.v.is_some() => return Err(e).context("--v"),
+        Err(e) => (None, Some(format!("qdd (eq. 2, actuated) left out: {e}"))),
+    };
     Ok(Terms {
         H: h,
         C: c,
         Cqd: cqd,
         g,
+        tau,
+        qdd_rigid,
         qdd,
+        note,
     })
+}
+
+/// Checks every vector of a state; `prefix` is `"--"` for the command line, `""` for a file.
+fn check_state(s: &State, n: usize, prefix: &str) -> Result<()> {
+    check(&format!("{prefix}q"), &s.q, n)?;
+    check(&format!("{prefix}qd"), &s.qd, n)?;
+    if let Some(qdd) = &s.qdd {
+        check(&format!("{prefix}qdd"), qdd, n)?;
+    }
+    check(&format!("{prefix}tau"), &s.tau, n)?;
+    if let Some(v) = &s.v {
+        check(&format!("{prefix}v"), v, n)?;
+    }
+    Ok(())
 }
 
 fn to_rad(mut v: Vec<f64>, deg: bool) -> Vec<f64> {
@@ -133,12 +209,20 @@ fn print_human(t: &Terms, label: &str) {
     }
     println!("  C·qd [N·m]:   {}", fmt(&t.Cqd));
     println!("  g [N·m]:      {}", fmt(&t.g));
-    println!("  qdd [rad/s²]: {}", fmt(&t.qdd));
+    if let Some(tau) = &t.tau {
+        println!("  tau [N·m]:    {}", fmt(tau));
+    }
+    println!("  qdd rigid [rad/s²]: {}", fmt(&t.qdd_rigid));
+    match (&t.qdd, &t.note) {
+        (Some(qdd), _) => println!("  qdd [rad/s²]: {}", fmt(qdd)),
+        (None, Some(note)) => println!("  {note}"),
+        (None, None) => {}
+    }
 }
 
 fn dynamics(a: DynArgs) -> Result<()> {
-    let robot = cli_util::load_robot(&a.robot)?;
-    let model = Model::new(&robot).with_context(|| format!("robot file {}", a.robot.display()))?;
+    let robot = cli_util::load_robot_in(&a.robot, &a.chain)?;
+    let model = Model::new(&robot).with_context(|| format!("robot {}", a.robot.display()))?;
     let n = model.dof();
     let mut data = Data::new(&model);
     if let Some(path) = &a.states {
@@ -146,20 +230,22 @@ fn dynamics(a: DynArgs) -> Result<()> {
             .with_context(|| format!("cannot read {}", path.display()))?;
         let states: Vec<StateIn> = serde_json::from_str(&text).with_context(|| {
             format!(
-                "{}: expected [{{\"q\": [..], \"qd\": [..], \"v\": [..]}}, …]",
+                "{}: expected [{{\"q\": [..], \"qd\": [..], \"qdd\": [..], \"tau\": [..], \"v\": [..]}}, …]",
                 path.display()
             )
         })?;
         let mut out = Vec::with_capacity(states.len());
         for (k, s) in states.into_iter().enumerate() {
             let ctx = || format!("{} state {}", path.display(), k + 1);
-            let q = to_rad(s.q, a.deg);
-            let qd = to_rad(s.qd.unwrap_or_else(|| vec![0.0; n]), a.deg);
-            let v = s.v.unwrap_or_else(|| vec![0.0; n]);
-            check("q", &q, n).with_context(ctx)?;
-            check("qd", &qd, n).with_context(ctx)?;
-            check("v", &v, n).with_context(ctx)?;
-            out.push(terms(&model, &mut data, &q, &qd, &v).with_context(ctx)?);
+            let st = State {
+                q: to_rad(s.q, a.deg),
+                qd: to_rad(s.qd.unwrap_or_else(|| vec![0.0; n]), a.deg),
+                qdd: s.qdd.map(|v| to_rad(v, a.deg)),
+                tau: s.tau.unwrap_or_else(|| vec![0.0; n]),
+                v: s.v,
+            };
+            check_state(&st, n, "").with_context(ctx)?;
+            out.push(terms(&model, &mut data, &st).with_context(ctx)?);
         }
         if a.json {
             cli_util::print_json(&out)?;
@@ -178,14 +264,26 @@ fn dynamics(a: DynArgs) -> Result<()> {
         Some(s) => cli_util::parse_angles(s, "--qd", a.deg)?,
         None => vec![0.0; n],
     };
-    let v = match &a.v {
-        Some(s) => cli_util::parse_list(s, "--v")?,
-        None => vec![0.0; n],
+    let st = State {
+        q,
+        qd,
+        qdd: a
+            .qdd
+            .as_deref()
+            .map(|s| cli_util::parse_angles(s, "--qdd", a.deg))
+            .transpose()?,
+        tau: match &a.tau {
+            Some(s) => cli_util::parse_list(s, "--tau")?,
+            None => vec![0.0; n],
+        },
+        v: a.v
+            .as_deref()
+            .map(|s| cli_util::parse_list(s, "--v"))
+            .transpose()?,
     };
-    check("--q", &q, n)?;
-    check("--qd", &qd, n)?;
-    check("--v", &v, n)?;
-    let t = terms(&model, &mut data, &q, &qd, &v)?;
+    check_state(&st, n, "--")?;
+    let (q, qd, v) = (&st.q, &st.qd, st.v.clone().unwrap_or_else(|| vec![0.0; n]));
+    let t = terms(&model, &mut data, &st)?;
     if a.json {
         cli_util::print_json(&t)
     } else {

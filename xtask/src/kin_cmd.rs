@@ -1,8 +1,9 @@
 //! Kinematics subcommands: `fk`, `ik`, `workspace`, `urdf`.
 //!
 //! Angles are radians unless `--deg` is given (then degrees, in and out; the JSON says which in
-//! its `"unit"` field). Joints are numbered 1…n. `--robot` takes a robot file (`.json`) or a
-//! URDF (`.urdf`). `--json` prints one JSON object on stdout; otherwise a short human-readable
+//! its `"unit"` field). Joints are numbered 1…n. `--robot` takes a robot file (`.json`, listing
+//! its joints or over a URDF) or a URDF (`.urdf`); `--tip LINK` / `--base LINK` choose the chain
+//! in a URDF tree, and the import's note (what was welded and lumped) goes to stderr. `--json` prints one JSON object on stdout; otherwise a short human-readable
 //! report. Every error reaches main, which prints it on one line and exits with code 2.
 
 use crate::cli_util;
@@ -35,6 +36,9 @@ pub struct FkArgs {
     /// Robot file (.json) or URDF (.urdf).
     #[arg(long)]
     pub robot: PathBuf,
+    /// The chain in a URDF tree.
+    #[command(flatten)]
+    pub chain: cli_util::ChainArgs,
     /// Joint angles θ1,…,θn (comma-separated).
     #[arg(long, allow_hyphen_values = true)]
     pub q: String,
@@ -55,6 +59,9 @@ pub struct IkArgs {
     /// Robot file (.json) or URDF (.urdf); must have the paper's 5R structure.
     #[arg(long)]
     pub robot: PathBuf,
+    /// The chain in a URDF tree.
+    #[command(flatten)]
+    pub chain: cli_util::ChainArgs,
     /// Tool position Px,Py,Pz [m].
     #[arg(long, allow_hyphen_values = true)]
     pub position: String,
@@ -85,6 +92,9 @@ pub struct WorkspaceArgs {
     /// Robot file (.json) or URDF (.urdf).
     #[arg(long)]
     pub robot: PathBuf,
+    /// The chain in a URDF tree.
+    #[command(flatten)]
+    pub chain: cli_util::ChainArgs,
     /// Lock joint J at ANGLE (`J=ANGLE`, J from 1; ANGLE in degrees with --deg).
     #[arg(long, value_name = "J=ANGLE", allow_hyphen_values = true)]
     pub lock: Option<String>,
@@ -118,6 +128,9 @@ pub struct UrdfArgs {
     /// Robot file (.json → URDF out) or URDF (.urdf → robot file out).
     #[arg(long)]
     pub robot: PathBuf,
+    /// The chain in a URDF tree.
+    #[command(flatten)]
+    pub chain: cli_util::ChainArgs,
     /// Write here (whole or not at all) instead of stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -133,13 +146,9 @@ pub fn run(cmd: Cmd) -> Result<()> {
     }
 }
 
-/// Loads a robot file, or a URDF when the extension is `.urdf`.
-fn load(path: &Path) -> Result<Robot> {
-    if is_urdf(path) {
-        Robot::from_urdf_file(path).with_context(|| format!("URDF {}", path.display()))
-    } else {
-        cli_util::load_robot(path)
-    }
+/// Loads a robot file, or a URDF when the extension is `.urdf`, with the chain `chain`.
+fn load(path: &Path, chain: &cli_util::ChainArgs) -> Result<Robot> {
+    cli_util::load_robot_in(path, chain)
 }
 
 fn is_urdf(path: &Path) -> bool {
@@ -178,7 +187,7 @@ fn vec3(v: &Vector3<f64>) -> [f64; 3] {
 }
 
 fn fk(a: &FkArgs) -> Result<()> {
-    let robot = load(&a.robot)?;
+    let robot = load(&a.robot, &a.chain)?;
     let q = cli_util::parse_angles(&a.q, "--q", a.deg)?;
     let chain = robot.chain();
     let x = chain.forward(&q).context("--q")?;
@@ -262,7 +271,7 @@ fn join(v: impl Iterator<Item = f64>, digits: usize) -> String {
 }
 
 fn ik(a: &IkArgs) -> Result<()> {
-    let robot = load(&a.robot)?;
+    let robot = load(&a.robot, &a.chain)?;
     if a.locked.lock.is_some() {
         return crate::accom_cmd::run_locked_ik(
             &robot,
@@ -412,7 +421,7 @@ fn points_csv(w: &Workspace) -> Result<Vec<u8>> {
 }
 
 fn workspace_cmd(a: &WorkspaceArgs) -> Result<()> {
-    let robot = load(&a.robot)?;
+    let robot = load(&a.robot, &a.chain)?;
     let lock = a
         .lock
         .as_deref()
@@ -491,13 +500,10 @@ fn workspace_cmd(a: &WorkspaceArgs) -> Result<()> {
 
 fn urdf(a: &UrdfArgs) -> Result<()> {
     let text = if is_urdf(&a.robot) {
-        let file = ftarm_kinematics::urdf::robot_file_from_urdf_file(&a.robot)
-            .with_context(|| format!("URDF {}", a.robot.display()))?;
-        // Validate before writing it out.
-        let robot = Robot::new(file).with_context(|| format!("URDF {}", a.robot.display()))?;
-        robot.to_json_string() + "\n"
+        // Validated (Robot::new) before it is written out.
+        load(&a.robot, &a.chain)?.to_json_string() + "\n"
     } else {
-        load(&a.robot)?.to_urdf()
+        load(&a.robot, &a.chain)?.to_urdf()
     };
     match &a.out {
         Some(path) => cli_util::write_atomic(path, text.as_bytes()),

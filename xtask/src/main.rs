@@ -52,6 +52,9 @@ fn main() {
         Command::Fmea(c) => fmea_cmd::run(c),
         Command::Scenario(c) => scenario_cmd::run(c),
     };
+    if result.is_ok() {
+        cli_util::print_notes();
+    }
     if let Err(e) = result {
         // One line naming the cause: anyhow's `{:#}` joins the context chain with ": ".
         let line = format!("{e:#}").replace('\n', " ");

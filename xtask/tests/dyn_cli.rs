@@ -197,7 +197,7 @@ fn bad_input_exits_2_with_one_line() {
     )
     .unwrap();
     let unknown = scratch("unknown_field.json");
-    std::fs::write(&unknown, r#"[{"q":[0,0,0,0,0],"qdd":[0,0,0,0,0]}]"#).unwrap();
+    std::fs::write(&unknown, r#"[{"q":[0,0,0,0,0],"jerk":[0,0,0,0,0]}]"#).unwrap();
     for (args, needle) in [
         (
             vec![
@@ -255,7 +255,7 @@ fn bad_input_exits_2_with_one_line() {
                 "--states",
                 unknown.to_str().unwrap(),
             ],
-            "qdd",
+            "jerk",
         ),
     ] {
         let out = run(&args);
