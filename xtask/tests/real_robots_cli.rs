@@ -24,11 +24,7 @@ fn close(what: &str, a: &[f64], b: &[f64]) {
 }
 
 fn flat(m: &serde_json::Value) -> Vec<f64> {
-    m.as_array()
-        .unwrap()
-        .iter()
-        .flat_map(|r| floats(r))
-        .collect()
+    m.as_array().unwrap().iter().flat_map(floats).collect()
 }
 
 /// `dynamics --states` and `fk` on each URDF (no motor data): H, C·θ̇, g, τ (RNEA, θ̈ given) and
@@ -64,7 +60,7 @@ fn urdf_dynamics_and_fk_agree_with_pinocchio() {
         let got = json_of(&out);
         let err = stderr(&out);
         assert!(
-            err.starts_with(&format!("note: URDF chain ")) && err.contains(&format!("→ {tip}")),
+            err.starts_with("note: URDF chain ") && err.contains(&format!("→ {tip}")),
             "{err}"
         );
         for (k, (g, s)) in got

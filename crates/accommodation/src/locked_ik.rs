@@ -534,7 +534,7 @@ impl LockedIk {
                 {
                     0.0
                 } else {
-                    0.5 * (j.limits.min + j.limits.max)
+                    j.limits.mid()
                 }
             })
             .collect();
@@ -544,10 +544,12 @@ impl LockedIk {
             let q: Vec<f64> = joints
                 .iter()
                 .map(|j| {
-                    if j.limits.max > j.limits.min {
-                        rng.random_range(j.limits.min..=j.limits.max)
+                    // One turn for a continuous joint (its limits are ±∞).
+                    let l = j.limits.span();
+                    if l.max > l.min {
+                        rng.random_range(l.min..=l.max)
                     } else {
-                        j.limits.min
+                        l.min
                     }
                 })
                 .collect();

@@ -78,7 +78,8 @@ pub struct ReducedWorkspace {
 pub fn lock_grid(chain: &Chain, per_joint: usize) -> Vec<Lock> {
     let mut out = Vec::new();
     for (j, joint) in chain.joints().iter().enumerate() {
-        let l = joint.limits;
+        // One turn for a continuous joint (its limits are ±∞).
+        let l = joint.limits.span();
         for k in 0..per_joint {
             let angle = if per_joint == 1 {
                 l.mid()
@@ -108,10 +109,11 @@ pub fn locked_position_rank(
             .joints()
             .iter()
             .map(|j| {
-                if j.limits.width() > 0.0 {
-                    rng.random_range(j.limits.min..=j.limits.max)
+                let l = j.limits.span();
+                if l.width() > 0.0 {
+                    rng.random_range(l.min..=l.max)
                 } else {
-                    j.limits.min
+                    l.min
                 }
             })
             .collect();

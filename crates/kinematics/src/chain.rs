@@ -30,9 +30,33 @@ impl Limits {
     pub fn width(&self) -> f64 {
         self.max - self.min
     }
-    /// Middle of the interval [rad].
+    /// Middle of the interval [rad]; of [`Limits::span`] for a joint without limits (0 for a
+    /// continuous joint).
     pub fn mid(&self) -> f64 {
-        0.5 * (self.min + self.max)
+        let s = self.span();
+        0.5 * (s.min + s.max)
+    }
+    /// Whether both ends are finite (a continuous joint has limits ±∞).
+    pub fn is_bounded(&self) -> bool {
+        self.min.is_finite() && self.max.is_finite()
+    }
+    /// The finite interval to sample or grid the joint over: the limits themselves, or one turn
+    /// where they are unbounded (a revolute joint reaches every pose within one turn):
+    /// [−π, π] for ±∞, [min, min + 2π] or [max − 2π, max] for one open side.
+    pub fn span(&self) -> Limits {
+        use std::f64::consts::{PI, TAU};
+        match (self.min.is_finite(), self.max.is_finite()) {
+            (true, true) => *self,
+            (true, false) => Limits {
+                min: self.min,
+                max: self.min + TAU,
+            },
+            (false, true) => Limits {
+                min: self.max - TAU,
+                max: self.max,
+            },
+            (false, false) => Limits { min: -PI, max: PI },
+        }
     }
     /// How far `q` [rad] lies outside the interval (0 inside) [rad].
     pub fn excess(&self, q: f64) -> f64 {

@@ -218,10 +218,12 @@ pub fn solve_best_effort(
             data.q.copy_from_slice(seed);
         } else {
             for (v, j) in data.q.iter_mut().zip(chain.joints()) {
-                *v = if j.limits.width() > 0.0 {
-                    rng.random_range(j.limits.min..=j.limits.max)
+                // One turn for a continuous joint (its limits are ±∞).
+                let l = j.limits.span();
+                *v = if l.width() > 0.0 {
+                    rng.random_range(l.min..=l.max)
                 } else {
-                    j.limits.min
+                    l.min
                 };
             }
         }

@@ -149,7 +149,8 @@ pub fn sample(chain: &Chain, opts: &WorkspaceOptions, lock: Option<Lock>) -> Res
             points.reserve(samples);
             for _ in 0..samples {
                 for &i in &free {
-                    let lim = chain.joints()[i].limits;
+                    // One turn for a continuous joint (its limits are ±∞).
+                    let lim = chain.joints()[i].limits.span();
                     q[i] = if lim.width() > 0.0 {
                         rng.random_range(lim.min..=lim.max)
                     } else {
@@ -173,7 +174,7 @@ pub fn sample(chain: &Chain, opts: &WorkspaceOptions, lock: Option<Lock>) -> Res
                 })?;
             points.reserve(total);
             let value = |i: usize, k: usize| {
-                let lim = chain.joints()[i].limits;
+                let lim = chain.joints()[i].limits.span();
                 if per_joint == 1 {
                     lim.mid()
                 } else {

@@ -133,3 +133,75 @@ fn description_round_trips() {
     let again: RobotFile = serde_json::from_str(&robot.to_json_string()).unwrap();
     assert_eq!(&again, robot.description());
 }
+
+/// A standard-DH link's com and inertia are read in DH frame j (the distal frame, Corke's and
+/// Spong's convention) and turned into the joint frame by the row's Rz(offset)·Tz(d)·Tx(a)·Rx(α):
+/// with d = 0.3, a = 0.5, α = 90°, the distal origin sits at (0.5, 0, 0.3) in the joint frame and
+/// Rx(90°) swaps y and z, so diag(1, 2, 3) becomes diag(1, 3, 2).
+#[test]
+fn standard_dh_link_is_read_in_the_distal_frame() {
+    let doc = serde_json::json!({
+        "name": "one dh link", "gravity": [0, 0, -9.81],
+        "joints": [{
+            "placement": {"dh": {"d": 0.3, "a": 0.5, "alpha_deg": 90.0}},
+            "limits_deg": [-90, 90],
+            "link": {"mass": 2.0, "com": [0.0, 0.0, 0.0],
+                     "inertia": [[1.0, 0, 0], [0, 2.0, 0], [0, 0, 3.0]]}
+        }]
+    });
+    let r = Robot::from_json_str(&doc.to_string()).unwrap();
+    let l = r.link(0).unwrap();
+    assert!(
+        (l.com - nalgebra::Vector3::new(0.5, 0.0, 0.3)).norm() < 1e-15,
+        "{}",
+        l.com
+    );
+    let want = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 3.0, 2.0));
+    assert!((l.inertia - want).norm() < 1e-12, "{}", l.inertia);
+    // The COM in the base follows the tool frame (DH frame 1) for every θ.
+    for q in [-1.0, 0.0, 0.7] {
+        let x = r.chain().frames(&[q]).unwrap()[0];
+        let tool = r.chain().forward(&[q]).unwrap();
+        let com = x * nalgebra::Point3::from(l.com);
+        assert!((com - tool * nalgebra::Point3::origin()).norm() < 1e-15);
+    }
+}
+
+/// MDH keeps frame j (Khalil–Kleinfinger): the link is read as given.
+#[test]
+fn modified_dh_link_is_read_in_frame_j() {
+    let robot = Robot::from_json_str(SIRTS).unwrap();
+    let com = robot.link(1).unwrap().com;
+    assert!((com - nalgebra::Vector3::new(0.1675, 0.0, 0.0)).norm() < 1e-15);
+}
+
+/// Published inertias that violate the triangle inequality are kept when the link says so.
+#[test]
+fn triangle_inequality_can_be_waived_for_published_figures() {
+    let mut v: serde_json::Value = serde_json::from_str(SIRTS).unwrap();
+    v["joints"][3]["link"]["inertia"] =
+        serde_json::json!([[0.001, 0, 0], [0, 0.001, 0], [0, 0, 0.01]]);
+    v["joints"][3]["link"]["triangle_inequality"] = serde_json::json!(false);
+    assert!(Robot::from_json_str(&v.to_string()).is_ok());
+    // Positive semi-definiteness is never waived.
+    v["joints"][3]["link"]["inertia"][2][2] = serde_json::json!(-0.01);
+    assert!(Robot::from_json_str(&v.to_string()).is_err());
+}
+
+/// A continuous joint has no limits_deg and ±∞ limits; a revolute joint without limits_deg is
+/// refused with the fix.
+#[test]
+fn continuous_joints_have_no_limits() {
+    let mut v: serde_json::Value = serde_json::from_str(SIRTS).unwrap();
+    v["joints"][4]["kind"] = serde_json::json!("continuous");
+    v["joints"][4].as_object_mut().unwrap().remove("limits_deg");
+    let r = Robot::from_json_str(&v.to_string()).unwrap();
+    let l = r.chain().joints()[4].limits;
+    assert_eq!((l.min, l.max), (f64::NEG_INFINITY, f64::INFINITY));
+    // Written back without limits, read back the same.
+    let back = Robot::from_json_str(&r.to_json_string()).unwrap();
+    assert_eq!(back.chain().joints()[4].limits, l);
+    v["joints"][4]["kind"] = serde_json::json!("revolute");
+    let e = Robot::from_json_str(&v.to_string()).unwrap_err();
+    assert!(e.to_string().contains("continuous"), "{e}");
+}

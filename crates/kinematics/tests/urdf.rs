@@ -249,3 +249,98 @@ proptest! {
         assert_same_robot(&g, &back, std::slice::from_ref(&q));
     }
 }
+
+/// A branch off the chain is welded at its <mimic> position and its mass lumped into the link it
+/// hangs from: here a revolute "finger" f2 mimics f1 (welded at 0) with offset 0.5 rad, so f2
+/// sits turned by 0.5 rad about z, and its 1 kg point mass 0.2 m along its x lands at
+/// 0.2·(cos 0.5, sin 0.5, 0) + (0.1, 0, 0) in l1's frame, merged with l1's own 1 kg at the origin.
+#[test]
+fn off_chain_branches_are_welded_at_their_mimic_position_and_lumped() {
+    let doc = r#"<robot name="tree">
+      <link name="base"/>
+      <link name="l1"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+      <link name="tip"/>
+      <link name="f1"/>
+      <link name="f2"><inertial><origin xyz="0.2 0 0"/><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+      <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+      <joint name="j2" type="revolute"><parent link="l1"/><child link="tip"/><origin xyz="0 0 0.3"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+      <joint name="f1j" type="prismatic"><parent link="l1"/><child link="f1"/><axis xyz="1 0 0"/><limit lower="0" upper="0.1" effort="1" velocity="1"/></joint>
+      <joint name="f2j" type="revolute"><parent link="l1"/><child link="f2"/><origin xyz="0.1 0 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="f1j" multiplier="3" offset="0.5"/></joint>
+    </robot>"#;
+    let sel = ftarm_kinematics::ChainSelection {
+        base: None,
+        tip: Some("tip".to_owned()),
+    };
+    let imp = ftarm_kinematics::urdf::import_str(doc, &sel).unwrap();
+    let s = &imp.summary;
+    assert_eq!(s.joints, ["j1", "j2"]);
+    let welded: Vec<(&str, f64)> = s
+        .welded
+        .iter()
+        .map(|w| (w.name.as_str(), w.value))
+        .collect();
+    assert_eq!(welded, [("f1j", 0.0), ("f2j", 0.5)]);
+    assert_eq!(s.lumped, [("f2".to_owned(), "l1".to_owned())]);
+    let r = Robot::new(imp.file).unwrap();
+    let l = r.link(0).unwrap();
+    let p2 = Vector3::new(0.1 + 0.2 * 0.5f64.cos(), 0.2 * 0.5f64.sin(), 0.0);
+    assert!((l.mass - 2.0).abs() < 1e-15);
+    assert!((l.com - p2 / 2.0).norm() < 1e-15, "{}", l.com);
+    // Parallel axis: each 1 kg body at distance |p2|/2 from the joint COM.
+    let d = p2 / 2.0;
+    let want = Matrix3::identity() * 0.01
+        + 2.0 * (Matrix3::identity() * d.norm_squared() - d * d.transpose());
+    assert!((l.inertia - want).norm() < 1e-15, "{}", l.inertia);
+    // Without a tip: 'tip' and 'f2' are both reached through two revolute joints (j1 then j2
+    // or f2j), so the import asks for one and lists both.
+    match ftarm_kinematics::urdf::import_str(doc, &Default::default()) {
+        Err(KinematicsError::UrdfAmbiguousTip {
+            joints: 2,
+            candidates,
+        }) => {
+            assert_eq!(candidates, ["tip", "f2"])
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// A base below the root makes what lies above it the fixed world.
+#[test]
+fn a_base_below_the_root_starts_the_chain_there() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/robots/ur5_robot.urdf"
+    );
+    let sel = ftarm_kinematics::ChainSelection {
+        base: Some("upper_arm_link".to_owned()),
+        tip: Some("tool0".to_owned()),
+    };
+    let imp = ftarm_kinematics::urdf::import_file(path, &sel).unwrap();
+    assert_eq!(
+        imp.summary.joints,
+        [
+            "elbow_joint",
+            "wrist_1_joint",
+            "wrist_2_joint",
+            "wrist_3_joint"
+        ]
+    );
+    assert!(
+        imp.summary
+            .line()
+            .contains("links above upper_arm_link are the fixed world")
+    );
+}
+
+/// Directed cycles (every link has one parent, yet no root) are a typed error.
+#[test]
+fn a_parent_cycle_is_a_typed_error() {
+    let doc = r#"<robot name="c"><link name="a"/><link name="b"/>
+      <joint name="ab" type="revolute"><parent link="a"/><child link="b"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+      <joint name="ba" type="revolute"><parent link="b"/><child link="a"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    </robot>"#;
+    assert!(matches!(
+        Robot::from_urdf_str(doc),
+        Err(KinematicsError::UrdfCycle { .. })
+    ));
+}
