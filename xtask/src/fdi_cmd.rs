@@ -1,7 +1,8 @@
 //! `cargo xtask campaign`: a fault-detection campaign over many seeded runs.
 //!
 //! `cargo xtask campaign --runs N --seed S --out DIR [--jobs J] [--quiet] [--resume]
-//! [--spec FILE] [--robot FILE] [--json]`
+//! [--spec FILE] [--robot FILE] [--shard K/N] [--json]`, and
+//! `cargo xtask campaign merge --out DIR SHARD_DIR…`
 //!
 //! The campaign (the reference one of `ftarm_fdi::CampaignSpec::reference`, or a JSON spec
 //! file, with `--runs`/`--seed` overriding it) is validated first: a bad spec (negative
@@ -12,11 +13,20 @@
 //! what it did and `--resume` continues it. At the end `DIR/summary.json` (written whole) holds
 //! the statistics: detection rate, false alarms per hour of fault-free operation, missed
 //! detections within the deadline, delay median and 95th percentile, confusion matrix.
+//!
+//! `--shard K/N` runs only the K-th of N disjoint slices of the same campaign (same spec and
+//! seed: the same runs and thresholds whatever N is; see [`ftarm_fdi::shard`]), so the slices
+//! can run on different machines. `campaign merge` checks that its folders are exactly the
+//! shards of one campaign and writes, into a new folder, what one unsharded run would have
+//! written (the runs, the calibration, the summary). docs/fdi.md gives the Slurm and
+//! Kubernetes recipes.
 
 use crate::cli_util;
 use anyhow::{Context, Result};
 use ftarm_control::Arm;
-use ftarm_fdi::{CampaignSetup, CampaignSpec, CampaignStats, MonitorCalibration, RunnerOptions};
+use ftarm_fdi::{
+    CampaignSetup, CampaignSpec, CampaignStats, MonitorCalibration, RunnerOptions, Shard,
+};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -32,7 +42,11 @@ pub enum Cmd {
 
 /// Arguments of `campaign`.
 #[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct CampaignArgs {
+    /// `campaign merge`: join the shards of one campaign.
+    #[command(subcommand)]
+    pub sub: Option<CampaignSub>,
     /// Number of runs (overrides the spec file's).
     #[arg(long)]
     pub runs: Option<usize>,
@@ -40,8 +54,12 @@ pub struct CampaignArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Output directory.
-    #[arg(long)]
-    pub out: PathBuf,
+    #[arg(long, required = true)]
+    pub out: Option<PathBuf>,
+    /// Run only the K-th of N disjoint slices of the campaign (K from 1); merge the N folders
+    /// with `campaign merge`.
+    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+    pub shard: Option<Shard>,
     /// Worker threads (default: one per core).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -62,6 +80,32 @@ pub struct CampaignArgs {
     pub json: bool,
 }
 
+/// Subcommands of `campaign`.
+#[derive(clap::Subcommand, Debug)]
+pub enum CampaignSub {
+    /// Check that the folders are exactly the shards of one campaign (same spec, robot and
+    /// calibration; every run once) and write into a new folder what one unsharded run writes.
+    Merge(MergeArgs),
+}
+
+/// Arguments of `campaign merge`.
+#[derive(clap::Args, Debug)]
+pub struct MergeArgs {
+    /// Output directory (must not exist yet, or be empty).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The shard folders, in any order.
+    #[arg(required = true, value_name = "SHARD_DIR")]
+    pub shards: Vec<PathBuf>,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
+    s.parse::<Shard>().map_err(|e| e.to_string())
+}
+
 /// Default number of runs without a spec file.
 const DEFAULT_RUNS: usize = 1000;
 /// Default seed.
@@ -77,6 +121,12 @@ struct Summary<'a> {
     jobs: usize,
     wall_time_s: f64,
     calibration: Option<&'a MonitorCalibration>,
+    /// `K/N` for one shard's summary (its own runs only); absent for a whole campaign.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shard: Option<String>,
+    /// For a merged campaign, how many shards it was joined from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    merged_shards: Option<usize>,
     #[serde(flatten)]
     stats: &'a CampaignStats,
 }
@@ -84,7 +134,10 @@ struct Summary<'a> {
 /// Runs one subcommand.
 pub fn run(cmd: Cmd) -> Result<()> {
     match cmd {
-        Cmd::Campaign(a) => campaign(&a),
+        Cmd::Campaign(a) => match &a.sub {
+            Some(CampaignSub::Merge(m)) => merge(m),
+            None => campaign(&a),
+        },
     }
 }
 
@@ -131,11 +184,11 @@ const ROBOT_COPY: &str = "robot_file.json";
 /// With `--resume`, before anything is recomputed or written: the folder's spec and robot must
 /// be this campaign's, or its runs would be mixed with another campaign's (and its
 /// calibration.json overwritten).
-fn check_resume(a: &CampaignArgs, spec: &ftarm_fdi::CampaignSpec) -> Result<()> {
+fn check_resume(a: &CampaignArgs, out: &Path, spec: &ftarm_fdi::CampaignSpec) -> Result<()> {
     if !a.resume {
         return Ok(());
     }
-    let spec_path = a.out.join(ftarm_fdi::runner::SPEC_FILE);
+    let spec_path = out.join(ftarm_fdi::runner::SPEC_FILE);
     if let Ok(text) = std::fs::read_to_string(&spec_path) {
         let old: serde_json::Value = serde_json::from_str(&text)
             .with_context(|| format!("--resume: {}", spec_path.display()))?;
@@ -146,14 +199,14 @@ fn check_resume(a: &CampaignArgs, spec: &ftarm_fdi::CampaignSpec) -> Result<()> 
             );
         }
     }
-    let robot_copy = a.out.join(ROBOT_COPY);
+    let robot_copy = out.join(ROBOT_COPY);
     if let Ok(old) = std::fs::read(&robot_copy) {
         let now =
             std::fs::read(&a.robot).with_context(|| format!("robot file {}", a.robot.display()))?;
         if old != now {
             anyhow::bail!(
                 "--resume: the campaign in {} was run on another robot file ({} differs from {})",
-                a.out.display(),
+                out.display(),
                 robot_copy.display(),
                 a.robot.display()
             );
@@ -164,6 +217,7 @@ fn check_resume(a: &CampaignArgs, spec: &ftarm_fdi::CampaignSpec) -> Result<()> 
 
 fn campaign(a: &CampaignArgs) -> Result<()> {
     let started = Instant::now();
+    let out = a.out.as_deref().context("--out is required")?;
     let spec = load_spec(a)?;
     let robot = cli_util::load_robot(&a.robot)?;
     let name = robot.name().to_string();
@@ -174,7 +228,7 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
     if a.jobs == Some(0) {
         anyhow::bail!("--jobs must be at least 1");
     }
-    check_resume(a, &spec)?;
+    check_resume(a, out, &spec)?;
     let setup = CampaignSetup::new(&arm, &spec, None).context("campaign setup")?;
     let pool = match a.jobs {
         Some(j) => Some(
@@ -190,9 +244,9 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
         .map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
 
     // The robot the runs are made on, so that `--resume` can refuse another one.
-    let robot_copy = a.out.join(ROBOT_COPY);
+    let robot_copy = out.join(ROBOT_COPY);
     if !robot_copy.exists() {
-        std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let text =
             std::fs::read(&a.robot).with_context(|| format!("robot file {}", a.robot.display()))?;
         cli_util::write_atomic(&robot_copy, &text)?;
@@ -209,9 +263,9 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
         }
         .context("threshold calibration")?;
         cal_bar.finish_and_clear();
-        std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         cli_util::write_atomic(
-            &a.out.join("calibration.json"),
+            &out.join("calibration.json"),
             serde_json::to_string_pretty(&cal)?.as_bytes(),
         )?;
         (Some(cal), setup.with_monitor(monitor))
@@ -219,17 +273,18 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
         (None, setup)
     };
 
-    let bar = progress_bar(a.quiet, spec.runs);
+    let bar = progress_bar(a.quiet, a.shard.unwrap_or(Shard::WHOLE).len(spec.runs));
     bar.set_prefix("campaign");
     let progress = |done: usize, _total: usize| bar.set_position(done as u64);
     let opts = RunnerOptions {
         jobs: a.jobs,
         resume: a.resume,
+        shard: a.shard,
     };
     let outcome = ftarm_fdi::run_campaign(
         &spec,
         &limits,
-        &a.out,
+        out,
         &opts,
         |r| setup.simulate(r),
         &progress,
@@ -246,11 +301,159 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
         jobs,
         wall_time_s: started.elapsed().as_secs_f64(),
         calibration: calibration.as_ref(),
+        shard: a.shard.map(|s| s.to_string()),
+        merged_shards: None,
         stats: &stats,
     };
-    let path = a.out.join("summary.json");
+    let path = out.join("summary.json");
     cli_util::write_atomic(&path, serde_json::to_string_pretty(&summary)?.as_bytes())?;
     if a.json {
+        cli_util::print_json(&summary)?;
+    } else {
+        print_human(&stats, &summary, &path);
+    }
+    Ok(())
+}
+
+/// The files that every shard of one campaign must hold byte for byte the same, and that the
+/// merged folder keeps: the robot the runs were made on, and the calibrated thresholds (seeded,
+/// so every shard calibrates to the same ones; a difference means another robot or build).
+const SHARED_FILES: [&str; 2] = [ROBOT_COPY, "calibration.json"];
+
+fn merge(m: &MergeArgs) -> Result<()> {
+    let started = Instant::now();
+    if let Ok(mut entries) = std::fs::read_dir(&m.out) {
+        if entries.next().is_some() {
+            anyhow::bail!(
+                "--out {} already exists and is not empty; merge into a new folder",
+                m.out.display()
+            );
+        }
+    } else if m.out.exists() {
+        anyhow::bail!("--out {} exists and is not a folder", m.out.display());
+    }
+    let merged = ftarm_fdi::merge_shards(&m.shards).context("campaign merge")?;
+    let first = &merged.dirs[0];
+    let mut shared: Vec<(&str, Option<Vec<u8>>)> = Vec::new();
+    for name in SHARED_FILES {
+        let read = |dir: &Path| std::fs::read(dir.join(name)).ok();
+        let bytes = read(first);
+        for dir in &merged.dirs[1..] {
+            if read(dir) != bytes {
+                anyhow::bail!(
+                    "campaign merge: {} differs from {} (or is missing in one of them): the shards were not run on the same robot and thresholds",
+                    dir.join(name).display(),
+                    first.join(name).display()
+                );
+            }
+        }
+        shared.push((name, bytes));
+    }
+    // The robot's name, as each shard's summary gives it; the threads and the wall time of the
+    // shards (the merged summary gives their total threads and the longest shard's time).
+    let mut robot = None;
+    let (mut jobs, mut wall_time_s) = (0usize, 0.0f64);
+    for dir in &merged.dirs {
+        let path = dir.join("summary.json");
+        let text = std::fs::read_to_string(&path).with_context(|| {
+            format!(
+                "campaign merge: {} (a shard writes it when it finishes)",
+                path.display()
+            )
+        })?;
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("campaign merge: {}", path.display()))?;
+        let name = v["robot"].as_str().map(str::to_string);
+        jobs += v["jobs"].as_u64().unwrap_or(0) as usize;
+        wall_time_s = wall_time_s.max(v["wall_time_s"].as_f64().unwrap_or(0.0));
+        if robot.is_some() && name != robot {
+            anyhow::bail!(
+                "campaign merge: {} names another robot than {}",
+                path.display(),
+                first.join("summary.json").display()
+            );
+        }
+        robot = name;
+    }
+    let calibration: Option<MonitorCalibration> = match &shared[1].1 {
+        Some(bytes) => Some(
+            serde_json::from_slice(bytes)
+                .with_context(|| format!("campaign merge: {}", first.join(SHARED_FILES[1]).display()))?,
+        ),
+        None => None,
+    };
+
+    // Everything goes into a staging folder beside --out, renamed into place whole.
+    let parent = m
+        .out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+    let stage = parent.join(format!(
+        ".{}.merge{}",
+        m.out.file_name().map_or("out".into(), |n| n.to_string_lossy()),
+        std::process::id()
+    ));
+    let result = (|| -> Result<()> {
+        std::fs::create_dir_all(&stage).with_context(|| format!("creating {}", stage.display()))?;
+        let write = |name: &str, bytes: &[u8]| {
+            std::fs::write(stage.join(name), bytes)
+                .with_context(|| format!("writing {}", stage.join(name).display()))
+        };
+        for (name, bytes) in &shared {
+            if let Some(b) = bytes {
+                write(name, b)?;
+            }
+        }
+        write(
+            ftarm_fdi::runner::SPEC_FILE,
+            serde_json::to_string_pretty(&merged.spec)?.as_bytes(),
+        )?;
+        write(
+            ftarm_fdi::shard::SHARD_FILE,
+            serde_json::to_string_pretty(&Shard::WHOLE)?.as_bytes(),
+        )?;
+        let mut runs = String::new();
+        for r in &merged.records {
+            runs.push_str(&serde_json::to_string(r)?);
+            runs.push('\n');
+        }
+        write(ftarm_fdi::runner::RUNS_FILE, runs.as_bytes())?;
+        Ok(())
+    })();
+    let stats = ftarm_fdi::summarise(&merged.records, merged.spec.deadline_s);
+    let path = m.out.join("summary.json");
+    let summary = Summary {
+        robot: robot.unwrap_or_default(),
+        runs_file: m.out.join(ftarm_fdi::runner::RUNS_FILE).display().to_string(),
+        executed_runs: merged.records.len(),
+        resumed_runs: 0,
+        jobs,
+        wall_time_s: wall_time_s + started.elapsed().as_secs_f64(),
+        calibration: calibration.as_ref(),
+        shard: None,
+        merged_shards: Some(merged.dirs.len()),
+        stats: &stats,
+    };
+    let result = result.and_then(|()| {
+        std::fs::write(
+            stage.join("summary.json"),
+            serde_json::to_string_pretty(&summary)?,
+        )
+        .with_context(|| format!("writing {}", stage.display()))?;
+        // An empty --out (checked above) is replaced; rename cannot replace a non-empty one.
+        if m.out.is_dir() {
+            std::fs::remove_dir(&m.out).with_context(|| format!("replacing {}", m.out.display()))?;
+        }
+        std::fs::rename(&stage, &m.out)
+            .with_context(|| format!("moving {} to {}", stage.display(), m.out.display()))
+    });
+    if let Err(e) = result {
+        let _ = std::fs::remove_dir_all(&stage);
+        return Err(e);
+    }
+    if m.json {
         cli_util::print_json(&summary)?;
     } else {
         print_human(&stats, &summary, &path);

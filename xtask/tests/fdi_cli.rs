@@ -169,3 +169,116 @@ fn bad_specs_exit_2_and_write_nothing() {
     assert_one_line_error(&o, &["runs"]);
     assert!(!out.exists());
 }
+
+/// The summary's fields that depend on how the campaign was run (threads, time, paths, shard),
+/// not on what it found.
+const RUN_FIELDS: [&str; 7] = [
+    "jobs",
+    "wall_time_s",
+    "runs_file",
+    "executed_runs",
+    "resumed_runs",
+    "shard",
+    "merged_shards",
+];
+
+fn findings(path: &std::path::Path) -> Value {
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    for k in RUN_FIELDS {
+        v.as_object_mut().unwrap().remove(k);
+    }
+    v
+}
+
+#[test]
+fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
+    let dir = scratch("shards");
+    let spec = dir.join("spec_in.json");
+    // 8 runs over 3 shards: slices of 3, 3 and 2 runs.
+    std::fs::write(&spec, tiny_spec("[2, 3]").replace("\"runs\": 6", "\"runs\": 8")).unwrap();
+    let spec_s = spec.to_str().unwrap();
+    let whole = dir.join("whole");
+    let o = xtask(&[
+        "campaign", "--spec", spec_s, "--out", whole.to_str().unwrap(), "--jobs", "1",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "stderr: {}", stderr(&o));
+
+    // The three shards at once, each its own process.
+    let shard_dirs: Vec<std::path::PathBuf> =
+        (1..=3).map(|k| dir.join(format!("shard{k}"))).collect();
+    let children: Vec<std::process::Child> = shard_dirs
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            std::process::Command::new(env!("CARGO_BIN_EXE_xtask"))
+                .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+                .args(["campaign", "--spec", spec_s, "--out"])
+                .arg(d)
+                .args(["--shard", &format!("{}/3", k + 1), "--jobs", "1", "--quiet"])
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for c in children {
+        let o = c.wait_with_output().unwrap();
+        assert!(o.status.success(), "stderr: {}", stderr(&o));
+    }
+    for (k, d) in shard_dirs.iter().enumerate() {
+        let n = std::fs::read_to_string(d.join("runs.jsonl")).unwrap().lines().count();
+        assert_eq!(n, [3, 3, 2][k]);
+    }
+    let merged = dir.join("merged");
+    let mut args = vec!["campaign", "merge", "--out", merged.to_str().unwrap()];
+    // Any order.
+    for d in shard_dirs.iter().rev() {
+        args.push(d.to_str().unwrap());
+    }
+    let o = xtask(&args);
+    assert!(o.status.success(), "stderr: {}", stderr(&o));
+    assert_eq!(
+        findings(&merged.join("summary.json")),
+        findings(&whole.join("summary.json"))
+    );
+    // The runs, one line each in id order, are the unsharded campaign's.
+    let sorted = |p: &std::path::Path| {
+        let mut l: Vec<Value> = std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        l.sort_by_key(|v| v["id"].as_u64());
+        l
+    };
+    assert_eq!(
+        sorted(&merged.join("runs.jsonl")),
+        sorted(&whole.join("runs.jsonl"))
+    );
+    for f in ["calibration.json", "robot_file.json", "spec.json"] {
+        assert_eq!(
+            std::fs::read(merged.join(f)).unwrap(),
+            std::fs::read(whole.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+
+    // Merging again into the now full folder, or with a shard left out, is one line, exit 2,
+    // and leaves the folder as it was.
+    let before = std::fs::read(merged.join("summary.json")).unwrap();
+    let o = xtask(&args);
+    assert_one_line_error(&o, &["not empty"]);
+    let o = xtask(&[
+        "campaign", "merge", "--out", dir.join("m2").to_str().unwrap(),
+        shard_dirs[0].to_str().unwrap(), shard_dirs[1].to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, &["3 shards"]);
+    assert!(!dir.join("m2").exists());
+    assert_eq!(std::fs::read(merged.join("summary.json")).unwrap(), before);
+    let o = xtask(&[
+        "campaign", "--spec", spec_s, "--out", dir.join("bad").to_str().unwrap(), "--shard",
+        "4/3",
+    ]);
+    assert_one_line_error(&o, &["4/3"]);
+}

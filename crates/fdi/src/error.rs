@@ -120,6 +120,14 @@ pub enum FdiError {
         /// Complete runs found in it.
         runs: usize,
     },
+    /// Shard folders that are not exactly one campaign, or a resumed shard that is another one.
+    #[error("{}: {reason}", dir.display())]
+    ShardMismatch {
+        /// The shard folder at fault.
+        dir: PathBuf,
+        /// What does not fit.
+        reason: String,
+    },
     /// The parallel runner could not start its thread pool.
     #[error("cannot start {jobs} worker threads: {reason}")]
     ThreadPool {

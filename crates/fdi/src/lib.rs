@@ -52,12 +52,14 @@ mod one_based;
 pub mod record;
 pub mod runner;
 pub mod scenario;
+pub mod shard;
 pub mod stats;
 
 pub use alarm::{AlarmBank, AlarmEvent, Channel, ChannelOutput, PersistentAlarm};
 pub use calibrate::{Calibration, CalibrationOptions, calibrate};
 pub use campaign::{ArmLimits, CalibrationSpec, CampaignSpec, FaultFamily, NoiseOptions, RunSpec};
 pub use campaign_sim::{CampaignSetup, MonitorCalibration};
+pub use shard::{MergedCampaign, Shard, merge_shards};
 pub use decision::{
     AdaptiveThreshold, Cusum, Decision, DecisionRule, FixedThreshold, Glr, Rule, RuleSpec,
 };

@@ -9,6 +9,7 @@
 use crate::campaign::{ArmLimits, CampaignSpec, RunSpec};
 use crate::error::{FdiError, Result};
 use crate::record::RunRecord;
+use crate::shard::{SHARD_FILE, Shard};
 use rayon::prelude::*;
 use std::collections::BTreeSet;
 use std::fs::{File, OpenOptions};
@@ -30,6 +31,9 @@ pub struct RunnerOptions {
     /// Continue a campaign already started in the directory. Default false (a directory that
     /// already holds runs is then an error).
     pub resume: bool,
+    /// Run only this slice of the campaign ([`Shard`]); `None` runs all of it. The folder's
+    /// `shard.json` records it, and a resumed folder must be the same shard.
+    pub shard: Option<Shard>,
 }
 
 /// What [`run_campaign`] did.
@@ -139,6 +143,9 @@ where
     let spec_path = dir.join(SPEC_FILE);
     let runs_path = dir.join(RUNS_FILE);
     let spec_json = serde_json::to_string_pretty(spec).expect("a spec serialises");
+    let shard = opts.shard.unwrap_or(Shard::WHOLE);
+    let shard_path = dir.join(SHARD_FILE);
+    let shard_json = serde_json::to_string_pretty(&shard).expect("a shard serialises");
 
     let mut done: Vec<RunRecord> = Vec::new();
     if opts.resume {
@@ -160,6 +167,33 @@ where
             }
             Err(e) => return Err(io(&spec_path)(e)),
         }
+        match std::fs::read_to_string(&shard_path) {
+            Ok(text) => {
+                let old: Shard =
+                    serde_json::from_str(&text).map_err(|source| FdiError::Json {
+                        path: shard_path.clone(),
+                        line: source.line(),
+                        source,
+                    })?;
+                if old != shard {
+                    return Err(FdiError::ShardMismatch {
+                        dir: dir.to_path_buf(),
+                        reason: format!("it holds shard {old}, not {shard}"),
+                    });
+                }
+            }
+            // A folder from before shards existed holds the whole campaign.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                if shard != Shard::WHOLE && !read_runs(&runs_path)?.is_empty() {
+                    return Err(FdiError::ShardMismatch {
+                        dir: dir.to_path_buf(),
+                        reason: format!("it holds the whole campaign, not shard {shard}"),
+                    });
+                }
+                write_whole(&shard_path, shard_json.as_bytes())?
+            }
+            Err(e) => return Err(io(&shard_path)(e)),
+        }
         done = read_runs(&runs_path)?;
     } else {
         let existing = read_runs(&runs_path)?;
@@ -170,12 +204,13 @@ where
             });
         }
         write_whole(&spec_path, spec_json.as_bytes())?;
+        write_whole(&shard_path, shard_json.as_bytes())?;
         File::create(&runs_path).map_err(io(&runs_path))?;
     }
-    // Keep one record per id (the first), and only ids of this campaign.
+    // Keep one record per id (the first), and only ids of this campaign and shard.
     let mut seen = BTreeSet::new();
-    done.retain(|r| r.id < spec.runs && seen.insert(r.id));
-    let pending: Vec<usize> = (0..spec.runs).filter(|i| !seen.contains(i)).collect();
+    done.retain(|r| r.id < spec.runs && shard.contains(r.id) && seen.insert(r.id));
+    let pending: Vec<usize> = shard.ids(spec.runs).filter(|i| !seen.contains(i)).collect();
     let skipped = done.len();
 
     let mut file = OpenOptions::new()
@@ -186,7 +221,7 @@ where
     file.seek(SeekFrom::End(0)).map_err(io(&runs_path))?;
     let file = Mutex::new(file);
     let counter = AtomicUsize::new(skipped);
-    let total = spec.runs;
+    let total = shard.len(spec.runs);
     progress(skipped, total);
 
     let work = || -> Result<Vec<RunRecord>> {

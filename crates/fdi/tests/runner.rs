@@ -50,6 +50,7 @@ fn writes_one_line_per_run_and_resumes() {
     let opts = RunnerOptions {
         jobs: Some(2),
         resume: false,
+        shard: None,
     };
     let last = AtomicUsize::new(0);
     let progress = |done: usize, total: usize| {
@@ -101,6 +102,7 @@ fn writes_one_line_per_run_and_resumes() {
     let resume = RunnerOptions {
         jobs: Some(2),
         resume: true,
+        shard: None,
     };
     let out = run_campaign(
         &spec,
@@ -171,6 +173,7 @@ fn resume_with_another_spec_is_refused() {
         &RunnerOptions {
             jobs: None,
             resume: true,
+            shard: None,
         },
         fake,
         &no_progress,
