@@ -281,15 +281,9 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
         resume: a.resume,
         shard: a.shard,
     };
-    let outcome = ftarm_fdi::run_campaign(
-        &spec,
-        &limits,
-        out,
-        &opts,
-        |r| setup.simulate(r),
-        &progress,
-    )
-    .context("campaign")?;
+    let outcome =
+        ftarm_fdi::run_campaign(&spec, &limits, out, &opts, |r| setup.simulate(r), &progress)
+            .context("campaign")?;
     bar.finish_and_clear();
 
     let stats = ftarm_fdi::summarise(&outcome.records, spec.deadline_s);
@@ -376,10 +370,9 @@ fn merge(m: &MergeArgs) -> Result<()> {
         robot = name;
     }
     let calibration: Option<MonitorCalibration> = match &shared[1].1 {
-        Some(bytes) => Some(
-            serde_json::from_slice(bytes)
-                .with_context(|| format!("campaign merge: {}", first.join(SHARED_FILES[1]).display()))?,
-        ),
+        Some(bytes) => Some(serde_json::from_slice(bytes).with_context(|| {
+            format!("campaign merge: {}", first.join(SHARED_FILES[1]).display())
+        })?),
         None => None,
     };
 
@@ -392,7 +385,9 @@ fn merge(m: &MergeArgs) -> Result<()> {
     std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
     let stage = parent.join(format!(
         ".{}.merge{}",
-        m.out.file_name().map_or("out".into(), |n| n.to_string_lossy()),
+        m.out
+            .file_name()
+            .map_or("out".into(), |n| n.to_string_lossy()),
         std::process::id()
     ));
     let result = (|| -> Result<()> {
@@ -426,7 +421,11 @@ fn merge(m: &MergeArgs) -> Result<()> {
     let path = m.out.join("summary.json");
     let summary = Summary {
         robot: robot.unwrap_or_default(),
-        runs_file: m.out.join(ftarm_fdi::runner::RUNS_FILE).display().to_string(),
+        runs_file: m
+            .out
+            .join(ftarm_fdi::runner::RUNS_FILE)
+            .display()
+            .to_string(),
         executed_runs: merged.records.len(),
         resumed_runs: 0,
         jobs,
@@ -444,7 +443,8 @@ fn merge(m: &MergeArgs) -> Result<()> {
         .with_context(|| format!("writing {}", stage.display()))?;
         // An empty --out (checked above) is replaced; rename cannot replace a non-empty one.
         if m.out.is_dir() {
-            std::fs::remove_dir(&m.out).with_context(|| format!("replacing {}", m.out.display()))?;
+            std::fs::remove_dir(&m.out)
+                .with_context(|| format!("replacing {}", m.out.display()))?;
         }
         std::fs::rename(&stage, &m.out)
             .with_context(|| format!("moving {} to {}", stage.display(), m.out.display()))

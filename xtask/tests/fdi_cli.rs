@@ -195,11 +195,21 @@ fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
     let dir = scratch("shards");
     let spec = dir.join("spec_in.json");
     // 8 runs over 3 shards: slices of 3, 3 and 2 runs.
-    std::fs::write(&spec, tiny_spec("[2, 3]").replace("\"runs\": 6", "\"runs\": 8")).unwrap();
+    std::fs::write(
+        &spec,
+        tiny_spec("[2, 3]").replace("\"runs\": 6", "\"runs\": 8"),
+    )
+    .unwrap();
     let spec_s = spec.to_str().unwrap();
     let whole = dir.join("whole");
     let o = xtask(&[
-        "campaign", "--spec", spec_s, "--out", whole.to_str().unwrap(), "--jobs", "1",
+        "campaign",
+        "--spec",
+        spec_s,
+        "--out",
+        whole.to_str().unwrap(),
+        "--jobs",
+        "1",
         "--quiet",
     ]);
     assert!(o.status.success(), "stderr: {}", stderr(&o));
@@ -227,7 +237,10 @@ fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
         assert!(o.status.success(), "stderr: {}", stderr(&o));
     }
     for (k, d) in shard_dirs.iter().enumerate() {
-        let n = std::fs::read_to_string(d.join("runs.jsonl")).unwrap().lines().count();
+        let n = std::fs::read_to_string(d.join("runs.jsonl"))
+            .unwrap()
+            .lines()
+            .count();
         assert_eq!(n, [3, 3, 2][k]);
     }
     let merged = dir.join("merged");
@@ -270,14 +283,23 @@ fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
     let o = xtask(&args);
     assert_one_line_error(&o, &["not empty"]);
     let o = xtask(&[
-        "campaign", "merge", "--out", dir.join("m2").to_str().unwrap(),
-        shard_dirs[0].to_str().unwrap(), shard_dirs[1].to_str().unwrap(),
+        "campaign",
+        "merge",
+        "--out",
+        dir.join("m2").to_str().unwrap(),
+        shard_dirs[0].to_str().unwrap(),
+        shard_dirs[1].to_str().unwrap(),
     ]);
     assert_one_line_error(&o, &["3 shards"]);
     assert!(!dir.join("m2").exists());
     assert_eq!(std::fs::read(merged.join("summary.json")).unwrap(), before);
     let o = xtask(&[
-        "campaign", "--spec", spec_s, "--out", dir.join("bad").to_str().unwrap(), "--shard",
+        "campaign",
+        "--spec",
+        spec_s,
+        "--out",
+        dir.join("bad").to_str().unwrap(),
+        "--shard",
         "4/3",
     ]);
     assert_one_line_error(&o, &["4/3"]);

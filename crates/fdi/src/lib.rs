@@ -59,7 +59,6 @@ pub use alarm::{AlarmBank, AlarmEvent, Channel, ChannelOutput, PersistentAlarm};
 pub use calibrate::{Calibration, CalibrationOptions, calibrate};
 pub use campaign::{ArmLimits, CalibrationSpec, CampaignSpec, FaultFamily, NoiseOptions, RunSpec};
 pub use campaign_sim::{CampaignSetup, MonitorCalibration};
-pub use shard::{MergedCampaign, Shard, merge_shards};
 pub use decision::{
     AdaptiveThreshold, Cusum, Decision, DecisionRule, FixedThreshold, Glr, Rule, RuleSpec,
 };
@@ -73,4 +72,5 @@ pub use runner::{CampaignOutcome, RunnerOptions, run_campaign};
 pub use scenario::{
     DetectionOptions, DetectionReport, DetectionRun, DetectionSeries, detection_scenario,
 };
+pub use shard::{MergedCampaign, Shard, merge_shards};
 pub use stats::{CampaignStats, summarise};

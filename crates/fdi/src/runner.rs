@@ -169,12 +169,11 @@ where
         }
         match std::fs::read_to_string(&shard_path) {
             Ok(text) => {
-                let old: Shard =
-                    serde_json::from_str(&text).map_err(|source| FdiError::Json {
-                        path: shard_path.clone(),
-                        line: source.line(),
-                        source,
-                    })?;
+                let old: Shard = serde_json::from_str(&text).map_err(|source| FdiError::Json {
+                    path: shard_path.clone(),
+                    line: source.line(),
+                    source,
+                })?;
                 if old != shard {
                     return Err(FdiError::ShardMismatch {
                         dir: dir.to_path_buf(),

@@ -183,13 +183,12 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<MergedCampaign> {
         return Err(invalid("shards", "no shard folder given"));
     };
     let spec_value: serde_json::Value = read_json(&first.join(SPEC_FILE))?;
-    let spec: CampaignSpec = serde_json::from_value(spec_value.clone()).map_err(|source| {
-        FdiError::Json {
+    let spec: CampaignSpec =
+        serde_json::from_value(spec_value.clone()).map_err(|source| FdiError::Json {
             path: first.join(SPEC_FILE),
             line: source.line(),
             source,
-        }
-    })?;
+        })?;
     let first_shard: Shard = read_json(&first.join(SHARD_FILE))?;
     let count = first_shard.count;
     if count == 0 {

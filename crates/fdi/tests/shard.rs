@@ -5,11 +5,11 @@
 use ftarm_fdi::campaign::RunSpec;
 use ftarm_fdi::runner::RUNS_FILE;
 use ftarm_fdi::{
-    ArmLimits, CampaignSpec, FdiError, RunRecord, RunnerOptions, Shard, merge_shards,
-    run_campaign, summarise,
+    ArmLimits, CampaignSpec, FdiError, RunRecord, RunnerOptions, Shard, merge_shards, run_campaign,
+    summarise,
 };
 use proptest::prelude::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
@@ -26,7 +26,7 @@ fn fake(run: &RunSpec) -> ftarm_fdi::Result<RunRecord> {
         id: run.id,
         fault: run.fault,
         duration_s: 1.0,
-        false_alarms: usize::from(run.id % 11 == 0 && run.fault.is_none()),
+        false_alarms: usize::from(run.id.is_multiple_of(11) && run.fault.is_none()),
         first_false_alarm_s: None,
         detection_s: det,
         delay_s: det.zip(run.fault).map(|(d, f)| d - f.onset_s),
@@ -40,7 +40,7 @@ fn fake(run: &RunSpec) -> ftarm_fdi::Result<RunRecord> {
 
 fn quiet(_: usize, _: usize) {}
 
-fn run(spec: &CampaignSpec, dir: &PathBuf, shard: Option<Shard>) -> Vec<RunRecord> {
+fn run(spec: &CampaignSpec, dir: &Path, shard: Option<Shard>) -> Vec<RunRecord> {
     let opts = RunnerOptions {
         jobs: Some(2),
         resume: false,
@@ -110,7 +110,11 @@ fn merge_refuses_sets_that_are_not_one_campaign() {
     let reason = |dirs: &[PathBuf]| merge_shards(dirs).unwrap_err().to_string();
 
     // A shard missing.
-    assert!(reason(&dirs[..2]).contains("3 shards"), "{}", reason(&dirs[..2]));
+    assert!(
+        reason(&dirs[..2]).contains("3 shards"),
+        "{}",
+        reason(&dirs[..2])
+    );
     // A shard given twice.
     let twice = [dirs[0].clone(), dirs[1].clone(), dirs[1].clone()];
     assert!(reason(&twice).contains("given twice"));
@@ -186,4 +190,20 @@ proptest! {
         let owners = (0..n).filter(|&j| Shard::new(j, n).unwrap().contains(id)).count();
         prop_assert_eq!(owners, 1);
     }
+}
+
+/// The committed spec that the cluster recipes run (fixtures/campaigns/reference.json) is the
+/// reference campaign of the library, so the two cannot drift apart.
+#[test]
+fn the_committed_reference_spec_is_the_library_one() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/campaigns/reference.json"
+    ))
+    .unwrap();
+    let spec = CampaignSpec::from_json_str(&text).unwrap();
+    assert_eq!(
+        serde_json::to_value(&spec).unwrap(),
+        serde_json::to_value(CampaignSpec::reference(1000, 1)).unwrap()
+    );
 }
