@@ -7,6 +7,7 @@
 //! Every error reaches [`main`], which prints it on one line to stderr and exits with code 2.
 
 mod accom_cmd;
+mod bench_cmd;
 #[allow(dead_code)] // shared helpers; each subcommand uses some of them
 mod cli_util;
 mod control_cmd;
@@ -40,6 +41,8 @@ enum Command {
     Fmea(fmea_cmd::Cmd),
     #[command(flatten)]
     Scenario(scenario_cmd::Cmd),
+    #[command(flatten)]
+    Bench(bench_cmd::Cmd),
 }
 
 fn main() {
@@ -51,6 +54,7 @@ fn main() {
         Command::Fdi(c) => fdi_cmd::run(c),
         Command::Fmea(c) => fmea_cmd::run(c),
         Command::Scenario(c) => scenario_cmd::run(c),
+        Command::Bench(c) => bench_cmd::run(c),
     };
     if let Err(e) = result {
         // One line naming the cause: anyhow's `{:#}` joins the context chain with ": ".

@@ -1,0 +1,315 @@
+//! `cargo xtask bench --robot FILE [--json]`: what the user's arm costs per call.
+//!
+//! Medians of the per-call time of the dynamics hot paths on seeded states within the robot's
+//! limits, so that a user can see, for their own arm, what the criterion benches show for the
+//! paper's: ẋ = f(x, v) of the actuated model (eqs. 1–3), rigid forward dynamics
+//! (CRBA + RNEA + Cholesky), RNEA and CRBA (Featherstone 2008, chs. 5–6), and, where every joint
+//! has an actuator, one 1 ms closed-loop tick (simulated arm + controller + observer).
+//!
+//! Method: 64 seeded states (θ uniform within the limits, clipped to ±π for continuous joints;
+//! 0.05 ≤ |θ̇| ≤ 1 rad/s, so that no joint sits in the stick–slip band; voltages within ±80 % of
+//! the amplifier range), cycled through. After a warm-up, the batch size is set so that a batch
+//! lasts about 2 ms, and the figure is the median over 31 batches of the batch time divided by
+//! its calls. This is a wall-clock measurement: on a loaded machine it reports the load. The
+//! criterion benches (`cargo bench -p ftarm-dynamics`) stay the reference for the paper's arm.
+
+use crate::cli_util;
+use anyhow::{Context, Result};
+use ftarm_control::{Arm, ClosedLoop, DesignOptions, LoopOptions, design, operating_point};
+use ftarm_dynamics::{
+    Data, DynamicsOptions, FaultEffects, Model, crba, forward_dynamics, rnea, state_derivative,
+};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Subcommands of this module.
+#[derive(clap::Subcommand)]
+pub enum Cmd {
+    /// Per-call medians of the dynamics hot paths (and of a closed-loop tick) for a robot.
+    Bench(BenchArgs),
+}
+
+/// Arguments of `bench`.
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    /// Robot file.
+    #[arg(long, default_value = "fixtures/sirts.json")]
+    pub robot: PathBuf,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Seeded states cycled through.
+const STATES: usize = 64;
+/// Batches whose median is reported.
+const BATCHES: usize = 31;
+/// Target duration of one batch.
+const BATCH_TIME: Duration = Duration::from_millis(2);
+/// Warm-up before the batch size is chosen.
+const WARM_UP: Duration = Duration::from_millis(100);
+
+/// The report: medians [ns per call]; a quantity that does not apply to the robot is absent,
+/// with the reason in `notes`.
+#[derive(Serialize)]
+struct Report {
+    robot: String,
+    dof: usize,
+    /// `fixed-5` (the fixed-size fast path) or `general`.
+    path: &'static str,
+    states: usize,
+    batches: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    state_derivative_ns: Option<f64>,
+    forward_dynamics_ns: f64,
+    rnea_ns: f64,
+    crba_ns: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    closed_loop_tick_ns: Option<f64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    notes: Vec<String>,
+}
+
+/// Runs one subcommand.
+pub fn run(cmd: Cmd) -> Result<()> {
+    match cmd {
+        Cmd::Bench(a) => bench(&a),
+    }
+}
+
+/// Median time per call [ns] of `f(i)`, i cycling over the states (see the module doc).
+fn median_ns(mut f: impl FnMut(usize)) -> f64 {
+    let mut i = 0usize;
+    let mut call = |f: &mut dyn FnMut(usize)| {
+        f(i % STATES);
+        i = i.wrapping_add(1);
+    };
+    let start = Instant::now();
+    let mut warm = 0u64;
+    while start.elapsed() < WARM_UP {
+        call(&mut f);
+        warm += 1;
+    }
+    let per_call = WARM_UP.as_secs_f64() / warm.max(1) as f64;
+    let batch = ((BATCH_TIME.as_secs_f64() / per_call) as u64).clamp(1, 10_000_000);
+    let mut times: Vec<f64> = (0..BATCHES)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..batch {
+                call(&mut f);
+            }
+            t.elapsed().as_secs_f64() * 1e9 / batch as f64
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[BATCHES / 2]
+}
+
+/// Seeded states within the limits: (θ, θ̇, v, τ).
+type State = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+fn states(model: &Model) -> Vec<State> {
+    let n = model.dof();
+    let mut rng = ChaCha8Rng::seed_from_u64(14);
+    let pi = std::f64::consts::PI;
+    (0..STATES)
+        .map(|_| {
+            let q = model
+                .limits()
+                .iter()
+                .map(|l| {
+                    let (lo, hi) = (l.min.max(-pi), l.max.min(pi));
+                    if hi > lo {
+                        rng.random_range(lo..hi)
+                    } else {
+                        lo
+                    }
+                })
+                .collect();
+            let qd = (0..n)
+                .map(|_| {
+                    let s: f64 = rng.random_range(0.05..1.0);
+                    if rng.random_bool(0.5) { s } else { -s }
+                })
+                .collect();
+            let v = (0..n)
+                .map(|j| {
+                    let lim = model.voltage_limit()[j];
+                    rng.random_range(-0.8 * lim..=0.8 * lim)
+                })
+                .collect();
+            let tau = (0..n).map(|_| rng.random_range(-5.0..5.0)).collect();
+            (q, qd, v, tau)
+        })
+        .collect()
+}
+
+fn bench(a: &BenchArgs) -> Result<()> {
+    let robot = cli_util::load_robot(&a.robot)?;
+    let name = robot.name().to_string();
+    let arm = Arm::new(robot).with_context(|| format!("robot file {}", a.robot.display()))?;
+    let model = arm.model().clone();
+    let n = model.dof();
+    let st = states(&model);
+    let mut data = Data::new(&model);
+    let mut notes = Vec::new();
+
+    let opts = DynamicsOptions::default();
+    let effects = FaultEffects::nominal(n);
+    let mut x = vec![0.0; 2 * n];
+    let mut xd = vec![0.0; 2 * n];
+    let xs: Vec<Vec<f64>> = st
+        .iter()
+        .map(|(q, qd, _, _)| [&q[..], &qd[..]].concat())
+        .collect();
+    // Every state is checked once before timing, so that a failure is an error, not a figure.
+    for (k, s) in xs.iter().enumerate() {
+        state_derivative(&model, &mut data, &opts, s, &st[k].2, &effects, &mut xd)
+            .with_context(|| format!("state_derivative on seeded state {k}"))?;
+        forward_dynamics(&model, &mut data, &st[k].0, &st[k].1, &st[k].3)
+            .with_context(|| format!("forward dynamics on seeded state {k}"))?;
+    }
+    let state_derivative_ns = Some(median_ns(|k| {
+        x.copy_from_slice(&xs[k]);
+        state_derivative(
+            &model,
+            &mut data,
+            &opts,
+            black_box(&x),
+            black_box(&st[k].2),
+            &effects,
+            &mut xd,
+        )
+        .ok();
+        black_box(xd[n]);
+    }));
+    let forward_dynamics_ns = median_ns(|k| {
+        let (q, qd, _, tau) = &st[k];
+        black_box(forward_dynamics(&model, &mut data, black_box(q), black_box(qd), tau).is_ok());
+    });
+    let rnea_ns = median_ns(|k| {
+        let (q, qd, v, _) = &st[k];
+        // The voltages stand in for accelerations [rad/s²] of the same size.
+        black_box(rnea(&model, &mut data, black_box(q), black_box(qd), black_box(v))[0]);
+    });
+    let crba_ns = median_ns(|k| {
+        black_box(crba(&model, &mut data, black_box(&st[k].0))[(0, 0)]);
+    });
+
+    let closed_loop_tick_ns = match closed_loop(&arm) {
+        Ok(mut cl) => {
+            let mut failed = None;
+            let t = median_ns(|_| {
+                if let Err(e) = cl.tick() {
+                    failed.get_or_insert(e.to_string());
+                }
+            });
+            match failed {
+                None => Some(t),
+                Some(e) => {
+                    notes.push(format!(
+                        "closed_loop_tick: the loop failed while timed ({e})"
+                    ));
+                    None
+                }
+            }
+        }
+        Err(e) => {
+            notes.push(format!("closed_loop_tick: no design for this arm ({e:#})"));
+            None
+        }
+    };
+
+    let report = Report {
+        robot: name,
+        dof: n,
+        path: if model.has_fast_path() {
+            "fixed-5"
+        } else {
+            "general"
+        },
+        states: STATES,
+        batches: BATCHES,
+        state_derivative_ns,
+        forward_dynamics_ns,
+        rnea_ns,
+        crba_ns,
+        closed_loop_tick_ns,
+        notes,
+    };
+    if a.json {
+        return cli_util::print_json(&report);
+    }
+    println!(
+        "{} ({} joints, {} path): medians per call over {} batches of {} seeded states",
+        report.robot, report.dof, report.path, BATCHES, STATES
+    );
+    let row = |what: &str, ns: Option<f64>| match ns {
+        Some(t) => println!("  {what:<42} {t:>10.0} ns"),
+        None => println!("  {what:<42} {:>10}", "-"),
+    };
+    row(
+        "state_derivative (actuated model, eqs. 1-3)",
+        report.state_derivative_ns,
+    );
+    row("forward dynamics (rigid)", Some(report.forward_dynamics_ns));
+    row("rnea", Some(report.rnea_ns));
+    row("crba", Some(report.crba_ns));
+    row(
+        "closed-loop tick (arm + controller + observer)",
+        report.closed_loop_tick_ns,
+    );
+    for note in &report.notes {
+        println!("  note: {note}");
+    }
+    Ok(())
+}
+
+/// A closed loop to time: the paper's design at θe on the paper's arm; elsewhere, the default
+/// options with one pole pair per joint at the paper arm's mean pair, at the middle of the
+/// limits. The tick's cost does not depend on the pole values (the same matrix products), only
+/// on n; this loop is for timing, not a recommended design.
+fn closed_loop(arm: &Arm) -> Result<ClosedLoop> {
+    let n = arm.dof();
+    let mut opts = DesignOptions::default();
+    let q_e: Vec<f64> = if n == operating_point::paper_q_e().len() {
+        operating_point::paper_q_e().to_vec()
+    } else {
+        let pairs = opts.controller_poles.len() / 2;
+        let mean = |k: usize| {
+            opts.controller_poles
+                .iter()
+                .skip(k)
+                .step_by(2)
+                .map(|p| p.re)
+                .sum::<f64>()
+                / pairs as f64
+        };
+        let (p0, p1) = (mean(0), mean(1));
+        opts.controller_poles = (0..n)
+            .flat_map(|_| [p0, p1])
+            .map(|r| nalgebra::Complex::new(r, 0.0))
+            .collect();
+        arm.model()
+            .limits()
+            .iter()
+            .map(|l| {
+                let (lo, hi) = (l.min.max(-1.0), l.max.min(1.0));
+                if hi >= lo { 0.5 * (lo + hi) } else { l.min }
+            })
+            .collect()
+    };
+    let op = operating_point::from_joints(arm, &q_e).context("operating point")?;
+    let d = design(arm, &op, &opts).context("design")?;
+    ClosedLoop::new(
+        d,
+        arm.model().clone(),
+        op.q_e.as_slice(),
+        &LoopOptions::default(),
+    )
+    .context("closed loop")
+}

@@ -1,0 +1,33 @@
+//! `cargo xtask bench`: per-call medians for a robot file, as one JSON object, and the one-line
+//! error contract. The figures themselves are timings and are not checked (no timed tests);
+//! only that each is a positive finite number of nanoseconds.
+
+mod common;
+use common::*;
+
+#[test]
+fn bench_reports_every_hot_path_of_an_actuated_arm() {
+    let o = xtask(&["bench", "--robot", &fixture("sirts.json"), "--json"]);
+    let v = json_of(&o);
+    assert_eq!(v["dof"], 5);
+    assert_eq!(v["path"], "fixed-5");
+    for key in [
+        "state_derivative_ns",
+        "forward_dynamics_ns",
+        "rnea_ns",
+        "crba_ns",
+        "closed_loop_tick_ns",
+    ] {
+        let ns = v[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{key} missing: {v}"));
+        assert!(ns.is_finite() && ns > 0.0, "{key} = {ns}");
+    }
+    assert!(v.get("notes").is_none(), "{v}");
+}
+
+#[test]
+fn bench_of_a_missing_robot_is_one_line() {
+    let o = xtask(&["bench", "--robot", "no/such/robot.json"]);
+    assert_one_line_error(&o, &["no/such/robot.json"]);
+}
