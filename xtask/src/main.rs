@@ -19,6 +19,7 @@ macro_rules! outp {
 }
 
 mod accom_cmd;
+mod bench_cmd;
 #[allow(dead_code)] // shared helpers; each subcommand uses some of them
 mod cli_util;
 mod control_cmd;
@@ -52,6 +53,8 @@ enum Command {
     Fmea(fmea_cmd::Cmd),
     #[command(flatten)]
     Scenario(scenario_cmd::Cmd),
+    #[command(flatten)]
+    Bench(bench_cmd::Cmd),
 }
 
 /// clap's error as one line: its first line (the message), then where to look. `--help` and
@@ -107,6 +110,7 @@ fn main() {
         Command::Fdi(c) => fdi_cmd::run(c),
         Command::Fmea(c) => fmea_cmd::run(c),
         Command::Scenario(c) => scenario_cmd::run(c),
+        Command::Bench(c) => bench_cmd::run(c),
     };
     if result.is_ok() {
         cli_util::print_notes();

@@ -52,6 +52,7 @@ mod one_based;
 pub mod record;
 pub mod runner;
 pub mod scenario;
+pub mod shard;
 pub mod stats;
 
 pub use alarm::{AlarmBank, AlarmEvent, Channel, ChannelOutput, PersistentAlarm};
@@ -74,4 +75,5 @@ pub use runner::{CampaignOutcome, MAX_JOBS, RunnerOptions, run_campaign};
 pub use scenario::{
     DetectionOptions, DetectionReport, DetectionRun, DetectionSeries, detection_scenario,
 };
+pub use shard::{MergedCampaign, Shard, merge_shards};
 pub use stats::{CampaignStats, summarise};
