@@ -33,9 +33,12 @@ pub enum Cmd {
 /// How the operating point is chosen (shared by both subcommands).
 #[derive(clap::Args, Debug)]
 pub struct PointArgs {
-    /// Robot file (.json).
+    /// Robot file (.json) or URDF (.urdf); the linear model needs an actuator on every joint.
     #[arg(long)]
     pub robot: PathBuf,
+    /// The chain in a URDF tree.
+    #[command(flatten)]
+    pub chain: cli_util::ChainArgs,
     /// Joint angles θ1,…,θn of the operating point (comma-separated); default the paper's θe.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "position")]
     pub q: Option<String>,
@@ -118,8 +121,8 @@ pub fn run(cmd: Cmd) -> Result<()> {
     }
 }
 
-fn load_arm(path: &Path) -> Result<Arm> {
-    let robot = cli_util::load_robot(path)?;
+fn load_arm(path: &Path, chain: &cli_util::ChainArgs) -> Result<Arm> {
+    let robot = cli_util::load_robot_in(path, chain)?;
     Arm::new(robot).with_context(|| format!("robot file {}", path.display()))
 }
 
@@ -153,7 +156,7 @@ fn deg_list(v: &[f64]) -> Vec<f64> {
 }
 
 fn linearise_cmd(a: &LineariseArgs) -> Result<()> {
-    let arm = load_arm(&a.point.robot)?;
+    let arm = load_arm(&a.point.robot, &a.point.chain)?;
     let op = operating_point(&arm, &a.point)?;
     let n = arm.dof();
     let equilibrium = a.qd.is_none() && a.v.is_none();
@@ -217,7 +220,7 @@ fn to_complex(v: &[[f64; 2]]) -> Vec<Complex<f64>> {
 }
 
 fn place_cmd(a: &PlaceArgs) -> Result<()> {
-    let arm = load_arm(&a.point.robot)?;
+    let arm = load_arm(&a.point.robot, &a.point.chain)?;
     let op = operating_point(&arm, &a.point)?;
     let method: Method = a.method.parse()?;
     let observer_method: Method = match &a.observer_method {
