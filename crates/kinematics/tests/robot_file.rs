@@ -205,3 +205,46 @@ fn continuous_joints_have_no_limits() {
     let e = Robot::from_json_str(&v.to_string()).unwrap_err();
     assert!(e.to_string().contains("continuous"), "{e}");
 }
+
+/// A robot file over a URDF adds actuators and limits by joint name; a name off the chain is an
+/// error listing the chain's joints.
+#[test]
+fn robot_file_over_a_urdf_adds_actuators_by_joint_name() {
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/robots/xarm7.urdf"
+    );
+    let sirts: serde_json::Value = serde_json::from_str(SIRTS).unwrap();
+    let act = sirts["joints"][0]["actuator"].clone();
+    let actuators: serde_json::Map<String, serde_json::Value> = (1..=7)
+        .map(|j| (format!("joint{j}"), act.clone()))
+        .collect();
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("over_urdf");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("xarm7.json");
+    let doc = serde_json::json!({"urdf": urdf, "actuators": actuators,
+                                 "limits_deg": {"joint2": [-100.0, 100.0]}});
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let r = Robot::from_file(&path).unwrap();
+    assert_eq!(r.dof(), 7);
+    assert!((0..7).all(|j| r.actuator(j).is_some()));
+    let l = r.chain().joints()[1].limits;
+    assert!((l.max - 100f64.to_radians()).abs() < 1e-15);
+    // Same geometry as the bare URDF.
+    let bare = Robot::from_urdf_file(urdf).unwrap();
+    let q = [0.3, -0.2, 0.5, 1.0, -0.4, 0.8, 0.1];
+    assert_eq!(
+        r.chain().forward(&q).unwrap(),
+        bare.chain().forward(&q).unwrap()
+    );
+    // A joint that is not on the chain.
+    let doc = serde_json::json!({"urdf": urdf, "actuators": {"joint8": act}});
+    std::fs::write(&path, doc.to_string()).unwrap();
+    match Robot::from_file(&path).unwrap_err() {
+        KinematicsError::InvalidRobot { field, reason } => {
+            assert_eq!(field, "actuators.joint8");
+            assert!(reason.contains("joint1, joint2"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -344,3 +344,18 @@ fn a_parent_cycle_is_a_typed_error() {
         Err(KinematicsError::UrdfCycle { .. })
     ));
 }
+
+/// A continuous joint is written as URDF `continuous` (no lower/upper) and read back with ±∞.
+#[test]
+fn continuous_joint_round_trips_through_urdf() {
+    let mut v: serde_json::Value =
+        serde_json::from_str(include_str!("../../../fixtures/sirts.json")).unwrap();
+    v["joints"][4]["kind"] = serde_json::json!("continuous");
+    v["joints"][4].as_object_mut().unwrap().remove("limits_deg");
+    let r = Robot::from_json_str(&v.to_string()).unwrap();
+    let text = r.to_urdf();
+    assert!(text.contains(r#"type="continuous""#), "{text}");
+    let back = Robot::from_urdf_str(&text).unwrap();
+    let l = back.chain().joints()[4].limits;
+    assert_eq!((l.min, l.max), (f64::NEG_INFINITY, f64::INFINITY));
+}

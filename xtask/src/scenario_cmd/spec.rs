@@ -80,8 +80,15 @@ pub struct ScenarioFile {
     /// One sentence for the report.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
-    /// The robot file (see the module docs for how the path is resolved).
+    /// The robot file (see the module docs for how the path is resolved): a robot file
+    /// (joints, or over a URDF) or a URDF.
     pub robot: String,
+    /// Tip link of the chain when the robot is a URDF tree (replaces a robot file's `"tip"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip: Option<String>,
+    /// Base link of the chain when the robot is a URDF tree (replaces a robot file's `"base"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<String>,
     /// FMEA files (kinds `fmea`, `pipeline`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub fmea: Vec<String>,
@@ -391,8 +398,13 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
         bail!("name '{}': use letters, digits, '-' and '_' only", f.name);
     }
     let robot_path = resolve(&f.robot, dir, repo, "robot file")?;
-    let robot = Robot::from_file(&robot_path)
-        .with_context(|| format!("robot file {}", robot_path.display()))?;
+    let selection = ftarm_kinematics::ChainSelection {
+        base: f.base.clone(),
+        tip: f.tip.clone(),
+    };
+    let robot = ftarm_kinematics::load(&robot_path, &selection)
+        .with_context(|| format!("robot file {}", robot_path.display()))?
+        .robot;
     let dof = robot.dof();
 
     // Times and steps.
