@@ -84,30 +84,31 @@ fn kind_of(meta: &std::fs::Metadata) -> &'static str {
 
 /// Refuses an output folder that exists and is not a folder (a file, a device, a FIFO, …).
 fn check_out_dir(dir: &Path) -> Result<()> {
-    match std::fs::metadata(dir) {
-        Ok(m) if m.is_dir() => Ok(()),
-        Ok(m) => bail!(
-            "output folder {} is {}; give a folder (or a new name)",
-            dir.display(),
-            kind_of(&m)
-        ),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(e).with_context(|| format!("output folder {}", dir.display())),
-    }
+    check_existing(dir, true)
 }
 
 /// Refuses an output file that exists and is not a regular file: writing "into" `/dev/null`, a
 /// FIFO, a socket or a folder would replace it (as root, the device node) or fail half-way.
 fn check_out_file(path: &Path) -> Result<()> {
+    check_existing(path, false)
+}
+
+/// `path` is absent, or a folder (`folder`) or a regular file (otherwise).
+fn check_existing(path: &Path, folder: bool) -> Result<()> {
+    let (what, want) = if folder {
+        ("output folder", "a folder")
+    } else {
+        ("output", "a regular file")
+    };
     match std::fs::metadata(path) {
-        Ok(m) if m.is_file() => Ok(()),
+        Ok(m) if (folder && m.is_dir()) || (!folder && m.is_file()) => Ok(()),
         Ok(m) => bail!(
-            "output {} is {}: only a regular file (or a new name) can be written",
+            "{what} {} is {}: only {want} (or a new name) can be written",
             path.display(),
             kind_of(&m)
         ),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(e).with_context(|| format!("output {}", path.display())),
+        Err(e) => Err(e).with_context(|| format!("{what} {}", path.display())),
     }
 }
 

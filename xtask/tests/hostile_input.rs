@@ -82,6 +82,26 @@ fn free_fall_spec(patch: serde_json::Value) -> String {
     s.to_string()
 }
 
+/// A free-fall scenario with `patch`, run into `dir/out` within `limit`: it must be refused
+/// with one line holding every needle, and leave no output folder.
+fn free_fall_refused(dir: &Path, patch: serde_json::Value, limit: Duration, needles: &[&str]) {
+    let f = write(dir, "ff.json", &free_fall_spec(patch));
+    let out = dir.join("out");
+    let o = within(
+        limit,
+        &[
+            "scenario",
+            "--file",
+            &f,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
+    assert_one_line_error(&o, needles);
+    assert!(!out.exists());
+}
+
 // ---- 1. Panics -------------------------------------------------------------------------------
 
 #[test]
@@ -257,26 +277,12 @@ fn class2_dynamics_of_a_2000_joint_robot_is_refused_before_allocating() {
 
 #[test]
 fn class3_a_denormal_step_is_refused_at_once() {
-    let dir = scratch("tiny_step");
-    let f = write(
-        &dir,
-        "ff.json",
-        &free_fall_spec(serde_json::json!({"step_s": 5e-324})),
-    );
-    let out = dir.join("out");
-    let o = within(
+    free_fall_refused(
+        &scratch("tiny_step"),
+        serde_json::json!({"step_s": 5e-324}),
         QUICK,
-        &[
-            "scenario",
-            "--file",
-            &f,
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ],
+        &["step_s", "steps", "limit of 1e6"],
     );
-    assert_one_line_error(&o, &["step_s", "steps", "limit of 1e6"]);
-    assert!(!out.exists());
 }
 
 #[test]
@@ -567,27 +573,13 @@ fn class6_voltage_beyond_the_amplifier_limit_is_saturated_and_reported() {
 
 #[test]
 fn class6_a_smooth_friction_too_stiff_for_the_step_is_refused() {
-    let dir = scratch("stiff");
-    let f = write(
-        &dir,
-        "ff.json",
-        &free_fall_spec(serde_json::json!({"faults": [{"onset_s": 0.0, "model":
-            {"kind": "friction_scale", "joint": 2, "factor": 1e5}}]})),
-    );
-    let out = dir.join("out");
-    let o = within(
+    free_fall_refused(
+        &scratch("stiff"),
+        serde_json::json!({"faults": [{"onset_s": 0.0, "model":
+            {"kind": "friction_scale", "joint": 2, "factor": 1e5}}]}),
         Duration::from_secs(60),
-        &[
-            "scenario",
-            "--file",
-            &f,
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ],
+        &["joint 2", "too stiff", "stick–slip"],
     );
-    assert_one_line_error(&o, &["joint 2", "too stiff", "stick–slip"]);
-    assert!(!out.exists());
 }
 
 #[test]
