@@ -280,19 +280,6 @@ pub fn least_squares(
     Ok(x)
 }
 
-/// The numerical rank of `m` from its column-pivoted QR: the number of |r_kk| above
-/// `abs_tol` (the diagonal of a pivoted R is non-increasing).
-pub fn qr_rank(what: &str, m: &DMatrix<f64>, abs_tol: f64) -> Result<usize> {
-    check_finite(what, m)?;
-    let k = m.nrows().min(m.ncols());
-    if k == 0 {
-        return Ok(0);
-    }
-    let qr = to_faer(m).col_piv_qr();
-    let r = qr.R();
-    Ok((0..k).filter(|&i| r[(i, i)].abs() > abs_tol).count())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -354,7 +341,10 @@ mod tests {
             inverse("s", &s),
             Err(ControlError::Singular { .. })
         ));
-        assert_eq!(qr_rank("s", &s, 1e-12).unwrap(), 1);
+        assert!(matches!(
+            least_squares("s", &s, &DMatrix::identity(2, 2), 1e-12),
+            Err(ControlError::Singular { .. })
+        ));
         let a = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
         let b = DMatrix::from_row_slice(3, 1, &[1.0, 2.0, 3.0]);
         // Normal equations: (AᵀA) x = Aᵀ b.

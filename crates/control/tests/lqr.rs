@@ -96,6 +96,7 @@ fn continuous_lqr_matches_scipy() {
     let e = rel(&d.riccati.x, &matrix(&r.j["X"]));
     assert!(e < 1e-6, "X relative error {e:e}");
     let e = rel(&d.placement.k, &matrix(&r.j["K"]));
+    eprintln!("K against scipy: relative {e:e}");
     assert!(e < 1e-6, "K relative error {e:e}");
     // The achieved closed loop has the Hamiltonian's stable eigenvalues.
     assert!(
@@ -114,6 +115,7 @@ fn sampled_lqr_matches_scipy() {
     let m = zoh(&r.a, &r.b, r.dt).unwrap();
     let d = dlqr(&m.phi, &m.gamma, &r.lqr, r.dt, &RiccatiOptions::default()).unwrap();
     let e = rel(&d.placement.k, &matrix(&r.j["K_d"]));
+    eprintln!("K_d against scipy: relative {e:e}");
     assert!(e < 1e-6, "K_d relative error {e:e}");
     assert!(
         d.placement.achieved.max_rel_error < 1e-8,
@@ -148,6 +150,7 @@ fn kalman_gains_match_scipy() {
     let o = RiccatiOptions::default();
     let l = kalman(&r.a, &r.c, &r.kalman, &o).unwrap();
     let e = rel(&l.placement.k, &matrix(&r.j["L"]));
+    eprintln!("L against scipy: relative {e:e}");
     assert!(e < 1e-6, "L relative error {e:e}");
     assert!(rel(&l.riccati.x, &matrix(&r.j["P"])) < 1e-6);
     assert!(
@@ -157,6 +160,7 @@ fn kalman_gains_match_scipy() {
     );
     let ld = dkalman(&r.a, &r.b, &r.c, &r.kalman, r.dt, &o).unwrap();
     let e = rel(&ld.placement.k, &matrix(&r.j["L_d"]));
+    eprintln!("L_d against scipy: relative {e:e}");
     assert!(e < 1e-6, "L_d relative error {e:e}");
     assert!(
         ld.placement.achieved.max_rel_error < 1e-8,
