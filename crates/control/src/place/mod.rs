@@ -107,7 +107,7 @@ pub struct Placement {
     /// Robust method: 2-norm condition number of the closed-loop eigenvector matrix X
     /// (a bound on the poles' sensitivity, Kautsky et al. 1985, Thm 3.1). `None` otherwise.
     pub eigenvector_condition: Option<f64>,
-    /// Robust method: number of sweeps made. 0 otherwise.
+    /// Robust method: number of sweeps made; LQR / Kalman: matrix-sign iterations. 0 otherwise.
     pub sweeps: usize,
 }
 
