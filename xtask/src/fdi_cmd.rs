@@ -72,9 +72,13 @@ pub struct CampaignArgs {
     /// Campaign spec (JSON); default the reference campaign over the five joints.
     #[arg(long)]
     pub spec: Option<PathBuf>,
-    /// Robot file (.json).
+    /// Robot file (.json) or URDF (.urdf); every chain joint needs an actuator.
     #[arg(long, default_value = "fixtures/sirts.json")]
     pub robot: PathBuf,
+    /// The chain in a URDF tree (kept in DIR/robot_chain.json: a resumed or merged campaign
+    /// must use the same).
+    #[command(flatten)]
+    pub chain: cli_util::ChainArgs,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -180,6 +184,13 @@ fn progress_bar(quiet: bool, total: usize) -> ProgressBar {
 
 /// The copy of the robot file kept with a campaign's runs.
 const ROBOT_COPY: &str = "robot_file.json";
+/// The chain chosen in it (`--base`, `--tip`), kept beside the copy.
+const CHAIN_FILE: &str = "robot_chain.json";
+
+fn chain_json(chain: &cli_util::ChainArgs) -> Vec<u8> {
+    let v = serde_json::json!({ "base": chain.base, "tip": chain.tip });
+    serde_json::to_vec_pretty(&v).unwrap_or_default()
+}
 
 /// With `--resume`, before anything is recomputed or written: the folder's spec and robot must
 /// be this campaign's, or its runs would be mixed with another campaign's (and its
@@ -212,6 +223,16 @@ fn check_resume(a: &CampaignArgs, out: &Path, spec: &ftarm_fdi::CampaignSpec) ->
             );
         }
     }
+    let chain_path = out.join(CHAIN_FILE);
+    if let Ok(old) = std::fs::read(&chain_path) {
+        if old != chain_json(&a.chain) {
+            anyhow::bail!(
+                "--resume: the campaign in {} was run on another chain (--base/--tip; see {})",
+                out.display(),
+                chain_path.display()
+            );
+        }
+    }
     Ok(())
 }
 
@@ -219,7 +240,7 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
     let started = Instant::now();
     let out = a.out.as_deref().context("--out is required")?;
     let spec = load_spec(a)?;
-    let robot = cli_util::load_robot(&a.robot)?;
+    let robot = cli_util::load_robot_in(&a.robot, &a.chain)?;
     let name = robot.name().to_string();
     let arm = Arm::new(robot).with_context(|| format!("robot file {}", a.robot.display()))?;
     let limits = CampaignSetup::limits(&arm);
@@ -280,6 +301,9 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
             std::fs::read(&a.robot).with_context(|| format!("robot file {}", a.robot.display()))?;
         files.push((ROBOT_COPY.to_string(), text));
     }
+    if !out.join(CHAIN_FILE).exists() {
+        files.push((CHAIN_FILE.to_string(), chain_json(&a.chain)));
+    }
     if let Some(cal) = &calibration {
         files.push((
             "calibration.json".to_string(),
@@ -327,9 +351,10 @@ fn campaign(a: &CampaignArgs) -> Result<()> {
 }
 
 /// The files that every shard of one campaign must hold byte for byte the same, and that the
-/// merged folder keeps: the robot the runs were made on, and the calibrated thresholds (seeded,
-/// so every shard calibrates to the same ones; a difference means another robot or build).
-const SHARED_FILES: [&str; 2] = [ROBOT_COPY, "calibration.json"];
+/// merged folder keeps: the robot the runs were made on and its chain, and the calibrated
+/// thresholds (seeded, so every shard calibrates to the same ones; a difference means another
+/// robot or build).
+const SHARED_FILES: [&str; 3] = [ROBOT_COPY, "calibration.json", CHAIN_FILE];
 
 fn merge(m: &MergeArgs) -> Result<()> {
     let started = Instant::now();

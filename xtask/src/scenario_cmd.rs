@@ -102,9 +102,12 @@ pub struct FmeaCheckArgs {
     /// Output folder.
     #[arg(long)]
     pub(crate) out: PathBuf,
-    /// Robot file.
+    /// Robot file (.json) or URDF (.urdf); every chain joint needs an actuator.
     #[arg(long, default_value = "fixtures/sirts.json")]
     pub(crate) robot: PathBuf,
+    /// The chain in a URDF tree.
+    #[command(flatten)]
+    pub(crate) chain: crate::cli_util::ChainArgs,
     /// Seeded runs per failure mode.
     #[arg(long, default_value_t = 8)]
     pub(crate) runs: usize,

@@ -31,3 +31,28 @@ fn bench_of_a_missing_robot_is_one_line() {
     let o = xtask(&["bench", "--robot", "no/such/robot.json"]);
     assert_one_line_error(&o, &["no/such/robot.json"]);
 }
+
+#[test]
+fn bench_of_a_urdf_without_motor_data_gives_the_rigid_paths_and_says_why_not_the_rest() {
+    let o = xtask(&[
+        "bench",
+        "--robot",
+        &fixture("robots/ur5_robot.urdf"),
+        "--tip",
+        "tool0",
+        "--json",
+    ]);
+    let v = json_of(&o);
+    assert_eq!(v["dof"], 6);
+    assert_eq!(v["path"], "general");
+    for key in ["forward_dynamics_ns", "rnea_ns", "crba_ns"] {
+        let ns = v[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{key} missing: {v}"));
+        assert!(ns.is_finite() && ns > 0.0, "{key} = {ns}");
+    }
+    assert!(v.get("state_derivative_ns").is_none(), "{v}");
+    assert!(v.get("closed_loop_tick_ns").is_none(), "{v}");
+    let notes = v["notes"].to_string();
+    assert!(notes.contains("actuator"), "{notes}");
+}

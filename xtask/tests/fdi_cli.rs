@@ -269,7 +269,12 @@ fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
         sorted(&merged.join("runs.jsonl")),
         sorted(&whole.join("runs.jsonl"))
     );
-    for f in ["calibration.json", "robot_file.json", "spec.json"] {
+    for f in [
+        "calibration.json",
+        "robot_file.json",
+        "robot_chain.json",
+        "spec.json",
+    ] {
         assert_eq!(
             std::fs::read(merged.join(f)).unwrap(),
             std::fs::read(whole.join(f)).unwrap(),

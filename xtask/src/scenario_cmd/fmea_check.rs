@@ -382,8 +382,14 @@ pub struct Check {
 }
 
 /// Runs the check (everything in memory).
-pub fn check(file: &Path, robot: &Path, opts: &CheckOptions, quiet: bool) -> Result<Check> {
-    let robot = crate::cli_util::load_robot(robot)?;
+pub fn check(
+    file: &Path,
+    robot: &Path,
+    chain: &crate::cli_util::ChainArgs,
+    opts: &CheckOptions,
+    quiet: bool,
+) -> Result<Check> {
+    let robot = crate::cli_util::load_robot_in(robot, chain)?;
     let (_analysis, report) = load_report(file, robot.dof())?;
     let arm = Arm::new(robot).context("building the controlled arm")?;
     // The runs to do: (row index, run number, onset), seeded per row so a row's runs do not
@@ -553,12 +559,19 @@ pub fn run_args(a: &super::FmeaCheckArgs) -> Result<()> {
         noise_std_rad: a.noise_deg.to_radians(),
         ..CheckOptions::default()
     };
-    run(&a.file, &a.out, &a.robot, &opts, a.quiet)
+    run(&a.file, &a.out, &a.robot, &a.chain, &opts, a.quiet)
 }
 
 /// The `fmea-check` subcommand.
-pub fn run(file: &Path, out: &Path, robot: &Path, opts: &CheckOptions, quiet: bool) -> Result<()> {
-    let c = check(file, robot, opts, quiet)?;
+pub fn run(
+    file: &Path,
+    out: &Path,
+    robot: &Path,
+    chain: &crate::cli_util::ChainArgs,
+    opts: &CheckOptions,
+    quiet: bool,
+) -> Result<()> {
+    let c = check(file, robot, chain, opts, quiet)?;
     write_set(out, &c.files)?;
     outln!(
         "fmea-check {}: {} linked rows, {} runs, written to {}",
