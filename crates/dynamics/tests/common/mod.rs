@@ -1,6 +1,8 @@
 //! Shared helpers of the integration tests: the reference robot and proptest strategies.
 #![allow(dead_code)]
 
+pub mod chain;
+
 use ftarm_dynamics::Model;
 use ftarm_kinematics::Robot;
 use proptest::prelude::*;
