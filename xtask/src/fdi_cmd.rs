@@ -224,14 +224,14 @@ fn check_resume(a: &CampaignArgs, out: &Path, spec: &ftarm_fdi::CampaignSpec) ->
         }
     }
     let chain_path = out.join(CHAIN_FILE);
-    if let Ok(old) = std::fs::read(&chain_path) {
-        if old != chain_json(&a.chain) {
-            anyhow::bail!(
-                "--resume: the campaign in {} was run on another chain (--base/--tip; see {})",
-                out.display(),
-                chain_path.display()
-            );
-        }
+    if let Ok(old) = std::fs::read(&chain_path)
+        && old != chain_json(&a.chain)
+    {
+        anyhow::bail!(
+            "--resume: the campaign in {} was run on another chain (--base/--tip; see {})",
+            out.display(),
+            chain_path.display()
+        );
     }
     Ok(())
 }
