@@ -289,31 +289,16 @@ fn bench(a: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// A closed loop to time: the paper's design at θe on the paper's arm; elsewhere, the default
-/// options with one pole pair per joint at the paper arm's mean pair, at the middle of the
-/// limits. The tick's cost does not depend on the pole values (the same matrix products), only
-/// on n; this loop is for timing, not a recommended design.
+/// A closed loop to time: the arm's default design (its own servo poles, or poles derived from
+/// its linear model) at the paper's θe on a 5-joint arm, elsewhere at the middle of the limits
+/// (within ±1 rad). The tick's cost does not depend on the pole values (the same matrix
+/// products), only on n.
 fn closed_loop(arm: &Arm) -> Result<ClosedLoop> {
     let n = arm.dof();
-    let mut opts = DesignOptions::default();
+    let opts = DesignOptions::default();
     let q_e: Vec<f64> = if n == operating_point::paper_q_e().len() {
         operating_point::paper_q_e().to_vec()
     } else {
-        let pairs = opts.controller_poles.len() / 2;
-        let mean = |k: usize| {
-            opts.controller_poles
-                .iter()
-                .skip(k)
-                .step_by(2)
-                .map(|p| p.re)
-                .sum::<f64>()
-                / pairs as f64
-        };
-        let (p0, p1) = (mean(0), mean(1));
-        opts.controller_poles = (0..n)
-            .flat_map(|_| [p0, p1])
-            .map(|r| nalgebra::Complex::new(r, 0.0))
-            .collect();
         arm.model()
             .limits()
             .iter()

@@ -35,6 +35,39 @@ pub fn angle(value: f64, deg: bool) -> f64 {
     if deg { value.to_radians() } else { value }
 }
 
+/// A tool orientation from `--rpy r,p,y` (fixed x, y, z axes, URDF's convention:
+/// R = Rz(y)·Ry(p)·Rx(r); degrees when `deg`) or `--quat w,x,y,z` (normalised; a zero
+/// quaternion is refused).
+pub fn orientation(
+    rpy: Option<&str>,
+    quat: Option<&str>,
+    deg: bool,
+) -> Result<nalgebra::UnitQuaternion<f64>> {
+    match (rpy, quat) {
+        (Some(r), None) => {
+            let a = parse_angles(r, "--rpy", deg)?;
+            let [roll, pitch, yaw] = a[..] else {
+                bail!("--rpy: expected 3 angles roll,pitch,yaw, got {}", a.len());
+            };
+            Ok(nalgebra::UnitQuaternion::from_euler_angles(
+                roll, pitch, yaw,
+            ))
+        }
+        (None, Some(q)) => {
+            let v = parse_list(q, "--quat")?;
+            let [w, x, y, z] = v[..] else {
+                bail!("--quat: expected 4 values w,x,y,z, got {}", v.len());
+            };
+            let q = nalgebra::Quaternion::new(w, x, y, z);
+            if q.norm() < 1e-9 {
+                bail!("--quat: the zero quaternion is not a rotation");
+            }
+            Ok(nalgebra::UnitQuaternion::from_quaternion(q))
+        }
+        _ => bail!("give the orientation as one of --rpy or --quat"),
+    }
+}
+
 /// Which chain of a URDF tree a command takes (`--tip`, `--base`); for a robot file over a
 /// URDF they replace its `"tip"` and `"base"`.
 #[derive(clap::Args, Debug, Clone, Default)]

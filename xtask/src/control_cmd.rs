@@ -43,12 +43,26 @@ pub struct PointArgs {
     /// Joint angles θ1,…,θn of the operating point (comma-separated); default the paper's θe.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "position")]
     pub q: Option<String>,
-    /// Cartesian target: tool position Px,Py,Pz [m] (closed-form IK of §4.1).
-    #[arg(long, allow_hyphen_values = true, requires = "pitch")]
+    /// Cartesian target: tool position Px,Py,Pz [m], with --pitch (closed-form IK of §4.1, the
+    /// paper's 5R arm) or with --rpy / --quat (the tool pose, numeric IK, any arm).
+    #[arg(long, allow_hyphen_values = true)]
     pub position: Option<String>,
     /// Pitch θ234 of the Cartesian target.
-    #[arg(long, allow_hyphen_values = true, requires = "position")]
+    #[arg(long, allow_hyphen_values = true, requires = "position", conflicts_with_all = ["rpy", "quat"])]
     pub pitch: Option<f64>,
+    /// Tool orientation as roll,pitch,yaw about the fixed x, y, z axes (URDF's rpy,
+    /// R = Rz(y)·Ry(p)·Rx(r)), with --position: the operating point from the tool pose by the
+    /// numeric IK.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        requires = "position",
+        conflicts_with = "quat"
+    )]
+    pub rpy: Option<String>,
+    /// Tool orientation as a unit quaternion w,x,y,z (normalised if it is not), with --position.
+    #[arg(long, allow_hyphen_values = true, requires = "position")]
+    pub quat: Option<String>,
     /// Yaw θ5 of the Cartesian target.
     #[arg(
         long,
@@ -150,8 +164,18 @@ fn operating_point(arm: &Arm, p: &PointArgs) -> Result<OperatingPoint> {
         let [x, y, z] = xyz[..] else {
             bail!("--position: expected 3 values Px,Py,Pz, got {}", xyz.len());
         };
+        if p.rpy.is_some() || p.quat.is_some() {
+            let rotation = cli_util::orientation(p.rpy.as_deref(), p.quat.as_deref(), p.deg)?;
+            let target =
+                nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(x, y, z), rotation);
+            let seed = vec![0.0; n];
+            return operating_point::from_pose(arm, &target, &seed, &Default::default())
+                .context("operating point from the tool pose");
+        }
         let pitch = cli_util::angle(
-            p.pitch.context("--pitch is required with --position")?,
+            p.pitch.context(
+                "--position needs an orientation: --pitch (the paper's 5R), --rpy or --quat",
+            )?,
             p.deg,
         );
         let yaw = cli_util::angle(p.yaw, p.deg);

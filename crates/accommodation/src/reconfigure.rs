@@ -69,6 +69,7 @@ pub fn reduced_robot(robot: &Robot, lock: Lock) -> Result<Robot> {
             limits_deg: [joint.limits.min.to_degrees(), joint.limits.max.to_degrees()],
             link,
             actuator: robot.actuator(j).copied(),
+            servo_poles_rad_s: desc.joints.get(j).and_then(|jf| jf.servo_poles_rad_s),
         });
     }
     let tool = if k == n - 1 {

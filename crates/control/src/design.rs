@@ -2,17 +2,30 @@
 //! state-feedback gain `v = v_e − K_p·x̃1 − K_v·x̃2` (optionally `− K_i·∫x̃1`), full-order observer
 //! from the positions, and their digital versions.
 //!
-//! Default poles (rad/s), one pair per joint: joint 1 (−7, −9), joint 2 (−14, −16), joint 3
-//! (−13, −15), joints 4–5 (−30, −40); observer poles 4× faster ("sufficiently negative", §4.2).
-//! The reference set ([`reference_controller_poles`]: joints 2–3 (−12, −14)) leaves joint
-//! 3 a Coulomb dead band of 0.55° with the observer in the loop (see
+//! **Controller poles**, one real pair per joint, come from the first of:
+//! 1. the options ([`DesignOptions::controller_poles`]);
+//! 2. the arm's own setting (`servo_poles_rad_s` in its robot file, [`ftarm_kinematics::Robot::servo_poles`]);
+//! 3. the rule of [`derived_controller_poles`]: for each joint, the stiffest pair (−ω, −ρ·ω) for
+//!    which an error of [`PoleRule::design_step`] on that joint alone asks no amplifier for more
+//!    than the voltage left after holding gravity at the operating point, capped where emulating
+//!    the continuous gain at the sampling period stays accurate. Any arm gets a design this way.
+//!
+//! The paper arm's own setting (fixtures/sirts.json) is the reference set made slightly
+//! stiffer: joint 1 (−7, −9), joint 2 (−14, −16), joint 3 (−13, −15), joints 4–5 (−30, −40)
+//! ([`paper_controller_poles`]). The reference set ([`reference_controller_poles`]: joints 2–3
+//! (−12, −14)) leaves joint 3 a Coulomb dead band of 0.55° with the observer in the loop (see
 //! [`Design::coulomb_dead_band`]): the observer, which does not model friction, holds a phantom
 //! speed estimate at rest that the K_v term turns into torque. Joint 3 one rad/s stiffer brings
 //! its band to 0.48°; joint 2 two rad/s stiffer keeps its amplifier below 10 V, since its command
-//! carries the M23·p1·p2(joint 3)·x̃3 needed to hold the forearm's reaction at the start. The controller runs at the sampling period with the
-//! continuous gain (emulation; the fastest pole −40 rad/s times T = 1 ms is 0.04, well inside
-//! the range where emulation is accurate), and the observer is designed exactly on the sampled
-//! model (poles e^{p·T}).
+//! carries the M23·p1·p2(joint 3)·x̃3 needed to hold the forearm's reaction at the start. The
+//! rule gives that arm (−10.7, −14.3), (−8.6, −11.5), (−15.8, −21.0), (−30, −40), (−30, −40)
+//! (tests/derived_poles.rs): the same scale, joints 1 and 3 stiffer, joint 2 softer, joints
+//! 4–5 at the cap.
+//!
+//! Observer poles are 4× the controller's ("sufficiently negative", §4.2) for any arm. The
+//! controller runs at the sampling period with the continuous gain (emulation; the fastest pole
+//! −40 rad/s times T = 1 ms is 0.04, well inside the range where emulation is accurate, which is
+//! the rule's cap), and the observer is designed exactly on the sampled model (poles e^{p·T}).
 //!
 //! **Integral action** (optional) augments the state with z = ∫(y − θe) dt: ż = C·x̃, and
 //! `v = v_e − K·x̃ − K_i·z`. With the canonical method each joint gets a pole triple, its
@@ -34,23 +47,131 @@ use crate::poles::{PoleSet, eigenvalues, match_poles};
 use crate::riccati::RiccatiOptions;
 use crate::structure::{StructureReport, controllability, observability};
 use nalgebra::{Complex, DMatrix};
+use serde::Serialize;
 
 /// Sampling period of the digital controller by default [s].
 pub const DEFAULT_PERIOD: f64 = 1e-3;
 
-/// The default controller poles for a 5-joint arm [rad/s], joint by joint:
-/// (−7, −9), (−14, −16), (−13, −15), (−30, −40), (−30, −40).
+/// The paper arm's controller poles [rad/s], joint by joint: (−7, −9), (−14, −16), (−13, −15),
+/// (−30, −40), (−30, −40) — its own setting, also written in fixtures/sirts.json
+/// (`servo_poles_rad_s`).
 ///
 /// The reference set ([`reference_controller_poles`]) with joints 2 and 3 made slightly
 /// stiffer so that every joint's Coulomb dead band under observer-based feedback is below 0.5°
 /// at the paper's θe (0.27, 0.19, 0.48, 0.20, 0.27)° against (0.27, 0.26, 0.55, 0.20, 0.27)°,
 /// with still only joint 1 briefly above 10 V on the move from θ0 = 0 (module docs).
-pub fn default_controller_poles() -> Vec<Complex<f64>> {
+pub fn paper_controller_poles() -> Vec<Complex<f64>> {
     [
         -7.0, -9.0, -14.0, -16.0, -13.0, -15.0, -30.0, -40.0, -30.0, -40.0,
     ]
     .map(|r| Complex::new(r, 0.0))
     .to_vec()
+}
+
+/// Where a design's controller poles came from (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PoleSource {
+    /// [`DesignOptions::controller_poles`].
+    Given,
+    /// The robot file's `servo_poles_rad_s`.
+    Robot,
+    /// [`derived_controller_poles`].
+    Derived,
+}
+
+/// The rule that derives a pole pair per joint ([`derived_controller_poles`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoleRule {
+    /// The error on one joint [rad] that may use the whole voltage budget. Default 20°: a move
+    /// larger than that saturates the amplifier briefly (as the paper's 60° move does on
+    /// joint 1), a smaller one never does.
+    pub design_step: f64,
+    /// ρ ≥ 1 in the pair (−ω, −ρ·ω): two real poles, no overshoot. Default 4/3 (the paper
+    /// table's ratios run from 1.15 to 1.33).
+    pub ratio: f64,
+    /// Cap on |p|·T for the faster pole at the sampling period T. Default 0.04 (−40 rad/s at
+    /// 1 ms, the paper table's fastest).
+    pub max_pole_period: f64,
+    /// The slowest ω allowed [rad/s] (a joint whose budget affords less gets this, and its
+    /// amplifier saturates on a design step). Default 1 rad/s.
+    pub min_pole: f64,
+}
+
+impl Default for PoleRule {
+    fn default() -> Self {
+        Self {
+            design_step: 20f64.to_radians(),
+            ratio: 4.0 / 3.0,
+            max_pole_period: 0.04,
+            min_pole: 1.0,
+        }
+    }
+}
+
+/// One pole pair (−ω_i, −ρ·ω_i) per joint from the linear model at the operating point and the
+/// amplifier's voltage budget b_k = V_max,k − |v_e,k| (module docs).
+///
+/// With the canonical gain `K_p = B2⁻¹·(A21 + diag(c1))`, c1 = ρ·ω², an error Δ on joint i alone
+/// asks amplifier k for `|v_k| ≤ Δ·(|(B2⁻¹·A21)_ki| + c1_i·|(B2⁻¹)_ki|)`; the rule takes the
+/// largest c1_i keeping every |v_k| ≤ b_k at Δ = `design_step`, then clamps ω_i to
+/// [`min_pole`, `max_pole_period`/(ρ·T)]. Any number of joints; the velocity term K_v is zero at
+/// the step's first instant and not budgeted.
+///
+/// [`min_pole`]: PoleRule::min_pole
+/// [`max_pole_period`]: PoleRule::max_pole_period
+pub fn derived_controller_poles(
+    lin: &LinearModel,
+    op: &OperatingPoint,
+    dt: f64,
+    rule: &PoleRule,
+) -> Result<Vec<Complex<f64>>> {
+    let positive = [
+        ("pole_rule.design_step", rule.design_step),
+        ("pole_rule.max_pole_period", rule.max_pole_period),
+        ("pole_rule.min_pole", rule.min_pole),
+        ("dt", dt),
+    ];
+    for (name, v) in positive {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(ControlError::InvalidOption {
+                name: name.to_owned(),
+                reason: format!("{v} is not a positive number"),
+            });
+        }
+    }
+    if !(rule.ratio.is_finite() && rule.ratio >= 1.0) {
+        return Err(ControlError::InvalidOption {
+            name: "pole_rule.ratio".to_owned(),
+            reason: format!("{} is not a number ≥ 1", rule.ratio),
+        });
+    }
+    let n = lin.dof();
+    let b2 = lin.B.view((n, 0), (n, n)).into_owned();
+    let a21 = lin.A.view((n, 0), (n, n)).into_owned();
+    let b2_inv = b2.try_inverse().ok_or_else(|| ControlError::Singular {
+        what: "input block B2".to_owned(),
+        rcond: 0.0,
+    })?;
+    let gravity = &b2_inv * &a21;
+    let w_max = rule.max_pole_period / (rule.ratio * dt);
+    let w_min = rule.min_pole.min(w_max);
+    let mut poles = Vec::with_capacity(2 * n);
+    for i in 0..n {
+        let mut c1 = f64::INFINITY;
+        for k in 0..n {
+            let per_c1 = b2_inv[(k, i)].abs();
+            if per_c1 <= f64::EPSILON * b2_inv[(i, i)].abs() {
+                continue;
+            }
+            let budget = (op.v_limit[k] - op.v_e[k].abs()).max(0.0);
+            c1 = c1.min((budget / rule.design_step - gravity[(k, i)].abs()) / per_c1);
+        }
+        let w = (c1.max(0.0) / rule.ratio).sqrt().clamp(w_min, w_max);
+        poles.push(Complex::new(-w, 0.0));
+        poles.push(Complex::new(-rule.ratio * w, 0.0));
+    }
+    Ok(poles)
 }
 
 /// The reference poles [rad/s], joint by joint: (−7, −9), (−12, −14), (−12, −14),
@@ -68,8 +189,10 @@ pub fn reference_controller_poles() -> Vec<Complex<f64>> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct IntegralOptions {
     /// One integral pole per joint [rad/s] (joint i's triple is its controller pair plus this
-    /// pole). Default −3 rad/s for every joint of a 5-joint arm: slow enough to leave the
-    /// transient to the PD part, fast enough to remove the Coulomb offset within about a second.
+    /// pole). Empty (default): −min(3, ω_i/2) rad/s for joint i, ω_i its slower controller
+    /// pole's magnitude — slow enough to leave the transient to the PD part, fast enough to
+    /// remove the Coulomb offset within about a second (−3 rad/s on every joint of the paper's
+    /// arm).
     pub poles: Vec<Complex<f64>>,
     /// Joint i integrates only while |y_i − θe_i| < band [rad]. Default 0.5°: about the
     /// Coulomb dead band of plain state feedback, so the integrator works only on the offset
@@ -80,7 +203,7 @@ pub struct IntegralOptions {
 impl Default for IntegralOptions {
     fn default() -> Self {
         Self {
-            poles: vec![Complex::new(-3.0, 0.0); 5],
+            poles: Vec::new(),
             band: 0.5f64.to_radians(),
         }
     }
@@ -93,9 +216,11 @@ pub struct DesignOptions {
     pub method: Method,
     /// Placement method of the observer. Default [`Method::Canonical`] (observability form).
     pub observer_method: Method,
-    /// Controller poles, 2n, joint by joint for the canonical method. Default
-    /// [`default_controller_poles`].
+    /// Controller poles, 2n, joint by joint for the canonical method. Empty (default): the
+    /// robot's own `servo_poles_rad_s`, or else [`derived_controller_poles`] (module docs).
     pub controller_poles: Vec<Complex<f64>>,
+    /// The rule deriving the poles when neither the options nor the robot give them.
+    pub pole_rule: PoleRule,
     /// Observer poles (2n); `None` (default): `observer_factor` × the controller poles.
     pub observer_poles: Option<Vec<Complex<f64>>>,
     /// Ratio of observer to controller poles when `observer_poles` is `None`. Default 4.
@@ -121,7 +246,8 @@ impl Default for DesignOptions {
         Self {
             method: Method::Canonical,
             observer_method: Method::Canonical,
-            controller_poles: default_controller_poles(),
+            controller_poles: Vec::new(),
+            pole_rule: PoleRule::default(),
             observer_poles: None,
             observer_factor: 4.0,
             dt: DEFAULT_PERIOD,
@@ -169,6 +295,8 @@ pub struct Design {
     pub observer: Placement,
     /// The requested observer poles (continuous) [rad/s].
     pub observer_poles: Vec<Complex<f64>>,
+    /// Where the controller poles came from (`None` with LQR, which places none).
+    pub controller_pole_source: Option<PoleSource>,
     /// Integral action settings, if any.
     pub integral: Option<IntegralOptions>,
     /// The digital implementation.
@@ -281,6 +409,23 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
         });
     }
     let model = zoh(&lin.A, &lin.B, opts.dt)?;
+    let (resolved, pole_source) = if !opts.controller_poles.is_empty() {
+        (opts.controller_poles.clone(), PoleSource::Given)
+    } else if let Some(p) = arm.robot().servo_poles() {
+        (
+            p.iter().flatten().map(|&r| Complex::new(r, 0.0)).collect(),
+            PoleSource::Robot,
+        )
+    } else {
+        (
+            derived_controller_poles(&lin, op, opts.dt, &opts.pole_rule)?,
+            PoleSource::Derived,
+        )
+    };
+    let integral = opts
+        .integral
+        .as_ref()
+        .map(|int| resolve_integral(&resolved, int));
     let (controller, controller_d) = if opts.method == Method::Lqr {
         let w = opts
             .lqr
@@ -300,14 +445,14 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
         let d = dlqr(&model.phi, &model.gamma, w, opts.dt, &opts.riccati)?.placement;
         (c, Some(d))
     } else {
-        let cp = &opts.controller_poles;
+        let cp = &resolved;
         if cp.len() != 2 * n {
             return Err(ControlError::PoleCount {
                 expected: 2 * n,
                 got: cp.len(),
             });
         }
-        let c = match &opts.integral {
+        let c = match &integral {
             None => place(&lin.A, &lin.B, cp, opts.method, &opts.place)?,
             Some(int) => place_integral(&lin, cp, int, opts)?,
         };
@@ -318,7 +463,7 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
     let cp: Vec<Complex<f64>> = if opts.method == Method::Lqr {
         controller.requested.clone()
     } else {
-        opts.controller_poles.clone()
+        resolved
     };
     let (observer, observer_poles, observer_placement) = if opts.observer_method == Method::Kalman {
         let w = opts
@@ -370,7 +515,12 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
         controller,
         observer,
         observer_poles,
-        integral: opts.integral.clone(),
+        controller_pole_source: if opts.method == Method::Lqr {
+            None
+        } else {
+            Some(pole_source)
+        },
+        integral,
         digital: DigitalDesign {
             model,
             observer: observer_d,
@@ -381,6 +531,25 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
     })
 }
 
+/// The integral options with their poles filled in when empty: −min(3, ω_i/2) rad/s for joint
+/// i, ω_i the slower pole of its pair `cp[2i..2i+2]` ([`IntegralOptions::poles`]).
+fn resolve_integral(cp: &[Complex<f64>], int: &IntegralOptions) -> IntegralOptions {
+    let poles = if int.poles.is_empty() {
+        cp.chunks(2)
+            .map(|pair| {
+                let slow = pair.iter().map(|p| p.norm()).fold(f64::INFINITY, f64::min);
+                Complex::new(-(0.5 * slow).min(3.0), 0.0)
+            })
+            .collect()
+    } else {
+        int.poles.clone()
+    };
+    IntegralOptions {
+        poles,
+        band: int.band,
+    }
+}
+
 /// The augmented placement with integral action: (A_a, B_a) = ([[A, 0], [C, 0]], [B; 0]).
 fn place_integral(
     lin: &LinearModel,
@@ -389,10 +558,11 @@ fn place_integral(
     opts: &DesignOptions,
 ) -> Result<Placement> {
     let n = lin.dof();
-    if int.poles.len() != n {
+    let poles = &int.poles;
+    if poles.len() != n {
         return Err(ControlError::PoleCount {
             expected: n,
-            got: int.poles.len(),
+            got: poles.len(),
         });
     }
     if !(int.band.is_finite() && int.band > 0.0) {
@@ -401,7 +571,7 @@ fn place_integral(
             reason: format!("{} rad is not a positive number", int.band),
         });
     }
-    if let Some(p) = int.poles.iter().find(|p| p.im != 0.0) {
+    if let Some(p) = poles.iter().find(|p| p.im != 0.0) {
         return Err(ControlError::UnpairedPole { re: p.re, im: p.im });
     }
     let mut aa = DMatrix::zeros(3 * n, 3 * n);
@@ -412,7 +582,7 @@ fn place_integral(
     // All 3n poles, joint by joint: (p1, p2, p_i).
     let mut all = Vec::with_capacity(3 * n);
     for i in 0..n {
-        all.extend_from_slice(&[cp[2 * i], cp[2 * i + 1], int.poles[i]]);
+        all.extend_from_slice(&[cp[2 * i], cp[2 * i + 1], poles[i]]);
     }
     match opts.method {
         Method::Robust | Method::Lqr | Method::Kalman => {
@@ -432,7 +602,7 @@ fn place_integral(
             let mut kv_rhs = so.a22.clone();
             let mut ki_rhs = DMatrix::zeros(n, n);
             for i in 0..n {
-                let (p1, p2, p3) = (cp[2 * i], cp[2 * i + 1], int.poles[i]);
+                let (p1, p2, p3) = (cp[2 * i], cp[2 * i + 1], poles[i]);
                 let c2 = -(p1 + p2 + p3).re;
                 let c1 = (p1 * p2 + p1 * p3 + p2 * p3).re;
                 let c0 = -(p1 * p2 * p3).re;

@@ -1,5 +1,6 @@
-//! The operating point of §4.1–4.2: joint angles θe (given, or from a Cartesian target through
-//! the closed-form inverse kinematics) and the voltage that holds the arm there,
+//! The operating point of §4.1–4.2: joint angles θe (given; from the paper's Cartesian target
+//! through the closed-form inverse kinematics; or, for any arm, from a tool pose through the
+//! numeric IK, [`from_pose`]) and the voltage that holds the arm there,
 //! `v_e = (N·Kc·K)⁻¹·g(θe)` (eq. 1 at rest, without friction).
 //!
 //! The paper's target: P = (0.30, Py, 0.80) m, pitch θ234 = 10°, yaw θ5 = 0°, with Py chosen so
@@ -9,8 +10,8 @@
 use crate::arm::Arm;
 use crate::error::{ControlError, Result};
 use ftarm_dynamics::{Data, equilibrium_voltage};
-use ftarm_kinematics::{KinematicsError, Sirts5r};
-use nalgebra::{DVector, Vector3};
+use ftarm_kinematics::{IkOptions, KinematicsError, Sirts5r, numeric_ik};
+use nalgebra::{DVector, Isometry3, Vector3};
 use serde::Serialize;
 
 /// Where an operating point came from.
@@ -33,6 +34,19 @@ pub enum Source {
         paper_choice: bool,
         /// Distance between FK(θe) and the target [m] (rounding only).
         position_error: f64,
+    },
+    /// The numeric IK of a full tool pose (any arm).
+    Pose {
+        /// Tool position [m].
+        p: [f64; 3],
+        /// Tool orientation as a unit quaternion (w, x, y, z).
+        quaternion: [f64; 4],
+        /// Distance between FK(θe) and the target [m].
+        position_error: f64,
+        /// Rotation angle between FK(θe)'s orientation and the target's [rad].
+        orientation_error: f64,
+        /// Damped least-squares iterations over all attempts.
+        iterations: usize,
     },
 }
 
@@ -135,6 +149,35 @@ pub fn from_cartesian(arm: &Arm, p: [f64; 3], pitch: f64, yaw: f64) -> Result<Op
             branch,
             paper_choice: s.paper_choice,
             position_error: s.position_error,
+        },
+    )
+}
+
+/// The operating point reaching the tool pose `target` (X_0E), for any arm, through the damped
+/// least-squares IK ([`numeric_ik::solve`]) from `seed` [rad] with its seeded restarts; the
+/// configuration found is within the joint limits. The paper's position + pitch + yaw stays
+/// [`from_cartesian`] for the 5R arm.
+///
+/// Errors: no configuration within the limits reaches the pose to the IK's tolerances
+/// ([`KinematicsError::NotConverged`] with the best errors found, so an unreachable pose is
+/// reported as such), or the holding voltage saturates ([`ControlError::EquilibriumSaturates`]).
+pub fn from_pose(
+    arm: &Arm,
+    target: &Isometry3<f64>,
+    seed: &[f64],
+    ik: &IkOptions,
+) -> Result<OperatingPoint> {
+    let r = numeric_ik::solve(arm.robot().chain(), target, seed, ik)?;
+    let q = target.rotation.quaternion();
+    at_joints(
+        arm,
+        &r.q,
+        Source::Pose {
+            p: target.translation.vector.into(),
+            quaternion: [q.w, q.i, q.j, q.k],
+            position_error: r.position_error,
+            orientation_error: r.orientation_error,
+            iterations: r.iterations,
         },
     )
 }

@@ -27,6 +27,23 @@ pub enum Target {
         /// Yaw θ5 [rad].
         yaw: f64,
     },
+    /// A tool pose through the numeric IK (any arm), from the initial posture
+    /// ([`operating_point::from_pose`]).
+    Pose(nalgebra::Isometry3<f64>),
+}
+
+impl Target {
+    /// The operating point of this target on `arm`; a pose is solved by the numeric IK from
+    /// `seed` [rad] (e.g. the initial posture).
+    pub fn operating_point(&self, arm: &Arm, seed: &[f64]) -> Result<OperatingPoint> {
+        match self {
+            Target::Joints(q) => operating_point::from_joints(arm, q),
+            Target::Cartesian { p, pitch, yaw } => {
+                operating_point::from_cartesian(arm, *p, *pitch, *yaw)
+            }
+            Target::Pose(x) => operating_point::from_pose(arm, x, seed, &Default::default()),
+        }
+    }
 }
 
 impl Default for Target {
@@ -179,12 +196,6 @@ pub struct ScenarioRun {
 /// Runs the operating-point scenario on `arm` (see the module docs).
 pub fn operating_point_scenario(arm: &Arm, opts: &ScenarioOptions) -> Result<ScenarioRun> {
     let n = arm.dof();
-    let op: OperatingPoint = match &opts.target {
-        Target::Joints(q) => operating_point::from_joints(arm, q)?,
-        Target::Cartesian { p, pitch, yaw } => {
-            operating_point::from_cartesian(arm, *p, *pitch, *yaw)?
-        }
-    };
     let q0 = opts.q0.clone().unwrap_or_else(|| vec![0.0; n]);
     if q0.len() != n {
         return Err(ControlError::Dimension {
@@ -195,6 +206,7 @@ pub fn operating_point_scenario(arm: &Arm, opts: &ScenarioOptions) -> Result<Sce
             cols: 1,
         });
     }
+    let op: OperatingPoint = opts.target.operating_point(arm, &q0)?;
     let d = design(arm, &op, &opts.design)?;
     let mut cl = ClosedLoop::new(d.clone(), arm.model().clone(), &q0, &opts.loop_options)?;
     let series = cl.run(opts.duration, opts.record_every)?;

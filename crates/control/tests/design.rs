@@ -57,7 +57,7 @@ fn both_methods_place_the_default_poles_with_different_gains() {
     // eig(A − B·K) = the requested poles for the canonical (decoupled) and robust (coupled) K.
     let c = setup(Method::Canonical);
     let r = setup(Method::Robust);
-    let want = ftarm_control::default_controller_poles();
+    let want = ftarm_control::paper_controller_poles();
     for d in [&c, &r] {
         let acl = &d.lin.A - &d.lin.B * d.k();
         assert_same_poles(eigenvalues(&acl).unwrap(), &want, 1e-6);
@@ -84,7 +84,7 @@ fn both_methods_place_the_default_poles_with_different_gains() {
 fn canonical_gain_decouples_the_joints() {
     // A − B·K = [[0, I], [−diag(p1·p2), diag(p1 + p2)]]: joint i obeys (s − p1)(s − p2).
     let d = setup(Method::Canonical);
-    let p = ftarm_control::default_controller_poles();
+    let p = ftarm_control::paper_controller_poles();
     let acl = &d.lin.A - &d.lin.B * d.k();
     for i in 0..5 {
         for j in 0..5 {
@@ -241,7 +241,7 @@ fn bad_design_options_are_typed_errors() {
         Err(ControlError::InvalidOption { .. })
     ));
     // Canonical pairing: joint 1 gets (−7 + 1i, −9): neither real nor conjugate.
-    let mut p = ftarm_control::default_controller_poles();
+    let mut p = ftarm_control::paper_controller_poles();
     p[0] = Complex::new(-7.0, 1.0);
     p[2] = Complex::new(-7.0, -1.0);
     let unpaired = DesignOptions {

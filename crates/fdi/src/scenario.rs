@@ -309,13 +309,8 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
         return Err(invalid("record_every", "must be at least 1"));
     }
     let model = arm.model().clone();
-    let op: OperatingPoint = match &opts.target {
-        Target::Joints(q) => ftarm_control::operating_point::from_joints(arm, q)?,
-        Target::Cartesian { p, pitch, yaw } => {
-            ftarm_control::operating_point::from_cartesian(arm, *p, *pitch, *yaw)?
-        }
-    };
     let q0 = opts.q0.clone().unwrap_or_else(|| vec![0.0; DOF]);
+    let op: OperatingPoint = opts.target.operating_point(arm, &q0)?;
     let d = design(arm, &op, &opts.design)?;
     let monitor = match &opts.monitor {
         Some(m) => m.clone(),

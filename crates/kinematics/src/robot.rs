@@ -94,6 +94,12 @@ pub struct JointFile {
     /// The joint's actuator (DC motor, gear, amplifier, encoder).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub actuator: Option<Actuator>,
+    /// The arm's own servo tuning for this joint: the closed-loop pole pair [rad/s] (two
+    /// negative reals) that the state-feedback design places for it when the design is not
+    /// given poles. Absent on every joint: the control crate derives the pairs from the
+    /// linearised model and the amplifier's voltage budget. Either every joint gives it or none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo_poles_rad_s: Option<[f64; 2]>,
 }
 
 /// A joint placement, in one of three conventions.
@@ -316,6 +322,32 @@ impl Robot {
                 validate_actuator(j, a)?;
             }
             actuators.push(jf.actuator);
+            if let Some(p) = jf.servo_poles_rad_s
+                && let Some(x) = p.iter().find(|x| !(x.is_finite() && **x < 0.0))
+            {
+                return Err(field_err(
+                    j,
+                    "servo_poles_rad_s",
+                    &format!("{x} is not a negative number (a stable real pole)"),
+                ));
+            }
+        }
+        let with_poles = file
+            .joints
+            .iter()
+            .filter(|jf| jf.servo_poles_rad_s.is_some())
+            .count();
+        if with_poles != 0 && with_poles != file.joints.len() {
+            let j = file
+                .joints
+                .iter()
+                .position(|jf| jf.servo_poles_rad_s.is_none())
+                .map_or(1, |i| i + 1);
+            return Err(field_err(
+                j,
+                "servo_poles_rad_s",
+                "missing: give every joint's servo pole pair, or none (the design then derives them)",
+            ));
         }
         let tool = match &file.tool {
             Some(t) => {
@@ -357,6 +389,15 @@ impl Robot {
     /// Actuator of joint `j` (0-based), if the file gives it.
     pub fn actuator(&self, j: usize) -> Option<&Actuator> {
         self.actuators.get(j).and_then(Option::as_ref)
+    }
+    /// The arm's own servo pole pairs [rad/s], joint by joint, when its file gives them
+    /// (`servo_poles_rad_s` on every joint; the paper arm's `fixtures/sirts.json` does).
+    pub fn servo_poles(&self) -> Option<Vec<[f64; 2]>> {
+        self.description
+            .joints
+            .iter()
+            .map(|jf| jf.servo_poles_rad_s)
+            .collect()
     }
     /// The description this robot was built from (for writing it back out).
     pub fn description(&self) -> &RobotFile {

@@ -664,6 +664,7 @@ fn convert_full(
             limits_deg,
             link: Some(link),
             actuator: None,
+            servo_poles_rad_s: None,
         });
     }
     let note = format!(

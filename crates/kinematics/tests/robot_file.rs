@@ -248,3 +248,39 @@ fn robot_file_over_a_urdf_adds_actuators_by_joint_name() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn servo_poles_are_all_or_nothing_and_stable() {
+    let robot = Robot::from_json_str(SIRTS).unwrap();
+    assert_eq!(
+        robot.servo_poles().unwrap(),
+        vec![
+            [-7.0, -9.0],
+            [-14.0, -16.0],
+            [-13.0, -15.0],
+            [-30.0, -40.0],
+            [-30.0, -40.0]
+        ]
+    );
+    let e = load_edited(|v| {
+        v["joints"][2]
+            .as_object_mut()
+            .unwrap()
+            .remove("servo_poles_rad_s");
+    });
+    assert_field(e, 3, "servo_poles_rad_s");
+    let e = load_edited(|v| v["joints"][1]["servo_poles_rad_s"] = serde_json::json!([-3.0, 2.0]));
+    assert_field(e, 2, "servo_poles_rad_s");
+    let none = load_edited_ok(|v| {
+        for j in v["joints"].as_array_mut().unwrap() {
+            j.as_object_mut().unwrap().remove("servo_poles_rad_s");
+        }
+    });
+    assert!(none.servo_poles().is_none());
+}
+
+fn load_edited_ok(f: impl FnOnce(&mut serde_json::Value)) -> Robot {
+    let mut v: serde_json::Value = serde_json::from_str(SIRTS).unwrap();
+    f(&mut v);
+    Robot::new(serde_json::from_value::<RobotFile>(v).unwrap()).unwrap()
+}

@@ -215,6 +215,7 @@ fn general_robot(v: &[f64]) -> RobotFile {
                     triangle_inequality: true,
                 }),
                 actuator: None,
+                servo_poles_rad_s: None,
             }
         })
         .collect();

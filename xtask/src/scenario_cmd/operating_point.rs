@@ -27,6 +27,7 @@ pub fn control_options(scn: &Scenario) -> Result<ScenarioOptions> {
     if let Some(t) = &f.target {
         o.target = match (&t.q_deg, &t.position_m) {
             (Some(q), _) => Target::Joints(q.iter().map(|d| d.to_radians()).collect()),
+            (None, Some(_)) if t.pose().is_some() => Target::Pose(t.pose().expect("checked")),
             (None, Some(p)) => Target::Cartesian {
                 p: *p,
                 pitch: t.pitch_deg.unwrap_or(0.0).to_radians(),
@@ -330,5 +331,13 @@ fn source_name(s: &ftarm_control::operating_point::Source) -> String {
         ftarm_control::operating_point::Source::Cartesian { branch, .. } => {
             format!("the closed-form IK ({branch})")
         }
+        ftarm_control::operating_point::Source::Pose {
+            position_error,
+            orientation_error,
+            ..
+        } => format!(
+            "the numeric IK of the tool pose (reached to {position_error:.1e} m, \
+             {orientation_error:.1e} rad)"
+        ),
     }
 }

@@ -166,6 +166,36 @@ pub struct TargetSpec {
     /// Yaw θ5 [deg].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub yaw_deg: Option<f64>,
+    /// With `position_m`, the tool orientation as roll, pitch, yaw about the fixed x, y, z axes
+    /// [deg] (URDF's rpy): the operating point from the tool pose by the numeric IK, any arm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rpy_deg: Option<[f64; 3]>,
+    /// With `position_m`, the tool orientation as a unit quaternion (w, x, y, z).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quaternion_wxyz: Option<[f64; 4]>,
+}
+
+impl TargetSpec {
+    /// The tool pose of a `position_m` + `rpy_deg` / `quaternion_wxyz` target (`None` for the
+    /// other forms).
+    pub fn pose(&self) -> Option<nalgebra::Isometry3<f64>> {
+        let p = self.position_m?;
+        let r = match (self.rpy_deg, self.quaternion_wxyz) {
+            (Some([r, pi, y]), None) => nalgebra::UnitQuaternion::from_euler_angles(
+                r.to_radians(),
+                pi.to_radians(),
+                y.to_radians(),
+            ),
+            (None, Some([w, x, y, z])) => {
+                nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z))
+            }
+            _ => return None,
+        };
+        Some(nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(p[0], p[1], p[2]),
+            r,
+        ))
+    }
 }
 
 /// Constant open-loop motor input voltages.
@@ -590,11 +620,34 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
                 if p.iter().any(|x| !x.is_finite()) {
                     bail!("target.position_m is not finite");
                 }
-                if t.pitch_deg.is_none() || t.yaw_deg.is_none() {
-                    bail!("target: position_m needs pitch_deg and yaw_deg");
+                let paper = t.pitch_deg.is_some() || t.yaw_deg.is_some();
+                match (paper, t.rpy_deg, t.quaternion_wxyz) {
+                    (true, None, None) => {
+                        if t.pitch_deg.is_none() || t.yaw_deg.is_none() {
+                            bail!("target: position_m with pitch_deg needs yaw_deg too");
+                        }
+                    }
+                    (false, Some(r), None) => {
+                        if r.iter().any(|x| !x.is_finite()) {
+                            bail!("target.rpy_deg is not finite");
+                        }
+                    }
+                    (false, None, Some(q)) => {
+                        let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+                        if !(norm.is_finite() && norm > 1e-9) {
+                            bail!("target.quaternion_wxyz is not a rotation (norm {norm})");
+                        }
+                    }
+                    _ => bail!(
+                        "target: position_m needs one orientation: pitch_deg + yaw_deg (the \
+                         paper's 5R), rpy_deg, or quaternion_wxyz"
+                    ),
                 }
             }
-            _ => bail!("target: give either q_deg or position_m (with pitch_deg, yaw_deg)"),
+            _ => bail!(
+                "target: give either q_deg or position_m (with pitch_deg + yaw_deg, rpy_deg or \
+                 quaternion_wxyz)"
+            ),
         }
     }
     if let Some(i) = &f.inputs {
