@@ -390,6 +390,7 @@ fn place_cmd(a: &PlaceArgs) -> Result<()> {
             "variant": d.controller.variant,
             "K": rows(&d.k()),
             "controller_poles": to_pairs(&d.controller.requested),
+            "pole_source": d.controller_pole_source,
             "achieved_poles": d.controller.achieved.matched,
             "max_rel_error": d.controller.achieved.max_rel_error,
             "eigenvector_condition": d.controller.eigenvector_condition,

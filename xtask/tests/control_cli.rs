@@ -415,3 +415,43 @@ fn bad_weights_are_one_line_and_exit_code_2() {
         &["not detectable", "(A, Q)"],
     );
 }
+
+#[test]
+fn place_on_a_real_arm_from_a_tool_pose_with_derived_poles() {
+    // The Panda with assumed motors: the operating point from a tool pose (numeric IK), the
+    // controller poles derived per joint (no poles given, none in the robot file).
+    let robot = fixture("robots/panda_assumed_motors.json");
+    let j = json_of(&xtask(&[
+        "place",
+        "--robot",
+        &robot,
+        "--position",
+        "0.45,0.2,0.35",
+        "--rpy",
+        "180,0,0",
+        "--deg",
+        "--json",
+    ]));
+    let lin = json_of(&xtask(&[
+        "linearise",
+        "--robot",
+        &robot,
+        "--position",
+        "0.45,0.2,0.35",
+        "--quat",
+        "0,1,0,0",
+        "--json",
+    ]));
+    assert_eq!(lin["source"]["kind"], "pose", "{lin}");
+    let (a, b) = (matrix(&lin["A"]), matrix(&lin["B"]));
+    let k = matrix(&j["K"]);
+    assert_eq!(k.shape(), (7, 14));
+    // rpy (180°, 0, 0) and the quaternion (0, 1, 0, 0) are the same rotation, so the same θe.
+    let want = poles(&j["achieved_poles"]);
+    assert_eigenvalues(&(&a - &b * &k), &want);
+    assert!(want.iter().all(|p| p.re < 0.0 && p.im == 0.0));
+    assert_eq!(j["pole_source"], "derived", "{j}");
+    // An orientation is required with a position, and named when missing.
+    let o = xtask(&["place", "--robot", &robot, "--position", "0.45,0.2,0.35"]);
+    assert_one_line_error(&o, &["--rpy", "--quat"]);
+}

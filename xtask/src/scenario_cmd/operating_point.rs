@@ -254,9 +254,11 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
         source_name(&r.source)
     ));
     out.say(format!(
-        "settled within 1° at {} s; largest steady-state error {:.3}°; saturated joints {:?}",
-        r.settling_time_abs_s
-            .map_or("never".into(), |t| format!("{t:.3}")),
+        "{}; largest steady-state error {:.3}°; saturated joints {:?}",
+        r.settling_time_abs_s.map_or(
+            "did not settle within 1° (static friction holds it further out)".into(),
+            |t| format!("settled within 1° at {t:.3} s")
+        ),
         r.max_steady_state_error_deg,
         r.saturated_joints
     ));

@@ -624,6 +624,7 @@ pub fn markdown(rep: &Reproduction, rows: &[Row]) -> String {
     if let Some(section) = placement_against_lqr(&all) {
         s.push_str(&section);
     }
+    s.push_str(&real_arms(rep));
     let mut names: Vec<&String> = rep.outputs.keys().collect();
     names.sort_by_key(|n| {
         (
@@ -657,6 +658,51 @@ pub fn markdown(rep: &Reproduction, rows: &[Row]) -> String {
     for (n, text) in NOTES {
         let _ = writeln!(s, "- paper-notes {n}: {text}");
     }
+    s
+}
+
+/// The robot file of the paper's arm; every scenario on another robot is "beyond the paper".
+const PAPER_ROBOT: &str = "fixtures/sirts.json";
+
+/// The section "Beyond the paper: real arms": one row per scenario run on another robot than the
+/// paper's (the real arms of `fixtures/robots/`, with their assumed motors), with its headline
+/// figures; empty when there is none.
+fn real_arms(rep: &Reproduction) -> String {
+    let all = rep.summaries();
+    let mut rows = Vec::new();
+    for (name, o) in &rep.outputs {
+        let robot = at(&all, name, "robot")
+            .and_then(Value::as_str)
+            .unwrap_or(PAPER_ROBOT);
+        if robot == PAPER_ROBOT {
+            continue;
+        }
+        rows.push(format!(
+            "| [{name}](#{}) | `{robot}` | {} | {} |",
+            anchor(name),
+            o.kind,
+            cell(&o.headline.join("; "))
+        ));
+    }
+    if rows.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "## Beyond the paper: real arms\n\n\
+         The same stages on arms the paper does not treat: the URDFs of `fixtures/robots/` \
+         (unchanged third-party descriptions) with the motor data of `*_assumed_motors.json` — \
+         torque limits and brakes from the makers, every other motor figure ASSUMED \
+         (`fixtures/robots/make_assumed_motors.py`). No pole table, threshold or operating point \
+         is tuned by hand for them: the controller poles are derived for each joint from the \
+         linear model and the voltage budget, and the operating points come from the scenario \
+         files' tool poses or joint angles.\n\n\
+         | scenario | robot | kind | result |\n|---|---|---|---|\n",
+    );
+    for r in rows {
+        s.push_str(&r);
+        s.push('\n');
+    }
+    s.push('\n');
     s
 }
 
