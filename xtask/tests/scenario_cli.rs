@@ -352,3 +352,101 @@ fn bad_lqr_and_kalman_weights_are_refused() {
         "not detectable",
     );
 }
+
+/// Issue 13, redundancy used: the Panda's accommodation file (priority pose, joint 3 locked
+/// where braked) keeps the whole tool pose — checked here with the `fk` command on the
+/// reported angles, an independent path — and says so; the UR5's says the pose is out of reach
+/// of five joints and falls back to position first, which it meets.
+#[test]
+fn real_arm_accommodation_files_keep_or_refuse_the_pose() {
+    let file = |name: &str| format!("fixtures/scenarios/real-arms/accommodation-{name}.json");
+    let go = |name: &str| {
+        let dir = scratch(&format!("real-arm-{name}")).join("out");
+        let out = run(&[
+            "scenario",
+            "--file",
+            &file(name),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        summary(&dir)
+    };
+    let pose = |robot: &str, q: &[f64]| {
+        let qs: Vec<String> = q.iter().map(|x| x.to_string()).collect();
+        let fk = run(&[
+            "fk",
+            "--robot",
+            robot,
+            "--q",
+            &qs.join(","),
+            "--deg",
+            "--json",
+        ]);
+        assert!(
+            fk.status.success(),
+            "{}",
+            String::from_utf8_lossy(&fk.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&fk.stdout).unwrap()
+    };
+    let nums = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+
+    let s = go("panda");
+    let acc = &s["accommodated"];
+    assert_eq!(acc["pose_reached"], true, "{acc}");
+    assert_eq!(acc["priority"], "pose");
+    let q = nums(&acc["solution"]["q_deg"]);
+    assert_eq!(q[2], 18.0);
+    let (a, b) = (
+        pose("fixtures/robots/panda.json", &q),
+        pose(
+            "fixtures/robots/panda.json",
+            &[20.0, -30.0, 15.0, -120.0, 10.0, 100.0, 40.0],
+        ),
+    );
+    let (pa, pb) = (nums(&a["position"]), nums(&b["position"]));
+    let e = (0..3).map(|i| (pa[i] - pb[i]).powi(2)).sum::<f64>().sqrt();
+    // q_deg is rounded to 0.001°: a few µm at the Panda's reach.
+    assert!(e < 1e-3, "{e} m");
+    assert!(acc["solution"]["orientation_error_deg"].as_f64().unwrap() < 0.1);
+    assert_eq!(
+        s["pose_fault_tolerance"]["keeps_pose_per_joint"],
+        serde_json::json!(vec![true; 7])
+    );
+    // No actuator data in the published URDF: the end-to-end run says why it did not run.
+    assert!(
+        s["end_to_end"]["skipped"]
+            .as_str()
+            .unwrap()
+            .contains("actuator")
+    );
+
+    let s = go("ur5");
+    let acc = &s["accommodated"];
+    assert_eq!(acc["pose_reached"], false, "{acc}");
+    assert_eq!(acc["priority"], "position");
+    assert!(
+        acc["pose_refused"]
+            .as_str()
+            .unwrap()
+            .contains("unreachable")
+    );
+    assert_eq!(acc["solution"]["met"], "position");
+    assert_eq!(s["pose"]["reachable"], false);
+    assert_eq!(
+        s["pose_fault_tolerance"]["keeps_pose_per_joint"],
+        serde_json::json!(vec![false; 6])
+    );
+}

@@ -1,12 +1,13 @@
 //! §5.1 of the paper: joint 3 locked at 0°, the operating point as target, under the three task
 //! priorities; the closed form beside the numeric solver; the paper's printed configuration for
-//! comparison; the fault-tolerance measure; then the end-to-end scenario's summary.
+//! comparison; the fault-tolerance measure. (The end-to-end run, on the crate's supervisor, is
+//! `cargo xtask scenario fixtures/scenarios/accommodation.json`.)
 //!
 //! `cargo run --release -p ftarm-accommodation --example locked_joint3`
 
 use ftarm_accommodation::{
-    AccommodationError, Arm5R, Lock, LockedIk, LockedIkOptions, LockedIkRequest, Priority,
-    ScenarioOptions, Target, TaskSpace, accommodation_scenario, fault_tolerance, pitch_yaw_of,
+    AccommodationError, Arm5R, Lock, LockedIk, LockedIkOptions, LockedIkRequest, Priority, Target,
+    TaskSpace, fault_tolerance, pitch_yaw_of,
 };
 use ftarm_kinematics::Robot;
 
@@ -116,26 +117,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .iter()
             .map(|s| (s * 1e4).round() / 1e4)
             .collect::<Vec<_>>()
-    );
-    let run = accommodation_scenario(&robot, &ScenarioOptions::default())?;
-    let r = &run.report;
-    println!(
-        "\nscenario: fault at {:.3} s, detected at {:.3} s (joint {}, {} channel), brake at {:.3} s, \
-         joint 3 stopped at {:.3}° ({:.3} s), held at {:.1}°; moved from {:.3} s for {:.3} s; task \
-         resumed at {:.3} s; final position error {:.2} mm, orientation error {:.4}°",
-        r.fault_onset_s,
-        r.detection.time_s,
-        r.detection.joint,
-        r.detection.channel,
-        r.brake_engaged_s,
-        r.braking_angle_deg,
-        r.stopped_s,
-        r.lock_angle_deg,
-        r.trajectory_start_s,
-        r.trajectory_duration_s,
-        r.task_resumed_s.unwrap_or(f64::NAN),
-        r.final_position_error_m * 1e3,
-        r.final_orientation_error_rad.to_degrees()
     );
     Ok(())
 }

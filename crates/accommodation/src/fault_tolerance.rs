@@ -12,6 +12,12 @@
 //! plane, which gives one degree of redundancy for positioning (§5), so a lock on joint 2, 3 or
 //! 4 keeps σ₃ > 0 away from singularities, a lock on joint 5 changes nothing (its column of the
 //! position Jacobian is zero), and a lock on joint 1 leaves the plane: σ₃ = 0.
+//!
+//! For the whole pose (m = 6, [`TaskSpace::Pose`]) the measure tells where redundancy is used:
+//! on a 7-joint arm each `ᵏJ` is 6×6 and `σ₆(ᵏJ) > 0` says that with joint k locked the six
+//! others still move the tool in every pose direction there (the exact-pose accommodation
+//! is locally possible); on a 6-joint arm `ᵏJ` is 6×5 and every `σ₆(ᵏJ)` is 0: no single lock
+//! keeps the pose. [`FaultTolerance::keeps_task`] reads that per joint.
 
 use crate::error::{AccommodationError, Result};
 use ftarm_kinematics::Chain;
@@ -45,6 +51,15 @@ pub struct FaultTolerance {
     pub worst_joint: usize,
     /// `K(θ) = min_k σ_m(ᵏJ)` [m/rad].
     pub measure: f64,
+}
+
+impl FaultTolerance {
+    /// For each joint k (0-based), whether the arm with k locked still spans every task
+    /// direction at this configuration: `σ_m(ᵏJ) > tolerance` [m/rad]. With the pose task, a
+    /// `true` is where redundancy lets the accommodation keep the whole tool pose.
+    pub fn keeps_task(&self, tolerance: f64) -> Vec<bool> {
+        self.per_joint.iter().map(|&s| s > tolerance).collect()
+    }
 }
 
 /// The task Jacobian (m×n) at `q`.

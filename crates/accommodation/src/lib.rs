@@ -12,9 +12,18 @@
 //! * [`trajectory`]: synchronised quintic / trapezoidal joint trajectories within velocity and
 //!   acceleration limits; [`reconfigure`]: the reduced (n − 1)-joint arm and its redesigned
 //!   controller;
-//! * [`scenario`]: the end-to-end run — θ0 → θe, amplifier 3 stuck at +5 V, detection (fdi),
-//!   power cut and brake, the alternative configuration reached under the redesigned
-//!   controller (Fig. 9).
+//! * [`supervisor`]: the fault-tolerant loop as a library type — a [`Supervisor`] stepped once
+//!   per control period with the user's own arm and controller: monitor → isolate → cut power
+//!   and brake → lock → reconfigure → re-plan → resume, each transition an [`Event`] with its
+//!   time. (The paper's own end-to-end scenario, θe and joint 3's fault, is the xtask's,
+//!   built on it.)
+//!
+//! Everything works for any serial revolute arm, any n and any joint axes. On a redundant arm
+//! (n ≥ 7) one locked joint leaves enough freedom for the whole tool pose:
+//! [`Priority::Pose`] keeps it where it is reachable, [`LockedIk::solve_or_fall_back`] says
+//! when it is not and which priority took over, and the reduced workspace and the
+//! fault-tolerance measure report it per joint ([`KeptFraction::keeps_pose`],
+//! [`FaultTolerance::keeps_task`]).
 //!
 //! ```
 //! use ftarm_accommodation::{Lock, LockedIk, LockedIkOptions, LockedIkRequest, Priority, Target};
@@ -43,7 +52,7 @@ pub mod locked_ik;
 mod priority_step;
 pub mod reconfigure;
 pub mod reduced_workspace;
-pub mod scenario;
+pub mod supervisor;
 pub mod task;
 pub mod trajectory;
 
@@ -51,15 +60,16 @@ pub use error::{AccommodationError, Result};
 pub use fault_tolerance::{FaultTolerance, TaskSpace, fault_tolerance, sigma_min_locked};
 pub use locked_5r::{Arm5R, ClosedForm};
 pub use locked_ik::{
-    ActiveLimit, LimitSide, LockedIk, LockedIkOptions, LockedIkRequest, LockedIkSolution, Met,
-    StartKind,
+    Accommodated, ActiveLimit, LimitSide, LockedIk, LockedIkOptions, LockedIkRequest,
+    LockedIkSolution, Met, StartKind,
 };
 pub use reconfigure::{ReducedArm, reduced_robot};
 pub use reduced_workspace::{
-    KeptFraction, ReducedWorkspace, ReducedWorkspaceOptions, lock_grid, reduced_workspace,
+    KeptFraction, LockedVolume, ReducedWorkspace, ReducedWorkspaceOptions, lock_grid, locked_ranks,
+    locked_volume, reduced_workspace,
 };
-pub use scenario::{
-    LockMode, ScenarioOptions, ScenarioReport, ScenarioRun, ScenarioSeries, accommodation_scenario,
+pub use supervisor::{
+    Event, FaultDetector, LockMode, Mode, NominalLoop, Plant, Supervisor, SupervisorOptions,
 };
 pub use task::{Lock, OrientationComponents, Priority, Target, eq8_rotation, pitch_yaw_of};
 pub use trajectory::{JointTrajectory, Profile, TrajectoryLimits, TrajectoryPoint};

@@ -240,6 +240,22 @@ pub struct LockedIkSolution {
     pub lock: Lock,
 }
 
+/// What [`LockedIk::solve_or_fall_back`] settled for: the exact pose when the reduced arm
+/// reaches it, else the fallback priority's best, with the reason the pose was refused.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Accommodated {
+    /// The configuration kept (the pose's, or the fallback's).
+    pub solution: LockedIkSolution,
+    /// Whether the whole tool pose (position and the selected orientation components) is met
+    /// within the tolerances.
+    pub pose_reached: bool,
+    /// The priority the solution was solved for in the end.
+    pub priority: Priority,
+    /// Why the exact pose was refused (an [`AccommodationError::Unreachable`] carrying the
+    /// best errors, or [`AccommodationError::NotConverged`]) when the fallback was used.
+    pub pose_refused: Option<AccommodationError>,
+}
+
 /// The numeric locked-joint IK solver for one chain (the model; each solve allocates its
 /// small scratch once).
 #[derive(Debug, Clone)]
@@ -417,6 +433,42 @@ impl LockedIk {
             }
         }
         Ok(self.solution(best, req, starts.len()))
+    }
+
+    /// Solves `req`; when it asks for [`Priority::Pose`] and the reduced arm cannot reach the
+    /// pose (or no start converges on it), solves again under `fallback` and says so. On a
+    /// redundant arm (n − 1 ≥ 6 free joints for a full pose) the pose is generally kept; on a
+    /// 6R arm with one joint locked it generally is not (5 joints for 6 pose components), and
+    /// the fallback's priority decides which task gives way.
+    pub fn solve_or_fall_back(
+        &self,
+        req: &LockedIkRequest,
+        fallback: Priority,
+    ) -> Result<Accommodated> {
+        let done = |solution: LockedIkSolution, refused| Accommodated {
+            pose_reached: solution.met == Met::Pose,
+            priority: solution.priority,
+            solution,
+            pose_refused: refused,
+        };
+        if req.priority != Priority::Pose {
+            return Ok(done(self.solve(req)?, None));
+        }
+        match self.solve(req) {
+            Ok(s) => Ok(done(s, None)),
+            Err(
+                e @ (AccommodationError::Unreachable { .. }
+                | AccommodationError::NotConverged { .. }),
+            ) if fallback != Priority::Pose => {
+                let fb = LockedIkRequest {
+                    priority: fallback,
+                    tolerance: None,
+                    ..req.clone()
+                };
+                Ok(done(self.solve(&fb)?, Some(e)))
+            }
+            Err(e) => Err(e),
+        }
     }
 
     fn solution(&self, mut run: Run, req: &LockedIkRequest, starts: usize) -> LockedIkSolution {

@@ -60,6 +60,18 @@ pub struct KeptFraction {
     pub locked_volume: f64,
     /// Generic rank of the reduced arm's position Jacobian (max over random configurations).
     pub position_rank: usize,
+    /// Generic rank of the reduced arm's whole 6-row (position and orientation) Jacobian: 6
+    /// when the locked arm still controls the full tool pose somewhere (a redundant arm, n ≥ 7,
+    /// with one joint locked), at most n − 1 otherwise.
+    pub pose_rank: usize,
+}
+
+impl KeptFraction {
+    /// Whether the locked arm keeps every pose direction (rank 6) somewhere in its workspace:
+    /// the exact-pose accommodation is possible there.
+    pub fn keeps_pose(&self) -> bool {
+        self.pose_rank >= 6
+    }
 }
 
 /// The table: the healthy volume and one row per lock.
@@ -98,12 +110,31 @@ pub fn locked_position_rank(
     lock: Lock,
     opts: &ReducedWorkspaceOptions,
 ) -> Result<usize> {
+    Ok(locked_ranks(chain, lock, opts)?.0)
+}
+
+/// Generic ranks (position rows, all six rows) of the Jacobian with `lock.joint`'s column
+/// removed: the largest over `rank_samples` seeded configurations within the limits, the
+/// locked joint at its angle. The angular rows are in 1/rad, the linear ones in m/rad; the
+/// rank of the 6-row matrix is taken after scaling the angular rows by the largest linear
+/// singular value seen, so that the relative tolerance compares like with like.
+pub fn locked_ranks(
+    chain: &Chain,
+    lock: Lock,
+    opts: &ReducedWorkspaceOptions,
+) -> Result<(usize, usize)> {
     let seed = match opts.workspace.sampling {
         Sampling::Random { seed, .. } => seed,
         Sampling::Grid { .. } => 0,
     };
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
-    let mut best = 0;
+    let rank_of = |s: &nalgebra::DVector<f64>| {
+        let smax = s.iter().copied().fold(0.0, f64::max);
+        s.iter()
+            .filter(|&&v| v > opts.rank_tolerance * smax.max(1e-300))
+            .count()
+    };
+    let (mut best, mut best_pose) = (0, 0);
     for _ in 0..opts.rank_samples.max(1) {
         let mut q: Vec<f64> = chain
             .joints()
@@ -118,20 +149,17 @@ pub fn locked_position_rank(
             })
             .collect();
         q[lock.joint] = lock.angle;
-        let jp = chain
-            .jacobian(&q)?
-            .rows(0, 3)
-            .into_owned()
-            .remove_column(lock.joint);
-        let s = jp.singular_values();
-        let smax = s.iter().copied().fold(0.0, f64::max);
-        let rank = s
-            .iter()
-            .filter(|&&v| v > opts.rank_tolerance * smax.max(1e-300))
-            .count();
-        best = best.max(rank);
+        let j = chain.jacobian(&q)?.remove_column(lock.joint);
+        let sp = j.rows(0, 3).into_owned().singular_values();
+        best = best.max(rank_of(&sp));
+        // A length scale for the angular rows: the linear part's largest gain (1 m if none).
+        let length = sp.iter().copied().fold(0.0, f64::max);
+        let length = if length > 0.0 { length } else { 1.0 };
+        let mut full = j;
+        full.rows_mut(3, 3).scale_mut(length);
+        best_pose = best_pose.max(rank_of(&full.singular_values()));
     }
-    Ok(best)
+    Ok((best, best_pose))
 }
 
 /// The reduced-workspace table for `locks` (module docs).
@@ -144,7 +172,7 @@ pub fn reduced_workspace(
         l.check_in(chain)?;
     }
     let full = workspace::sample(chain, &opts.workspace, None)?;
-    let sampled: Vec<Result<(workspace::Workspace, usize)>> = locks
+    let sampled: Vec<Result<(workspace::Workspace, (usize, usize))>> = locks
         .par_iter()
         .map(|l| {
             let lk = workspace::Lock {
@@ -152,22 +180,22 @@ pub fn reduced_workspace(
                 angle: l.angle,
             };
             let w = workspace::sample(chain, &opts.workspace, Some(lk))?;
-            Ok((w, locked_position_rank(chain, *l, opts)?))
+            Ok((w, locked_ranks(chain, *l, opts)?))
         })
         .collect();
     let mut union = full.voxels.clone();
     let mut locked = Vec::with_capacity(locks.len());
     for s in sampled {
-        let (w, rank) = s?;
+        let (w, ranks) = s?;
         union.extend(w.voxels.iter().copied());
-        locked.push((w, rank));
+        locked.push((w, ranks));
     }
     let h3 = opts.workspace.voxel_size.powi(3);
     let denom = union.len().max(1) as f64;
     let rows = locks
         .iter()
         .zip(locked)
-        .map(|(l, (w, rank))| {
+        .map(|(l, (w, (rank, pose_rank)))| {
             let ratio = w.voxels.len() as f64 / denom;
             let solid = rank >= 3;
             KeptFraction {
@@ -180,6 +208,7 @@ pub fn reduced_workspace(
                     0.0
                 },
                 position_rank: rank,
+                pose_rank,
             }
         })
         .collect();
@@ -187,5 +216,42 @@ pub fn reduced_workspace(
         full_volume: union.len() as f64 * h3,
         voxel_size: opts.workspace.voxel_size,
         rows,
+    })
+}
+
+/// One lock against the healthy arm, both sampled alike (the kinematics crate's
+/// [`workspace::compare_locked`]), with the volumes of Fig. 8.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LockedVolume {
+    /// The two samplings and their voxel sets.
+    pub comparison: workspace::LockedComparison,
+    /// Volume of the locked arm's voxels [m³].
+    pub locked_volume: f64,
+    /// Volume of the healthy arm's voxels united with the locked arm's [m³]: every position of
+    /// the locked arm is one of the healthy arm's, and the locked arm's denser samples (one
+    /// joint fewer) find voxels the healthy sampling missed, so the union is the better
+    /// estimate of the healthy volume.
+    pub union_volume: f64,
+    /// |L| / |F ∪ L|, the voxel ratio kept, in [0, 1].
+    pub kept_fraction: f64,
+}
+
+/// The volumes of the healthy and the locked workspace for one lock (see [`LockedVolume`]).
+pub fn locked_volume(chain: &Chain, opts: &WorkspaceOptions, lock: Lock) -> Result<LockedVolume> {
+    lock.check_in(chain)?;
+    let cmp = workspace::compare_locked(
+        chain,
+        opts,
+        workspace::Lock {
+            joint: lock.joint,
+            angle: lock.angle,
+        },
+    )?;
+    let h3 = opts.voxel_size.powi(3);
+    Ok(LockedVolume {
+        locked_volume: cmp.locked.volume(),
+        union_volume: cmp.full_voxels as f64 * h3,
+        kept_fraction: cmp.kept_fraction,
+        comparison: cmp,
     })
 }

@@ -6,12 +6,17 @@
 //! The static analysis locks the faulty joint at its initial angle, the paper's assumption that
 //! the arm is brought back there during the maintenance stop.
 //!
-//! The end-to-end run (the accommodation crate's [`accommodation_scenario`]) then simulates
+//! The end-to-end run ([`end_to_end`], on the accommodation crate's fault-tolerant supervisor)
+//! then simulates
 //! what the paper only draws: the move to θe, the fault, its detection by the fdi monitor, the
 //! power cut that engages the failed joint's brake, the lock (where braked, or brought back
 //! during maintenance, as the file's `lock_at` says), the controller redesigned for the reduced
 //! arm and the planned move to the alternative configuration. It writes `timeseries.csv`, its
 //! figures under `end_to_end` in the summary, and plots of the angles, voltages and tool error.
+
+mod end_to_end;
+
+pub use end_to_end::{ScenarioOptions, ScenarioRun};
 
 use super::RunOptions;
 use super::arm;
@@ -22,7 +27,7 @@ use super::spec::{self, LockAt, Scenario};
 use anyhow::{Context, Result, bail};
 use ftarm_accommodation::{
     Arm5R, LimitSide, Lock, LockMode, LockedIk, LockedIkOptions, LockedIkRequest, LockedIkSolution,
-    Priority, ScenarioOptions, ScenarioRun, Target, accommodation_scenario,
+    Priority, Target, TaskSpace, fault_tolerance,
 };
 use ftarm_kinematics::Sirts5r;
 use nalgebra::Vector3;
@@ -87,6 +92,32 @@ fn solution_json(s: &LockedIkSolution) -> Value {
     })
 }
 
+/// The file's priority as the IK's.
+fn ik_priority(p: spec::Priority) -> Priority {
+    match p {
+        spec::Priority::Pose => Priority::Pose,
+        spec::Priority::Position => Priority::PositionFirst,
+        spec::Priority::Orientation => Priority::OrientationFirst,
+    }
+}
+
+/// Characteristic length scaling the angular rows of the pose Jacobian [m]: the pose
+/// fault-tolerance measure is in m/rad throughout.
+const POSE_LENGTH_M: f64 = 0.5;
+
+/// The angle the static analysis locks the failed joint at [rad]: its initial angle when the
+/// file brings it back there (the paper), else the file's `braked_deg`, else its angle at the
+/// operating point (where the fault finds it).
+fn static_lock_angle(scn: &Scenario, joint: usize) -> Result<f64> {
+    let policy = scn.file.accommodation.as_ref();
+    Ok(match policy.map(|p| (p.lock_at, p.braked_deg)) {
+        None | Some((LockAt::Initial, _)) => scn.q0()[joint],
+        Some((LockAt::WhereBraked, Some(d))) => d.to_radians(),
+        Some((LockAt::WhereBraked, None)) => healthy_q(scn)
+            .context("lock_at where-braked needs the operating point (target q_deg)")?[joint],
+    })
+}
+
 /// Runs the scenario.
 pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
     let chain = scn.robot.chain();
@@ -94,8 +125,9 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
     let joint = failed_joint(scn)?;
     let lock = Lock {
         joint,
-        angle: scn.q0()[joint],
+        angle: static_lock_angle(scn, joint)?,
     };
+    lock.check_in(chain).context("the static lock")?;
     let ik = LockedIk::new(chain, LockedIkOptions::default()).context("locked-joint IK")?;
     let mut out = Outputs::new(&scn.file.name, scn.file.kind.as_str(), ro.render);
     out.summary.put("locked_joint", joint + 1, "1");
@@ -126,7 +158,73 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
         sols.push((key, s));
     }
     // The exact pose: reachable or a typed error with the best errors.
-    let pose = ik.solve(&LockedIkRequest::new(target, lock, Priority::Pose));
+    let pose = ik.solve(&LockedIkRequest {
+        start: healthy_q(scn).map(|mut q| {
+            q[joint] = lock.angle;
+            q
+        }),
+        ..LockedIkRequest::new(target, lock, Priority::Pose)
+    });
+    // The file's own priority, when it asks for the exact pose: kept, or the fallback's, and
+    // why.
+    if let Some(policy) = scn.file.accommodation.as_ref()
+        && policy.priority == spec::Priority::Pose
+    {
+        let fallback = ik_priority(policy.fallback.unwrap_or(spec::Priority::Position));
+        let req = LockedIkRequest {
+            start: healthy_q(scn).map(|mut q| {
+                q[joint] = lock.angle;
+                q
+            }),
+            ..LockedIkRequest::new(target, lock, Priority::Pose)
+        };
+        let acc = ik
+            .solve_or_fall_back(&req, fallback)
+            .context("locked-joint IK, the file's priority")?;
+        out.say(if acc.pose_reached {
+            "    the file's priority: the exact pose, kept".to_string()
+        } else {
+            format!(
+                "    the file's priority: the exact pose is out of reach, fell back to {} ({:.1} mm, {:.2}° left)",
+                acc.priority.name(),
+                acc.solution.position_error * 1e3,
+                acc.solution.orientation_error.to_degrees()
+            )
+        });
+        out.summary.put(
+            "accommodated",
+            json!({
+                "pose_reached": acc.pose_reached,
+                "priority": acc.priority.name(),
+                "solution": solution_json(&acc.solution),
+                "pose_refused": acc.pose_refused.map(|e| e.to_string()),
+            }),
+            "",
+        );
+    }
+    // Where the healthy arm spans the pose (n ≥ 6): which single locks keep every pose
+    // direction at the operating point (σ₆ of the Jacobian without that joint's column).
+    if chain.dof() >= 6
+        && let Some(qe) = healthy_q(scn)
+    {
+        let ft = fault_tolerance(
+            chain,
+            &qe,
+            TaskSpace::Pose {
+                length: POSE_LENGTH_M,
+            },
+        )?;
+        out.summary.put(
+            "pose_fault_tolerance",
+            json!({
+                "length_m": POSE_LENGTH_M,
+                "sigma6_per_joint": round_all(&ft.per_joint, 5),
+                "keeps_pose_per_joint": ft.keeps_task(1e-6),
+                "sigma6_healthy": round(ft.sigma_min_healthy, 5),
+            }),
+            "m/rad; joint k's entry: the arm with joint k locked",
+        );
+    }
     out.summary.put(
         "pose",
         match &pose {
@@ -206,7 +304,21 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
             )
         },
     )?;
-    end_to_end(scn, &mut out)?;
+    let missing: Vec<String> = (0..chain.dof())
+        .filter(|&j| scn.robot.actuator(j).is_none())
+        .map(|j| (j + 1).to_string())
+        .collect();
+    if missing.is_empty() {
+        end_to_end(scn, &mut out)?;
+    } else {
+        // No motor data, no simulation: the kinematic accommodation above is all there is.
+        let why = format!(
+            "the robot file has no actuator data for joint(s) {}: the end-to-end run (detection, brake, reduced controller) needs the motors",
+            missing.join(", ")
+        );
+        out.say(format!("end to end: skipped, {why}"));
+        out.summary.put("end_to_end", json!({ "skipped": why }), "");
+    }
     Ok(out)
 }
 
@@ -232,18 +344,15 @@ fn end_to_end(scn: &Scenario, out: &mut Outputs) -> Result<()> {
             LockAt::Initial => LockMode::Original { angle: q0[joint] },
             LockAt::WhereBraked => LockMode::WhereBraked,
         },
-        priority: match policy.priority {
-            spec::Priority::Pose => Priority::Pose,
-            spec::Priority::Position => Priority::PositionFirst,
-            spec::Priority::Orientation => Priority::OrientationFirst,
-        },
+        fallback: ik_priority(policy.fallback.unwrap_or(spec::Priority::Position)),
+        priority: ik_priority(policy.priority),
         ..ScenarioOptions::default()
     };
     let mut opts = opts;
     if let Some(h) = scn.file.step_s {
         opts.design.dt = h;
     }
-    let mut run = accommodation_scenario(&scn.robot, &opts).context("end-to-end accommodation")?;
+    let mut run = end_to_end::run(&scn.robot, &opts).context("end-to-end accommodation")?;
     // The run's phases fix when the reconfigured move ends; the file's duration_s sets how
     // long it settles after that (the phases before do not depend on it).
     if let Some(d) = scn.file.duration_s {
@@ -253,7 +362,7 @@ fn end_to_end(scn: &Scenario, out: &mut Outputs) -> Result<()> {
         }
         if (run.report.duration_s - d).abs() > 0.5 * opts.design.dt {
             opts.settle_time = d - move_end;
-            run = accommodation_scenario(&scn.robot, &opts).context("end-to-end accommodation")?;
+            run = end_to_end::run(&scn.robot, &opts).context("end-to-end accommodation")?;
         }
     }
     let r = &run.report;

@@ -311,6 +311,16 @@ pub struct AccommodationSpec {
     pub lock_at: LockAt,
     /// The IK's task priority.
     pub priority: Priority,
+    /// With `lock_at = where-braked`: where the brake is taken to have stopped the failed
+    /// joint for the static (kinematic) analysis [deg]; default its angle at the operating
+    /// point. The end-to-end run finds the braking angle by simulation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub braked_deg: Option<f64>,
+    /// With `priority = pose`: the priority used when the joints left cannot reach the pose
+    /// (a 6R arm with a joint locked, in general). Default `position`; `pose` makes an
+    /// unreachable pose an error.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fallback: Option<Priority>,
 }
 
 /// A joint locked at an angle.

@@ -10,7 +10,7 @@ use super::output::{Outputs, Table, round, round_all};
 use super::plot::{self, Layer, Target, View};
 use super::spec::Scenario;
 use anyhow::{Context, Result};
-use ftarm_kinematics::workspace::{self, Lock, Sampling, Workspace, WorkspaceOptions};
+use ftarm_kinematics::workspace::{self, Sampling, Workspace, WorkspaceOptions};
 use nalgebra::Vector3;
 use serde_json::json;
 
@@ -112,29 +112,28 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
     }];
     let mut locks = Vec::new();
     for (i, l) in spec.locks.iter().enumerate() {
-        let lock = Lock {
+        let lock = ftarm_accommodation::Lock {
             joint: l.joint - 1,
             angle: l.angle_deg.to_radians(),
         };
-        let cmp = workspace::compare_locked(chain, &opts, lock)
+        // The volumes (locked, and the union that estimates the healthy one) are the
+        // accommodation crate's.
+        let v = ftarm_accommodation::locked_volume(chain, &opts, lock)
             .with_context(|| format!("workspace with joint {} locked", l.joint))?;
+        let cmp = &v.comparison;
         let label = format!("joint {} locked at {}°", l.joint, l.angle_deg);
-        // The locked arm's samples are denser (one joint fewer) and find voxels the healthy
-        // arm's samples missed, though the healthy arm reaches them too: the kept fraction is
-        // taken over the union, and the union is the better estimate of the healthy volume.
-        let union_volume = cmp.full_voxels as f64 * opts.voxel_size.powi(3);
         out.say(format!(
             "{label}: volume ≈ {:.3} m³, keeps {:.1} % of the workspace (of {:.3} m³: the healthy arm's voxels with those only the locked arm's denser samples found)",
-            cmp.locked.volume(),
-            100.0 * cmp.kept_fraction,
-            union_volume
+            v.locked_volume,
+            100.0 * v.kept_fraction,
+            v.union_volume
         ));
         locks.push(json!({
             "joint": l.joint,
             "angle_deg": l.angle_deg,
-            "volume_m3": round(cmp.locked.volume(), 5),
-            "full_volume_with_locked_m3": round(union_volume, 5),
-            "kept_fraction": round(cmp.kept_fraction, 4),
+            "volume_m3": round(v.locked_volume, 5),
+            "full_volume_with_locked_m3": round(v.union_volume, 5),
+            "kept_fraction": round(v.kept_fraction, 4),
             "bbox_m": bbox_json(&cmp.locked),
         }));
         out.csv(&format!("points_lock{}.csv", l.joint), || {

@@ -1,63 +1,39 @@
-//! The accommodation scenario end to end (§5.1 and Fig. 9, after §4.3.1's fault):
+//! The paper's end-to-end accommodation run (§5.1 and Fig. 9, after §4.3.1's fault), built on
+//! the accommodation crate's fault-tolerant [`Supervisor`]:
 //!
-//! 1. **healthy**: the §4.2 controller and observer designed at θe drive the arm from θ0 = 0 to
-//!    θe (the control crate's [`ClosedLoop`]), watched by the fdi crate's [`Monitor`];
-//! 2. **fault**: the amplifier of joint 3 sticks at +5 V at t = 3 s;
-//! 3. **detection**: the first alarm of the monitor names the joint (its channel);
-//! 4. **braking**: the power of that joint is cut at once (the amplifier cannot be told to stop:
-//!    it is stuck), so its brake engages after `brake_delay` (Table 1: the brake is active when
-//!    power is interrupted) and holds up to `brake_capacity` — the dynamics crate's locked-joint
-//!    fault; meanwhile the other joints hold where they are under a controller redesigned for
-//!    the reduced arm at the detection configuration;
-//! 5. **lock**: the joint stays where the brake stopped it ([`LockMode::WhereBraked`]), or it is
-//!    brought back to its original position during the maintenance stop ([`LockMode::Original`],
-//!    the paper's assumption, §5.1: "it is generally thought that this arm can be repositioned in
-//!    its original position"; modelled as an ideal repositioning at the end of braking, the
-//!    other joints holding through `maintenance_duration`);
-//! 6. **reconfiguration**: the locked-joint IK gives the alternative configuration for the
-//!    operating point under the chosen priority, a synchronised joint trajectory goes there
-//!    within velocity and acceleration limits, tracked by the controller redesigned at the
-//!    alternative configuration (re-linearised, poles re-placed for the remaining joints, the
-//!    locked joint out of the state), with a computed-torque feedforward;
-//! 7. **task resumed** when every joint stays within `arrival_band` of the alternative
-//!    configuration.
+//! 1. **healthy**: the §4.2 controller and observer designed at θe drive the arm from θ0 to θe
+//!    (the control crate's closed loop, the user's controller as the supervisor sees it),
+//!    watched by the fdi crate's monitor;
+//! 2. **fault**: the scenario file's (the paper's: amplifier 3 stuck at +5 V at t = 3 s);
+//! 3–7. the supervisor's chain: detection and isolation on the first alarm, power cut and
+//!    brake, the lock (where braked, or brought back during the maintenance stop, the paper's
+//!    assumption), the controller redesigned for the reduced arm, the re-planned move to the
+//!    alternative configuration, the task resumed.
 //!
-//! The result is a serialisable [`ScenarioReport`] and the time series [`ScenarioSeries`];
-//! writing files and plots is the caller's (the xtask's).
+//! What is the paper's here and not the library's: θe and θ0 = 0 as defaults of the file, the
+//! §5.1 comparison with the printed alternative (60°, 18°, 0°, −8°, 0°) for the 5R arm, the
+//! pitch θ234 of eq. 8 in the report, and the brake figures assumed for the paper's motors.
+//! The result is a serialisable [`ScenarioReport`] and the time series [`ScenarioSeries`].
 
-use crate::error::{AccommodationError, Result};
-use crate::fault_tolerance::{FaultTolerance, TaskSpace, fault_tolerance};
-use crate::locked_ik::{LockedIk, LockedIkOptions, LockedIkRequest, Met};
-use crate::reconfigure::{ReducedArm, ReducedController, control_err, reduce};
-use crate::task::{Lock, Priority, Target, pitch_yaw_of};
-use crate::trajectory::{JointTrajectory, Profile, TrajectoryLimits};
+use anyhow::{Context, Result, bail};
+use ftarm_accommodation::fault_tolerance::{FaultTolerance, TaskSpace, fault_tolerance};
+use ftarm_accommodation::supervisor::{
+    Brake, ControlLoop, Event, Mode, NominalLoop, Supervisor, SupervisorOptions, fdi_monitor,
+};
+use ftarm_accommodation::{
+    Arm5R, LockMode, LockedIkOptions, Met, Priority, Profile, Target, TrajectoryLimits,
+    pitch_yaw_of,
+};
 use ftarm_control::{
     Arm, ClosedLoop, DesignOptions, Implementation, LoopOptions, design, operating_point,
 };
-use ftarm_dynamics::{Fault, FaultKind, FaultSet, SimOptions, SimulatedArm};
+use ftarm_dynamics::{Fault, FaultKind, FaultSet, SimOptions};
 use ftarm_fdi::NoiseOptions;
-use ftarm_fdi::monitor::{Monitor, MonitorOptions};
+use ftarm_fdi::monitor::MonitorOptions;
 use ftarm_kinematics::Robot;
 use serde::{Deserialize, Serialize};
 
-/// Number of joints of the paper's arm (the fdi monitor is fixed-size).
-pub const DOF: usize = 5;
-
-/// Where the locked joint is held during the reconfigured work.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", tag = "mode")]
-pub enum LockMode {
-    /// Where the brake stopped it.
-    WhereBraked,
-    /// Brought back to `angle` [rad] during the maintenance stop (the paper: 0, its initial
-    /// position).
-    Original {
-        /// The angle [rad].
-        angle: f64,
-    },
-}
-
-/// Options of [`accommodation_scenario`].
+/// Options of [`run`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioOptions {
     /// Initial joint angles [rad]; `None` (default): all zero (Fig. 2).
@@ -71,6 +47,9 @@ pub struct ScenarioOptions {
     pub lock_mode: LockMode,
     /// Task priority of the alternative configuration. Default orientation first (§5.1).
     pub priority: Priority,
+    /// The priority used when `priority` is the exact pose and the joints left cannot reach
+    /// it. Default position first.
+    pub fallback: Priority,
     /// Time from the power cut to the brake's engagement [s]. Default 0.02 (an assumption:
     /// spring-applied brakes engage in tens of milliseconds).
     pub brake_delay: f64,
@@ -127,6 +106,7 @@ impl Default for ScenarioOptions {
             ),
             lock_mode: LockMode::Original { angle: 0.0 },
             priority: Priority::OrientationFirst,
+            fallback: Priority::PositionFirst,
             brake_delay: 0.02,
             brake_capacity: 60.0,
             stop_speed: 1e-3,
@@ -199,11 +179,6 @@ impl ScenarioSeries {
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
-    }
-
-    /// Whether empty.
-    pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
     }
 
     /// CSV with a header: `t_s, phase, theta1…, theta_ref1…, theta_dot1…, v_cmd1…, v_applied1…,
@@ -288,6 +263,10 @@ pub struct AlternativeSummary {
     pub met: Met,
     /// Joints on a limit: (joint 1-based, `min`/`max`).
     pub active_limits: Vec<(usize, String)>,
+    /// When the exact pose was asked for and is out of reach of the joints left: why, and the
+    /// priority that replaced it (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose_refused: Option<String>,
 }
 
 /// The summary of a run (degrees and seconds in the field names).
@@ -376,73 +355,6 @@ pub struct ScenarioRun {
     pub series: ScenarioSeries,
 }
 
-fn dyn_err(e: ftarm_dynamics::DynamicsError) -> AccommodationError {
-    AccommodationError::Dynamics {
-        reason: e.to_string(),
-    }
-}
-
-fn fdi_err(e: ftarm_fdi::FdiError) -> AccommodationError {
-    AccommodationError::Fdi {
-        reason: e.to_string(),
-    }
-}
-
-fn positive(what: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(AccommodationError::InvalidInput {
-            what: what.into(),
-            value: v,
-        })
-    }
-}
-
-fn non_negative(what: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(AccommodationError::InvalidInput {
-            what: what.into(),
-            value: v,
-        })
-    }
-}
-
-/// One control period of the reduced controller after the power cut: measure, command, advance
-/// the arm, predict, and record the state the period started from. `reference` is the reduced
-/// (θ, θ̇, θ̈) reference, `q_ref_full` the same θ with the locked joint put back.
-#[allow(clippy::too_many_arguments)]
-fn reduced_tick(
-    sim: &mut SimulatedArm,
-    ctrl: &mut ReducedController,
-    rec: &mut Recorder<'_>,
-    y: &mut [f64],
-    v: &mut [f64],
-    reference: (&[f64], &[f64], &[f64]),
-    q_ref_full: &[f64],
-    phase: Phase,
-    dt: f64,
-) -> Result<()> {
-    sim.measured_q_into(y);
-    ctrl.command(y, reference.0, reference.1, reference.2, v);
-    let (t, q, qd) = (sim.t(), sim.q().to_vec(), sim.qd().to_vec());
-    sim.advance(v, dt).map_err(dyn_err)?;
-    ctrl.predict();
-    rec.push(
-        t,
-        phase,
-        &q,
-        &qd,
-        q_ref_full,
-        v,
-        sim.applied_voltage(),
-        false,
-    );
-    Ok(())
-}
-
 /// Recording helper.
 struct Recorder<'a> {
     robot: &'a Robot,
@@ -495,58 +407,47 @@ impl Recorder<'_> {
     }
 }
 
-/// Runs the scenario on `robot` (the paper's 5-joint arm; see the module docs).
-pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<ScenarioRun> {
-    if robot.dof() != DOF {
-        return Err(AccommodationError::InvalidInput {
-            what: format!("the scenario is for a {DOF}-joint arm; joints"),
-            value: robot.dof() as f64,
-        });
+fn positive(what: &str, v: f64) -> Result<()> {
+    if !(v.is_finite() && v > 0.0) {
+        bail!("{what}: invalid value {v}");
     }
-    for (what, v) in [
-        ("stop_speed", opts.stop_speed),
-        ("max_braking_time", opts.max_braking_time),
-        ("arrival_band", opts.arrival_band),
-        ("detection_deadline", opts.detection_deadline),
-    ] {
-        positive(what, v)?;
-    }
-    for (what, v) in [
-        ("brake_delay", opts.brake_delay),
-        ("hold_time", opts.hold_time),
-        ("maintenance_duration", opts.maintenance_duration),
-        ("settle_time", opts.settle_time),
-    ] {
-        non_negative(what, v)?;
-    }
-    if opts.brake_capacity.is_nan() || opts.brake_capacity < 0.0 {
-        return Err(AccommodationError::InvalidInput {
-            what: "brake_capacity".into(),
-            value: opts.brake_capacity,
-        });
+    Ok(())
+}
+
+/// The state of the arm at the start of a period, for the series.
+fn state(sys: &mut ControlLoop) -> (f64, Vec<f64>, Vec<f64>) {
+    let p = sys.plant();
+    (p.t(), p.q().to_vec(), p.qd().to_vec())
+}
+
+/// Runs the scenario on `robot` (see the module docs): any revolute arm whose joints have
+/// actuators and the failed joint a brake.
+pub fn run(robot: &Robot, opts: &ScenarioOptions) -> Result<ScenarioRun> {
+    positive("detection_deadline", opts.detection_deadline)?;
+    if !(opts.settle_time.is_finite() && opts.settle_time >= 0.0) {
+        bail!("settle_time: invalid value {}", opts.settle_time);
     }
     if opts.record_every == 0 {
-        return Err(AccommodationError::InvalidInput {
-            what: "record_every".into(),
-            value: 0.0,
-        });
+        bail!("record_every: must be at least 1");
     }
+    let n = robot.dof();
     let chain = robot.chain();
-    let arm = Arm::new(robot.clone()).map_err(control_err)?;
+    let arm = Arm::new(robot.clone())?;
     let model = arm.model().clone();
-    let q0 = opts.q0.clone().unwrap_or_else(|| vec![0.0; DOF]);
+    let q0 = opts.q0.clone().unwrap_or_else(|| vec![0.0; n]);
     chain.check_q(&q0)?;
-    let q_e = opts
-        .q_e
-        .clone()
-        .unwrap_or_else(|| operating_point::paper_q_e().to_vec());
-    let op = operating_point::from_joints(&arm, &q_e).map_err(control_err)?;
+    let q_e = match &opts.q_e {
+        Some(q) => q.clone(),
+        None if n == 5 => operating_point::paper_q_e().to_vec(),
+        None => bail!("q_e: the operating point is needed for a {n}-joint arm"),
+    };
+    let op = operating_point::from_joints(&arm, &q_e)?;
     let x_e = chain.forward(&q_e)?;
     let target = Target::from_pose(&x_e);
     let (target_pitch, _) = pitch_yaw_of(&x_e.rotation, q_e[0]);
 
-    // 1–3: healthy loop + monitor until the first alarm.
-    let full_design = design(&arm, &op, &opts.design).map_err(control_err)?;
+    // 1–2: the user's loop (the §4.2 design at θe) with the fault, and its monitor.
+    let full_design = design(&arm, &op, &opts.design)?;
     let sim_opts = SimOptions {
         quantize_encoders: opts.noise.quantise,
         ..opts.sim
@@ -556,17 +457,34 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
         sim: sim_opts,
         faults: FaultSet::new().with(opts.fault),
     };
-    let mut cl =
-        ClosedLoop::new(full_design, model.clone(), &q0, &loop_opts).map_err(control_err)?;
+    let mut cl = ClosedLoop::new(full_design, model.clone(), &q0, &loop_opts)?;
     let dt = cl.dt();
     let monitor_opts = match &opts.monitor {
         Some(m) => m.clone(),
-        None => MonitorOptions::for_model(&model, &opts.noise).map_err(fdi_err)?,
+        None => MonitorOptions::for_model(&model, &opts.noise)?,
     };
-    let mut monitor =
-        Monitor::<DOF>::new(&model, dt, &opts.noise, &monitor_opts).map_err(fdi_err)?;
     let y0 = cl.arm_mut().measured_q();
-    monitor.reset(&y0, &[0.0; DOF]).map_err(fdi_err)?;
+    let monitor = fdi_monitor(&model, dt, &opts.noise, &monitor_opts, &y0)?;
+    let mut sys = ControlLoop::new(cl, &q_e);
+    let sup_opts = SupervisorOptions {
+        lock_mode: opts.lock_mode,
+        priority: opts.priority,
+        fallback: opts.fallback,
+        brake: Brake {
+            delay: opts.brake_delay,
+            capacity: opts.brake_capacity,
+        },
+        stop_speed: opts.stop_speed,
+        max_braking_time: opts.max_braking_time,
+        hold_time: opts.hold_time,
+        maintenance_duration: opts.maintenance_duration,
+        profile: opts.profile,
+        trajectory_limits: opts.trajectory_limits.clone(),
+        arrival_band: opts.arrival_band,
+        design: opts.design.clone(),
+        ik: opts.ik,
+    };
+    let mut sup = Supervisor::new(robot, target, dt, monitor, sup_opts)?;
     let mut rec = Recorder {
         robot,
         target,
@@ -577,231 +495,100 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
     };
     let onset = opts.fault.onset;
     let mut false_alarms = 0;
-    let detection = loop {
-        let tk = cl.tick().map_err(control_err)?.clone();
-        let distance = (&tk.theta_hat - &op.q_e).norm();
-        let ms = monitor
-            .step(tk.t, tk.y.as_slice(), tk.v_command.as_slice(), distance)
-            .map_err(fdi_err)?;
-        let phase = if tk.t < onset {
-            Phase::Healthy
+    let mut max_v: f64 = 0.0;
+    let mut t_end = f64::INFINITY;
+    loop {
+        let (t0, q, qd) = state(&mut sys);
+        if t0 >= t_end - 0.5 * dt {
+            break;
+        }
+        let tick = sup.step(&mut sys)?.clone();
+        let phase = match tick.mode {
+            Mode::Monitoring if tick.t < onset => Phase::Healthy,
+            Mode::Monitoring => Phase::Faulty,
+            Mode::Braking => Phase::Braking,
+            Mode::Holding => Phase::Hold,
+            Mode::Reconfiguring => Phase::Reconfiguring,
+            Mode::Settling => Phase::Settling,
+        };
+        let v_applied = if tick.mode == Mode::Monitoring {
+            sys.closed_loop().last().v_applied.as_slice().to_vec()
         } else {
-            Phase::Faulty
+            sys.plant().applied_voltage().to_vec()
         };
         rec.push(
-            tk.t,
+            tick.t,
             phase,
-            tk.q.as_slice(),
-            tk.qd.as_slice(),
-            op.q_e.as_slice(),
-            tk.v_command.as_slice(),
-            tk.v_applied.as_slice(),
-            ms.alarm,
+            &q,
+            &qd,
+            &tick.q_ref,
+            &tick.v_command,
+            &v_applied,
+            tick.alarm,
         );
-        if let Some((c, _)) = ms.raised {
-            if tk.t < onset {
+        if matches!(tick.mode, Mode::Reconfiguring | Mode::Settling) {
+            max_v = tick.v_command.iter().fold(max_v, |m, x| m.max(x.abs()));
+        }
+        match sup.mode() {
+            Mode::Monitoring => {
+                if sys.plant().t() > onset + opts.detection_deadline {
+                    bail!(
+                        "detection deadline: no alarm within {} s of the fault's onset",
+                        opts.detection_deadline
+                    );
+                }
+            }
+            Mode::Braking if tick.mode == Mode::Monitoring && tick.t < onset => {
+                // The supervisor acts on the first alarm, true or false.
                 false_alarms += 1;
             }
-            // The accommodation acts on the first alarm, true or false.
-            let (channel, joint) = if c < DOF {
-                ("torque", c)
-            } else {
-                ("innovation", c - DOF)
-            };
-            break DetectionSummary {
-                time_s: cl.t(),
-                delay_s: cl.t() - onset,
-                channel: channel.into(),
-                joint: joint + 1,
-                false_alarms,
-            };
+            _ => {}
         }
-        if cl.t() > onset + opts.detection_deadline {
-            return Err(AccommodationError::InvalidInput {
-                what: format!(
-                    "no alarm within {} s of the fault's onset; detection deadline",
-                    opts.detection_deadline
-                ),
-                value: opts.detection_deadline,
-            });
+        if t_end.is_infinite()
+            && let Some(p) = sup.plan()
+        {
+            t_end = p.start + p.trajectory.duration + opts.settle_time;
         }
-    };
-
-    // 4: cut the power, brake, hold the others.
-    let jf = detection.joint - 1;
-    if !model.has_brake(jf) {
-        return Err(AccommodationError::NoBrake { joint: jf });
-    }
-    let t_cut = cl.t();
-    let mut sim: SimulatedArm = cl.arm().clone();
-    sim.add_fault(Fault::new(FaultKind::TorqueLoss { joint: jf }, t_cut))
-        .map_err(dyn_err)?;
-    if opts.brake_capacity.is_finite() {
-        sim.add_fault(Fault::new(
-            FaultKind::BrakeWeak {
-                joint: jf,
-                capacity: opts.brake_capacity,
-            },
-            t_cut,
-        ))
-        .map_err(dyn_err)?;
-    }
-    let t_brake = t_cut + opts.brake_delay;
-    sim.add_fault(Fault::new(FaultKind::Locked { joint: jf }, t_brake))
-        .map_err(dyn_err)?;
-    let lim = chain.joints()[jf].limits;
-    let angle_at_detection = sim.q()[jf];
-    let hold_design =
-        |q_hold: &[f64], lock: Lock, y: &[f64]| -> Result<(ReducedController, Vec<f64>)> {
-            let red = ReducedArm::new(robot, lock)?;
-            let d = red.redesign(q_hold, &opts.design)?;
-            let r = reduce(q_hold, lock);
-            Ok((ReducedController::new(d, &red, y, &r), r))
-        };
-    // The hold controller during braking: the reduced arm at the detection configuration.
-    let mut q_hold = sim.q().to_vec();
-    q_hold[jf] = lim.clamp(q_hold[jf]);
-    let mut y = vec![0.0; DOF];
-    sim.measured_q_into(&mut y);
-    let (mut ctrl, mut r_hold) = hold_design(
-        &q_hold,
-        Lock {
-            joint: jf,
-            angle: q_hold[jf],
-        },
-        &y,
-    )?;
-    let zeros = [0.0; DOF - 1];
-    let mut v = vec![0.0; DOF];
-    let expand_ref = |r: &[f64], lock: Lock| crate::reconfigure::expand(r, lock);
-    let mut still = 0usize;
-    let stopped_at = loop {
-        let q_ref = expand_ref(&r_hold, ctrl.lock());
-        let reference = (&r_hold[..], &zeros[..], &zeros[..]);
-        reduced_tick(
-            &mut sim,
-            &mut ctrl,
-            &mut rec,
-            &mut y,
-            &mut v,
-            reference,
-            &q_ref,
-            Phase::Braking,
-            dt,
-        )?;
-        if sim.t() >= t_brake && sim.qd()[jf].abs() < opts.stop_speed {
-            still += 1;
-        } else {
-            still = 0;
-        }
-        if still >= 20 {
-            break sim.t();
-        }
-        if sim.t() > t_cut + opts.max_braking_time {
-            return Err(AccommodationError::NotStopped {
-                joint: jf,
-                speed: sim.qd()[jf],
-            });
-        }
-    };
-    let braking_angle = sim.q()[jf];
-
-    // 5: the lock angle (maintenance repositioning in the paper's mode), hold.
-    let lock_angle = match opts.lock_mode {
-        LockMode::WhereBraked => lim.clamp(braking_angle),
-        LockMode::Original { angle } => {
-            Lock { joint: jf, angle }.check_in(chain)?;
-            let mut q = sim.q().to_vec();
-            q[jf] = angle;
-            let mut qd = sim.qd().to_vec();
-            qd[jf] = 0.0;
-            sim.set_state(&q, &qd).map_err(dyn_err)?;
-            angle
-        }
-    };
-    let lock = Lock {
-        joint: jf,
-        angle: lock_angle,
-    };
-    q_hold = sim.q().to_vec();
-    q_hold[jf] = lock_angle;
-    // Others hold where they are now.
-    for (i, j) in (0..DOF).filter(|&j| j != jf).enumerate() {
-        q_hold[j] = r_hold[i];
-    }
-    sim.measured_q_into(&mut y);
-    let (c2, r2) = hold_design(&q_hold, lock, &y)?;
-    ctrl = c2;
-    r_hold = r2;
-    let hold_until = stopped_at
-        + opts.hold_time
-        + if matches!(opts.lock_mode, LockMode::Original { .. }) {
-            opts.maintenance_duration
-        } else {
-            0.0
-        };
-    while sim.t() < hold_until - 0.5 * dt {
-        let q_ref = expand_ref(&r_hold, lock);
-        let reference = (&r_hold[..], &zeros[..], &zeros[..]);
-        reduced_tick(
-            &mut sim,
-            &mut ctrl,
-            &mut rec,
-            &mut y,
-            &mut v,
-            reference,
-            &q_ref,
-            Phase::Hold,
-            dt,
-        )?;
     }
 
-    // 6: the alternative configuration, the redesigned controller, the trajectory.
-    let ik = LockedIk::new(chain, opts.ik)?;
-    let q_start = expand_ref(&r_hold, lock);
-    let sol = ik.solve(&LockedIkRequest {
-        target,
-        lock,
-        priority: opts.priority,
-        tolerance: None,
-        start: Some(q_start.clone()),
-    })?;
+    // The events, read back for the report.
+    let ev = sup.events();
+    let find = |name: &str| ev.iter().find(|e| e.name() == name);
+    let Some(Event::FaultDetected {
+        t: t_det,
+        channel,
+        joint,
+    }) = find("fault_detected")
+    else {
+        bail!("the run ended without a detection");
+    };
+    let Some(Event::PowerCut {
+        angle: angle_at_detection,
+        ..
+    }) = find("power_cut")
+    else {
+        bail!("the run ended without a power cut");
+    };
+    let Some(Event::JointStopped {
+        t: stopped_at,
+        angle: braking_angle,
+        ..
+    }) = find("joint_stopped")
+    else {
+        bail!("the run ended before the braked joint stopped");
+    };
+    let Some(Event::Locked { lock, .. }) = find("locked") else {
+        bail!("the run ended before the lock");
+    };
+    let plan = sup.plan().context("the run ended before the re-plan")?;
+    let (t_det, jf, lock) = (*t_det, *joint, *lock);
+    let sol = &plan.accommodated.solution;
     let q_alt = sol.q.clone();
-    let red = ReducedArm::new(robot, lock)?;
-    let d_alt = red.redesign(&q_alt, &opts.design)?;
-    let reduced_states = d_alt.lin.A.nrows();
-    // The poles the reduced design actually placed (not a recomputation from the options).
-    let rp: Vec<f64> = d_alt.controller.requested.iter().map(|p| p.re).collect();
-    sim.measured_q_into(&mut y);
-    let mut ctrl = ReducedController::new(d_alt, &red, &y, &r_hold);
-    let limits = opts
-        .trajectory_limits
-        .clone()
-        .unwrap_or_else(|| TrajectoryLimits::uniform(DOF, 0.5, 1.0));
-    let traj = JointTrajectory::plan(&q_start, &q_alt, &limits, opts.profile)?;
-    let t_move = sim.t();
-    let t_end = t_move + traj.duration + opts.settle_time;
-    let (mut qr, mut qdr, mut qddr) = (vec![0.0; DOF], vec![0.0; DOF], vec![0.0; DOF]);
-    let mut max_v: f64 = 0.0;
-    while sim.t() < t_end - 0.5 * dt {
-        let tau = sim.t() - t_move;
-        traj.sample_into(tau, &mut qr, &mut qdr, &mut qddr);
-        let (rq, rqd, rqdd) = (reduce(&qr, lock), reduce(&qdr, lock), reduce(&qddr, lock));
-        let phase = if tau < traj.duration {
-            Phase::Reconfiguring
-        } else {
-            Phase::Settling
-        };
-        let mut qref_full = qr.clone();
-        qref_full[jf] = lock_angle;
-        let reference = (&rq[..], &rqd[..], &rqdd[..]);
-        reduced_tick(
-            &mut sim, &mut ctrl, &mut rec, &mut y, &mut v, reference, &qref_full, phase, dt,
-        )?;
-        max_v = v.iter().fold(max_v, |m, x| m.max(x.abs()));
-    }
+    let traj = &plan.trajectory;
+    let t_move = plan.start;
 
-    // 7: when the task resumed, and the final state.
+    // 7: when the task resumed for good (every joint within the band from then on), and the
+    // final state.
     let series = rec.series;
     let within = |q: &[f64]| {
         q.iter()
@@ -815,15 +602,26 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
         }
         resumed = Some(series.t[k]);
     }
-    let q_final = sim.q().to_vec();
+    let q_final = sys.plant().q().to_vec();
+    let duration = sys.plant().t();
     let x_final = chain.forward(&q_final)?;
     let (final_pitch, _) = pitch_yaw_of(&x_final.rotation, q_final[0]);
     let x_alt = chain.forward(&q_alt)?;
     let (alt_pitch, _) = pitch_yaw_of(&x_alt.rotation, q_alt[0]);
-    let paper_alt: Vec<f64> = [60.0f64, 18.0, 0.0, -8.0, 0.0]
-        .iter()
-        .map(|d| d.to_radians())
-        .collect();
+    // §5.1's printed alternative, for the paper's 5R arm only.
+    let paper_alt: Vec<f64> = if Arm5R::from_chain(chain).is_ok() {
+        [60.0f64, 18.0, 0.0, -8.0, 0.0]
+            .iter()
+            .map(|d| d.to_radians())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let paper_err = if paper_alt.is_empty() {
+        f64::NAN
+    } else {
+        target.position_error(&chain.forward(&paper_alt)?)
+    };
     let deg = |v: &[f64]| v.iter().map(|a| a.to_degrees()).collect::<Vec<_>>();
     let report = ScenarioReport {
         q0_deg: deg(&q0),
@@ -832,15 +630,21 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
         target_pitch_deg: target_pitch.to_degrees(),
         fault: opts.fault.kind.to_string(),
         fault_onset_s: onset,
-        detection,
+        detection: DetectionSummary {
+            time_s: t_det,
+            delay_s: t_det - onset,
+            channel: channel.name().into(),
+            joint: jf + 1,
+            false_alarms,
+        },
         locked_joint: jf + 1,
-        power_cut_s: t_cut,
-        brake_engaged_s: t_brake,
-        stopped_s: stopped_at,
+        power_cut_s: t_det,
+        brake_engaged_s: t_det + opts.brake_delay,
+        stopped_s: *stopped_at,
         angle_at_detection_deg: angle_at_detection.to_degrees(),
         braking_angle_deg: braking_angle.to_degrees(),
         lock_mode: opts.lock_mode,
-        lock_angle_deg: lock_angle.to_degrees(),
+        lock_angle_deg: lock.angle.to_degrees(),
         alternative: AlternativeSummary {
             priority: opts.priority,
             q_deg: deg(&q_alt),
@@ -861,15 +665,20 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
                     )
                 })
                 .collect(),
+            pose_refused: plan
+                .accommodated
+                .pose_refused
+                .as_ref()
+                .map(|e| format!("{e}; fell back to {}", plan.accommodated.priority.name())),
         },
         paper_alternative_deg: deg(&paper_alt),
-        paper_alternative_position_error_m: target.position_error(&chain.forward(&paper_alt)?),
+        paper_alternative_position_error_m: paper_err,
         profile: opts.profile,
         trajectory_start_s: t_move,
         trajectory_duration_s: traj.duration,
         trajectory_peak_velocity_deg_s: deg(&traj.peak_velocity()),
-        reduced_poles: rp,
-        reduced_states,
+        reduced_poles: plan.reduced_poles.clone(),
+        reduced_states: plan.reduced_states,
         task_resumed_s: resumed,
         final_deviation_deg: q_final
             .iter()
@@ -885,7 +694,158 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
         max_command_after_fault_v: max_v,
         fault_tolerance_at_q_e: fault_tolerance(chain, &q_e, TaskSpace::Position)?,
         fault_tolerance_at_alternative: fault_tolerance(chain, &q_alt, TaskSpace::Position)?,
-        duration_s: sim.t(),
+        duration_s: duration,
     };
     Ok(ScenarioRun { report, series })
+}
+
+#[cfg(test)]
+mod tests {
+    //! The paper's end-to-end run: what must hold of it, checked on the time series (not on the
+    //! summary's own claims) and against the locked-joint IK solved on its own.
+
+    use super::*;
+    use ftarm_accommodation::{Lock, LockedIk, LockedIkRequest};
+
+    fn robot() -> Robot {
+        Robot::from_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../fixtures/sirts.json"
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn paper_scenario_end_to_end() {
+        let r = robot();
+        let opts = ScenarioOptions::default();
+        let run = run(&r, &opts).unwrap();
+        let (rep, s) = (&run.report, &run.series);
+        // Detection of the stuck amplifier of joint 3, shortly after 3 s, no false alarm.
+        assert_eq!(rep.detection.joint, 3);
+        assert_eq!(rep.detection.false_alarms, 0);
+        assert!(
+            rep.detection.delay_s > 0.0 && rep.detection.delay_s < 0.05,
+            "{:?}",
+            rep.detection
+        );
+        // Law: after the power cut joint 3 receives no command; once stopped it does not move
+        // (brake), and after the maintenance repositioning it sits at 0 for good.
+        let k_cut = s.t.iter().position(|&t| t >= rep.power_cut_s).unwrap();
+        assert!(s.v_command[k_cut..].iter().all(|v| v[2] == 0.0));
+        let k_stop = s.t.iter().position(|&t| t >= rep.stopped_s).unwrap();
+        assert!(s.qd[k_stop..].iter().all(|qd| qd[2].abs() < 1e-3));
+        let k_hold = s.phase.iter().position(|p| *p == Phase::Hold).unwrap();
+        assert!(s.q[k_hold..].iter().all(|q| q[2] == 0.0));
+        // The brake stopped it close to where it was at detection (a few tenths of a degree).
+        assert!((rep.braking_angle_deg - rep.angle_at_detection_deg).abs() < 2.0);
+        // The alternative configuration is the locked-joint IK's, solved here independently of the
+        // scenario (orientation first, joint 3 at 0, the pose of θe as target).
+        let qe: Vec<f64> = rep.q_e_deg.iter().map(|d| d.to_radians()).collect();
+        let target = Target::from_pose(&r.chain().forward(&qe).unwrap());
+        let ik = LockedIk::new(r.chain(), LockedIkOptions::default()).unwrap();
+        let sol = ik
+            .solve(&LockedIkRequest::new(
+                target,
+                Lock {
+                    joint: 2,
+                    angle: 0.0,
+                },
+                Priority::OrientationFirst,
+            ))
+            .unwrap();
+        for (a, b) in rep.alternative.q_deg.iter().zip(&sol.q) {
+            assert!(
+                (a - b.to_degrees()).abs() < 1e-6,
+                "{:?}",
+                rep.alternative.q_deg
+            );
+        }
+        // The arm reached it: final joints within 0.05° and the tool error the IK's, to 1 mm.
+        let last = s.q.last().unwrap();
+        for (a, b) in last.iter().zip(&sol.q) {
+            assert!((a - b).abs() < 0.05f64.to_radians(), "{last:?}");
+        }
+        let e_last = *s.position_error.last().unwrap();
+        assert!((e_last - sol.position_error).abs() < 1e-3, "{e_last}");
+        assert!(*s.orientation_error.last().unwrap() < 1e-3);
+        // The task resumed after the move started, and the tool stays near the target thereafter.
+        let t_res = rep.task_resumed_s.unwrap();
+        assert!(
+            t_res > rep.trajectory_start_s
+                && t_res < rep.trajectory_start_s + rep.trajectory_duration_s + 1.0
+        );
+        // Limits: never violated by the true joint angles; no amplifier saturated after the fault.
+        for q in &s.q {
+            r.chain().check_limits(q).unwrap();
+        }
+        assert!(rep.limits_respected);
+        let k_move = s
+            .phase
+            .iter()
+            .position(|p| *p == Phase::Reconfiguring)
+            .unwrap();
+        assert!(
+            s.v_command[k_move..]
+                .iter()
+                .flatten()
+                .all(|v| v.abs() < 10.0)
+        );
+        // The reference is continuous (a planned trajectory, no jump) during the move.
+        for w in s.q_ref[k_move..].windows(2) {
+            for j in 0..5 {
+                assert!((w[1][j] - w[0][j]).abs() < 1e-3);
+            }
+        }
+        // The reduced controller has 8 states and the full arm's poles minus joint 3's pair.
+        assert_eq!(rep.reduced_states, 8);
+        // (The control crate's defaults, joint by joint: pair j is entries 2j and 2j + 1.)
+        let full: Vec<f64> = ftarm_control::default_controller_poles()
+            .iter()
+            .map(|p| p.re)
+            .collect();
+        let expected: Vec<f64> = full
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| i / 2 != 2)
+            .map(|(_, p)| *p)
+            .collect();
+        assert_eq!(rep.reduced_poles, expected);
+        // The CSV has one row per sample and a header.
+        assert_eq!(s.to_csv(true).lines().count(), s.len() + 1);
+    }
+
+    #[test]
+    fn locked_where_braked() {
+        let r = robot();
+        let opts = ScenarioOptions {
+            lock_mode: LockMode::WhereBraked,
+            priority: Priority::PositionFirst,
+            ..ScenarioOptions::default()
+        };
+        let run = run(&r, &opts).unwrap();
+        let rep = &run.report;
+        assert_eq!(rep.lock_angle_deg, rep.braking_angle_deg);
+        // Held near 45°, joints 2 and 4 can restore the position exactly (θe's own geometry, a
+        // fraction of a degree off): position met, a small pitch error left.
+        assert!(rep.alternative.position_error_m < 1e-6);
+        assert!(rep.alternative.orientation_error_rad < 0.05);
+        // Law: the brake holds: from the stop on, joint 3 stays at the braking angle (to the creep
+        // of the stick–slip band, far below an encoder count).
+        let k_stop = run
+            .series
+            .t
+            .iter()
+            .position(|&t| t >= rep.stopped_s)
+            .unwrap();
+        for q in &run.series.q[k_stop..] {
+            assert!(
+                (q[2] - rep.braking_angle_deg.to_radians()).abs() < 1e-6,
+                "{}",
+                q[2].to_degrees()
+            );
+        }
+        assert!(*run.series.position_error.last().unwrap() < 1e-3);
+        assert!(rep.limits_respected);
+    }
 }
