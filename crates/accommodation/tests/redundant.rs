@@ -170,7 +170,6 @@ fn reduced_workspace_reports_the_pose_rank_per_joint() {
                 seed: 3,
             },
             voxel_size: 0.05,
-            ..WorkspaceOptions::default()
         },
         rank_samples: 8,
         ..ReducedWorkspaceOptions::default()

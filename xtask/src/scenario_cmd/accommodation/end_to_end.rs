@@ -5,10 +5,10 @@
 //!    (the control crate's closed loop, the user's controller as the supervisor sees it),
 //!    watched by the fdi crate's monitor;
 //! 2. **fault**: the scenario file's (the paper's: amplifier 3 stuck at +5 V at t = 3 s);
-//! 3–7. the supervisor's chain: detection and isolation on the first alarm, power cut and
-//!    brake, the lock (where braked, or brought back during the maintenance stop, the paper's
-//!    assumption), the controller redesigned for the reduced arm, the re-planned move to the
-//!    alternative configuration, the task resumed.
+//! 3. to 7., the supervisor's chain: detection and isolation on the first alarm, power cut
+//!    and brake, the lock (where braked, or brought back during the maintenance stop, the
+//!    paper's assumption), the controller redesigned for the reduced arm, the re-planned move
+//!    to the alternative configuration, the task resumed.
 //!
 //! What is the paper's here and not the library's: θe and θ0 = 0 as defaults of the file, the
 //! §5.1 comparison with the printed alternative (60°, 18°, 0°, −8°, 0°) for the 5R arm, the
@@ -530,13 +530,11 @@ pub fn run(robot: &Robot, opts: &ScenarioOptions) -> Result<ScenarioRun> {
             max_v = tick.v_command.iter().fold(max_v, |m, x| m.max(x.abs()));
         }
         match sup.mode() {
-            Mode::Monitoring => {
-                if sys.plant().t() > onset + opts.detection_deadline {
-                    bail!(
-                        "detection deadline: no alarm within {} s of the fault's onset",
-                        opts.detection_deadline
-                    );
-                }
+            Mode::Monitoring if sys.plant().t() > onset + opts.detection_deadline => {
+                bail!(
+                    "detection deadline: no alarm within {} s of the fault's onset",
+                    opts.detection_deadline
+                );
             }
             Mode::Braking if tick.mode == Mode::Monitoring && tick.t < onset => {
                 // The supervisor acts on the first alarm, true or false.
