@@ -410,9 +410,9 @@ fn real_arm_accommodation_files_keep_or_refuse_the_pose() {
     let q = nums(&acc["solution"]["q_deg"]);
     assert_eq!(q[2], 18.0);
     let (a, b) = (
-        pose("fixtures/robots/panda.json", &q),
+        pose("fixtures/robots/panda_assumed_motors.json", &q),
         pose(
-            "fixtures/robots/panda.json",
+            "fixtures/robots/panda_assumed_motors.json",
             &[20.0, -30.0, 15.0, -120.0, 10.0, 100.0, 40.0],
         ),
     );
@@ -425,13 +425,23 @@ fn real_arm_accommodation_files_keep_or_refuse_the_pose() {
         s["pose_fault_tolerance"]["keeps_pose_per_joint"],
         serde_json::json!(vec![true; 7])
     );
-    // No actuator data in the published URDF: the end-to-end run says why it did not run.
+    // End to end on the robot file with assumed motors: the stuck amplifier detected within
+    // 20 ms on joint 3, no false alarm; joint 3 locked where the brake stopped it; the tool
+    // ends within 1 mm and 0.1° of its pose, limits respected.
+    let e = &s["end_to_end"];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    assert_eq!(e["detection"]["joint"], 3);
+    assert_eq!(e["detection"]["false_alarms"], 0);
+    assert!(f(&e["detection"]["delay_s"]) > 0.0 && f(&e["detection"]["delay_s"]) < 0.02);
+    assert_eq!(f(&e["lock_angle_deg"]), f(&e["braking_angle_deg"]));
+    assert_eq!(e["alternative"]["met"], "pose");
+    assert!(f(&e["final_position_error_m"]) < 1e-3, "{e}");
     assert!(
-        s["end_to_end"]["skipped"]
-            .as_str()
-            .unwrap()
-            .contains("actuator")
+        f(&e["final_orientation_error_rad"]).to_degrees() < 0.1,
+        "{e}"
     );
+    assert_eq!(e["limits_respected"], true);
+    assert_eq!(e["reduced_states"], 12);
 
     let s = go("ur5");
     let acc = &s["accommodated"];
@@ -448,5 +458,12 @@ fn real_arm_accommodation_files_keep_or_refuse_the_pose() {
     assert_eq!(
         s["pose_fault_tolerance"]["keeps_pose_per_joint"],
         serde_json::json!(vec![false; 6])
+    );
+    // The published UR5 URDF has no motors: the end-to-end run says why it did not run.
+    assert!(
+        s["end_to_end"]["skipped"]
+            .as_str()
+            .unwrap()
+            .contains("actuator")
     );
 }

@@ -237,3 +237,81 @@ fn maintenance_repositioning_and_refusals() {
     }
     assert!((sys.plant().angles()[2] - 10f64.to_radians()).abs() < 1e-9);
 }
+
+/// Any n, any axis, with the dynamics: the UR5 (6R, joint axes along y and z of their frames,
+/// motors assumed) under its derived-pole controller, amplifier 3 stuck at +5 V, a detector
+/// (scripted: the fdi monitor is for z axes only today) naming joint 3 10 ms later. The
+/// supervisor cuts, brakes, locks where braked, redesigns the 5-joint reduced controller
+/// (10 states), refuses the exact pose truthfully and falls back to position first, and the
+/// arm ends within 1 mm of the position, inside its limits.
+#[test]
+fn ur5_end_to_end_with_a_stuck_amplifier() {
+    use ftarm_dynamics::{Fault, FaultKind};
+    let r = Robot::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/robots/ur5_assumed_motors.json"
+    ))
+    .unwrap();
+    let arm = Arm::new(r.clone()).unwrap();
+    let q_e: Vec<f64> = [30.0f64, -70.0, 80.0, -100.0, -90.0, 20.0]
+        .iter()
+        .map(|d| d.to_radians())
+        .collect();
+    let op = operating_point::from_joints(&arm, &q_e).unwrap();
+    let d = design(&arm, &op, &DesignOptions::default()).unwrap();
+    let opts = LoopOptions {
+        implementation: Implementation::Discrete,
+        sim: SimOptions::default(),
+        faults: FaultSet::new().with(Fault::new(
+            FaultKind::AmplifierStuck {
+                joint: 2,
+                voltage: 5.0,
+            },
+            0.2,
+        )),
+    };
+    let cl = ClosedLoop::new(d, arm.model().clone(), &q_e, &opts).unwrap();
+    let dt = cl.dt();
+    let mut sys = ControlLoop::new(cl, &q_e);
+    let target = Target::from_pose(&r.chain().forward(&q_e).unwrap());
+    #[derive(Debug)]
+    struct At(f64);
+    impl FaultDetector for At {
+        fn detect(&mut self, t: f64, _: &[f64], _: &[f64], _: f64) -> Result<DetectorSample> {
+            let raised = (t >= self.0).then_some(Detection {
+                channel: Channel::Torque,
+                joint: 2,
+            });
+            Ok(DetectorSample {
+                alarm: raised.is_some(),
+                raised,
+            })
+        }
+    }
+    let mut sup = Supervisor::new(&r, target, dt, At(0.21), SupervisorOptions::default()).unwrap();
+    let mut limits_ok = true;
+    while !sup.events().iter().any(|e| e.name() == "task_resumed") {
+        let tk = sup.step(&mut sys).unwrap().clone();
+        assert!(tk.t < 15.0, "never resumed: {:?}", sup.events());
+        limits_ok &= r.chain().check_limits(&sys.plant().angles()).is_ok();
+    }
+    assert!(limits_ok);
+    let plan = sup.plan().unwrap();
+    assert_eq!(plan.reduced_states, 10);
+    assert!(!plan.accommodated.pose_reached);
+    assert_eq!(plan.accommodated.priority, Priority::PositionFirst);
+    assert_eq!(plan.accommodated.solution.met, Met::Position);
+    // Let it settle, then the tool position against the target (FK of the true angles).
+    for _ in 0..1000 {
+        sup.step(&mut sys).unwrap();
+    }
+    let q = sys.plant().angles();
+    let lock = sup.locked().unwrap();
+    assert!((q[2] - lock.angle).abs() < 1e-6);
+    let x = r.chain().forward(&q).unwrap();
+    assert!(
+        target.position_error(&x) < 1e-3,
+        "{}",
+        target.position_error(&x)
+    );
+}

@@ -798,7 +798,7 @@ mod tests {
         // The reduced controller has 8 states and the full arm's poles minus joint 3's pair.
         assert_eq!(rep.reduced_states, 8);
         // (The control crate's defaults, joint by joint: pair j is entries 2j and 2j + 1.)
-        let full: Vec<f64> = ftarm_control::default_controller_poles()
+        let full: Vec<f64> = ftarm_control::paper_controller_poles()
             .iter()
             .map(|p| p.re)
             .collect();
