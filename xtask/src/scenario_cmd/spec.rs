@@ -341,6 +341,16 @@ pub struct AccommodationSpec {
     pub lock_at: LockAt,
     /// The IK's task priority.
     pub priority: Priority,
+    /// With `lock_at = where-braked`: where the brake is taken to have stopped the failed
+    /// joint for the static (kinematic) analysis [deg]; default its angle at the operating
+    /// point. The end-to-end run finds the braking angle by simulation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub braked_deg: Option<f64>,
+    /// With `priority = pose`: the priority used when the joints left cannot reach the pose
+    /// (a 6R arm with a joint locked, in general). Default `position`; `pose` makes an
+    /// unreachable pose an error.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fallback: Option<Priority>,
 }
 
 /// A joint locked at an angle.
@@ -813,7 +823,9 @@ mod hostile {
         let mut v: Vec<String> = std::fs::read_dir(&dir)
             .unwrap()
             .flatten()
-            .map(|e| std::fs::read_to_string(e.path()).unwrap())
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .map(|p| std::fs::read_to_string(p).unwrap())
             .collect();
         v.sort();
         v
