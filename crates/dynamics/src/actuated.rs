@@ -19,9 +19,9 @@
 //! A = M⁻¹(N²Fv + C), B = M⁻¹·N·Kc·K, G = M⁻¹·g; eq. 4 adds K_d·f_d to ẋ₂ and the output is
 //! y = C_y·x + K_m·f_m with C_y = [I 0] (positions measured).
 
-use crate::error::{DynamicsError, Result, check_vec};
+use crate::error::{Result, check_vec};
 use crate::forward::solve_in_place;
-use crate::linalg::{cholesky_in_place, cholesky_solve};
+use crate::kernel::{ldlt_in_place, ldlt_solve};
 use crate::model::{Data, Model};
 use crate::{coriolis_matrix, crba, gravity, nonlinear_effects};
 use nalgebra::{DMatrix, DVector};
@@ -129,7 +129,7 @@ pub fn actuated_forward_dynamics<'a>(
         data.qdd[i] =
             model.input_gain()[i] * v[i] - model.viscous_joint()[i] * qd[i] - coulomb - data.nle[i];
     }
-    solve_in_place(data, n)?;
+    solve_in_place(nalgebra::Dyn(n), data)?;
     Ok(&data.qdd)
 }
 
@@ -221,11 +221,10 @@ pub fn state_space(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> Res
     check_vec("qd", qd, n)?;
     mass_matrix_actuated(model, data, q);
     let mut l = data.M.clone();
-    cholesky_in_place(l.as_mut_slice(), n, n)
-        .map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite { pivot, value })?;
+    ldlt_in_place(l.as_mut_slice(), n, n)?;
     let mut m_inv = DMatrix::identity(n, n);
     for c in 0..n {
-        cholesky_solve(l.as_slice(), n, n, m_inv.column_mut(c).as_mut_slice());
+        ldlt_solve(l.as_slice(), n, n, m_inv.column_mut(c).as_mut_slice());
     }
     let c = coriolis_matrix(model, data, q, qd).clone();
     let g = gravity(model, data, q).clone();

@@ -13,7 +13,8 @@
 //! - i < k ≤ j: ∂H_ij/∂θ_k = (S_i × S_k)ᵀ I^c_j S_j;
 //! - j < k: ∂H_ij/∂θ_k = (S_i × S_k)ᵀ I^c_k S_j + (S_j × S_k)ᵀ I^c_k S_i.
 
-use crate::model::{Data, Model, joint_rotation};
+use crate::kernel::joint_matrix;
+use crate::model::{Data, Model};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// A spatial motion vector (angular, linear at the base origin).
@@ -59,14 +60,15 @@ pub fn inertia_derivatives<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> 
     // w/dv hold S (angular/linear), cm/ch/cj the composite inertias.
     let mut r0 = Matrix3::identity();
     let mut p0 = Vector3::zeros();
+    // The canonical link frames (every joint about its frame's z, crate::kernel): the
+    // world-frame quantities do not depend on the choice of link frame.
     for j in 0..n {
-        let jm = &model.joints[j];
-        p0 += r0 * jm.trans;
-        r0 *= joint_rotation(jm, q[j]);
-        let z = r0 * jm.axis;
+        let b = &model.links[j];
+        p0 += r0 * b.trans;
+        r0 *= joint_matrix(b, q[j]);
+        let z: Vector3<f64> = r0.column(2).into();
         data.w[j] = z;
         data.dv[j] = p0.cross(&z);
-        let b = &model.bodies[j];
         let c = p0 + r0 * b.com;
         data.cm[j] = b.mass;
         data.ch[j] = b.mass * c;

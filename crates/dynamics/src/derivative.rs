@@ -13,15 +13,13 @@
 //! sticks). This is the hot path of simulation: it allocates nothing.
 
 use crate::actuated::sign0;
+use crate::crba::{HOut, terms_into};
 use crate::error::{DynamicsError, Result, check_vec};
 use crate::fault::FaultEffects;
-use crate::fixed::solve_spd;
 use crate::forward::solve_in_place;
 use crate::friction::{CoulombFriction, DynamicsOptions, stick_slip_solve};
-use crate::model::{Data, Model};
-use crate::rnea::sv;
-use crate::{crba, nonlinear_effects};
-use nalgebra::{DVector, SVector};
+use crate::model::{Data, Model, dispatch};
+use nalgebra::{DVector, Dim};
 
 /// The voltages the amplifiers output for command `v_cmd` [V]: clamped to ±voltage_limit
 /// (amplifier saturation), or the stuck value of an [`crate::FaultKind::AmplifierStuck`] fault
@@ -79,75 +77,44 @@ pub fn state_derivative(
         }
         check_vec("voltage", v, n)?;
     }
-    let (q, qd) = x.split_at(n);
-    if let (Some(fm), Some(fd)) = (model.fast.as_ref(), data.fast.as_mut()) {
-        // Fixed-size path: M and C·θ̇ + g on the stack; solved there unless a joint may stick.
-        let qd_s = sv(qd);
-        let (mut m, b) = fm.terms(fd, &sv(q), &qd_s);
-        for j in 0..5 {
-            m[(j, j)] += fm.reflected_inertia[j];
+    dispatch!(model, derivative_into(model, data, options, x, v, effects, xdot))
+}
+
+/// [`state_derivative`] at size `d` (inputs checked by the caller).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn derivative_into<D: Dim>(
+    d: D,
+    model: &Model,
+    data: &mut Data,
+    options: &DynamicsOptions,
+    x: &[f64],
+    v: &[f64],
+    effects: &FaultEffects,
+    xdot: &mut [f64],
+) -> Result<()> {
+    let n = d.value();
+    let (q, qd) = (&x[..n], &x[n..2 * n]);
+    // M = Ia·N² + H and C·θ̇ + g, sharing the joint rotations.
+    terms_into(d, model, data, q, qd, HOut::M);
+    {
+        let m = &mut data.M.as_mut_slice()[..n * n];
+        let ri = &model.reflected_inertia().as_slice()[..n];
+        for j in 0..n {
+            m[j + j * n] += ri[j];
         }
-        // Fixed-length slice copies: the compiler sees 25 and 5 and inlines the moves
-        // (nalgebra's `copy_from` walks strides, a runtime length calls memcpy).
-        data.M.as_mut_slice()[..25].copy_from_slice(&m.as_slice()[..25]);
-        data.nle.as_mut_slice()[..5].copy_from_slice(&b.as_slice()[..5]);
-        if options.stops.is_none() && effects.is_nominal_dynamics() {
-            // Nominal arm: the joint torques as fixed-size vector operations.
-            let va = sv(v).zip_map(&fm.voltage_limit, |x, l| x.clamp(-l, l));
-            let motor = fm.input_gain.component_mul(&va);
-            let band = options.stick.velocity_band;
-            let friction: Option<SVector<f64, 5>> = match options.coulomb {
-                CoulombFriction::Off => Some(SVector::zeros()),
-                CoulombFriction::Sign => {
-                    Some(-fm.coulomb_joint.zip_map(&qd_s, |f, w| f * sign0(w)))
-                }
-                CoulombFriction::Smooth { velocity_scale } => Some(
-                    -fm.coulomb_joint
-                        .zip_map(&qd_s, |f, w| f * (w / velocity_scale).tanh()),
-                ),
-                CoulombFriction::StickSlip => (qd_s.iter().all(|w| w.abs() >= band))
-                    .then(|| -fm.coulomb_joint.zip_map(&qd_s, |f, w| f * sign0(w))),
-            };
-            if let Some(friction) = friction {
-                let tau = motor - fm.viscous_joint.component_mul(&qd_s) - b + friction;
-                let qdd = solve_spd(m, tau)?;
-                data.applied_voltage.as_mut_slice()[..5].copy_from_slice(&va.as_slice()[..5]);
-                data.motor_torque.as_mut_slice()[..5].copy_from_slice(&motor.as_slice()[..5]);
-                data.friction_torque.as_mut_slice()[..5].copy_from_slice(&friction.as_slice()[..5]);
-                data.stop_torque.as_mut_slice()[..5].fill(0.0);
-                data.lock_torque.as_mut_slice()[..5].fill(0.0);
-                data.stuck[..5].fill(false);
-                data.qdd.as_mut_slice()[..5].copy_from_slice(&qdd.as_slice()[..5]);
-                xdot[..5].copy_from_slice(&qd[..5]);
-                xdot[5..10].copy_from_slice(&qdd.as_slice()[..5]);
-                return Ok(());
-            }
-        }
-        let (any_candidate, any_accel_fault) =
-            joint_torques(model, data, options, q, qd, v, effects);
-        if !any_candidate {
-            let mut tau = sv(data.rhs2.as_slice());
-            if any_accel_fault {
-                tau += m * sv(&effects.additive_acceleration);
-            }
-            let qdd = solve_spd(m, tau)?;
-            data.qdd.copy_from(&qdd);
-            xdot[..n].copy_from_slice(qd);
-            xdot[n..].copy_from_slice(qdd.as_slice());
-            return Ok(());
-        }
-        if any_accel_fault {
-            add_accel_fault(data, effects);
-        }
-        return finish_stick(data, effects, qd, xdot);
     }
-    // General path: M = Ia·N² + H and C·θ̇ + g.
-    crba(model, data, q);
-    data.M.copy_from(&data.H);
-    for j in 0..n {
-        data.M[(j, j)] += model.reflected_inertia()[j];
+    if options.stops.is_none()
+        && effects.is_nominal_dynamics()
+        && nominal_torques(d, model, data, options, qd, v)
+    {
+        // Nominal arm, no joint in the stick band: θ̈ = M⁻¹τ with τ in `data.qdd`.
+        data.chol.as_mut_slice()[..n * n].copy_from_slice(&data.M.as_slice()[..n * n]);
+        solve_in_place(d, data)?;
+        xdot[..n].copy_from_slice(qd);
+        xdot[n..2 * n].copy_from_slice(&data.qdd.as_slice()[..n]);
+        return Ok(());
     }
-    nonlinear_effects(model, data, q, qd);
     let (any_candidate, any_accel_fault) = joint_torques(model, data, options, q, qd, v, effects);
     if any_accel_fault {
         add_accel_fault(data, effects);
@@ -155,12 +122,61 @@ pub fn state_derivative(
     if any_candidate {
         return finish_stick(data, effects, qd, xdot);
     }
-    data.chol.copy_from(&data.M);
+    data.chol.as_mut_slice()[..n * n].copy_from_slice(&data.M.as_slice()[..n * n]);
     data.qdd.copy_from(&data.rhs2);
-    solve_in_place(data, n)?;
+    solve_in_place(d, data)?;
     xdot[..n].copy_from_slice(qd);
     xdot[n..].copy_from_slice(data.qdd.as_slice());
     Ok(())
+}
+
+/// The joint torques of the nominal arm (no fault, no stops) at size `d`, with `data.nle` =
+/// C·θ̇ + g: τ = N·Kc·K·sat(v) − N²·Fv·θ̇ − (C·θ̇ + g) + f_coulomb, into `data.qdd`, and the
+/// applied voltage, motor and friction torques into `data`. Returns false (writing nothing)
+/// when Karnopp stick–slip has a joint inside the stick band: that needs the reduced solve.
+#[inline(always)]
+fn nominal_torques<D: Dim>(
+    d: D,
+    model: &Model,
+    data: &mut Data,
+    options: &DynamicsOptions,
+    qd: &[f64],
+    v: &[f64],
+) -> bool {
+    let n = d.value();
+    let qd = &qd[..n];
+    if let CoulombFriction::StickSlip = options.coulomb {
+        let band = options.stick.velocity_band;
+        if !qd.iter().all(|w| w.abs() >= band) {
+            return false;
+        }
+    }
+    let v = &v[..n];
+    let lim = &model.voltage_limit().as_slice()[..n];
+    let gain = &model.input_gain().as_slice()[..n];
+    let visc = &model.viscous_joint().as_slice()[..n];
+    let coul = &model.coulomb_joint().as_slice()[..n];
+    let nle = &data.nle.as_slice()[..n];
+    let va = &mut data.applied_voltage.as_mut_slice()[..n];
+    let motor = &mut data.motor_torque.as_mut_slice()[..n];
+    let fric = &mut data.friction_torque.as_mut_slice()[..n];
+    let tau = &mut data.qdd.as_mut_slice()[..n];
+    for i in 0..n {
+        va[i] = v[i].clamp(-lim[i], lim[i]);
+        motor[i] = gain[i] * va[i];
+        fric[i] = match options.coulomb {
+            CoulombFriction::Off => 0.0,
+            CoulombFriction::Sign | CoulombFriction::StickSlip => -(coul[i] * sign0(qd[i])),
+            CoulombFriction::Smooth { velocity_scale } => {
+                -(coul[i] * (qd[i] / velocity_scale).tanh())
+            }
+        };
+        tau[i] = motor[i] - visc[i] * qd[i] - nle[i] + fric[i];
+    }
+    data.stop_torque.as_mut_slice()[..n].fill(0.0);
+    data.lock_torque.as_mut_slice()[..n].fill(0.0);
+    data.stuck[..n].fill(false);
+    true
 }
 
 /// + M·K_d·f_d' so that θ̈ gains K_d·f_d' exactly (eq. 4).

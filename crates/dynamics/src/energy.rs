@@ -3,7 +3,8 @@
 //! (c_j the link's centre of mass in the base).
 
 use crate::actuated::mass_matrix_actuated;
-use crate::model::{Data, Model, joint_rotation};
+use crate::kernel::joint_matrix;
+use crate::model::{Data, Model};
 use nalgebra::{Matrix3, Vector3};
 
 /// Kinetic energy ½·θ̇ᵀ·M(θ)·θ̇ [J] of links and rotors. Panics on wrong lengths.
@@ -33,10 +34,9 @@ pub fn potential_energy(model: &Model, q: &[f64]) -> f64 {
     let mut r = Matrix3::identity();
     let mut p = Vector3::zeros();
     let mut v = 0.0;
-    for (j, jm) in model.joints.iter().enumerate() {
-        p += r * jm.trans;
-        r *= joint_rotation(jm, q[j]);
-        let b = &model.bodies[j];
+    for (j, b) in model.links.iter().enumerate() {
+        p += r * b.trans;
+        r *= joint_matrix(b, q[j]);
         v -= b.mass * g.dot(&(p + r * b.com));
     }
     v

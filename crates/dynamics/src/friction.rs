@@ -19,7 +19,7 @@
 //! level N·Fs + brake capacity; with the default infinite capacity it never slips.
 
 use crate::error::{DynamicsError, Result};
-use crate::linalg::{cholesky_in_place, cholesky_solve};
+use crate::kernel::{ldlt_in_place, ldlt_solve};
 use crate::model::Data;
 use serde::{Deserialize, Serialize};
 
@@ -232,9 +232,8 @@ pub(crate) fn stick_slip_solve(data: &mut Data, tau: &mut [f64], qd: &[f64]) -> 
             }
         }
         if k > 0 {
-            cholesky_in_place(data.chol.as_mut_slice(), k, n)
-                .map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite { pivot, value })?;
-            cholesky_solve(
+            ldlt_in_place(data.chol.as_mut_slice(), k, n)?;
+            ldlt_solve(
                 data.chol.as_slice(),
                 k,
                 n,

@@ -15,7 +15,8 @@
 //! possibly with an inertia) are fine everywhere: no algorithm divides by a mass.
 
 use crate::error::{DynamicsError, Result};
-use crate::fixed::{FixedData, FixedModel};
+use crate::fixed::FixedModel;
+use crate::kernel::{Link, Work, canonical_links};
 use ftarm_kinematics::{Actuator, Limits, Robot};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -48,11 +49,12 @@ pub(crate) struct BodyModel {
 /// The immutable dynamic model of a revolute serial arm with DC motors and gears (§3.1).
 ///
 /// Built from a [`Robot`] whose every joint has link parameters; actuators are needed only for
-/// the actuated quantities (module docs). When the arm has
-/// five joints, all about their frame's z axis (any DH or modified-DH arm, such as the paper's),
-/// the model also carries a fixed-size fast path ([`FixedModel<5>`]) that the free functions of
-/// this crate use automatically; [`Model::new_general`] builds a model without it (same
-/// numbers, used to test one path against the other).
+/// the actuated quantities (module docs). Every algorithm of the crate is one generic
+/// implementation ([`crate::kernel`]) over the size (`nalgebra::Const<N>` or `Dyn`) and the
+/// joint placement; [`Model::new`] runs the fixed-size instance for arms of
+/// [`FIXED_SIZES`] joints (5, 6, 7: loops unrolled, no bounds checks) and the `Dyn` instance
+/// otherwise. [`Model::new_general`] always runs the `Dyn` instance (same numbers up to
+/// rounding, used to test one instance against the other).
 #[derive(Debug, Clone)]
 pub struct Model {
     name: String,
@@ -70,22 +72,65 @@ pub struct Model {
     input_gain: DVector<f64>,
     voltage_limit: DVector<f64>,
     encoder_resolution: DVector<f64>,
-    pub(crate) fast: Option<FixedModel<5>>,
+    /// The chain in canonical frames (every joint about z), what the recursions read.
+    pub(crate) links: Vec<Link>,
+    /// Which instance of the generic recursions runs.
+    pub(crate) instance: Instance,
+    /// The [`FixedModel<5>`] wrapper (5 joints about z), for callers that hold `SVector`s.
+    fixed5: Option<FixedModel<5>>,
 }
 
+/// The sizes that get a fixed-size instance of the recursions in [`Model::new`] (the joint
+/// counts of real arms: the paper's 5R, 6R industrial arms, 7R redundant ones).
+pub const FIXED_SIZES: [usize; 3] = [5, 6, 7];
+
+/// The instance of the generic recursions a model runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Instance {
+    /// `Const<5>`.
+    C5,
+    /// `Const<6>`.
+    C6,
+    /// `Const<7>`.
+    C7,
+    /// `Dyn(n)`.
+    Dyn,
+}
+
+/// Calls `$f(size, args…)` with the size of `$model`'s instance: `Const<5>`, `Const<6>`,
+/// `Const<7>` or `Dyn(n)` — one generic function, monomorphised four times.
+macro_rules! dispatch {
+    ($model:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
+        match $model.instance {
+            $crate::model::Instance::C5 => $f(nalgebra::Const::<5>, $($arg),*),
+            $crate::model::Instance::C6 => $f(nalgebra::Const::<6>, $($arg),*),
+            $crate::model::Instance::C7 => $f(nalgebra::Const::<7>, $($arg),*),
+            $crate::model::Instance::Dyn => $f(nalgebra::Dyn($model.dof()), $($arg),*),
+        }
+    };
+}
+pub(crate) use dispatch;
+
 impl Model {
-    /// Builds the model of `robot`, with the fixed-size fast path when it applies.
+    /// Builds the model of `robot`, running the fixed-size instance of the recursions when the
+    /// arm has 5, 6 or 7 joints ([`FIXED_SIZES`]).
     ///
     /// Errors: [`DynamicsError::MissingLink`] naming the first joint whose link parameters the
     /// robot file does not give. Joints without actuators are accepted (see
     /// [`Model::check_actuated`]).
     pub fn new(robot: &Robot) -> Result<Self> {
         let mut m = Self::new_general(robot)?;
-        m.fast = FixedModel::<5>::from_model(&m).ok();
+        m.instance = match m.dof() {
+            5 => Instance::C5,
+            6 => Instance::C6,
+            7 => Instance::C7,
+            _ => Instance::Dyn,
+        };
+        m.fixed5 = FixedModel::<5>::from_model(&m).ok();
         Ok(m)
     }
 
-    /// Builds the model of `robot` without the fixed-size fast path (general n, any axes).
+    /// Builds the model of `robot` running the `Dyn` instance of the recursions whatever n.
     pub fn new_general(robot: &Robot) -> Result<Self> {
         let chain = robot.chain();
         let n = chain.dof();
@@ -119,6 +164,16 @@ impl Model {
         let col = |f: &dyn Fn(&Actuator) -> f64| {
             DVector::from_iterator(n, actuators.iter().map(|a| a.as_ref().map_or(0.0, f)))
         };
+        let links = canonical_links(
+            &joints
+                .iter()
+                .map(|j: &JointModel| (j.rot, j.trans, j.axis))
+                .collect::<Vec<_>>(),
+            &bodies
+                .iter()
+                .map(|b: &BodyModel| (b.mass, b.com, b.inertia_com))
+                .collect::<Vec<_>>(),
+        );
         Ok(Self {
             name: robot.name().to_owned(),
             joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
@@ -134,7 +189,9 @@ impl Model {
             bodies,
             unactuated: actuators.iter().position(Option::is_none),
             actuators,
-            fast: None,
+            links,
+            instance: Instance::Dyn,
+            fixed5: None,
         })
     }
 
@@ -150,13 +207,14 @@ impl Model {
     pub fn gravity(&self) -> Vector3<f64> {
         self.gravity
     }
-    /// Whether the fixed-size fast path (5 joints about z) is in use.
+    /// Whether a fixed-size instance of the recursions runs (5, 6 or 7 joints, built by
+    /// [`Model::new`]).
     pub fn has_fast_path(&self) -> bool {
-        self.fast.is_some()
+        self.instance != Instance::Dyn
     }
-    /// The fixed-size model of the fast path, when it applies.
+    /// The [`FixedModel<5>`] of a 5-joint arm about z built by [`Model::new`].
     pub fn fixed5(&self) -> Option<&FixedModel<5>> {
-        self.fast.as_ref()
+        self.fixed5.as_ref()
     }
     /// Joint limits [rad] (eq. 7 of the paper, closed intervals).
     pub fn limits(&self) -> &[Limits] {
@@ -278,7 +336,8 @@ pub struct Data {
     /// by its lock.
     pub stuck: Vec<bool>,
     // --- scratch ---
-    pub(crate) rot: Vec<Matrix3<f64>>,
+    pub(crate) sn: Vec<f64>,
+    pub(crate) cs: Vec<f64>,
     pub(crate) w: Vec<Vector3<f64>>,
     pub(crate) dv: Vec<Vector3<f64>>,
     pub(crate) f: Vec<Vector3<f64>>,
@@ -292,7 +351,6 @@ pub struct Data {
     pub(crate) level: DVector<f64>,
     pub(crate) target: DVector<f64>,
     pub(crate) idx: Vec<usize>,
-    pub(crate) fast: Option<FixedData<5>>,
 }
 
 impl Data {
@@ -315,7 +373,8 @@ impl Data {
             stop_torque: DVector::zeros(n),
             lock_torque: DVector::zeros(n),
             stuck: vec![false; n],
-            rot: vec![Matrix3::identity(); n],
+            sn: vec![0.0; n],
+            cs: vec![0.0; n],
             w: v3.clone(),
             dv: v3.clone(),
             f: v3.clone(),
@@ -329,13 +388,31 @@ impl Data {
             level: DVector::zeros(n),
             target: DVector::zeros(n),
             idx: Vec::with_capacity(n),
-            fast: model.fast.as_ref().map(|_| FixedData::default()),
         }
     }
 }
 
-/// Rotation of frame j in frame j−1 for joint angle `q` [rad]: R = R_placement · Rot(axis, q).
-pub(crate) fn joint_rotation(j: &JointModel, q: f64) -> Matrix3<f64> {
-    let axis = nalgebra::Unit::new_unchecked(j.axis);
-    j.rot * nalgebra::Rotation3::from_axis_angle(&axis, q).matrix()
+/// The scratch of the recursions from `Data`'s fields, so that callers can borrow the result
+/// fields beside it.
+macro_rules! work {
+    ($data:expr) => {
+        $crate::kernel::Work {
+            sn: &mut $data.sn,
+            cs: &mut $data.cs,
+            f: &mut $data.f,
+            nn: &mut $data.nn,
+            cm: &mut $data.cm,
+            ch: &mut $data.ch,
+            cj: &mut $data.cj,
+        }
+    };
+}
+pub(crate) use work;
+
+impl Data {
+    /// The recursions' scratch.
+    #[allow(dead_code)]
+    pub(crate) fn work(&mut self) -> Work<'_> {
+        work!(self)
+    }
 }

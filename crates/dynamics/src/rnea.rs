@@ -13,13 +13,25 @@
 //! Backward pass: f_j = F_j + R_{j+1} f_{j+1}; n_j = N_j + R_{j+1} n_{j+1} + p_{j+1} × R_{j+1} f_{j+1};
 //! τ_j = aᵀ·n_j.
 
-use crate::model::{Data, Model, joint_rotation};
-use nalgebra::{DVector, Vector3};
+use crate::kernel;
+use crate::model::{Data, Model, dispatch, work};
+use nalgebra::{DVector, Dim, Vector3};
+
+/// Which result field the Newton–Euler passes write.
+#[derive(Clone, Copy)]
+pub(crate) enum NeOut {
+    /// `data.tau`.
+    Tau,
+    /// `data.nle`.
+    Nle,
+    /// `data.g`.
+    G,
+}
 
 /// Inverse dynamics τ = H(θ)·θ̈ + C(θ, θ̇)·θ̇ + g(θ) [N·m], written into `data.tau`.
 ///
-/// `q` joint angles [rad], `qd` velocities [rad/s], `qdd` accelerations [rad/s²]. Uses the
-/// fixed-size fast path when the model has one. Panics if a length differs from n.
+/// `q` joint angles [rad], `qd` velocities [rad/s], `qdd` accelerations [rad/s²]. Panics if a
+/// length differs from n.
 #[track_caller]
 pub fn rnea<'a>(
     model: &Model,
@@ -33,12 +45,8 @@ pub fn rnea<'a>(
         q.len() == n && qd.len() == n && qdd.len() == n,
         "rnea: wrong vector length"
     );
-    if let (Some(fm), Some(fd)) = (model.fast.as_ref(), data.fast.as_mut()) {
-        let tau = fm.rnea(fd, &sv(q), &sv(qd), &sv(qdd));
-        data.tau.copy_from_slice(tau.as_slice());
-    } else {
-        rnea_general(model, data, q, Some(qd), Some(qdd), true);
-    }
+    let g = model.gravity();
+    dispatch!(model, ne_into(model, data, q, Some(qd), Some(qdd), g, NeOut::Tau));
     &data.tau
 }
 
@@ -55,13 +63,8 @@ pub fn nonlinear_effects<'a>(
         q.len() == n && qd.len() == n,
         "nonlinear_effects: wrong vector length"
     );
-    if let (Some(fm), Some(fd)) = (model.fast.as_ref(), data.fast.as_mut()) {
-        let b = fm.nonlinear_effects(fd, &sv(q), &sv(qd));
-        data.nle.copy_from_slice(b.as_slice());
-    } else {
-        rnea_general(model, data, q, Some(qd), None, true);
-        data.nle.copy_from(&data.tau);
-    }
+    let g = model.gravity();
+    dispatch!(model, ne_into(model, data, q, Some(qd), None, g, NeOut::Nle));
     &data.nle
 }
 
@@ -79,64 +82,30 @@ pub fn coriolis_torque<'a>(
         q.len() == n && qd.len() == n,
         "coriolis_torque: wrong vector length"
     );
-    rnea_general(model, data, q, Some(qd), None, false);
+    let g = Vector3::zeros();
+    dispatch!(model, ne_into(model, data, q, Some(qd), None, g, NeOut::Tau));
     &data.tau
 }
 
-pub(crate) fn sv(x: &[f64]) -> nalgebra::SVector<f64, 5> {
-    nalgebra::SVector::<f64, 5>::from_column_slice(x)
-}
-
-/// The general-n recursion (any axis), into `data.tau`. `None` means zero velocity/acceleration.
-pub(crate) fn rnea_general(
+/// The Newton–Euler passes of size `d` into the field `out`; `None` means zero velocity /
+/// acceleration, `gravity` the gravity vector (zero for C·θ̇ alone).
+#[inline(always)]
+pub(crate) fn ne_into<D: Dim>(
+    d: D,
     model: &Model,
     data: &mut Data,
     q: &[f64],
     qd: Option<&[f64]>,
     qdd: Option<&[f64]>,
-    with_gravity: bool,
+    gravity: Vector3<f64>,
+    out: NeOut,
 ) {
-    let n = model.dof();
-    let mut w_prev = Vector3::zeros();
-    let mut dw_prev = Vector3::zeros();
-    let mut dv_prev = if with_gravity {
-        -model.gravity()
-    } else {
-        Vector3::zeros()
+    let mut w = work!(data);
+    kernel::rotations(d, q, &mut w);
+    let out = match out {
+        NeOut::Tau => &mut data.tau,
+        NeOut::Nle => &mut data.nle,
+        NeOut::G => &mut data.g,
     };
-    for j in 0..n {
-        let jm = &model.joints[j];
-        let b = &model.bodies[j];
-        let r = joint_rotation(jm, q[j]);
-        let rt = r.transpose();
-        let p = jm.trans;
-        let a = jm.axis;
-        let wp = rt * w_prev;
-        let vel = qd.map_or(0.0, |x| x[j]);
-        let w = wp + a * vel;
-        let acc = qdd.map_or(0.0, |x| x[j]);
-        let dw = rt * dw_prev + a * acc + wp.cross(&(a * vel));
-        let dv = rt * (dv_prev + dw_prev.cross(&p) + w_prev.cross(&w_prev.cross(&p)));
-        data.f[j] = b.mass * dv + dw.cross(&b.h) + w.cross(&w.cross(&b.h));
-        data.nn[j] = b.j_o * dw + w.cross(&(b.j_o * w)) + b.h.cross(&dv);
-        data.rot[j] = r;
-        w_prev = w;
-        dw_prev = dw;
-        dv_prev = dv;
-    }
-    let mut f_next = Vector3::zeros();
-    let mut n_next = Vector3::zeros();
-    for j in (0..n).rev() {
-        let (fj, nj) = if j + 1 < n {
-            let r = &data.rot[j + 1];
-            let p = model.joints[j + 1].trans;
-            let rf = r * f_next;
-            (data.f[j] + rf, data.nn[j] + r * n_next + p.cross(&rf))
-        } else {
-            (data.f[j], data.nn[j])
-        };
-        data.tau[j] = model.joints[j].axis.dot(&nj);
-        f_next = fj;
-        n_next = nj;
-    }
+    kernel::ne_passes(d, &model.links, &mut w, gravity, qd, qdd, out.as_mut_slice());
 }

@@ -6,6 +6,7 @@ use crate::derivative::state_derivative;
 use crate::error::{DynamicsError, Result, check_vec};
 use crate::fault::{Fault, FaultEffects, FaultKind, FaultSet};
 use crate::friction::{CoulombFriction, DynamicsOptions};
+use crate::kernel::{ldlt_in_place, ldlt_solve};
 use crate::integrate::{DormandPrince, Integrator, Rk4, StepStats};
 use crate::mass_matrix_actuated;
 use crate::model::{Data, Model};
@@ -124,15 +125,15 @@ impl SimulatedArm {
         };
         let n = self.dof();
         let q = self.x[..n].to_vec();
-        let m = mass_matrix_actuated(&self.model, &mut self.data, &q).clone();
-        let Some(chol) = m.cholesky() else {
-            return Err(DynamicsError::NotPositiveDefinite {
-                pivot: 0,
-                value: f64::NAN,
-            });
-        };
-        let m_inv = chol.inverse();
+        let mut l = mass_matrix_actuated(&self.model, &mut self.data, &q).clone();
+        ldlt_in_place(l.as_mut_slice(), n, n)?;
+        let mut col = vec![0.0; n];
         for j in 0..n {
+            // (M⁻¹)_jj = e_jᵀ·M⁻¹·e_j.
+            col.fill(0.0);
+            col[j] = 1.0;
+            ldlt_solve(l.as_slice(), n, n, &mut col);
+            let m_inv_jj = col[j];
             let mut level = self.model.coulomb_joint()[j];
             for f in self.faults.faults().iter().chain(extra) {
                 if let FaultKind::CoulombScale { joint, factor } = f.kind
@@ -141,7 +142,7 @@ impl SimulatedArm {
                     level *= factor;
                 }
             }
-            let rate = m_inv[(j, j)] * level / velocity_scale;
+            let rate = m_inv_jj * level / velocity_scale;
             if max_step * rate > RK4_STABILITY_LIMIT {
                 return Err(DynamicsError::TooStiff {
                     joint: j + 1,
@@ -336,13 +337,11 @@ impl SimulatedArm {
                         .map(|&l| m[(free[r], l)] * self.x[n + l])
                         .sum::<f64>()
                 });
-                let dq = mff
-                    .cholesky()
-                    .ok_or(DynamicsError::NotPositiveDefinite {
-                        pivot: 0,
-                        value: f64::NAN,
-                    })?
-                    .solve(&rhs);
+                let k = free.len();
+                let mut l = mff;
+                ldlt_in_place(l.as_mut_slice(), k, k)?;
+                let mut dq = rhs;
+                ldlt_solve(l.as_slice(), k, k, dq.as_mut_slice());
                 for (r, &i) in free.iter().enumerate() {
                     self.x[n + i] += dq[r];
                 }
