@@ -62,7 +62,7 @@ const WARM_UP: Duration = Duration::from_millis(100);
 struct Report {
     robot: String,
     dof: usize,
-    /// `fixed-5` (the fixed-size fast path) or `general`.
+    /// `fixed-5`, `fixed-6`, `fixed-7` (the fixed-size instance) or `general` (`Dyn`).
     path: &'static str,
     states: usize,
     batches: usize,
@@ -243,11 +243,7 @@ fn bench(a: &BenchArgs) -> Result<()> {
     let report = Report {
         robot: name,
         dof: n,
-        path: if model.has_fast_path() {
-            "fixed-5"
-        } else {
-            "general"
-        },
+        path: model.instance_name(),
         states: STATES,
         batches: BATCHES,
         state_derivative_ns,

@@ -1,6 +1,8 @@
 //! How the dynamics hot paths scale with the number of joints: seeded random revolute chains
 //! at n = 5, 6, 7, 12 and 24 (general placements, axes that are not z, full inertia tensors, DC
-//! motors with gears and friction), on the general path.
+//! motors with gears and friction), on the instance `Model::new` picks (fixed-size `Const<N>` at
+//! 5, 6, 7; `Dyn` at 12, 24), and on the `Dyn` instance at 6 and 7 too (`…-dyn` ids), so that the
+//! gain of the fixed-size instances is on record.
 //!
 //! `cargo bench -p ftarm-dynamics --bench scaling -- --warm-up-time 1 --measurement-time 3`
 //!
@@ -45,14 +47,29 @@ fn states(n: usize) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> {
 fn benches(c: &mut Criterion) {
     let opts = DynamicsOptions::default();
     let mut group = c.benchmark_group("scaling");
-    for n in SIZES {
-        let model = Model::new_general(&chain::random_chain(n, 2026 + n as u64)).expect("a model");
+    let runs = SIZES
+        .iter()
+        .map(|&n| (n, false))
+        .chain([(6, true), (7, true)]);
+    for (n, dyn_only) in runs {
+        let robot = chain::random_chain(n, 2026 + n as u64);
+        let model = if dyn_only {
+            Model::new_general(&robot)
+        } else {
+            Model::new(&robot)
+        }
+        .expect("a model");
+        let id = if dyn_only {
+            format!("{n}-dyn")
+        } else {
+            n.to_string()
+        };
         let mut data = Data::new(&model);
         let st = states(n);
         let effects = FaultEffects::nominal(n);
         let mut xd = vec![0.0; 2 * n];
         let mut k = 0usize;
-        group.bench_function(BenchmarkId::new("state_derivative", n), |b| {
+        group.bench_function(BenchmarkId::new("state_derivative", &id), |b| {
             b.iter(|| {
                 let (x, v, _) = &st[k % st.len()];
                 k += 1;
@@ -61,7 +78,7 @@ fn benches(c: &mut Criterion) {
                 black_box(xd[n])
             })
         });
-        group.bench_function(BenchmarkId::new("forward_dynamics", n), |b| {
+        group.bench_function(BenchmarkId::new("forward_dynamics", &id), |b| {
             b.iter(|| {
                 let (x, _, tau) = &st[k % st.len()];
                 k += 1;
@@ -71,14 +88,14 @@ fn benches(c: &mut Criterion) {
                 )
             })
         });
-        group.bench_function(BenchmarkId::new("rnea", n), |b| {
+        group.bench_function(BenchmarkId::new("rnea", &id), |b| {
             b.iter(|| {
                 let (x, _, tau) = &st[k % st.len()];
                 k += 1;
                 black_box(rnea(&model, &mut data, black_box(&x[..n]), &x[n..], tau)[0])
             })
         });
-        group.bench_function(BenchmarkId::new("crba", n), |b| {
+        group.bench_function(BenchmarkId::new("crba", &id), |b| {
             b.iter(|| {
                 let (x, _, _) = &st[k % st.len()];
                 k += 1;

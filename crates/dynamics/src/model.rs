@@ -16,7 +16,7 @@
 
 use crate::error::{DynamicsError, Result};
 use crate::fixed::FixedModel;
-use crate::kernel::{Link, Work, canonical_links};
+use crate::kernel::{Link, canonical_links};
 use ftarm_kinematics::{Actuator, Limits, Robot};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -40,10 +40,6 @@ pub(crate) struct BodyModel {
     pub com: Vector3<f64>,
     /// Inertia about the centre of mass [kg·m²].
     pub inertia_com: Matrix3<f64>,
-    /// First moment of mass h = m·c [kg·m].
-    pub h: Vector3<f64>,
-    /// Inertia about the frame origin J_O = I_c + m(|c|²·1 − c·cᵀ) [kg·m²].
-    pub j_o: Matrix3<f64>,
 }
 
 /// The immutable dynamic model of a revolute serial arm with DC motors and gears (§3.1).
@@ -147,15 +143,10 @@ impl Model {
                 trans: joint.placement.translation.vector,
                 axis: joint.axis.into_inner(),
             });
-            let c = link.com;
-            let j_o = link.inertia
-                + link.mass * (Matrix3::identity() * c.norm_squared() - c * c.transpose());
             bodies.push(BodyModel {
                 mass: link.mass,
-                com: c,
+                com: link.com,
                 inertia_com: link.inertia,
-                h: link.mass * c,
-                j_o,
             });
             actuators.push(act);
         }
@@ -211,6 +202,16 @@ impl Model {
     /// [`Model::new`]).
     pub fn has_fast_path(&self) -> bool {
         self.instance != Instance::Dyn
+    }
+    /// Which instance of the recursions runs: `"fixed-5"`, `"fixed-6"`, `"fixed-7"` or
+    /// `"general"` (`Dyn`).
+    pub fn instance_name(&self) -> &'static str {
+        match self.instance {
+            Instance::C5 => "fixed-5",
+            Instance::C6 => "fixed-6",
+            Instance::C7 => "fixed-7",
+            Instance::Dyn => "general",
+        }
     }
     /// The [`FixedModel<5>`] of a 5-joint arm about z built by [`Model::new`].
     pub fn fixed5(&self) -> Option<&FixedModel<5>> {
@@ -409,10 +410,3 @@ macro_rules! work {
 }
 pub(crate) use work;
 
-impl Data {
-    /// The recursions' scratch.
-    #[allow(dead_code)]
-    pub(crate) fn work(&mut self) -> Work<'_> {
-        work!(self)
-    }
-}

@@ -1,6 +1,7 @@
 //! The general path allocates nothing either, at the sizes real arms have and beyond (issue 14:
 //! n = 6, 7 and 12): `state_derivative`, rigid forward dynamics, RNEA, CRBA, RK4 steps and
-//! `SimulatedArm::advance` on seeded random revolute chains (axes that are not z), watched by
+//! `SimulatedArm::advance` on seeded random revolute chains (axes that are not z), both the `Dyn`
+//! instance (`Model::new_general`) and the fixed-size ones `Model::new` runs at 6 and 7, watched by
 //! dhat's counting allocator after one call of each has set its buffers up. Its own binary,
 //! because the global allocator is per binary and dhat watches one profile at a time.
 
@@ -18,9 +19,14 @@ static ALLOC: dhat::Alloc = dhat::Alloc;
 
 #[test]
 fn the_general_path_allocates_nothing_at_6_7_and_12_joints() {
-    for n in [6usize, 7, 12] {
-        let model = Model::new_general(&random_chain(n, 2026 + n as u64)).unwrap();
-        assert!(!model.has_fast_path());
+    for (n, fixed) in [(6usize, false), (7, false), (12, false), (6, true), (7, true)] {
+        let robot = random_chain(n, 2026 + n as u64);
+        let model = if fixed {
+            Model::new(&robot).unwrap()
+        } else {
+            Model::new_general(&robot).unwrap()
+        };
+        assert_eq!(model.has_fast_path(), fixed);
         let mut data = Data::new(&model);
         let opts = DynamicsOptions::default();
         let effects = FaultEffects::nominal(n);
@@ -65,7 +71,8 @@ fn the_general_path_allocates_nothing_at_6_7_and_12_joints() {
         assert_eq!(
             after.total_blocks - before.total_blocks,
             0,
-            "heap blocks allocated on the general path at n = {n}"
+            "heap blocks allocated at n = {n} ({})",
+            model.instance_name()
         );
     }
 }
