@@ -211,7 +211,12 @@ pub(crate) struct JointRot<'a> {
     pub s: f64,
 }
 
-impl JointRot<'_> {
+impl<'a> JointRot<'a> {
+    /// The rotation of joint `l` with cos θ = `c`, sin θ = `s`.
+    #[inline(always)]
+    pub(crate) fn at(l: &'a Link, c: f64, s: f64) -> Self {
+        Self { p: &l.place, c, s }
+    }
     /// R·v.
     #[inline(always)]
     pub(crate) fn mul(&self, v: &Vector3<f64>) -> Vector3<f64> {
@@ -384,11 +389,7 @@ pub(crate) fn ne_passes<D: Dim>(
     let mut dv_prev = -gravity;
     for j in 0..n {
         let l = &links[j];
-        let r = JointRot {
-            p: &l.place,
-            c: cs[j],
-            s: sn[j],
-        };
+        let r = JointRot::at(l, cs[j], sn[j]);
         let p = &l.trans;
         let wp = r.tr_mul(&w_prev);
         let vel = qd.map_or(0.0, |x| x[j]);
@@ -414,11 +415,7 @@ pub(crate) fn ne_passes<D: Dim>(
     tau[n - 1] = n_next.z;
     for j in (0..n - 1).rev() {
         let l = &links[j + 1];
-        let r = JointRot {
-            p: &l.place,
-            c: cs[j + 1],
-            s: sn[j + 1],
-        };
+        let r = JointRot::at(l, cs[j + 1], sn[j + 1]);
         let rf = r.mul(&f_next);
         n_next = ns[j] + r.mul(&n_next) + l.trans.cross(&rf);
         f_next = fs[j] + rf;
@@ -448,11 +445,7 @@ pub(crate) fn crba_pass<D: Dim>(d: D, links: &[Link], w: &mut Work<'_>, hm: &mut
         // J' = R·J·Rᵀ + m(|p|²·1 − p·pᵀ) + 2(p·Rh)·1 − Rh·pᵀ − p·Rhᵀ
         // (= −m[p×]² − [p×][Rh×] − [Rh×][p×]); the m(|p|²·1 − p·pᵀ) part is constant.
         let l = &links[j];
-        let r = JointRot {
-            p: &l.place,
-            c: cs[j],
-            s: sn[j],
-        };
+        let r = JointRot::at(l, cs[j], sn[j]);
         let p = &l.trans;
         let m = cm[j];
         let rh = r.mul(&ch[j]);
@@ -484,11 +477,7 @@ pub(crate) fn crba_pass<D: Dim>(d: D, links: &[Link], w: &mut Work<'_>, hm: &mut
         hm[j + j * n] = nn.z;
         for i in (0..j).rev() {
             let l = &links[i + 1];
-            let r = JointRot {
-                p: &l.place,
-                c: cs[i + 1],
-                s: sn[i + 1],
-            };
+            let r = JointRot::at(l, cs[i + 1], sn[i + 1]);
             let rf = r.mul(&f);
             nn = r.mul(&nn) + l.trans.cross(&rf);
             f = rf;
