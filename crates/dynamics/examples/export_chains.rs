@@ -40,12 +40,18 @@ fn run(out: &Path) -> Result<(), Box<dyn std::error::Error>> {
         Ok(load(fixtures.join("robots").join(file), &sel)?.robot)
     };
     let mut models = vec![
-        ("sirts5r".to_owned(), Robot::from_file(fixtures.join("sirts.json"))?),
+        (
+            "sirts5r".to_owned(),
+            Robot::from_file(fixtures.join("sirts.json"))?,
+        ),
         ("ur5".to_owned(), urdf("ur5_robot.urdf", "tool0")?),
         ("panda".to_owned(), urdf("panda.urdf", "panda_hand_tcp")?),
     ];
     for n in [6usize, 7, 12, 24] {
-        models.push((format!("random{n}"), chain::random_chain(n, 2026 + n as u64)));
+        models.push((
+            format!("random{n}"),
+            chain::random_chain(n, 2026 + n as u64),
+        ));
     }
     std::fs::create_dir_all(out)?;
     for (name, robot) in &models {
@@ -82,7 +88,14 @@ fn chain_file(name: &str, robot: &Robot) -> Result<String, Box<dyn std::error::E
         }
         vals.extend([p.x, p.y, p.z, a.x, a.y, a.z, link.mass]);
         vals.extend([link.com.x, link.com.y, link.com.z]);
-        vals.extend([i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]]);
+        vals.extend([
+            i[(0, 0)],
+            i[(0, 1)],
+            i[(0, 2)],
+            i[(1, 1)],
+            i[(1, 2)],
+            i[(2, 2)],
+        ]);
         let line: Vec<String> = vals.iter().map(|x| format!("{x:?}")).collect();
         writeln!(s, "{}", line.join(" "))?;
     }

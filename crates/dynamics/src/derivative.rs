@@ -77,7 +77,10 @@ pub fn state_derivative(
         }
         check_vec("voltage", v, n)?;
     }
-    dispatch!(model, derivative_into(model, data, options, x, v, effects, xdot))
+    dispatch!(
+        model,
+        derivative_into(model, data, options, x, v, effects, xdot)
+    )
 }
 
 /// [`state_derivative`] at size `d` (inputs checked by the caller).

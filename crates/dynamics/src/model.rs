@@ -409,4 +409,3 @@ macro_rules! work {
     };
 }
 pub(crate) use work;
-

@@ -46,7 +46,10 @@ pub fn rnea<'a>(
         "rnea: wrong vector length"
     );
     let g = model.gravity();
-    dispatch!(model, ne_into(model, data, q, Some(qd), Some(qdd), g, NeOut::Tau));
+    dispatch!(
+        model,
+        ne_into(model, data, q, Some(qd), Some(qdd), g, NeOut::Tau)
+    );
     &data.tau
 }
 
@@ -64,7 +67,10 @@ pub fn nonlinear_effects<'a>(
         "nonlinear_effects: wrong vector length"
     );
     let g = model.gravity();
-    dispatch!(model, ne_into(model, data, q, Some(qd), None, g, NeOut::Nle));
+    dispatch!(
+        model,
+        ne_into(model, data, q, Some(qd), None, g, NeOut::Nle)
+    );
     &data.nle
 }
 
@@ -83,7 +89,10 @@ pub fn coriolis_torque<'a>(
         "coriolis_torque: wrong vector length"
     );
     let g = Vector3::zeros();
-    dispatch!(model, ne_into(model, data, q, Some(qd), None, g, NeOut::Tau));
+    dispatch!(
+        model,
+        ne_into(model, data, q, Some(qd), None, g, NeOut::Tau)
+    );
     &data.tau
 }
 
@@ -107,5 +116,13 @@ pub(crate) fn ne_into<D: Dim>(
         NeOut::Nle => &mut data.nle,
         NeOut::G => &mut data.g,
     };
-    kernel::ne_passes(d, &model.links, &mut w, gravity, qd, qdd, out.as_mut_slice());
+    kernel::ne_passes(
+        d,
+        &model.links,
+        &mut w,
+        gravity,
+        qd,
+        qdd,
+        out.as_mut_slice(),
+    );
 }

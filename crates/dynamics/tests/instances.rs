@@ -30,7 +30,9 @@ fn compare(robot: &Robot, fixed_name: &str) {
     let (mut df, mut dg) = (Data::new(&fixed), Data::new(&general));
     for k in 0..8 {
         let t = k as f64;
-        let q: Vec<f64> = (0..n).map(|j| (1.3 * t + 0.7 * j as f64).sin() * 2.5).collect();
+        let q: Vec<f64> = (0..n)
+            .map(|j| (1.3 * t + 0.7 * j as f64).sin() * 2.5)
+            .collect();
         let qd: Vec<f64> = (0..n).map(|j| (0.9 * t - 0.4 * j as f64).cos()).collect();
         let qdd: Vec<f64> = (0..n).map(|j| (0.5 * t + 1.1 * j as f64).sin()).collect();
         let v: Vec<f64> = (0..n).map(|j| 3.0 * (t + j as f64).sin()).collect();
@@ -42,16 +44,30 @@ fn compare(robot: &Robot, fixed_name: &str) {
         assert!((&a - &b).abs().max() < tol * (1.0 + b.abs().max()), "crba");
         assert!((&a - a.transpose()).abs().max() == 0.0, "H symmetric");
         let a = nonlinear_effects(&fixed, &mut df, &q, &qd).clone();
-        close("nle", &a, nonlinear_effects(&general, &mut dg, &q, &qd), tol);
+        close(
+            "nle",
+            &a,
+            nonlinear_effects(&general, &mut dg, &q, &qd),
+            tol,
+        );
         let a = gravity(&fixed, &mut df, &q).clone();
         close("gravity", &a, gravity(&general, &mut dg, &q), tol);
         let a = coriolis_torque(&fixed, &mut df, &q, &qd).clone();
         close("C qd", &a, coriolis_torque(&general, &mut dg, &q, &qd), tol);
         // The Christoffel C reproduces the RNEA's C·θ̇.
         let c = coriolis_matrix(&fixed, &mut df, &q, &qd).clone();
-        close("C(q, qd) qd", &(c * DVector::from_column_slice(&qd)), &a, 1e-10);
-        let a = forward_dynamics(&fixed, &mut df, &q, &qd, &qdd).unwrap().clone();
-        let b = forward_dynamics(&general, &mut dg, &q, &qd, &qdd).unwrap().clone();
+        close(
+            "C(q, qd) qd",
+            &(c * DVector::from_column_slice(&qd)),
+            &a,
+            1e-10,
+        );
+        let a = forward_dynamics(&fixed, &mut df, &q, &qd, &qdd)
+            .unwrap()
+            .clone();
+        let b = forward_dynamics(&general, &mut dg, &q, &qd, &qdd)
+            .unwrap()
+            .clone();
         close("forward dynamics", &a, &b, 1e-9);
         // Round trip: RNEA of the forward dynamics gives the torque back.
         let back = rnea(&fixed, &mut df, &q, &qd, a.as_slice()).clone();
@@ -84,8 +100,21 @@ fn fixed_and_dyn_instances_agree_on_random_chains() {
 /// and Panda URDFs give after the fixed joints are folded), and one with such axes but general
 /// placements.
 fn signed_axis_chain(n: usize, general_rpy: bool) -> Robot {
-    let axes = ["[1, 0, 0]", "[0, -1, 0]", "[0, 0, -1]", "[-1, 0, 0]", "[0, 1, 0]", "[0, 0, 1]"];
-    let rpys = ["[90, 0, 0]", "[0, -90, 0]", "[0, 0, 90]", "[180, 0, 0]", "[-90, 0, 90]"];
+    let axes = [
+        "[1, 0, 0]",
+        "[0, -1, 0]",
+        "[0, 0, -1]",
+        "[-1, 0, 0]",
+        "[0, 1, 0]",
+        "[0, 0, 1]",
+    ];
+    let rpys = [
+        "[90, 0, 0]",
+        "[0, -90, 0]",
+        "[0, 0, 90]",
+        "[180, 0, 0]",
+        "[-90, 0, 90]",
+    ];
     let joints: Vec<String> = (0..n)
         .map(|j| {
             let rpy = if general_rpy {

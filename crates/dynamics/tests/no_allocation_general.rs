@@ -19,7 +19,13 @@ static ALLOC: dhat::Alloc = dhat::Alloc;
 
 #[test]
 fn the_general_path_allocates_nothing_at_6_7_and_12_joints() {
-    for (n, fixed) in [(6usize, false), (7, false), (12, false), (6, true), (7, true)] {
+    for (n, fixed) in [
+        (6usize, false),
+        (7, false),
+        (12, false),
+        (6, true),
+        (7, true),
+    ] {
         let robot = random_chain(n, 2026 + n as u64);
         let model = if fixed {
             Model::new(&robot).unwrap()
