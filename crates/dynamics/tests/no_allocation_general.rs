@@ -3,7 +3,10 @@
 //! `SimulatedArm::advance` on seeded random revolute chains (axes that are not z), both the `Dyn`
 //! instance (`Model::new_general`) and the fixed-size ones `Model::new` runs at 6 and 7, watched by
 //! dhat's counting allocator after one call of each has set its buffers up. Its own binary,
-//! because the global allocator is per binary and dhat watches one profile at a time.
+//! because the global allocator is per binary and dhat watches one profile at a time; without
+//! the libtest harness (`harness = false` in Cargo.toml), because dhat counts every thread's
+//! allocations and the harness's own thread allocates at a time of its choosing (it made the
+//! count flaky).
 
 mod common;
 
@@ -17,7 +20,11 @@ use std::sync::Arc;
 #[global_allocator]
 static ALLOC: dhat::Alloc = dhat::Alloc;
 
-#[test]
+fn main() {
+    the_general_path_allocates_nothing_at_6_7_and_12_joints();
+    println!("no_allocation_general: ok (n = 6, 7, 12 general; 6, 7 fixed)");
+}
+
 fn the_general_path_allocates_nothing_at_6_7_and_12_joints() {
     for (n, fixed) in [
         (6usize, false),
