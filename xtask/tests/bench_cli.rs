@@ -44,7 +44,7 @@ fn bench_of_a_urdf_without_motor_data_gives_the_rigid_paths_and_says_why_not_the
     ]);
     let v = json_of(&o);
     assert_eq!(v["dof"], 6);
-    assert_eq!(v["path"], "general");
+    assert_eq!(v["path"], "fixed-6"); // the Const<6> instance of the generic recursions
     for key in ["forward_dynamics_ns", "rnea_ns", "crba_ns"] {
         let ns = v[key]
             .as_f64()
