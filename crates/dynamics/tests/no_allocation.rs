@@ -1,7 +1,8 @@
 //! The hot path allocates nothing (issue: "no heap allocation on that path"): dhat's counting
 //! allocator (its testing mode) watches `state_derivative`, RK4 steps and
 //! `SimulatedArm::advance` after their buffers are set up. Its own binary, because the global
-//! allocator is per binary.
+//! allocator is per binary; without the libtest harness (`harness = false` in Cargo.toml),
+//! because dhat counts every thread and the harness's own thread allocates when it likes.
 
 mod common;
 
@@ -16,7 +17,11 @@ static ALLOC: dhat::Alloc = dhat::Alloc;
 
 const N: usize = 5;
 
-#[test]
+fn main() {
+    the_dynamics_step_allocates_nothing();
+    println!("no_allocation: ok");
+}
+
 fn the_dynamics_step_allocates_nothing() {
     let model = model();
     let mut data = Data::new(&model);
