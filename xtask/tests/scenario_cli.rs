@@ -352,3 +352,33 @@ fn bad_lqr_and_kalman_weights_are_refused() {
         "not detectable",
     );
 }
+
+/// Issue 13: a detection scenario file with no controller and no detector block on a 6R and a
+/// 7R arm (their URDFs with assumed motor data): the stuck amplifier of joint 3 at t = 3 s is
+/// detected within 20 ms and isolated to joint 3's actuator, with no false alarm.
+#[test]
+fn detection_scenario_files_for_the_ur5_and_the_xarm7() {
+    for name in ["ur5", "xarm7"] {
+        let file = repo().join(format!("fixtures/scenarios/detection-{name}.json"));
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+        assert!(doc.get("controller").is_none() && doc.get("detector").is_none());
+        let dir = scratch(&format!("detection-{name}")).join("out");
+        let out = run(&[
+            "scenario",
+            "--file",
+            file.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let s = summary(&dir);
+        assert_eq!(s["false_alarms"], 0, "{name}");
+        assert_eq!(s["quantised"], true, "{name}");
+        let delay = s["detection_delay"].as_f64().expect("detected");
+        assert!((0.0..=0.020).contains(&delay), "{name}: delay {delay}");
+        assert_eq!(s["isolated_joint"], 3, "{name}");
+        assert_eq!(s["isolated_component"], "actuator", "{name}");
+    }
+}

@@ -5,7 +5,6 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use ftarm_dynamics::Model;
 use ftarm_fdi::{FaultObserver, Monitor, MonitorOptions, NoiseOptions, ObserverOptions};
 use ftarm_kinematics::Robot;
-use nalgebra::SVector;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
@@ -38,7 +37,7 @@ fn bench(c: &mut Criterion) {
     let (model, q_e, inputs) = setup();
     let noise = NoiseOptions::default();
     let opts = MonitorOptions::for_model(&model, &noise).unwrap();
-    let mut mon = Monitor::<5>::new(&model, 1e-3, &noise, &opts).unwrap();
+    let mut mon = Monitor::new(&model, 1e-3, &noise, &opts).unwrap();
     mon.reset(&q_e, &[0.0; 5]).unwrap();
     let mut k = 0usize;
     let mut t = 0.0;
@@ -50,18 +49,15 @@ fn bench(c: &mut Criterion) {
             black_box(mon.step(t, black_box(y), black_box(v), 0.0).unwrap());
         })
     });
-    let mut obs = FaultObserver::<5>::new(&model, 1e-3, ObserverOptions::default()).unwrap();
+    let mut obs = FaultObserver::new(&model, 1e-3, ObserverOptions::default()).unwrap();
     obs.reset(&q_e, &[0.0; 5]).unwrap();
-    let inputs_sv: Vec<(SVector<f64, 5>, SVector<f64, 5>)> = inputs
-        .iter()
-        .map(|(y, v)| (SVector::from(*y), SVector::from(*v)))
-        .collect();
+    let inputs_sv = &inputs;
     let mut k = 0usize;
     c.bench_function("fault_observer_step", |b| {
         b.iter(|| {
             let (y, v) = &inputs_sv[k % inputs_sv.len()];
             k += 1;
-            black_box(obs.step(black_box(y), black_box(v)).unwrap().tau_f);
+            black_box(obs.step(black_box(y), black_box(v)).unwrap().tau_f[0]);
         })
     });
 }

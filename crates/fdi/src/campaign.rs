@@ -88,6 +88,9 @@ impl Default for ArmLimits {
     }
 }
 
+/// The paper's operating point θe (§4.1) [deg], the reference campaign's.
+pub const PAPER_OPERATING_POINT_DEG: [f64; 5] = [60.0, -4.0, 45.0, -31.0, 0.0];
+
 /// A campaign: how many runs, which faults, how long, how measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -116,10 +119,16 @@ pub struct CampaignSpec {
     /// Threshold calibration on fault-free runs before the campaign.
     #[serde(default)]
     pub calibration: CalibrationSpec,
+    /// The operating point θe the runs start from (plus their offsets), one angle per joint
+    /// [deg]; absent: the arm's default ([`crate::campaign_sim::default_operating_point`]: the
+    /// middle of each joint's limits, 0 for a continuous joint).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub operating_point_deg: Option<Vec<f64>>,
 }
 
 impl CampaignSpec {
-    /// The default campaign over all five joints of the reference robot: amplifier stuck at
+    /// The default campaign over all five joints of the reference robot at the paper's
+    /// operating point θe = (60°, −4°, 45°, −31°, 0°) (§4.1): amplifier stuck at
     /// ±(2…10) V, gain loss of 30–100 %, encoder offset of ±(0.2°…5°), onsets in 0.2–0.8 s of
     /// 1.2 s runs sampled at 1 ms starting within ±1° of the operating point, a 50 ms deadline,
     /// 3 fault-free runs per 15 faulty ones, quantised encoders, thresholds calibrated on 24
@@ -160,6 +169,7 @@ impl CampaignSpec {
             start_offset_rad: 1f64.to_radians(),
             noise: NoiseOptions::default(),
             calibration: CalibrationSpec::default(),
+            operating_point_deg: Some(PAPER_OPERATING_POINT_DEG.to_vec()),
         }
     }
 
@@ -229,6 +239,20 @@ impl CampaignSpec {
             ));
         }
         non_negative("noise.gaussian_std_rad", self.noise.gaussian_std_rad)?;
+        if let Some(q) = &self.operating_point_deg {
+            if q.len() != arm.dof {
+                return Err(invalid(
+                    "operating_point_deg",
+                    format!("{} angles for a {}-joint arm", q.len(), arm.dof),
+                ));
+            }
+            if let Some((i, v)) = q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(invalid(
+                    format!("operating_point_deg[{}]", i + 1),
+                    format!("{v} is not finite"),
+                ));
+            }
+        }
         if self.families.is_empty() && self.fault_free_per_cycle == 0 {
             return Err(invalid(
                 "families",
@@ -312,9 +336,23 @@ impl CampaignSpec {
         self.families.iter().map(|f| f.joints.len()).sum()
     }
 
-    /// The parameters of run `id` (see the module docs). Call on a validated spec.
+    /// The parameters of run `id` (see the module docs) with the start offsets of the first
+    /// [`START_OFFSET_DRAWS`] joints; [`Self::run_for`] gives those of an arm of any size. Call
+    /// on a validated spec.
     #[track_caller]
     pub fn run(&self, id: usize) -> RunSpec {
+        self.run_for(id, START_OFFSET_DRAWS)
+    }
+
+    /// The parameters of run `id` on an arm of `dof` joints (see the module docs): one start
+    /// offset per joint. Call on a validated spec.
+    ///
+    /// The draws of stream `id` are, in order: onset, magnitude, sign, [`START_OFFSET_DRAWS`]
+    /// offsets, the noise seed, then the offsets of joints [`START_OFFSET_DRAWS`] + 1…n. So a
+    /// run's fault and noise seed do not depend on the arm, and the first offsets are those of
+    /// [`Self::run`]; an arm with fewer joints uses the first `dof` of them.
+    #[track_caller]
+    pub fn run_for(&self, id: usize, dof: usize) -> RunSpec {
         assert!(id < self.runs, "run {id} of a {}-run campaign", self.runs);
         let cells = self.cells();
         let slot = id % (cells + self.fault_free_per_cycle);
@@ -335,19 +373,23 @@ impl CampaignSpec {
             }
         });
         let offset = self.start_offset_rad;
-        // Five draws whatever the arm, so a run's noise seed does not depend on its dof.
-        let start_offset_rad: [f64; START_OFFSET_DRAWS] = std::array::from_fn(|_| {
+        let draw = |rng: &mut ChaCha8Rng| {
             if offset > 0.0 {
                 rng.random_range(-offset..=offset)
             } else {
                 0.0
             }
-        });
+        };
+        let mut start_offset_rad: Vec<f64> =
+            (0..START_OFFSET_DRAWS).map(|_| draw(&mut rng)).collect();
+        let noise_seed = rng.random();
+        start_offset_rad.extend((START_OFFSET_DRAWS..dof).map(|_| draw(&mut rng)));
+        start_offset_rad.truncate(dof);
         RunSpec {
             id,
             fault,
             start_offset_rad,
-            noise_seed: rng.random(),
+            noise_seed,
         }
     }
 
@@ -362,7 +404,10 @@ impl CampaignSpec {
     }
 }
 
-/// Number of start-offset draws per run (the reference arm's dof).
+/// Number of start offsets drawn before a run's noise seed ([`CampaignSpec::run_for`]). The
+/// layout of the random stream, not a limit on the arm: it is the reference arm's dof, kept so
+/// that the reference campaign's runs stay what they were when offsets were drawn for five
+/// joints only.
 pub const START_OFFSET_DRAWS: usize = 5;
 
 fn uniform(rng: &mut ChaCha8Rng, [lo, hi]: [f64; 2]) -> f64 {
@@ -413,7 +458,7 @@ pub struct RunSpec {
     /// The fault to inject, if any.
     pub fault: Option<InjectedFault>,
     /// Initial offset from the operating point, per joint [rad].
-    pub start_offset_rad: [f64; START_OFFSET_DRAWS],
+    pub start_offset_rad: Vec<f64>,
     /// Seed of the run's measurement noise.
     pub noise_seed: u64,
 }

@@ -1,7 +1,8 @@
 //! One campaign run on the simulated arm, and the calibration of the monitor's thresholds on
 //! fault-free runs.
 //!
-//! A run starts at rest at the operating point θe plus its random offset (so that most runs
+//! A run starts at rest at the operating point θe (the spec's `operating_point_deg`, or
+//! [`default_operating_point`] of the arm) plus its random offset (so that most runs
 //! begin with a short settling move, and the faults arrive while the arm moves or after it has
 //! settled), injects its fault at its onset, and records what the monitor said: false alarms
 //! before the onset, the first alarm after it, the diagnosis. It stops as soon as the fault has
@@ -13,15 +14,71 @@ use crate::error::{FdiError, Result, invalid};
 use crate::monitor::MonitorOptions;
 use crate::monitored_loop::{LoopOptions, MonitoredLoop};
 use crate::record::{FaultKind, InjectedFault, RunRecord};
-use ftarm_control::{Arm, Design, DesignOptions, design};
+use ftarm_control::{Arm, Design, DesignOptions, LqrWeights, Method, design};
 use ftarm_dynamics::{Fault, FaultSet, Model, SimOptions};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use std::sync::Arc;
 
-/// Number of joints of the campaign's arm (the monitor is fixed-size).
-pub const DOF: usize = 5;
+/// Largest joint error the default LQR design of an arm without its own pole table is sized
+/// for (Bryson's rule, [`default_design_options`]) [deg].
+pub const DEFAULT_MAX_JOINT_ERROR_DEG: f64 = 60.0;
+
+/// The default operating point of an arm whose spec or scenario gives none [rad]: each joint at
+/// the middle of its limits, a continuous joint (limits a full turn or more apart, or infinite)
+/// at 0. The middle of the range keeps the arm as far from its stops as it can be, whatever
+/// its geometry.
+pub fn default_operating_point(arm: &Arm) -> Vec<f64> {
+    arm.robot()
+        .chain()
+        .joints()
+        .iter()
+        .map(|j| {
+            let (lo, hi) = (j.limits.min, j.limits.max);
+            if !(lo.is_finite() && hi.is_finite()) || hi - lo >= std::f64::consts::TAU {
+                0.0
+            } else {
+                0.5 * (lo + hi)
+            }
+        })
+        .collect()
+}
+
+/// The controller design options of an arm whose spec or scenario gives no controller block,
+/// at period `dt` [s], about the operating point `q_e` [rad].
+///
+/// The one place where that choice is made: the control crate's default (the paper's pole
+/// table) for a five-joint arm, otherwise an LQR regulator (DARE on the ZOH model) weighted by
+/// Bryson's rule — joint angles by 1/θ_max² with θ_max = [`DEFAULT_MAX_JOINT_ERROR_DEG`], speeds
+/// unweighted, each input by 1/v_max² with its amplifier's range — and the canonical observer
+/// 4× faster than the closed loop. `q_e` is where a design derived from the linearised model
+/// would be sized (the control crate's `DesignOptions::for_arm`, which replaces this choice
+/// once it is available).
+pub fn default_design_options(arm: &Arm, q_e: &[f64], dt: f64) -> Result<DesignOptions> {
+    let n = arm.dof();
+    if q_e.len() != n {
+        return Err(invalid(
+            "operating_point",
+            format!("{} values for {n} joints", q_e.len()),
+        ));
+    }
+    if n == 5 {
+        return Ok(DesignOptions {
+            dt,
+            ..DesignOptions::default()
+        });
+    }
+    let mut x_max = vec![DEFAULT_MAX_JOINT_ERROR_DEG.to_radians(); n];
+    x_max.extend(std::iter::repeat_n(f64::INFINITY, n));
+    let u_max: Vec<f64> = arm.model().voltage_limit().iter().copied().collect();
+    Ok(DesignOptions {
+        method: Method::Lqr,
+        lqr: Some(LqrWeights::bryson(&x_max, &u_max)?),
+        dt,
+        ..DesignOptions::default()
+    })
+}
 
 /// Seed offset of the calibration runs, so that they never coincide with campaign runs.
 const CALIBRATION_SEED_SALT: u64 = 0x9e37_79b9_7f4a_7c15;
@@ -52,27 +109,18 @@ pub struct CampaignSetup {
 }
 
 impl CampaignSetup {
-    /// The setup for `spec` on `arm` at the paper's operating point θe = (60°, −4°, 45°, −31°,
-    /// 0°), with the controller of the control crate's default design at the spec's period and
-    /// `monitor` (`None`: [`MonitorOptions::for_model`]). Validates the spec.
+    /// The setup for `spec` on `arm` (any number of joints) at the spec's operating point
+    /// (`operating_point_deg`; none: [`default_operating_point`]), with the controller of
+    /// [`default_design_options`] at the spec's period and `monitor` (`None`:
+    /// [`MonitorOptions::for_model`]). Validates the spec.
     pub fn new(arm: &Arm, spec: &CampaignSpec, monitor: Option<MonitorOptions>) -> Result<Self> {
-        if arm.dof() != DOF {
-            return Err(invalid(
-                "arm",
-                format!("campaigns are for a {DOF}-joint arm, got {}", arm.dof()),
-            ));
-        }
         spec.validate(&Self::limits(arm))?;
-        let q_e: Vec<f64> = ftarm_control::operating_point::paper_q_e().to_vec();
+        let q_e: Vec<f64> = match &spec.operating_point_deg {
+            Some(q) => q.iter().map(|d| d.to_radians()).collect(),
+            None => default_operating_point(arm),
+        };
         let op = ftarm_control::operating_point::from_joints(arm, &q_e)?;
-        let d = design(
-            arm,
-            &op,
-            &DesignOptions {
-                dt: spec.dt_s,
-                ..DesignOptions::default()
-            },
-        )?;
+        let d = design(arm, &op, &default_design_options(arm, &q_e, spec.dt_s)?)?;
         let monitor = match monitor {
             Some(m) => m,
             None => MonitorOptions::for_model(arm.model(), &spec.noise)?,
@@ -124,12 +172,27 @@ impl CampaignSetup {
         Fault::new(kind, f.onset_s)
     }
 
-    fn start(&self, run: &RunSpec) -> [f64; DOF] {
-        let q_e = &self.design.op.q_e;
-        std::array::from_fn(|j| q_e[j] + run.start_offset_rad[j])
+    /// The number of joints.
+    pub fn dof(&self) -> usize {
+        self.model.dof()
+    }
+    /// The controller design (its `op.q_e` is the campaign's operating point).
+    pub fn design(&self) -> &Design {
+        &self.design
     }
 
-    fn make_loop(&self, run: &RunSpec, monitor: &MonitorOptions) -> Result<MonitoredLoop<DOF>> {
+    fn start(&self, run: &RunSpec) -> Result<Vec<f64>> {
+        let q_e = &self.design.op.q_e;
+        if run.start_offset_rad.len() != q_e.len() {
+            return Err(invalid(
+                "start_offset_rad",
+                format!("{} offsets for {} joints", run.start_offset_rad.len(), q_e.len()),
+            ));
+        }
+        Ok(q_e.iter().zip(&run.start_offset_rad).map(|(q, o)| q + o).collect())
+    }
+
+    fn make_loop(&self, run: &RunSpec, monitor: &MonitorOptions) -> Result<MonitoredLoop> {
         let faults = match &run.fault {
             Some(f) => FaultSet::new().with(Self::fault_of(f)),
             None => FaultSet::new(),
@@ -141,10 +204,10 @@ impl CampaignSetup {
             noise_seed: run.noise_seed,
             ..LoopOptions::default()
         };
-        MonitoredLoop::<DOF>::new(
+        MonitoredLoop::new(
             self.design.clone(),
             self.model.clone(),
-            &self.start(run),
+            &self.start(run)?,
             &opts,
             monitor,
         )
@@ -161,9 +224,11 @@ impl CampaignSetup {
         let mut detection = None;
         let mut peak_torque = 0.0f64;
         let mut end = 0.0;
+        let dt = ml.dt();
         for _ in 0..ticks {
             let tk = ml.tick()?;
-            end = tk.t + ml.dt();
+            let t = tk.t;
+            end = t + dt;
             let m = &tk.monitor;
             if tk.t < onset {
                 if let Some((_, e)) = m.raised {
@@ -183,7 +248,7 @@ impl CampaignSetup {
                 }
             }
             if detection.is_some()
-                && tk.t >= effect_end
+                && t >= effect_end
                 && ml
                     .monitor()
                     .diagnoses()
@@ -212,7 +277,7 @@ impl CampaignSetup {
                 };
                 let channel = match f.kind.component() {
                     crate::record::Component::Actuator => f.joint,
-                    crate::record::Component::Sensor => DOF + f.joint,
+                    crate::record::Component::Sensor => self.dof() + f.joint,
                 };
                 (Some(effect), self.threshold(channel).map(|h| effect > h))
             }
@@ -251,10 +316,11 @@ impl CampaignSetup {
             .channel_thresholds
             .as_ref()
             .map_or(rule.threshold(), |t| t[c]);
-        let scale = if c < DOF {
+        let n = self.dof();
+        let scale = if c < n {
             self.monitor.scales.torque[c]
         } else {
-            self.monitor.scales.innovation[c - DOF]
+            self.monitor.scales.innovation[c - n]
         };
         Some(h * scale)
     }
@@ -278,27 +344,28 @@ impl CampaignSetup {
             channel_thresholds: None,
             ..self.monitor.clone()
         };
+        let n = self.dof();
         let sequences: Vec<Vec<Vec<f64>>> = (0..spec.runs)
             .into_par_iter()
             .map(|i| -> Result<Vec<Vec<f64>>> {
-                let run = cal_spec.run(i);
+                let run = cal_spec.run_for(i, n);
                 let mut ml = self.make_loop(&run, &base)?;
                 let ticks = (self.spec.duration_s / ml.dt()).round() as usize;
                 let mut ch: Vec<Vec<f64>> =
-                    (0..2 * DOF).map(|_| Vec::with_capacity(ticks)).collect();
+                    (0..2 * n).map(|_| Vec::with_capacity(ticks)).collect();
                 for _ in 0..ticks {
-                    let m = ml.tick()?.monitor;
-                    for j in 0..DOF {
+                    let m = &ml.tick()?.monitor;
+                    for j in 0..n {
                         ch[j].push(m.tau_f[j] / base.scales.torque[j]);
-                        ch[DOF + j].push(m.innovation[j] / base.scales.innovation[j]);
+                        ch[n + j].push(m.innovation[j] / base.scales.innovation[j]);
                     }
                 }
                 Ok(ch)
             })
             .collect::<Result<_>>()?;
         let dt = self.design.digital.observer.dt;
-        let mut channels = Vec::with_capacity(2 * DOF);
-        for c in 0..2 * DOF {
+        let mut channels = Vec::with_capacity(2 * n);
+        for c in 0..2 * n {
             let seqs: Vec<Sequence<'_>> = sequences
                 .iter()
                 .map(|s| Sequence {
@@ -321,11 +388,11 @@ impl CampaignSetup {
         };
         let cal = MonitorCalibration {
             runs: spec.runs,
-            torque_threshold: (0..DOF)
+            torque_threshold: (0..n)
                 .map(|j| thresholds[j] * base.scales.torque[j])
                 .collect(),
-            innovation_threshold: (0..DOF)
-                .map(|j| thresholds[DOF + j] * base.scales.innovation[j])
+            innovation_threshold: (0..n)
+                .map(|j| thresholds[n + j] * base.scales.innovation[j])
                 .collect(),
             channels,
             thresholds,

@@ -45,8 +45,8 @@
 //! measurement is not a torque — see [`crate::isolation`].
 
 use crate::error::{FdiError, Result, invalid, positive};
-use ftarm_dynamics::{FixedData, FixedModel, Model};
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use ftarm_dynamics::{Data, Model, mass_matrix_actuated, nonlinear_effects};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Default bandwidth ω of the estimation error [rad/s].
@@ -103,46 +103,73 @@ pub fn gains(bandwidth: f64, dt: f64) -> Result<Vector3<f64>> {
     Ok(a * a * a * o_inv * Vector3::new(0.0, 0.0, 1.0))
 }
 
-/// What the observer says at one sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ObserverOutput<const N: usize> {
+/// What the observer says at one sample (vectors of the arm's n joints).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObserverOutput {
     /// Innovation e = y − θ̂⁻, measured minus predicted position [rad].
-    pub innovation: SVector<f64, N>,
+    pub innovation: DVector<f64>,
     /// Corrected position estimate θ̂ [rad].
-    pub q: SVector<f64, N>,
+    pub q: DVector<f64>,
     /// Corrected velocity estimate θ̂̇ [rad/s].
-    pub qd: SVector<f64, N>,
+    pub qd: DVector<f64>,
     /// Fault-torque estimate τ̂_f = M(θ̂)·d̂ [N·m].
-    pub tau_f: SVector<f64, N>,
+    pub tau_f: DVector<f64>,
     /// The actuated mass matrix M(θ̂) = Ia·N² + H(θ̂) at the corrected estimate [kg·m²] (its
     /// inverse gives the isolator's actuator patterns).
-    pub m: SMatrix<f64, N, N>,
+    pub m: DMatrix<f64>,
 }
 
-/// The nonlinear fault-torque observer; see the module docs. `N` is the number of joints (the
-/// fixed-size fast path of the dynamics crate: joints about z).
+impl ObserverOutput {
+    /// Zeros (identity M) for `n` joints.
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            innovation: DVector::zeros(n),
+            q: DVector::zeros(n),
+            qd: DVector::zeros(n),
+            tau_f: DVector::zeros(n),
+            m: DMatrix::identity(n, n),
+        }
+    }
+}
+
+/// The nonlinear fault-torque observer; see the module docs. Sized at run time on the model's
+/// n joints, any joint axes (the dynamics crate's [`Model`]/[`Data`] API, which takes its own
+/// fixed-size fast path where it has one); every buffer of a step is allocated here, once.
 #[derive(Debug, Clone)]
-pub struct FaultObserver<const N: usize> {
-    model: FixedModel<N>,
-    data: FixedData<N>,
+pub struct FaultObserver {
+    model: Model,
+    data: Data,
+    n: usize,
     /// N·Kc·K [N·m/V].
-    input_gain: SVector<f64, N>,
+    input_gain: DVector<f64>,
     /// N²·Fv [N·m·s/rad].
-    viscous: SVector<f64, N>,
+    viscous: DVector<f64>,
     /// N·Fs [N·m].
-    coulomb: SVector<f64, N>,
+    coulomb: DVector<f64>,
     /// Amplifier range [V].
-    v_max: SVector<f64, N>,
+    v_max: DVector<f64>,
     options: ObserverOptions,
     dt: f64,
     l: Vector3<f64>,
-    q: SVector<f64, N>,
-    qd: SVector<f64, N>,
-    d: SVector<f64, N>,
-    out: ObserverOutput<N>,
+    q: DVector<f64>,
+    qd: DVector<f64>,
+    d: DVector<f64>,
+    out: ObserverOutput,
+    // --- scratch of one step ---
+    tau_in: DVector<f64>,
+    /// RK4 stage state (θ, θ̇).
+    qs: DVector<f64>,
+    vs: DVector<f64>,
+    /// RK4 stage acceleration.
+    k: DVector<f64>,
+    /// Σ of the stage velocities and accelerations with the RK4 weights.
+    acc_q: DVector<f64>,
+    acc_v: DVector<f64>,
+    /// The Cholesky factor's storage (moved into nalgebra's in-place factorisation and back).
+    chol: DMatrix<f64>,
 }
 
-impl<const N: usize> FaultObserver<N> {
+impl FaultObserver {
     /// An observer of `model` sampled every `dt` [s], at rest at θ = 0 until [`Self::reset`].
     pub fn new(model: &Model, dt: f64, options: ObserverOptions) -> Result<Self> {
         if let Some(s) = options.coulomb_velocity_scale {
@@ -158,39 +185,48 @@ impl<const N: usize> FaultObserver<N> {
             ));
         }
         let l = gains(options.bandwidth, dt)?;
-        let fixed = FixedModel::<N>::from_model(model)?;
-        let sv = |v: &nalgebra::DVector<f64>| SVector::<f64, N>::from_column_slice(v.as_slice());
-        let zero = SVector::zeros();
+        model.check_actuated()?;
+        let n = model.dof();
+        let zero = DVector::zeros(n);
         Ok(Self {
-            model: fixed,
-            data: FixedData::default(),
-            input_gain: sv(model.input_gain()),
-            viscous: sv(model.viscous_joint()),
-            coulomb: sv(model.coulomb_joint()),
-            v_max: sv(model.voltage_limit()),
+            model: model.clone(),
+            data: Data::new(model),
+            n,
+            input_gain: model.input_gain().clone(),
+            viscous: model.viscous_joint().clone(),
+            coulomb: model.coulomb_joint().clone(),
+            v_max: model.voltage_limit().clone(),
             options,
             dt,
             l,
-            q: zero,
-            qd: zero,
-            d: zero,
-            out: ObserverOutput {
-                innovation: zero,
-                q: zero,
-                qd: zero,
-                tau_f: zero,
-                m: SMatrix::identity(),
-            },
+            q: zero.clone(),
+            qd: zero.clone(),
+            d: zero.clone(),
+            out: ObserverOutput::zeros(n),
+            tau_in: zero.clone(),
+            qs: zero.clone(),
+            vs: zero.clone(),
+            k: zero.clone(),
+            acc_q: zero.clone(),
+            acc_v: zero,
+            chol: DMatrix::zeros(n, n),
         })
+    }
+
+    /// Number of joints n.
+    pub fn dof(&self) -> usize {
+        self.n
     }
 
     /// Starts from θ̂ = `q0` [rad], θ̂̇ = `qd0` [rad/s], no fault torque: the prediction for the
     /// first sample is `q0` itself (the first [`Self::step`] should get the measurement at the
     /// time of `q0`).
     pub fn reset(&mut self, q0: &[f64], qd0: &[f64]) -> Result<()> {
-        self.q = vector(q0, "q0")?;
-        self.qd = vector(qd0, "qd0")?;
-        self.d = SVector::zeros();
+        check(q0, self.n, "q0")?;
+        check(qd0, self.n, "qd0")?;
+        self.q.copy_from_slice(q0);
+        self.qd.copy_from_slice(qd0);
+        self.d.fill(0.0);
         Ok(())
     }
 
@@ -207,104 +243,104 @@ impl<const N: usize> FaultObserver<N> {
         &self.options
     }
     /// The output of the last step.
-    pub fn output(&self) -> &ObserverOutput<N> {
+    pub fn output(&self) -> &ObserverOutput {
         &self.out
     }
     /// The predicted position θ̂⁻ for the next sample [rad].
-    pub fn predicted_q(&self) -> &SVector<f64, N> {
+    pub fn predicted_q(&self) -> &DVector<f64> {
         &self.q
     }
 
     /// One sample: corrects with the measured positions `y` [rad], then predicts the next
     /// sample with the voltages `v` [V] commanded for the coming period. Allocates nothing.
     ///
-    /// Errors: non-finite inputs, a mass matrix that is not positive definite.
-    pub fn step(&mut self, y: &SVector<f64, N>, v: &SVector<f64, N>) -> Result<&ObserverOutput<N>> {
-        check_finite(y, "y")?;
-        check_finite(v, "v")?;
-        let e = y - self.q;
-        self.q += e * self.l[0];
-        self.qd += e * self.l[1];
-        self.d += e * self.l[2];
-        // The model at the corrected estimate serves both τ̂_f = M·d̂ and the first RK4 stage.
-        let (mut m, b) = self.model.terms(&mut self.data, &self.q, &self.qd);
-        for j in 0..N {
-            m[(j, j)] += self.model.reflected_inertia[j];
+    /// Errors: inputs of the wrong length or not finite, a mass matrix that is not positive
+    /// definite.
+    pub fn step(&mut self, y: &[f64], v: &[f64]) -> Result<&ObserverOutput> {
+        let n = self.n;
+        check(y, n, "y")?;
+        check(v, n, "v")?;
+        for j in 0..n {
+            let e = y[j] - self.q[j];
+            self.out.innovation[j] = e;
+            self.q[j] += e * self.l[0];
+            self.qd[j] += e * self.l[1];
+            self.d[j] += e * self.l[2];
+            self.tau_in[j] = self.input_gain[j] * v[j].clamp(-self.v_max[j], self.v_max[j]);
         }
-        self.out = ObserverOutput {
-            innovation: e,
-            q: self.q,
-            qd: self.qd,
-            tau_f: m * self.d,
-            m,
-        };
-        // Prediction: RK4 over one period, command held, d̂ constant.
-        let tau_in = self
-            .input_gain
-            .component_mul(&v.zip_map(&self.v_max, |vi, lim| vi.clamp(-lim, lim)));
+        // The model at the corrected estimate serves both τ̂_f = M·d̂ and the first RK4 stage.
+        mass_matrix_actuated(&self.model, &mut self.data, self.q.as_slice());
+        self.out.m.copy_from(&self.data.M);
+        self.out.q.copy_from(&self.q);
+        self.out.qd.copy_from(&self.qd);
+        self.out.m.mul_to(&self.d, &mut self.out.tau_f);
+        // Prediction: RK4 over one period, command held, d̂ constant; (θ, θ̂̇) of the start stay
+        // in self.q, self.qd until the end. The weighted sums are accumulated in the order
+        // v₀ + 2v₁ + 2v₂ + v₃.
         let h = self.dt;
-        let (q0, v0) = (self.q, self.qd);
-        let k1 = self.accel_with(m, b, &v0, &tau_in)?;
-        let (q1, v1) = (q0 + v0 * (0.5 * h), v0 + k1 * (0.5 * h));
-        let k2 = self.accel(&q1, &v1, &tau_in)?;
-        let (q2, v2) = (q0 + v1 * (0.5 * h), v0 + k2 * (0.5 * h));
-        let k3 = self.accel(&q2, &v2, &tau_in)?;
-        let (q3, v3) = (q0 + v2 * h, v0 + k3 * h);
-        let k4 = self.accel(&q3, &v3, &tau_in)?;
-        self.q = q0 + (v0 + v1 * 2.0 + v2 * 2.0 + v3) * (h / 6.0);
-        self.qd = v0 + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+        nonlinear_effects(&self.model, &mut self.data, self.q.as_slice(), self.qd.as_slice());
+        self.vs.copy_from(&self.qd);
+        self.accel_at_data()?; // k1 at (θ̂, θ̂̇)
+        self.acc_q.copy_from(&self.qd);
+        self.acc_v.copy_from(&self.k);
+        for (stage, frac, w) in [(2, 0.5, 2.0), (3, 0.5, 2.0), (4, 1.0, 1.0)] {
+            let _ = stage;
+            // (θ_s, θ̇_s) = (θ₀ + θ̇_{s−1}·c·h, θ̇₀ + k_{s−1}·c·h).
+            for j in 0..n {
+                self.qs[j] = self.q[j] + self.vs[j] * (frac * h);
+                self.vs[j] = self.qd[j] + self.k[j] * (frac * h);
+            }
+            self.acc_q.axpy(w, &self.vs, 1.0);
+            mass_matrix_actuated(&self.model, &mut self.data, self.qs.as_slice());
+            nonlinear_effects(&self.model, &mut self.data, self.qs.as_slice(), self.vs.as_slice());
+            self.accel_at_data()?;
+            self.acc_v.axpy(w, &self.k, 1.0);
+        }
+        for j in 0..n {
+            self.q[j] += self.acc_q[j] * (h / 6.0);
+            self.qd[j] += self.acc_v[j] * (h / 6.0);
+        }
         Ok(&self.out)
     }
 
-    /// θ̈ of the observer's model plus d̂ [rad/s²].
-    fn accel(
-        &mut self,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        tau_in: &SVector<f64, N>,
-    ) -> Result<SVector<f64, N>> {
-        let (mut m, b) = self.model.terms(&mut self.data, q, qd);
-        for j in 0..N {
-            m[(j, j)] += self.model.reflected_inertia[j];
+    /// `self.k` = θ̈ = M⁻¹·(τ_in − N²·Fv·θ̇ − b − N·Fs·tanh(θ̇/σ)) + d̂ at the stage velocity
+    /// `self.vs`, with M in `data.M` and b = C·θ̇ + g in `data.nle`.
+    fn accel_at_data(&mut self) -> Result<()> {
+        let n = self.n;
+        for j in 0..n {
+            let qd = self.vs[j];
+            let mut r = self.tau_in[j] - self.viscous[j] * qd - self.data.nle[j];
+            if let Some(s) = self.options.coulomb_velocity_scale {
+                r -= self.coulomb[j] * (qd / s).tanh();
+            }
+            self.k[j] = r;
         }
-        self.accel_with(m, b, qd, tau_in)
-    }
-
-    /// θ̈ = M⁻¹·(τ_in − N²·Fv·θ̇ − b − N·Fs·tanh(θ̇/σ)) + d̂ for the actuated mass matrix `m` and
-    /// b = C·θ̇ + g.
-    fn accel_with(
-        &self,
-        m: SMatrix<f64, N, N>,
-        b: SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        tau_in: &SVector<f64, N>,
-    ) -> Result<SVector<f64, N>> {
-        let mut rhs = tau_in - self.viscous.component_mul(qd) - b;
-        if let Some(s) = self.options.coulomb_velocity_scale {
-            for j in 0..N {
-                rhs[j] -= self.coulomb[j] * (qd[j] / s).tanh();
+        self.chol.copy_from(&self.data.M);
+        let buf = std::mem::replace(&mut self.chol, DMatrix::zeros(0, 0));
+        match Cholesky::<f64, Dyn>::new(buf) {
+            Some(c) => {
+                c.solve_mut(&mut self.k);
+                self.chol = c.unpack_dirty();
+            }
+            None => {
+                self.chol = DMatrix::zeros(n, n);
+                return Err(FdiError::NotFinite {
+                    what: "mass matrix (not positive definite)".into(),
+                    index: 0,
+                    value: self.data.M[(0, 0)],
+                });
             }
         }
-        let chol = m.cholesky().ok_or_else(|| FdiError::NotFinite {
-            what: "mass matrix (not positive definite)".into(),
-            index: 0,
-            value: m[(0, 0)],
-        })?;
-        Ok(chol.solve(&rhs) + self.d)
+        self.k += &self.d;
+        Ok(())
     }
 }
 
-/// Copies a slice into an `SVector`, checking its length and values.
-pub(crate) fn vector<const N: usize>(x: &[f64], what: &str) -> Result<SVector<f64, N>> {
-    if x.len() != N {
-        return Err(invalid(what, format!("{} values for {N} joints", x.len())));
+/// Checks a slice's length against `n` joints and its values.
+pub(crate) fn check(x: &[f64], n: usize, what: &str) -> Result<()> {
+    if x.len() != n {
+        return Err(invalid(what, format!("{} values for {n} joints", x.len())));
     }
-    let v = SVector::<f64, N>::from_column_slice(x);
-    check_finite(&v, what)?;
-    Ok(v)
-}
-
-fn check_finite<const N: usize>(x: &SVector<f64, N>, what: &str) -> Result<()> {
     match x.iter().position(|v| !v.is_finite()) {
         Some(i) => Err(FdiError::NotFinite {
             what: what.into(),

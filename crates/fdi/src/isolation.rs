@@ -33,7 +33,7 @@
 use crate::error::{Result, invalid, positive};
 use crate::fault_observer::transition;
 use crate::record::FaultLocation;
-use nalgebra::{RowVector3, SMatrix, SVector, Vector3};
+use nalgebra::{DMatrix, RowVector3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Tunables of [`Isolator`].
@@ -105,35 +105,39 @@ pub fn signatures(l: &Vector3<f64>, dt: f64, len: usize) -> (Vec<f64>, Vec<f64>)
 }
 
 #[derive(Debug, Clone, Copy)]
-struct Pending<const N: usize> {
+struct Pending {
     /// Sample count at the alarm.
     at: u64,
     alarm_time: f64,
-    m_inv: SMatrix<f64, N, N>,
 }
 
 /// The GLR isolator over the innovations of the last `onset_search_s + window_s`; see the
-/// module docs.
+/// module docs. Sized at run time on the number of joints.
 #[derive(Debug, Clone)]
-pub struct Isolator<const N: usize> {
+pub struct Isolator {
     options: IsolationOptions,
+    n: usize,
     /// `onset_search_s` in samples.
     onset_search: usize,
     /// `window_s` in samples (≥ 1).
     window: usize,
     sig_a: Vec<f64>,
     sig_s: Vec<f64>,
-    weights: SVector<f64, N>,
-    ring: Vec<SVector<f64, N>>,
+    weights: Vec<f64>,
+    /// The last `len` innovations, n values each, slot after slot.
+    ring: Vec<f64>,
     times: Vec<f64>,
     /// Samples pushed so far.
     count: u64,
-    pending: Option<Pending<N>>,
+    pending: Option<Pending>,
+    /// M(θ̂)⁻¹ at the pending test's alarm.
+    m_inv: DMatrix<f64>,
 }
 
-impl<const N: usize> Isolator<N> {
+impl Isolator {
     /// An isolator for an observer with gains `l` sampled every `dt` [s]; `noise_std[i]` is the
     /// measurement noise of joint i [rad] (> 0; e.g. resolution/√12 for a quantised encoder).
+    /// The number of joints is `noise_std.len()` (at least 1).
     pub fn new(
         l: &Vector3<f64>,
         dt: f64,
@@ -141,11 +145,9 @@ impl<const N: usize> Isolator<N> {
         options: IsolationOptions,
     ) -> Result<Self> {
         positive("dt", dt)?;
-        if noise_std.len() != N {
-            return Err(invalid(
-                "noise_std",
-                format!("{} values for {N} joints", noise_std.len()),
-            ));
+        let n = noise_std.len();
+        if n == 0 {
+            return Err(invalid("noise_std", "no joint"));
         }
         for &s in noise_std {
             positive("noise_std", s)?;
@@ -163,18 +165,24 @@ impl<const N: usize> Isolator<N> {
         let (sig_a, sig_s) = signatures(l, dt, len);
         Ok(Self {
             options,
+            n,
             onset_search,
             window,
             sig_a,
             sig_s,
-            weights: SVector::from_fn(|i, _| 1.0 / (noise_std[i] * noise_std[i])),
-            ring: vec![SVector::zeros(); len],
+            weights: noise_std.iter().map(|s| 1.0 / (s * s)).collect(),
+            ring: vec![0.0; len * n],
             times: vec![0.0; len],
             count: 0,
             pending: None,
+            m_inv: DMatrix::identity(n, n),
         })
     }
 
+    /// Number of joints n.
+    pub fn dof(&self) -> usize {
+        self.n
+    }
     /// The signatures (σ_A, σ_S).
     pub fn signatures(&self) -> (&[f64], &[f64]) {
         (&self.sig_a, &self.sig_s)
@@ -188,12 +196,16 @@ impl<const N: usize> Isolator<N> {
         self.pending.is_some()
     }
 
-    /// Records the innovation `e` [rad] of the sample at time `t` [s]; returns the diagnosis
-    /// when a test started `window_s` ago completes. Allocates nothing until then.
-    pub fn push(&mut self, t: f64, e: &SVector<f64, N>) -> Option<Diagnosis> {
-        let len = self.ring.len();
+    /// Records the innovation `e` [rad] (n values) of the sample at time `t` [s]; returns the
+    /// diagnosis when a test started `window_s` ago completes. Allocates nothing until then.
+    ///
+    /// Panics if `e` does not hold n values.
+    #[track_caller]
+    pub fn push(&mut self, t: f64, e: &[f64]) -> Option<Diagnosis> {
+        assert_eq!(e.len(), self.n, "Isolator::push: wrong innovation length");
+        let len = self.times.len();
         let slot = (self.count % len as u64) as usize;
-        self.ring[slot] = *e;
+        self.ring[slot * self.n..(slot + 1) * self.n].copy_from_slice(e);
         self.times[slot] = t;
         self.count += 1;
         let p = self.pending?;
@@ -205,15 +217,23 @@ impl<const N: usize> Isolator<N> {
     }
 
     /// Starts a test: the alarm was raised at the last pushed sample, with M(θ̂)⁻¹ = `m_inv`
-    /// there. Ignored while a test is under way.
-    pub fn trigger(&mut self, m_inv: &SMatrix<f64, N, N>) {
+    /// there (n × n). Ignored while a test is under way.
+    ///
+    /// Panics if `m_inv` is not n × n.
+    #[track_caller]
+    pub fn trigger(&mut self, m_inv: &DMatrix<f64>) {
+        assert_eq!(
+            m_inv.shape(),
+            (self.n, self.n),
+            "Isolator::trigger: wrong M⁻¹ size"
+        );
         if self.pending.is_none() && self.count > 0 {
-            let len = self.ring.len();
+            let len = self.times.len();
             let last = ((self.count - 1) % len as u64) as usize;
+            self.m_inv.copy_from(m_inv);
             self.pending = Some(Pending {
                 at: self.count - 1,
                 alarm_time: self.times[last],
-                m_inv: *m_inv,
             });
         }
     }
@@ -225,30 +245,33 @@ impl<const N: usize> Isolator<N> {
     }
 
     /// The innovation of absolute sample index `k` (must be in the ring).
-    fn sample(&self, k: u64) -> &SVector<f64, N> {
-        &self.ring[(k % self.ring.len() as u64) as usize]
+    fn sample(&self, k: u64) -> &[f64] {
+        let slot = (k % self.times.len() as u64) as usize;
+        &self.ring[slot * self.n..(slot + 1) * self.n]
     }
 
-    fn decide(&self, p: &Pending<N>) -> Diagnosis {
+    fn decide(&self, p: &Pending) -> Diagnosis {
+        let n = self.n;
+        let len = self.times.len() as u64;
         let end = self.count - 1; // last sample index
-        let oldest = (self.count).saturating_sub(self.ring.len() as u64);
+        let oldest = (self.count).saturating_sub(len);
         let first_onset = p.at.saturating_sub(self.onset_search as u64).max(oldest);
         let w = &self.weights;
         // Hypotheses: actuator j (spatial pattern M⁻¹ column j), sensor j (unit vector).
-        let mut best: Vec<(f64, FaultLocation, f64, u64)> = Vec::with_capacity(2 * N);
-        for j in 0..2 * N {
-            let (loc, u, sig) = if j < N {
-                (
-                    FaultLocation::actuator(j),
-                    p.m_inv.column(j).into_owned(),
-                    &self.sig_a,
-                )
+        let mut best: Vec<(f64, FaultLocation, f64, u64)> = Vec::with_capacity(2 * n);
+        let mut u = vec![0.0; n];
+        for j in 0..2 * n {
+            let (loc, sig) = if j < n {
+                for (i, ui) in u.iter_mut().enumerate() {
+                    *ui = self.m_inv[(i, j)];
+                }
+                (FaultLocation::actuator(j), &self.sig_a)
             } else {
-                let mut u = SVector::<f64, N>::zeros();
-                u[j - N] = 1.0;
-                (FaultLocation::sensor(j - N), u, &self.sig_s)
+                u.fill(0.0);
+                u[j - n] = 1.0;
+                (FaultLocation::sensor(j - n), &self.sig_s)
             };
-            let spatial: f64 = (0..N).map(|i| w[i] * u[i] * u[i]).sum();
+            let spatial: f64 = (0..n).map(|i| w[i] * u[i] * u[i]).sum();
             let mut top = (f64::NEG_INFINITY, 0.0, first_onset);
             for k0 in first_onset..=p.at {
                 let mut num = 0.0;
@@ -256,7 +279,7 @@ impl<const N: usize> Isolator<N> {
                 for k in k0..=end {
                     let s = sig[(k - k0) as usize];
                     let e = self.sample(k);
-                    let proj: f64 = (0..N).map(|i| w[i] * u[i] * e[i]).sum();
+                    let proj: f64 = (0..n).map(|i| w[i] * u[i] * e[i]).sum();
                     num += proj * s;
                     ss += s * s;
                 }
@@ -275,8 +298,8 @@ impl<const N: usize> Isolator<N> {
         Diagnosis {
             location,
             alarm_time: p.alarm_time,
-            time: self.times[(end % self.ring.len() as u64) as usize],
-            onset_estimate: self.times[(k0 % self.ring.len() as u64) as usize],
+            time: self.times[(end % len) as usize],
+            onset_estimate: self.times[(k0 % len) as usize],
             magnitude,
             glr,
             runner_up: best.get(1).map(|b| (b.1, b.0)),

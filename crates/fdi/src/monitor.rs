@@ -23,10 +23,10 @@ use crate::alarm::{AlarmBank, AlarmEvent, ChannelOutput};
 use crate::campaign::NoiseOptions;
 use crate::decision::RuleSpec;
 use crate::error::{Result, invalid, non_negative, positive};
-use crate::fault_observer::{FaultObserver, ObserverOptions, vector};
+use crate::fault_observer::{FaultObserver, ObserverOptions, check};
 use crate::isolation::{Diagnosis, IsolationOptions, Isolator};
 use ftarm_dynamics::Model;
-use nalgebra::SVector;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 /// Default multiple of the Coulomb level N·Fs in the torque scale.
@@ -154,25 +154,25 @@ impl MonitorOptions {
     }
 }
 
-/// What the monitor says at one sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MonitorSample<const N: usize> {
+/// What the monitor says at one sample (vectors of the arm's n joints).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonitorSample {
     /// Time [s].
     pub t: f64,
     /// Innovation y − θ̂⁻ [rad].
-    pub innovation: SVector<f64, N>,
+    pub innovation: DVector<f64>,
     /// Fault-torque estimate τ̂_f [N·m].
-    pub tau_f: SVector<f64, N>,
+    pub tau_f: DVector<f64>,
     /// Position estimate θ̂ (corrected) [rad].
-    pub q_hat: SVector<f64, N>,
+    pub q_hat: DVector<f64>,
     /// Torque channel alarms, per joint.
-    pub torque_alarm: [bool; N],
+    pub torque_alarm: Vec<bool>,
     /// Innovation channel alarms, per joint.
-    pub innovation_alarm: [bool; N],
+    pub innovation_alarm: Vec<bool>,
     /// Torque thresholds in N·m at this sample (scale × the rule's threshold).
-    pub torque_threshold: SVector<f64, N>,
+    pub torque_threshold: DVector<f64>,
     /// Innovation thresholds in rad at this sample.
-    pub innovation_threshold: SVector<f64, N>,
+    pub innovation_threshold: DVector<f64>,
     /// Whether any alarm is up.
     pub alarm: bool,
     /// An alarm event raised at this sample: (channel, event); channel j < n is joint j's
@@ -182,22 +182,50 @@ pub struct MonitorSample<const N: usize> {
     pub diagnosis: Option<Diagnosis>,
 }
 
-/// Observer, decision channels, alarms and isolator; see the module docs.
+impl MonitorSample {
+    /// A sample of `n` joints at t = 0 with nothing in it.
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            t: 0.0,
+            innovation: DVector::zeros(n),
+            tau_f: DVector::zeros(n),
+            q_hat: DVector::zeros(n),
+            torque_alarm: vec![false; n],
+            innovation_alarm: vec![false; n],
+            torque_threshold: DVector::zeros(n),
+            innovation_threshold: DVector::zeros(n),
+            alarm: false,
+            raised: None,
+            diagnosis: None,
+        }
+    }
+
+    /// Number of joints n.
+    pub fn dof(&self) -> usize {
+        self.tau_f.len()
+    }
+}
+
+/// Observer, decision channels, alarms and isolator; see the module docs. Sized at run time
+/// on the model's joints.
 #[derive(Debug, Clone)]
-pub struct Monitor<const N: usize> {
-    observer: FaultObserver<N>,
+pub struct Monitor {
+    n: usize,
+    observer: FaultObserver,
     bank: AlarmBank,
-    isolator: Isolator<N>,
-    torque_scale: SVector<f64, N>,
-    innovation_scale: SVector<f64, N>,
+    isolator: Isolator,
+    torque_scale: DVector<f64>,
+    innovation_scale: DVector<f64>,
     x: Vec<f64>,
     out: Vec<ChannelOutput>,
     was_alarm: bool,
     diagnoses: Vec<Diagnosis>,
     events: Vec<(usize, AlarmEvent)>,
+    /// The sample [`Self::step`] returns.
+    last: MonitorSample,
 }
 
-impl<const N: usize> Monitor<N> {
+impl Monitor {
     /// A monitor of `model` sampled every `dt` [s]; `noise` is what the encoders add (it sets the
     /// isolator's weights).
     pub fn new(
@@ -206,13 +234,16 @@ impl<const N: usize> Monitor<N> {
         noise: &NoiseOptions,
         opts: &MonitorOptions,
     ) -> Result<Self> {
-        let observer = FaultObserver::<N>::new(model, dt, opts.observer)?;
-        let torque_scale = vector::<N>(&opts.scales.torque, "scales.torque")?;
-        let innovation_scale = vector::<N>(&opts.scales.innovation, "scales.innovation")?;
+        let n = model.dof();
+        let observer = FaultObserver::new(model, dt, opts.observer)?;
+        check(&opts.scales.torque, n, "scales.torque")?;
+        check(&opts.scales.innovation, n, "scales.innovation")?;
+        let torque_scale = DVector::from_column_slice(&opts.scales.torque);
+        let innovation_scale = DVector::from_column_slice(&opts.scales.innovation);
         for s in torque_scale.iter().chain(innovation_scale.iter()) {
             positive("scales", *s)?;
         }
-        let noise_std: Vec<f64> = (0..N)
+        let noise_std: Vec<f64> = (0..n)
             .map(|j| {
                 let q = if noise.quantise {
                     model.encoder_resolution()[j] / 12f64.sqrt()
@@ -226,19 +257,26 @@ impl<const N: usize> Monitor<N> {
             })
             .collect();
         let isolator = Isolator::new(&observer.gains(), dt, &noise_std, opts.isolation)?;
-        let bank = AlarmBank::new(&opts.channel_rules(N)?, opts.persistence)?;
+        let bank = AlarmBank::new(&opts.channel_rules(n)?, opts.persistence)?;
         Ok(Self {
+            n,
             observer,
             bank,
             isolator,
             torque_scale,
             innovation_scale,
-            x: vec![0.0; 2 * N],
-            out: vec![ChannelOutput::default(); 2 * N],
+            x: vec![0.0; 2 * n],
+            out: vec![ChannelOutput::default(); 2 * n],
             was_alarm: false,
             diagnoses: Vec::new(),
             events: Vec::new(),
+            last: MonitorSample::zeros(n),
         })
+    }
+
+    /// Number of joints n.
+    pub fn dof(&self) -> usize {
+        self.n
     }
 
     /// Starts a run from θ̂ = `q0` [rad], θ̂̇ = `qd0` [rad/s], forgetting alarms and diagnoses.
@@ -254,22 +292,47 @@ impl<const N: usize> Monitor<N> {
 
     /// One sample at time `t` [s]: measured positions `y` [rad], the voltages `v` [V] commanded
     /// for the coming period, and the schedule `s ≥ 0` for adaptive rules (0 otherwise).
-    pub fn step(&mut self, t: f64, y: &[f64], v: &[f64], s: f64) -> Result<MonitorSample<N>> {
-        let y = vector::<N>(y, "y")?;
-        let v = vector::<N>(v, "v")?;
-        let o = *self.observer.step(&y, &v)?;
-        let diagnosis = self.isolator.push(t, &o.innovation);
+    /// Returns the sample, kept in the monitor until the next step ([`Self::step_into`] writes
+    /// it elsewhere). Allocates nothing, except on an alarm's rise (M⁻¹ for the isolator) and
+    /// when an event or a diagnosis is recorded.
+    pub fn step(&mut self, t: f64, y: &[f64], v: &[f64], s: f64) -> Result<&MonitorSample> {
+        let mut out = std::mem::replace(&mut self.last, MonitorSample::zeros(0));
+        let r = self.step_into(t, y, v, s, &mut out);
+        self.last = out;
+        r?;
+        Ok(&self.last)
+    }
+
+    /// [`Self::step`] writing the sample into `out` (sized for n joints, e.g. by
+    /// [`MonitorSample::zeros`]).
+    pub fn step_into(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        v: &[f64],
+        s: f64,
+        out: &mut MonitorSample,
+    ) -> Result<()> {
+        let n = self.n;
+        if out.dof() != n {
+            return Err(invalid(
+                "sample",
+                format!("sized for {} joints, the monitor has {n}", out.dof()),
+            ));
+        }
+        let o = self.observer.step(y, v)?;
+        let diagnosis = self.isolator.push(t, o.innovation.as_slice());
         if let Some(d) = diagnosis {
             self.diagnoses.push(d);
         }
-        for j in 0..N {
+        for j in 0..n {
             self.x[j] = o.tau_f[j] / self.torque_scale[j];
-            self.x[N + j] = o.innovation[j] / self.innovation_scale[j];
+            self.x[n + j] = o.innovation[j] / self.innovation_scale[j];
         }
         let alarm = self.bank.step(t, &self.x, s, &mut self.out);
         let mut raised = None;
-        for (c, out) in self.out.iter().enumerate() {
-            if let Some(e) = out.raised {
+        for (c, ch) in self.out.iter().enumerate() {
+            if let Some(e) = ch.raised {
                 raised.get_or_insert((c, e));
                 self.events.push((c, e));
             }
@@ -278,31 +341,35 @@ impl<const N: usize> Monitor<N> {
             // M is positive definite on any finite state; inverted only here, at the alarm's rise,
             // so the per-tick path carries no inverse. A singular M (non-finite estimate) falls
             // back to the identity pattern rather than panicking.
-            let m_inv =
-                o.m.try_inverse()
-                    .unwrap_or_else(nalgebra::SMatrix::identity);
+            let m_inv = o
+                .m
+                .clone()
+                .try_inverse()
+                .unwrap_or_else(|| DMatrix::identity(n, n));
             self.isolator.trigger(&m_inv);
         }
         self.was_alarm = alarm;
-        Ok(MonitorSample {
-            t,
-            innovation: o.innovation,
-            tau_f: o.tau_f,
-            q_hat: o.q,
-            torque_alarm: std::array::from_fn(|j| self.out[j].active),
-            innovation_alarm: std::array::from_fn(|j| self.out[N + j].active),
-            torque_threshold: SVector::from_fn(|j, _| {
-                self.out[j].decision.threshold * self.torque_scale[j]
-            }),
-            innovation_threshold: SVector::from_fn(|j, _| {
-                self.out[N + j].decision.threshold * self.innovation_scale[j]
-            }),
-            alarm,
-            raised,
-            diagnosis,
-        })
+        out.t = t;
+        out.innovation.copy_from(&o.innovation);
+        out.tau_f.copy_from(&o.tau_f);
+        out.q_hat.copy_from(&o.q);
+        for j in 0..n {
+            out.torque_alarm[j] = self.out[j].active;
+            out.innovation_alarm[j] = self.out[n + j].active;
+            out.torque_threshold[j] = self.out[j].decision.threshold * self.torque_scale[j];
+            out.innovation_threshold[j] =
+                self.out[n + j].decision.threshold * self.innovation_scale[j];
+        }
+        out.alarm = alarm;
+        out.raised = raised;
+        out.diagnosis = diagnosis;
+        Ok(())
     }
 
+    /// The sample of the last [`Self::step`].
+    pub fn last(&self) -> &MonitorSample {
+        &self.last
+    }
     /// Every diagnosis so far.
     pub fn diagnoses(&self) -> &[Diagnosis] {
         &self.diagnoses
@@ -312,11 +379,11 @@ impl<const N: usize> Monitor<N> {
         &self.events
     }
     /// The observer.
-    pub fn observer(&self) -> &FaultObserver<N> {
+    pub fn observer(&self) -> &FaultObserver {
         &self.observer
     }
     /// The isolator.
-    pub fn isolator(&self) -> &Isolator<N> {
+    pub fn isolator(&self) -> &Isolator {
         &self.isolator
     }
 }

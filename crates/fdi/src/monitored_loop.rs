@@ -23,7 +23,7 @@ use crate::error::{Result, invalid, non_negative};
 use crate::monitor::{Monitor, MonitorOptions, MonitorSample};
 use ftarm_control::{Controller, Design, Implementation};
 use ftarm_dynamics::{FaultSet, Model, SimOptions, SimulatedArm};
-use nalgebra::{DVector, SVector};
+use nalgebra::DVector;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -57,52 +57,73 @@ impl Default for LoopOptions {
     }
 }
 
-/// What one tick saw and did.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoopTick<const N: usize> {
+/// What one tick saw and did (vectors of the arm's n joints).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopTick {
     /// Tick index k.
     pub k: u64,
     /// Time t_k [s].
     pub t: f64,
     /// True joint angles θ(t_k) [rad].
-    pub q: SVector<f64, N>,
+    pub q: DVector<f64>,
     /// Measured angles y_k [rad].
-    pub y: SVector<f64, N>,
+    pub y: DVector<f64>,
     /// The control observer's estimate θ̂[k|k] [rad].
-    pub theta_hat: SVector<f64, N>,
+    pub theta_hat: DVector<f64>,
     /// The paper's residual r = y_k − θ̂[k|k−1] [rad] (§4.3).
-    pub residual: SVector<f64, N>,
+    pub residual: DVector<f64>,
     /// Commanded voltages v_k [V].
-    pub v_command: SVector<f64, N>,
+    pub v_command: DVector<f64>,
     /// Voltages the amplifiers applied over the tick [V].
-    pub v_applied: SVector<f64, N>,
+    pub v_applied: DVector<f64>,
     /// The true actuator fault torque over the tick: the motor torque the arm got minus the
     /// nominal N·Kc·K·sat(v_k) [N·m] (zero without an actuator fault; for validation only —
     /// the monitor never sees it).
-    pub fault_torque: SVector<f64, N>,
+    pub fault_torque: DVector<f64>,
     /// Distance of θ̂ to the operating point, ‖θ̂ − θe‖₂ [rad] (the schedule of adaptive
     /// rules).
     pub distance: f64,
     /// The monitor's output.
-    pub monitor: MonitorSample<N>,
+    pub monitor: MonitorSample,
 }
 
-/// Controller, linear observer, simulated arm and fault monitor; see the module docs.
+impl LoopTick {
+    fn zeros(n: usize) -> Self {
+        let z = DVector::zeros(n);
+        Self {
+            k: 0,
+            t: 0.0,
+            q: z.clone(),
+            y: z.clone(),
+            theta_hat: z.clone(),
+            residual: z.clone(),
+            v_command: z.clone(),
+            v_applied: z.clone(),
+            fault_torque: z,
+            distance: 0.0,
+            monitor: MonitorSample::zeros(n),
+        }
+    }
+}
+
+/// Controller, linear observer, simulated arm and fault monitor; see the module docs. Sized at
+/// run time on the model's joints; a tick allocates nothing (its [`LoopTick`] is kept in the
+/// loop and lent out).
 #[derive(Debug, Clone)]
-pub struct MonitoredLoop<const N: usize> {
+pub struct MonitoredLoop {
     arm: SimulatedArm,
     controller: Controller,
-    monitor: Monitor<N>,
+    monitor: Monitor,
     dt: f64,
     noise: Option<Normal<f64>>,
     /// N·Kc·K [N·m/V].
-    input_gain: SVector<f64, N>,
+    input_gain: DVector<f64>,
     rng: ChaCha8Rng,
-    y: DVector<f64>,
+    tick: LoopTick,
     count: u64,
 }
 
-impl<const N: usize> MonitoredLoop<N> {
+impl MonitoredLoop {
     /// A monitored loop starting from rest at `q0` [rad]; both observers start at the first
     /// measurement with zero speed.
     pub fn new(
@@ -113,13 +134,13 @@ impl<const N: usize> MonitoredLoop<N> {
         monitor: &MonitorOptions,
     ) -> Result<Self> {
         let design: Arc<Design> = design.into();
-        if design.dof() != N || model.dof() != N {
+        let n = model.dof();
+        if design.dof() != n {
             return Err(invalid(
                 "design",
                 format!(
-                    "a {N}-joint monitor for a {}-joint design and a {}-joint model",
-                    design.dof(),
-                    model.dof()
+                    "a {}-joint design for a {n}-joint model",
+                    design.dof()
                 ),
             ));
         }
@@ -128,20 +149,20 @@ impl<const N: usize> MonitoredLoop<N> {
             quantize_encoders: opts.noise.quantise,
             ..opts.sim
         };
-        let mut arm = SimulatedArm::new(model.clone(), q0, &[0.0; N], opts.faults.clone(), sim)?;
+        let mut arm = SimulatedArm::new(model.clone(), q0, &vec![0.0; n], opts.faults.clone(), sim)?;
         let noise = (opts.noise.gaussian_std_rad > 0.0).then(|| {
             Normal::new(0.0, opts.noise.gaussian_std_rad).expect("std checked finite and > 0")
         });
         let mut rng = ChaCha8Rng::seed_from_u64(opts.noise_seed);
-        let mut y = DVector::zeros(N);
-        arm.measured_q_into(y.as_mut_slice());
+        let mut tick = LoopTick::zeros(n);
+        arm.measured_q_into(tick.y.as_mut_slice());
         if let Some(d) = &noise {
-            y.iter_mut().for_each(|v| *v += d.sample(&mut rng));
+            tick.y.iter_mut().for_each(|v| *v += d.sample(&mut rng));
         }
-        let controller = Controller::new(design, opts.implementation, y.as_slice())?;
+        let controller = Controller::new(design, opts.implementation, tick.y.as_slice())?;
         let dt = controller.dt();
-        let mut mon = Monitor::<N>::new(&model, dt, &opts.noise, monitor)?;
-        mon.reset(y.as_slice(), &[0.0; N])?;
+        let mut mon = Monitor::new(&model, dt, &opts.noise, monitor)?;
+        mon.reset(tick.y.as_slice(), &vec![0.0; n])?;
         // The first tick measures again: rewind the noise so that it reads the same sample.
         let rng = ChaCha8Rng::seed_from_u64(opts.noise_seed);
         Ok(Self {
@@ -150,9 +171,9 @@ impl<const N: usize> MonitoredLoop<N> {
             monitor: mon,
             dt,
             noise,
-            input_gain: SVector::from_column_slice(model.input_gain().as_slice()),
+            input_gain: model.input_gain().clone(),
             rng,
-            y,
+            tick,
             count: 0,
         })
     }
@@ -170,53 +191,53 @@ impl<const N: usize> MonitoredLoop<N> {
         &self.arm
     }
     /// The monitor.
-    pub fn monitor(&self) -> &Monitor<N> {
+    pub fn monitor(&self) -> &Monitor {
         &self.monitor
     }
     /// The design.
     pub fn design(&self) -> &Design {
         self.controller.design()
     }
+    /// The last tick.
+    pub fn last(&self) -> &LoopTick {
+        &self.tick
+    }
 
-    /// One tick (see the module docs).
-    pub fn tick(&mut self) -> Result<LoopTick<N>> {
-        let t = self.arm.t();
-        let q = SVector::<f64, N>::from_column_slice(self.arm.q());
-        self.arm.measured_q_into(self.y.as_mut_slice());
+    /// One tick (see the module docs). Allocates nothing.
+    pub fn tick(&mut self) -> Result<&LoopTick> {
+        let n = self.input_gain.len();
+        let tk = &mut self.tick;
+        tk.k = self.count;
+        tk.t = self.arm.t();
+        tk.q.copy_from_slice(self.arm.q());
+        self.arm.measured_q_into(tk.y.as_mut_slice());
         if let Some(d) = &self.noise {
-            for v in self.y.iter_mut() {
+            for v in tk.y.iter_mut() {
                 *v += d.sample(&mut self.rng);
             }
         }
-        let v_cmd = SVector::<f64, N>::from_column_slice(
-            self.controller.update(self.y.as_slice()).as_slice(),
-        );
+        tk.v_command.copy_from(self.controller.update(tk.y.as_slice()));
         let st = self.controller.observer_state();
         let op = &self.controller.design().op;
-        let theta_hat = SVector::<f64, N>::from_fn(|i, _| op.q_e[i] + st.post[i]);
-        let residual = SVector::<f64, N>::from_column_slice(st.innovation.as_slice());
-        let distance = st.post.rows(0, N).norm();
-        let monitor = self
-            .monitor
-            .step(t, self.y.as_slice(), v_cmd.as_slice(), distance)?;
-        self.arm.advance(v_cmd.as_slice(), self.dt)?;
+        for i in 0..n {
+            tk.theta_hat[i] = op.q_e[i] + st.post[i];
+        }
+        tk.residual.copy_from(&st.innovation);
+        tk.distance = st.post.rows(0, n).norm();
+        self.monitor.step_into(
+            tk.t,
+            tk.y.as_slice(),
+            tk.v_command.as_slice(),
+            tk.distance,
+            &mut tk.monitor,
+        )?;
+        self.arm.advance(tk.v_command.as_slice(), self.dt)?;
         let v_sat = self.controller.v_saturated();
-        let tick = LoopTick {
-            k: self.count,
-            t,
-            q,
-            y: SVector::from_column_slice(self.y.as_slice()),
-            theta_hat,
-            residual,
-            v_command: v_cmd,
-            v_applied: SVector::from_column_slice(self.arm.applied_voltage()),
-            fault_torque: SVector::from_fn(|i, _| {
-                self.arm.joint_torque()[i] - self.input_gain[i] * v_sat[i]
-            }),
-            distance,
-            monitor,
-        };
+        tk.v_applied.copy_from_slice(self.arm.applied_voltage());
+        for i in 0..n {
+            tk.fault_torque[i] = self.arm.joint_torque()[i] - self.input_gain[i] * v_sat[i];
+        }
         self.count += 1;
-        Ok(tick)
+        Ok(&self.tick)
     }
 }

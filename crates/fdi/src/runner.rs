@@ -274,7 +274,7 @@ where
         pending
             .par_iter()
             .map(|&id| {
-                let run = spec.run(id);
+                let run = spec.run_for(id, arm.dof);
                 let record = match simulate(&run) {
                     Ok(r) => r,
                     Err(e) => RunRecord::failed(id, run.fault, e.to_string()),

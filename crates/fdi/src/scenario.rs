@@ -29,9 +29,6 @@ const SETTLED_WINDOW: f64 = 0.25;
 /// The transient ends when |r − settled| falls below this fraction of its peak.
 const TRANSIENT_FRACTION: f64 = 0.05;
 
-/// Number of joints of the reference arm (the scenario's monitor is fixed-size).
-pub const DOF: usize = 5;
-
 /// Default time of the fault [s] (§4.3.1).
 pub const PAPER_FAULT_TIME: f64 = 3.0;
 /// Default stuck voltage of amplifier 3 [V] (§3.3).
@@ -57,8 +54,12 @@ pub struct DetectionOptions {
     pub noise: NoiseOptions,
     /// Seed of the Gaussian noise.
     pub noise_seed: u64,
-    /// Controller and linear-observer design.
-    pub design: DesignOptions,
+    /// Controller and linear-observer design; `None` (default):
+    /// [`crate::campaign_sim::default_design_options`] for the arm at its operating point, at
+    /// `period`.
+    pub design: Option<DesignOptions>,
+    /// Sampling period of the default design (when `design` is `None`) [s]. Default 1 ms.
+    pub period: f64,
     /// The detection stage; `None` (default): [`MonitorOptions::for_model`].
     pub monitor: Option<MonitorOptions>,
     /// Thresholds for the decision on the paper's residual r (comparison only).
@@ -103,7 +104,8 @@ impl Default for DetectionOptions {
             sim: SimOptions::default(),
             noise: NoiseOptions::default(),
             noise_seed: 0,
-            design: DesignOptions::default(),
+            design: None,
+            period: ftarm_control::design::DEFAULT_PERIOD,
             monitor: None,
             paper_rule: PaperRule::default(),
             record_every: 1,
@@ -117,29 +119,29 @@ pub struct DetectionSeries {
     /// Times [s].
     pub t: Vec<f64>,
     /// True angles θ [rad].
-    pub theta: Vec<[f64; DOF]>,
+    pub theta: Vec<Vec<f64>>,
     /// Measured angles y [rad].
-    pub y: Vec<[f64; DOF]>,
+    pub y: Vec<Vec<f64>>,
     /// The control observer's estimate θ̂ [rad].
-    pub theta_hat: Vec<[f64; DOF]>,
+    pub theta_hat: Vec<Vec<f64>>,
     /// The paper's residual r = y − θ̂[k|k−1] [rad].
-    pub residual: Vec<[f64; DOF]>,
+    pub residual: Vec<Vec<f64>>,
     /// Fault-torque estimate τ̂_f [N·m].
-    pub tau_f: Vec<[f64; DOF]>,
+    pub tau_f: Vec<Vec<f64>>,
     /// Torque thresholds [N·m].
-    pub tau_threshold: Vec<[f64; DOF]>,
+    pub tau_threshold: Vec<Vec<f64>>,
     /// The true actuator fault torque (what τ̂_f estimates; the monitor never sees it) [N·m].
-    pub tau_f_true: Vec<[f64; DOF]>,
+    pub tau_f_true: Vec<Vec<f64>>,
     /// Innovation of the fault-torque observer [rad].
-    pub innovation: Vec<[f64; DOF]>,
+    pub innovation: Vec<Vec<f64>>,
     /// Innovation thresholds [rad].
-    pub innovation_threshold: Vec<[f64; DOF]>,
+    pub innovation_threshold: Vec<Vec<f64>>,
     /// Per-joint alarm flag (torque or innovation channel up).
-    pub alarm: Vec<[bool; DOF]>,
+    pub alarm: Vec<Vec<bool>>,
     /// Commanded voltages [V].
-    pub v_command: Vec<[f64; DOF]>,
+    pub v_command: Vec<Vec<f64>>,
     /// Applied voltages [V].
-    pub v_applied: Vec<[f64; DOF]>,
+    pub v_applied: Vec<Vec<f64>>,
 }
 
 impl DetectionSeries {
@@ -161,10 +163,11 @@ impl DetectionSeries {
         } else {
             ("rad", 1.0)
         };
+        let n = self.theta.first().map_or(0, Vec::len);
         let mut out = String::from("t_s");
         let angle_cols = ["theta", "theta_hat", "residual"];
         for name in angle_cols {
-            for j in 1..=DOF {
+            for j in 1..=n {
                 out.push_str(&format!(",{name}{j}_{au}"));
             }
         }
@@ -178,7 +181,7 @@ impl DetectionSeries {
             ("v_cmd", "V"),
             ("v_applied", "V"),
         ] {
-            for j in 1..=DOF {
+            for j in 1..=n {
                 out.push_str(&format!(",{name}{j}_{unit}"));
             }
         }
@@ -195,15 +198,15 @@ impl DetectionSeries {
                 (&self.innovation, f),
                 (&self.innovation_threshold, f),
             ] {
-                for v in rows[r] {
+                for v in &rows[r] {
                     out.push_str(&format!(",{}", v * s));
                 }
             }
-            for a in self.alarm[r] {
+            for &a in &self.alarm[r] {
                 out.push_str(if a { ",1" } else { ",0" });
             }
             for rows in [&self.v_command, &self.v_applied] {
-                for v in rows[r] {
+                for v in &rows[r] {
                     out.push_str(&format!(",{v}"));
                 }
             }
@@ -217,22 +220,22 @@ impl DetectionSeries {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PaperResidualSummary {
     /// Largest |r_j| before the fault, per joint [rad].
-    pub peak_before_fault_rad: [f64; DOF],
+    pub peak_before_fault_rad: Vec<f64>,
     /// The value r settles to before the fault: its mean over the last 0.25 s before the fault,
     /// per joint [rad]. Not zero: the arm settles where Coulomb friction holds it, a little off
     /// θe, and the linear model has no friction to explain the holding torque.
-    pub settled_rad: [f64; DOF],
+    pub settled_rad: Vec<f64>,
     /// End of the motion transient: the last time before the fault at which
     /// max_j |r_j − settled_j| exceeds 5 % of its pre-fault peak [s] (the paper: "about
     /// 0.75 s").
     pub transient_end_s: f64,
     /// Largest |r_j − settled_j| between the end of the transient and the fault, per joint
     /// [rad] ("almost nil").
-    pub max_settled_deviation_rad: [f64; DOF],
+    pub max_settled_deviation_rad: Vec<f64>,
     /// Largest |r_j| after the fault, per joint [rad] ("significant").
-    pub max_after_fault_rad: [f64; DOF],
+    pub max_after_fault_rad: Vec<f64>,
     /// Fixed thresholds used, per joint [rad].
-    pub fixed_threshold_rad: [f64; DOF],
+    pub fixed_threshold_rad: Vec<f64>,
     /// Alarm events before the fault with the fixed threshold (all during the motion).
     pub fixed_false_alarms: usize,
     /// First alarm at or after the fault with the fixed threshold [s].
@@ -266,7 +269,8 @@ pub struct DetectionReport {
     pub isolation_delay: Option<f64>,
     /// Alarm events before the onset (false alarms).
     pub false_alarms: usize,
-    /// First time joint 3 (0-based 2) passes +105°, its upper limit, if it does [s].
+    /// First time the faulty joint leaves its limits, if it does [s] (the paper's joint 3 passes
+    /// +105°).
     pub joint_limit_exceeded_s: Option<f64>,
     /// `discrete` or `continuous`.
     pub implementation: &'static str,
@@ -293,17 +297,10 @@ pub struct DetectionRun {
     pub series: DetectionSeries,
 }
 
-/// Runs the detection scenario on `arm` (a 5-joint arm; see the module docs).
+/// Runs the detection scenario on `arm` (any number of joints, any axes; see the module
+/// docs).
 pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<DetectionRun> {
-    if arm.dof() != DOF {
-        return Err(invalid(
-            "arm",
-            format!(
-                "the detection scenario is for a {DOF}-joint arm, got {}",
-                arm.dof()
-            ),
-        ));
-    }
+    let n = arm.dof();
     positive("duration", opts.duration)?;
     if opts.record_every == 0 {
         return Err(invalid("record_every", "must be at least 1"));
@@ -315,8 +312,12 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
             ftarm_control::operating_point::from_cartesian(arm, *p, *pitch, *yaw)?
         }
     };
-    let q0 = opts.q0.clone().unwrap_or_else(|| vec![0.0; DOF]);
-    let d = design(arm, &op, &opts.design)?;
+    let q0 = opts.q0.clone().unwrap_or_else(|| vec![0.0; n]);
+    let design_opts = match &opts.design {
+        Some(d) => d.clone(),
+        None => crate::campaign_sim::default_design_options(arm, op.q_e.as_slice(), opts.period)?,
+    };
+    let d = design(arm, &op, &design_opts)?;
     let monitor = match &opts.monitor {
         Some(m) => m.clone(),
         None => MonitorOptions::for_model(&model, &opts.noise)?,
@@ -328,16 +329,28 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
         noise: opts.noise,
         noise_seed: opts.noise_seed,
     };
-    let mut ml = MonitoredLoop::<DOF>::new(d, model.clone(), &q0, &loop_opts, &monitor)?;
+    let mut ml = MonitoredLoop::new(d, model.clone(), &q0, &loop_opts, &monitor)?;
     let dt = ml.dt();
     let ticks = (opts.duration / dt).round() as u64;
     let fault_time = opts.fault.onset;
-    let limit = arm.robot().chain().joints()[2].limits.max;
+    let fault_joint = opts.fault.kind.joint();
+    let limits = arm
+        .robot()
+        .chain()
+        .joints()
+        .get(fault_joint)
+        .map(|j| j.limits)
+        .ok_or_else(|| {
+            invalid(
+                "fault",
+                format!("joint {} of a {n}-joint arm", fault_joint + 1),
+            )
+        })?;
 
     // The paper's residual under a fixed and an adaptive threshold (per joint, persistence as
     // the monitor's).
     let res = model.encoder_resolution();
-    let fixed_h: [f64; DOF] = std::array::from_fn(|j| opts.paper_rule.counts * res[j]);
+    let fixed_h: Vec<f64> = (0..n).map(|j| opts.paper_rule.counts * res[j]).collect();
     let mut fixed: Vec<FixedThreshold> = fixed_h
         .iter()
         .map(|&h| FixedThreshold::new(h))
@@ -352,10 +365,10 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
     let (mut adaptive_false, mut adaptive_det) = (0usize, None);
 
     let mut series = DetectionSeries::default();
-    let mut peak = [0.0f64; DOF];
+    let mut peak = vec![0.0f64; n];
     let mut r_hist: Vec<(f64, f64)> = Vec::with_capacity(ticks as usize); // (t, max_j |r_j|)
-    let mut rs: Vec<[f64; DOF]> = Vec::with_capacity(ticks as usize);
-    let mut max_after = [0.0f64; DOF];
+    let mut rs: Vec<Vec<f64>> = Vec::with_capacity(ticks as usize);
+    let mut max_after = vec![0.0f64; n];
     let mut detection: Option<(f64, usize)> = None;
     let mut false_alarms = 0usize;
     let mut limit_exceeded = None;
@@ -375,13 +388,14 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
         {
             detection = Some((t, c));
         }
-        if limit_exceeded.is_none() && tk.q[2] > limit {
+        let qf = tk.q[fault_joint];
+        if limit_exceeded.is_none() && (qf > limits.max || qf < limits.min) {
             limit_exceeded = Some(t);
         }
         // The paper's residual.
-        let r: [f64; DOF] = std::array::from_fn(|j| tk.residual[j]);
+        let r: Vec<f64> = tk.residual.iter().copied().collect();
         let (mut fx, mut ad) = (false, false);
-        for j in 0..DOF {
+        for j in 0..n {
             fx |= fixed[j].step(r[j], 0.0).exceeded;
             ad |= adaptive[j].step(r[j], tk.distance).exceeded;
             if before {
@@ -402,44 +416,45 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
         if !before && adaptive_det.is_none() && adaptive_alarm.active() {
             adaptive_det = Some(t);
         }
-        if before {
-            r_hist.push((t, r.iter().fold(0.0f64, |a, v| a.max(v.abs()))));
-            rs.push(r);
-        }
         if tk.k % opts.record_every as u64 == 0 {
-            let a =
-                |v: &nalgebra::SVector<f64, DOF>| -> [f64; DOF] { std::array::from_fn(|j| v[j]) };
+            let a = |v: &nalgebra::DVector<f64>| -> Vec<f64> { v.iter().copied().collect() };
             series.t.push(t);
             series.theta.push(a(&tk.q));
             series.y.push(a(&tk.y));
             series.theta_hat.push(a(&tk.theta_hat));
-            series.residual.push(r);
+            series.residual.push(r.clone());
             series.tau_f.push(a(&m.tau_f));
             series.tau_threshold.push(a(&m.torque_threshold));
             series.tau_f_true.push(a(&tk.fault_torque));
             series.innovation.push(a(&m.innovation));
             series.innovation_threshold.push(a(&m.innovation_threshold));
-            series.alarm.push(std::array::from_fn(|j| {
-                m.torque_alarm[j] || m.innovation_alarm[j]
-            }));
+            series.alarm.push(
+                (0..n)
+                    .map(|j| m.torque_alarm[j] || m.innovation_alarm[j])
+                    .collect(),
+            );
             series.v_command.push(a(&tk.v_command));
             series.v_applied.push(a(&tk.v_applied));
         }
+        if before {
+            r_hist.push((t, r.iter().fold(0.0f64, |a, v| a.max(v.abs()))));
+            rs.push(r);
+        }
     }
     // Settled value: mean of r over the last SETTLED_WINDOW before the fault.
-    let mut settled = [0.0f64; DOF];
-    let last: Vec<&[f64; DOF]> = r_hist
+    let mut settled = vec![0.0f64; n];
+    let last: Vec<&Vec<f64>> = r_hist
         .iter()
         .zip(&rs)
         .filter(|((t, _), _)| *t >= fault_time - SETTLED_WINDOW)
         .map(|(_, r)| r)
         .collect();
     for r in &last {
-        for j in 0..DOF {
+        for j in 0..n {
             settled[j] += r[j] / last.len() as f64;
         }
     }
-    let dev = |r: &[f64; DOF]| (0..DOF).fold(0.0f64, |a, j| a.max((r[j] - settled[j]).abs()));
+    let dev = |r: &Vec<f64>| (0..n).fold(0.0f64, |a, j| a.max((r[j] - settled[j]).abs()));
     let peak_dev = rs.iter().map(dev).fold(0.0f64, f64::max);
     let transient_end = r_hist
         .iter()
@@ -447,10 +462,10 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
         .rev()
         .find(|(_, r)| dev(r) > TRANSIENT_FRACTION * peak_dev)
         .map_or(0.0, |((t, _), _)| *t);
-    let mut settled_dev = [0.0f64; DOF];
+    let mut settled_dev = vec![0.0f64; n];
     for ((t, _), r) in r_hist.iter().zip(&rs) {
         if *t > transient_end {
-            for j in 0..DOF {
+            for j in 0..n {
                 settled_dev[j] = settled_dev[j].max((r[j] - settled[j]).abs());
             }
         }
@@ -463,10 +478,10 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
             .copied()
     });
     let channel = |c: usize| {
-        if c < DOF {
+        if c < n {
             format!("torque {}", c + 1)
         } else {
-            format!("innovation {}", c - DOF + 1)
+            format!("innovation {}", c - n + 1)
         }
     };
     let report = DetectionReport {

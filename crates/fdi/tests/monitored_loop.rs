@@ -41,7 +41,7 @@ fn compare(implementation: Implementation) {
         ..LoopOptions::default()
     };
     let mon = MonitorOptions::for_model(arm.model(), &noise).unwrap();
-    let mut ml = MonitoredLoop::<5>::new(d, arm.model().clone(), &q0, &ml_opts, &mon).unwrap();
+    let mut ml = MonitoredLoop::new(d, arm.model().clone(), &q0, &ml_opts, &mon).unwrap();
     assert_eq!(cl.dt(), ml.dt());
     for _ in 0..150 {
         let a = cl.tick().unwrap().clone();
@@ -101,7 +101,7 @@ fn gaussian_noise_is_seeded_and_has_its_std() {
         };
         let mon = MonitorOptions::for_model(arm.model(), &noise).unwrap();
         let mut ml =
-            MonitoredLoop::<5>::new(d.clone(), arm.model().clone(), &q_e, &o, &mon).unwrap();
+            MonitoredLoop::new(d.clone(), arm.model().clone(), &q_e, &o, &mon).unwrap();
         let mut n = Vec::new();
         for _ in 0..400 {
             let t = ml.tick().unwrap();

@@ -7,7 +7,7 @@ use ftarm_fdi::fault_observer::{gains, transition};
 use ftarm_fdi::isolation::signatures;
 use ftarm_fdi::{FaultLocation, FaultObserver, IsolationOptions, Isolator, ObserverOptions};
 use ftarm_kinematics::Robot;
-use nalgebra::{Matrix3, RowVector3, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, Matrix3, RowVector3};
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -63,7 +63,7 @@ fn signatures_start_as_derived_and_die_out() {
 
 /// Runs the arm held at θe by gravity compensation plus PD on the true state, with `faults`,
 /// feeding the observer; returns the final τ̂_f.
-fn estimate_torque(faults: FaultSet, t_end: f64) -> SVector<f64, 5> {
+fn estimate_torque(faults: FaultSet, t_end: f64) -> DVector<f64> {
     let m = model();
     let opts = SimOptions {
         dynamics: DynamicsOptions {
@@ -75,7 +75,7 @@ fn estimate_torque(faults: FaultSet, t_end: f64) -> SVector<f64, 5> {
     let qe = q_e();
     let mut arm = SimulatedArm::new(m.clone(), &qe, &[0.0; 5], faults, opts).unwrap();
     let dt = 1e-3;
-    let mut obs = FaultObserver::<5>::new(
+    let mut obs = FaultObserver::new(
         &m,
         dt,
         ObserverOptions {
@@ -86,20 +86,15 @@ fn estimate_torque(faults: FaultSet, t_end: f64) -> SVector<f64, 5> {
     .unwrap();
     obs.reset(&qe, &[0.0; 5]).unwrap();
     let mut data = ftarm_dynamics::Data::new(&m);
-    let mut tau = SVector::zeros();
+    let mut tau = DVector::zeros(5);
     for _ in 0..(t_end / dt).round() as usize {
         let y = arm.measured_q();
         let ve = ftarm_dynamics::equilibrium_voltage(&m, &mut data, &y).unwrap();
         let v: Vec<f64> = (0..5)
             .map(|j| ve[j] + 20.0 * (qe[j] - y[j]) - 1.0 * arm.qd()[j])
             .collect();
-        let o = obs
-            .step(
-                &SVector::from_column_slice(&y),
-                &SVector::from_column_slice(&v),
-            )
-            .unwrap();
-        tau = o.tau_f;
+        let o = obs.step(&y, &v).unwrap();
+        tau.copy_from(&o.tau_f);
         arm.advance(&v, dt).unwrap();
     }
     tau
@@ -140,20 +135,20 @@ fn a_torque_fault_is_estimated_on_its_joint_only() {
 fn isolate(
     loc: FaultLocation,
     magnitude: f64,
-    m_inv: &SMatrix<f64, 5, 5>,
+    m_inv: &DMatrix<f64>,
     seed: u64,
 ) -> FaultLocation {
     let dt = 1e-3;
     let l = gains(200.0, dt).unwrap();
     let noise = [7.5e-6; 5];
     let opts = IsolationOptions::default();
-    let mut iso = Isolator::<5>::new(&l, dt, &noise, opts).unwrap();
+    let mut iso = Isolator::new(&l, dt, &noise, opts).unwrap();
     let (sig_a, sig_s) = signatures(&l, dt, 200);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n = Normal::new(0.0, noise[0]).unwrap();
     let onset = 50usize;
     for k in 0..100usize {
-        let mut e = SVector::<f64, 5>::from_fn(|_, _| n.sample(&mut rng));
+        let mut e = DVector::<f64>::from_fn(5, |_, _| n.sample(&mut rng));
         if k >= onset {
             let age = k - onset;
             match loc.component {
@@ -163,7 +158,7 @@ fn isolate(
                 ftarm_fdi::Component::Sensor => e[loc.joint] += magnitude * sig_s[age],
             }
         }
-        if let Some(d) = iso.push(k as f64 * dt, &e) {
+        if let Some(d) = iso.push(k as f64 * dt, e.as_slice()) {
             assert!(
                 (d.onset_estimate - onset as f64 * dt).abs() <= 2.0 * dt,
                 "{d:?}"
@@ -184,7 +179,7 @@ fn isolator_names_the_hypothesis_that_made_the_innovations() {
     let m = model();
     let mut data = ftarm_dynamics::Data::new(&m);
     let mm = ftarm_dynamics::mass_matrix_actuated(&m, &mut data, &q_e()).clone();
-    let m_inv = SMatrix::<f64, 5, 5>::from_iterator(mm.try_inverse().unwrap().iter().copied());
+    let m_inv = mm.try_inverse().unwrap();
     let mut seed = 0;
     for j in 0..5 {
         for (loc, mag) in [

@@ -63,6 +63,7 @@
 
 pub mod action_priority;
 pub mod analysis;
+pub mod detectability;
 pub mod error;
 pub mod export;
 pub mod fault;

@@ -12,6 +12,8 @@ use super::series::{self, Curve, DEG, Quantity};
 use super::spec::Scenario;
 use anyhow::{Context, Result, bail};
 use ftarm_control::Arm;
+use ftarm_control::scenario::Target;
+use ftarm_fdi::campaign_sim::default_operating_point;
 use ftarm_dynamics::Fault;
 use ftarm_fdi::{
     DetectionOptions, DetectionRun, MonitorOptions, NoiseOptions, RuleSpec, detection_scenario,
@@ -50,14 +52,23 @@ pub fn detection_options(scn: &Scenario, arm: &Arm, fault: Fault) -> Result<Dete
     } else {
         None
     };
+    // A file with no target moves to the arm's default operating point; one with no controller
+    // block gets the fdi crate's default design for the arm (the paper's files give both).
+    let target = match &f.target {
+        Some(_) => ctl.target,
+        None => Target::Joints(default_operating_point(arm)),
+    };
+    let period = ctl.design.dt;
+    let design = f.controller.as_ref().map(|_| ctl.design);
     let mut o = DetectionOptions {
         q0: Some(scn.q0()),
-        target: ctl.target,
+        target,
         fault,
         duration: scn.duration(),
         noise,
         noise_seed: scn.seed(),
-        design: ctl.design,
+        design,
+        period,
         monitor,
         record_every: ctl.record_every,
         ..DetectionOptions::default()
@@ -74,8 +85,8 @@ pub fn simulate(scn: &Scenario) -> Result<(Arm, DetectionRun)> {
     Ok((arm, run))
 }
 
-fn rows<const N: usize>(v: &[[f64; N]]) -> Vec<Vec<f64>> {
-    v.iter().map(|a| a.to_vec()).collect()
+fn rows(v: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    v.to_vec()
 }
 
 /// Puts the detection figures into `out` (shared with the pipeline scenario).
@@ -206,7 +217,7 @@ pub fn plots(out: &mut Outputs, run: &DetectionRun, n: usize, limits: &[f64]) ->
     let tau = rows(&s.tau_f);
     let tau_h = rows(&s.tau_threshold);
     let v = rows(&s.v_applied);
-    let fixed = r.paper_residual.fixed_threshold_rad;
+    let fixed = &r.paper_residual.fixed_threshold_rad;
     out.svg(
         "residuals.svg",
         "Fig. 7: the paper's residual r = θ − θ̂ per joint, a fixed threshold, the fault onset and the alarm",

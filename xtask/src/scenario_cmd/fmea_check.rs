@@ -9,11 +9,10 @@
 //! The measured rate gives an implied D on the analysis's scale (bands below), set beside the
 //! stated D; rows whose stated D is clearly better than measured are flagged.
 //!
-//! Bands on the 1–4 scale (the paper's, with D = 1 the easiest to detect): rate ≥ 95 % → 1,
-//! ≥ 80 % → 2, ≥ 50 % → 3, below → 4. On 1–10: D = 1 + ⌈9·(1 − rate)⌉, at most 10.
-//! A row is flagged *optimistic* when the implied D exceeds the stated one by 2 or more, or when
-//! a stated D ≤ 2 ("high detectability") meets a rate below 50 %; *pessimistic* when the implied
-//! D is 2 or more below the stated one.
+//! The bands and verdicts are the fmea crate's ([`ftarm_fmea::detectability`]): on the 1–4
+//! scale rate ≥ 95 % → 1, ≥ 80 % → 2, ≥ 50 % → 3, below → 4; on 1–10 D = 1 + ⌈9·(1 − rate)⌉. A
+//! row is flagged *optimistic* when the implied D exceeds the stated one by 2 or more, or when a
+//! stated D ≤ 2 meets a rate below 50 %; *pessimistic* when it is 2 or more below.
 
 use super::faults::to_dynamics;
 use super::fmea::{load_report, stem};
@@ -32,7 +31,7 @@ use serde::Serialize;
 use std::path::Path;
 
 /// Tunables of the check.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct CheckOptions {
     /// Seeded runs per row.
     pub runs: usize,
@@ -45,6 +44,9 @@ pub struct CheckOptions {
     pub window_s: f64,
     /// Gaussian encoder noise [rad] on top of the quantisation (default 0).
     pub noise_std_rad: f64,
+    /// The task's operating point θe [rad]; `None` (default): the arm's default
+    /// ([`ftarm_fdi::campaign_sim::default_operating_point`]).
+    pub operating_point: Option<Vec<f64>>,
 }
 
 impl Default for CheckOptions {
@@ -55,6 +57,7 @@ impl Default for CheckOptions {
             onset_s: [0.2, 2.0],
             window_s: 0.5,
             noise_std_rad: 0.0,
+            operating_point: None,
         }
     }
 }
@@ -119,34 +122,11 @@ pub struct RowCheck {
     pub verdict: String,
 }
 
-/// D implied by a detection rate on `scale` (bands in the module docs).
-pub fn implied_d(rate: f64, scale: Scale) -> u8 {
-    if scale.max() == 4 {
-        if rate >= 0.95 {
-            1
-        } else if rate >= 0.8 {
-            2
-        } else if rate >= 0.5 {
-            3
-        } else {
-            4
-        }
-    } else {
-        let max = scale.max();
-        (1 + (9.0 * (1.0 - rate)).ceil() as u8).min(max)
-    }
-}
-
-/// The verdict on a stated D against the measured rate.
-pub fn verdict(stated: u8, implied: u8, rate: f64) -> &'static str {
-    if implied >= stated + 2 || (stated <= 2 && rate < 0.5) {
-        "optimistic"
-    } else if implied + 2 <= stated {
-        "pessimistic"
-    } else {
-        "consistent"
-    }
-}
+/// D implied by a detection rate on `scale`: the fmea crate's bands
+/// ([`ftarm_fmea::detectability`]).
+pub use ftarm_fmea::detectability::implied_detection as implied_d;
+/// The verdict on a stated D against the measured rate ([`ftarm_fmea::detectability`]).
+pub use ftarm_fmea::detectability::verdict;
 
 fn median(v: &mut [f64]) -> Option<f64> {
     if v.is_empty() {
@@ -175,7 +155,12 @@ fn simulate_run(
             quantise: true,
             gaussian_std_rad: opts.noise_std_rad,
         };
+        let q_e = match &opts.operating_point {
+            Some(q) => q.clone(),
+            None => ftarm_fdi::campaign_sim::default_operating_point(arm),
+        };
         let mut o = DetectionOptions {
+            target: ftarm_control::scenario::Target::Joints(q_e),
             fault,
             duration: onset + opts.window_s,
             noise,
@@ -489,6 +474,10 @@ pub fn check(
         "onset_s": opts.onset_s,
         "window_s": opts.window_s,
         "noise_std_rad": opts.noise_std_rad,
+        "operating_point_deg": opts.operating_point.as_ref().map_or_else(
+            || ftarm_fdi::campaign_sim::default_operating_point(&arm),
+            Clone::clone,
+        ).iter().map(|q| q.to_degrees()).collect::<Vec<_>>(),
         "rows": rows.iter().map(|c| {
             let mut v = serde_json::to_value(c).unwrap_or_default();
             for k in ["detection_rate", "median_delay_s", "max_delay_s", "isolation_rate"] {
@@ -557,6 +546,10 @@ pub fn run_args(a: &super::FmeaCheckArgs) -> Result<()> {
         seed: a.seed,
         window_s: a.window,
         noise_std_rad: a.noise_deg.to_radians(),
+        operating_point: a
+            .operating_point_deg
+            .as_ref()
+            .map(|q| q.iter().map(|d| d.to_radians()).collect()),
         ..CheckOptions::default()
     };
     run(&a.file, &a.out, &a.robot, &a.chain, &opts, a.quiet)
