@@ -124,11 +124,37 @@ pub struct CampaignSpec {
     /// middle of each joint's limits, 0 for a continuous joint).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub operating_point_deg: Option<Vec<f64>>,
+    /// The controller; absent: the default design for the arm
+    /// ([`crate::campaign_sim::default_design_options`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<ControllerSpec>,
 }
+
+/// A campaign's controller block: pole placement with given poles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// Real controller poles, one pair per joint [rad/s] (canonical placement, §4.2).
+    pub poles: Vec<[f64; 2]>,
+    /// Observer poles as this multiple of the controller's. Default 4.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observer_speedup: Option<f64>,
+}
+
+/// The paper-arm's controller poles [rad/s] (the control crate's documented 5R table), pair by
+/// pair: what the reference campaign gives explicitly.
+pub const PAPER_CONTROLLER_POLES: [[f64; 2]; 5] = [
+    [-7.0, -9.0],
+    [-14.0, -16.0],
+    [-13.0, -15.0],
+    [-30.0, -40.0],
+    [-30.0, -40.0],
+];
 
 impl CampaignSpec {
     /// The default campaign over all five joints of the reference robot at the paper's
-    /// operating point θe = (60°, −4°, 45°, −31°, 0°) (§4.1): amplifier stuck at
+    /// operating point θe = (60°, −4°, 45°, −31°, 0°) (§4.1) with the paper arm's controller
+    /// poles ([`PAPER_CONTROLLER_POLES`], observer 4× faster): amplifier stuck at
     /// ±(2…10) V, gain loss of 30–100 %, encoder offset of ±(0.2°…5°), onsets in 0.2–0.8 s of
     /// 1.2 s runs sampled at 1 ms starting within ±1° of the operating point, a 50 ms deadline,
     /// 3 fault-free runs per 15 faulty ones, quantised encoders, thresholds calibrated on 24
@@ -170,6 +196,10 @@ impl CampaignSpec {
             noise: NoiseOptions::default(),
             calibration: CalibrationSpec::default(),
             operating_point_deg: Some(PAPER_OPERATING_POINT_DEG.to_vec()),
+            controller: Some(ControllerSpec {
+                poles: PAPER_CONTROLLER_POLES.to_vec(),
+                observer_speedup: Some(4.0),
+            }),
         }
     }
 
@@ -251,6 +281,23 @@ impl CampaignSpec {
                     format!("operating_point_deg[{}]", i + 1),
                     format!("{v} is not finite"),
                 ));
+            }
+        }
+        if let Some(c) = &self.controller {
+            if c.poles.len() != arm.dof {
+                return Err(invalid(
+                    "controller.poles",
+                    format!("{} pole pairs for a {}-joint arm", c.poles.len(), arm.dof),
+                ));
+            }
+            if let Some(p) = c.poles.iter().flatten().find(|p| !(p.is_finite() && **p < 0.0)) {
+                return Err(invalid(
+                    "controller.poles",
+                    format!("{p} rad/s is not a stable (negative, finite) pole"),
+                ));
+            }
+            if let Some(k) = c.observer_speedup {
+                positive("controller.observer_speedup", k)?;
             }
         }
         if self.families.is_empty() && self.fault_free_per_cycle == 0 {

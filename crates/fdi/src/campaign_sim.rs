@@ -110,8 +110,8 @@ pub struct CampaignSetup {
 
 impl CampaignSetup {
     /// The setup for `spec` on `arm` (any number of joints) at the spec's operating point
-    /// (`operating_point_deg`; none: [`default_operating_point`]), with the controller of
-    /// [`default_design_options`] at the spec's period and `monitor` (`None`:
+    /// (`operating_point_deg`; none: [`default_operating_point`]), with the spec's controller
+    /// (none: [`default_design_options`]) at the spec's period and `monitor` (`None`:
     /// [`MonitorOptions::for_model`]). Validates the spec.
     pub fn new(arm: &Arm, spec: &CampaignSpec, monitor: Option<MonitorOptions>) -> Result<Self> {
         spec.validate(&Self::limits(arm))?;
@@ -120,7 +120,21 @@ impl CampaignSetup {
             None => default_operating_point(arm),
         };
         let op = ftarm_control::operating_point::from_joints(arm, &q_e)?;
-        let d = design(arm, &op, &default_design_options(arm, &q_e, spec.dt_s)?)?;
+        let opts = match &spec.controller {
+            Some(c) => DesignOptions {
+                controller_poles: c
+                    .poles
+                    .iter()
+                    .flatten()
+                    .map(|&p| nalgebra::Complex::new(p, 0.0))
+                    .collect(),
+                observer_factor: c.observer_speedup.unwrap_or(4.0),
+                dt: spec.dt_s,
+                ..DesignOptions::default()
+            },
+            None => default_design_options(arm, &q_e, spec.dt_s)?,
+        };
+        let d = design(arm, &op, &opts)?;
         let monitor = match monitor {
             Some(m) => m,
             None => MonitorOptions::for_model(arm.model(), &spec.noise)?,
