@@ -14,16 +14,12 @@ use crate::error::{FdiError, Result, invalid};
 use crate::monitor::MonitorOptions;
 use crate::monitored_loop::{LoopOptions, MonitoredLoop};
 use crate::record::{FaultKind, InjectedFault, RunRecord};
-use ftarm_control::{Arm, Design, DesignOptions, LqrWeights, Method, design};
+use ftarm_control::{Arm, Design, DesignOptions, design};
 use ftarm_dynamics::{Fault, FaultSet, Model, SimOptions};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use std::sync::Arc;
-
-/// Largest joint error the default LQR design of an arm without its own pole table is sized
-/// for (Bryson's rule, [`default_design_options`]) [deg].
-pub const DEFAULT_MAX_JOINT_ERROR_DEG: f64 = 60.0;
 
 /// The default operating point of an arm whose spec or scenario gives none [rad]: each joint at
 /// the middle of its limits, a continuous joint (limits a full turn or more apart, or infinite)
@@ -46,15 +42,11 @@ pub fn default_operating_point(arm: &Arm) -> Vec<f64> {
 }
 
 /// The controller design options of an arm whose spec or scenario gives no controller block,
-/// at period `dt` [s], about the operating point `q_e` [rad].
-///
-/// The one place where that choice is made: the control crate's default (the paper's pole
-/// table) for a five-joint arm, otherwise an LQR regulator (DARE on the ZOH model) weighted by
-/// Bryson's rule — joint angles by 1/θ_max² with θ_max = [`DEFAULT_MAX_JOINT_ERROR_DEG`], speeds
-/// unweighted, each input by 1/v_max² with its amplifier's range — and the canonical observer
-/// 4× faster than the closed loop. `q_e` is where a design derived from the linearised model
-/// would be sized (the control crate's `DesignOptions::for_arm`, which replaces this choice
-/// once it is available).
+/// at period `dt` [s], about the operating point `q_e` [rad]: the control crate's default,
+/// whose controller poles are the robot file's own (`servo_poles_rad_s`: the paper arm's
+/// documented pairs in fixtures/sirts.json) or else derived per joint from the linearised model
+/// at the operating point and the amplifier's voltage budget. The one place where that choice
+/// is made for the fdi crate.
 pub fn default_design_options(arm: &Arm, q_e: &[f64], dt: f64) -> Result<DesignOptions> {
     let n = arm.dof();
     if q_e.len() != n {
@@ -63,18 +55,7 @@ pub fn default_design_options(arm: &Arm, q_e: &[f64], dt: f64) -> Result<DesignO
             format!("{} values for {n} joints", q_e.len()),
         ));
     }
-    if n == 5 {
-        return Ok(DesignOptions {
-            dt,
-            ..DesignOptions::default()
-        });
-    }
-    let mut x_max = vec![DEFAULT_MAX_JOINT_ERROR_DEG.to_radians(); n];
-    x_max.extend(std::iter::repeat_n(f64::INFINITY, n));
-    let u_max: Vec<f64> = arm.model().voltage_limit().iter().copied().collect();
     Ok(DesignOptions {
-        method: Method::Lqr,
-        lqr: Some(LqrWeights::bryson(&x_max, &u_max)?),
         dt,
         ..DesignOptions::default()
     })

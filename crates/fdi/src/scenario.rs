@@ -306,13 +306,8 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
         return Err(invalid("record_every", "must be at least 1"));
     }
     let model = arm.model().clone();
-    let op: OperatingPoint = match &opts.target {
-        Target::Joints(q) => ftarm_control::operating_point::from_joints(arm, q)?,
-        Target::Cartesian { p, pitch, yaw } => {
-            ftarm_control::operating_point::from_cartesian(arm, *p, *pitch, *yaw)?
-        }
-    };
     let q0 = opts.q0.clone().unwrap_or_else(|| vec![0.0; n]);
+    let op: OperatingPoint = opts.target.operating_point(arm, &q0)?;
     let design_opts = match &opts.design {
         Some(d) => d.clone(),
         None => crate::campaign_sim::default_design_options(arm, op.q_e.as_slice(), opts.period)?,
