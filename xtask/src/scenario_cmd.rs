@@ -123,7 +123,12 @@ pub struct FmeaCheckArgs {
     /// The operating point θe of the task, one angle per joint [deg], comma-separated (the
     /// paper's: 60,-4,45,-31,0); default the middle of each joint's limits (0 for a continuous
     /// joint).
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_name = "DEG,…")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        value_name = "DEG,…"
+    )]
     pub(crate) operating_point_deg: Option<Vec<f64>>,
     /// No progress bar.
     #[arg(long)]

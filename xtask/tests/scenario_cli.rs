@@ -359,7 +359,9 @@ fn bad_lqr_and_kalman_weights_are_refused() {
 #[test]
 fn detection_scenario_files_for_the_ur5_and_the_xarm7() {
     for name in ["ur5", "xarm7"] {
-        let file = repo().join(format!("fixtures/scenarios/real-arms/detection-{name}.json"));
+        let file = repo().join(format!(
+            "fixtures/scenarios/real-arms/detection-{name}.json"
+        ));
         let doc: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
         assert!(doc.get("controller").is_none() && doc.get("detector").is_none());
@@ -372,7 +374,11 @@ fn detection_scenario_files_for_the_ur5_and_the_xarm7() {
             dir.to_str().unwrap(),
             "--quiet",
         ]);
-        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let s = summary(&dir);
         assert_eq!(s["false_alarms"], 0, "{name}");
         assert_eq!(s["quantised"], true, "{name}");

@@ -563,8 +563,7 @@ pub fn accommodation_scenario(robot: &Robot, opts: &ScenarioOptions) -> Result<S
         Some(m) => m.clone(),
         None => MonitorOptions::for_model(&model, &opts.noise).map_err(fdi_err)?,
     };
-    let mut monitor =
-        Monitor::new(&model, dt, &opts.noise, &monitor_opts).map_err(fdi_err)?;
+    let mut monitor = Monitor::new(&model, dt, &opts.noise, &monitor_opts).map_err(fdi_err)?;
     let y0 = cl.arm_mut().measured_q();
     monitor.reset(&y0, &[0.0; DOF]).map_err(fdi_err)?;
     let mut rec = Recorder {

@@ -45,7 +45,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
         }
         let p = &r.paper_residual;
-        let deg = |v: &[f64]| -> Vec<String> { v.iter().map(|x| format!("{:.3}", x.to_degrees())).collect() };
+        let deg = |v: &[f64]| -> Vec<String> {
+            v.iter().map(|x| format!("{:.3}", x.to_degrees())).collect()
+        };
         println!(
             "  paper's residual r: peak during the motion {:?}°, transient over at {:.2} s, \
              settled at {:?}°, up to {:?}° after the fault",

@@ -290,7 +290,12 @@ impl CampaignSpec {
                     format!("{} pole pairs for a {}-joint arm", c.poles.len(), arm.dof),
                 ));
             }
-            if let Some(p) = c.poles.iter().flatten().find(|p| !(p.is_finite() && **p < 0.0)) {
+            if let Some(p) = c
+                .poles
+                .iter()
+                .flatten()
+                .find(|p| !(p.is_finite() && **p < 0.0))
+            {
                 return Err(invalid(
                     "controller.poles",
                     format!("{p} rad/s is not a stable (negative, finite) pole"),

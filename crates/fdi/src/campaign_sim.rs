@@ -181,10 +181,18 @@ impl CampaignSetup {
         if run.start_offset_rad.len() != q_e.len() {
             return Err(invalid(
                 "start_offset_rad",
-                format!("{} offsets for {} joints", run.start_offset_rad.len(), q_e.len()),
+                format!(
+                    "{} offsets for {} joints",
+                    run.start_offset_rad.len(),
+                    q_e.len()
+                ),
             ));
         }
-        Ok(q_e.iter().zip(&run.start_offset_rad).map(|(q, o)| q + o).collect())
+        Ok(q_e
+            .iter()
+            .zip(&run.start_offset_rad)
+            .map(|(q, o)| q + o)
+            .collect())
     }
 
     fn make_loop(&self, run: &RunSpec, monitor: &MonitorOptions) -> Result<MonitoredLoop> {
@@ -346,8 +354,7 @@ impl CampaignSetup {
                 let run = cal_spec.run_for(i, n);
                 let mut ml = self.make_loop(&run, &base)?;
                 let ticks = (self.spec.duration_s / ml.dt()).round() as usize;
-                let mut ch: Vec<Vec<f64>> =
-                    (0..2 * n).map(|_| Vec::with_capacity(ticks)).collect();
+                let mut ch: Vec<Vec<f64>> = (0..2 * n).map(|_| Vec::with_capacity(ticks)).collect();
                 for _ in 0..ticks {
                     let m = &ml.tick()?.monitor;
                     for j in 0..n {

@@ -278,7 +278,12 @@ impl FaultObserver {
         // in self.q, self.qd until the end. The weighted sums are accumulated in the order
         // v₀ + 2v₁ + 2v₂ + v₃.
         let h = self.dt;
-        nonlinear_effects(&self.model, &mut self.data, self.q.as_slice(), self.qd.as_slice());
+        nonlinear_effects(
+            &self.model,
+            &mut self.data,
+            self.q.as_slice(),
+            self.qd.as_slice(),
+        );
         self.vs.copy_from(&self.qd);
         self.accel_at_data()?; // k1 at (θ̂, θ̂̇)
         self.acc_q.copy_from(&self.qd);
@@ -292,7 +297,12 @@ impl FaultObserver {
             }
             self.acc_q.axpy(w, &self.vs, 1.0);
             mass_matrix_actuated(&self.model, &mut self.data, self.qs.as_slice());
-            nonlinear_effects(&self.model, &mut self.data, self.qs.as_slice(), self.vs.as_slice());
+            nonlinear_effects(
+                &self.model,
+                &mut self.data,
+                self.qs.as_slice(),
+                self.vs.as_slice(),
+            );
             self.accel_at_data()?;
             self.acc_v.axpy(w, &self.k, 1.0);
         }

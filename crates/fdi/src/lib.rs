@@ -58,8 +58,8 @@ pub mod stats;
 pub use alarm::{AlarmBank, AlarmEvent, Channel, ChannelOutput, PersistentAlarm};
 pub use calibrate::{Calibration, CalibrationOptions, calibrate};
 pub use campaign::{
-    ArmLimits, CalibrationSpec, CampaignSpec, ControllerSpec, FaultFamily, MAX_CALIBRATION_SAMPLES, MAX_RUNS,
-    MAX_STEPS_PER_RUN, NoiseOptions, RunSpec,
+    ArmLimits, CalibrationSpec, CampaignSpec, ControllerSpec, FaultFamily, MAX_CALIBRATION_SAMPLES,
+    MAX_RUNS, MAX_STEPS_PER_RUN, NoiseOptions, RunSpec,
 };
 pub use campaign_sim::{CampaignSetup, MonitorCalibration};
 pub use decision::{

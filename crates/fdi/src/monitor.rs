@@ -341,11 +341,10 @@ impl Monitor {
             // M is positive definite on any finite state; inverted only here, at the alarm's rise,
             // so the per-tick path carries no inverse. A singular M (non-finite estimate) falls
             // back to the identity pattern rather than panicking.
-            let m_inv = o
-                .m
-                .clone()
-                .try_inverse()
-                .unwrap_or_else(|| DMatrix::identity(n, n));
+            let m_inv =
+                o.m.clone()
+                    .try_inverse()
+                    .unwrap_or_else(|| DMatrix::identity(n, n));
             self.isolator.trigger(&m_inv);
         }
         self.was_alarm = alarm;

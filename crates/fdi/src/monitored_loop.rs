@@ -138,10 +138,7 @@ impl MonitoredLoop {
         if design.dof() != n {
             return Err(invalid(
                 "design",
-                format!(
-                    "a {}-joint design for a {n}-joint model",
-                    design.dof()
-                ),
+                format!("a {}-joint design for a {n}-joint model", design.dof()),
             ));
         }
         non_negative("noise.gaussian_std_rad", opts.noise.gaussian_std_rad)?;
@@ -149,7 +146,8 @@ impl MonitoredLoop {
             quantize_encoders: opts.noise.quantise,
             ..opts.sim
         };
-        let mut arm = SimulatedArm::new(model.clone(), q0, &vec![0.0; n], opts.faults.clone(), sim)?;
+        let mut arm =
+            SimulatedArm::new(model.clone(), q0, &vec![0.0; n], opts.faults.clone(), sim)?;
         let noise = (opts.noise.gaussian_std_rad > 0.0).then(|| {
             Normal::new(0.0, opts.noise.gaussian_std_rad).expect("std checked finite and > 0")
         });
@@ -216,7 +214,8 @@ impl MonitoredLoop {
                 *v += d.sample(&mut self.rng);
             }
         }
-        tk.v_command.copy_from(self.controller.update(tk.y.as_slice()));
+        tk.v_command
+            .copy_from(self.controller.update(tk.y.as_slice()));
         let st = self.controller.observer_state();
         let op = &self.controller.design().op;
         for i in 0..n {

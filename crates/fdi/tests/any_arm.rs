@@ -14,7 +14,10 @@ use ftarm_kinematics::Robot;
 
 /// The robot files with assumed motor data (URDF unchanged, see their notes).
 fn arm(file: &str) -> Arm {
-    let path = format!("{}/../../fixtures/robots/{file}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../../fixtures/robots/{file}",
+        env!("CARGO_MANIFEST_DIR")
+    );
     Arm::new(Robot::from_file(&path).unwrap()).unwrap()
 }
 
@@ -111,7 +114,8 @@ fn a_small_campaign_on_the_7r_arm_has_no_failed_run_and_no_false_alarm() {
     for f in &mut spec.families {
         f.joints = all.clone();
     }
-    spec.families.retain(|f: &FaultFamily| f.kind != FaultKind::ActuatorGainLoss);
+    spec.families
+        .retain(|f: &FaultFamily| f.kind != FaultKind::ActuatorGainLoss);
     spec.calibration.runs = 4;
     spec.duration_s = 0.6;
     for f in &mut spec.families {

@@ -100,8 +100,7 @@ fn gaussian_noise_is_seeded_and_has_its_std() {
             ..LoopOptions::default()
         };
         let mon = MonitorOptions::for_model(arm.model(), &noise).unwrap();
-        let mut ml =
-            MonitoredLoop::new(d.clone(), arm.model().clone(), &q_e, &o, &mon).unwrap();
+        let mut ml = MonitoredLoop::new(d.clone(), arm.model().clone(), &q_e, &o, &mon).unwrap();
         let mut n = Vec::new();
         for _ in 0..400 {
             let t = ml.tick().unwrap();

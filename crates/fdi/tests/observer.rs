@@ -132,12 +132,7 @@ fn a_torque_fault_is_estimated_on_its_joint_only() {
 
 /// Feeds an isolator with innovations synthesised from a hypothesis' signature plus white
 /// noise, and returns its verdict.
-fn isolate(
-    loc: FaultLocation,
-    magnitude: f64,
-    m_inv: &DMatrix<f64>,
-    seed: u64,
-) -> FaultLocation {
+fn isolate(loc: FaultLocation, magnitude: f64, m_inv: &DMatrix<f64>, seed: u64) -> FaultLocation {
     let dt = 1e-3;
     let l = gains(200.0, dt).unwrap();
     let noise = [7.5e-6; 5];

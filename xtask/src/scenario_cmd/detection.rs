@@ -13,8 +13,8 @@ use super::spec::Scenario;
 use anyhow::{Context, Result, bail};
 use ftarm_control::Arm;
 use ftarm_control::scenario::Target;
-use ftarm_fdi::campaign_sim::default_operating_point;
 use ftarm_dynamics::Fault;
+use ftarm_fdi::campaign_sim::default_operating_point;
 use ftarm_fdi::{
     DetectionOptions, DetectionRun, MonitorOptions, NoiseOptions, RuleSpec, detection_scenario,
 };
