@@ -53,7 +53,7 @@
 //! let dt = cl.dt();
 //! let mut user = ControlLoop::new(cl, &q_e);
 //! let model = arm.model().clone();
-//! let mut monitor = Monitor::<5>::new(&model, dt, &noise, &MonitorOptions::for_model(&model, &noise)?)?;
+//! let mut monitor = Monitor::new(&model, dt, &noise, &MonitorOptions::for_model(&model, &noise)?)?;
 //! monitor.reset(&q_e, &[0.0; 5])?;
 //! let target = Target::from_pose(&robot.chain().forward(&q_e)?);
 //! let opts = SupervisorOptions { lock_mode: LockMode::WhereBraked, ..SupervisorOptions::default() };
@@ -130,7 +130,15 @@ pub struct DetectorSample {
     pub alarm: bool,
     /// An alarm raised at this sample (the first of the sample if several).
     pub raised: Option<Detection>,
+    /// The faulty joint (0-based) when the detector's isolation reaches its verdict at this
+    /// sample (a detector that isolates, [`FaultDetector::isolates`]).
+    pub isolated: Option<usize>,
 }
+
+/// How long the supervisor waits after an alarm for an isolating detector's verdict before it
+/// acts on the joint the alarm named [s]. The fdi monitor's verdict comes within its signature
+/// window (tens of ms at 1 ms); this bounds the wait should it never come.
+pub const ISOLATION_TIMEOUT: f64 = 0.1;
 
 /// A fault detector and isolator the supervisor consults every period (the fdi crate's monitor
 /// implements it; a user may bring their own).
@@ -138,15 +146,23 @@ pub trait FaultDetector {
     /// One sample: time `t` [s], measured angles `y` [rad], commanded voltages `v` [V] and the
     /// scheduling variable `s` (the distance of the estimated state from the operating point).
     fn detect(&mut self, t: f64, y: &[f64], v: &[f64], s: f64) -> Result<DetectorSample>;
+
+    /// Whether the detector isolates (names the faulty joint after its alarm, which may come
+    /// first on another joint's channel through the arm's coupling). The supervisor then acts on
+    /// the verdict, not on the alarm. Default: no.
+    fn isolates(&self) -> bool {
+        false
+    }
 }
 
 // The one place the supervisor meets the fdi crate's API.
-impl<const N: usize> FaultDetector for ftarm_fdi::monitor::Monitor<N> {
+impl FaultDetector for ftarm_fdi::monitor::Monitor {
     fn detect(&mut self, t: f64, y: &[f64], v: &[f64], s: f64) -> Result<DetectorSample> {
+        let n = self.dof();
         let ms = self.step(t, y, v, s).map_err(fdi_err)?;
         // Channels 0..n are the torque residuals, n..2n the innovations.
         let raised = ms.raised.map(|(c, _)| {
-            if c < N {
+            if c < n {
                 Detection {
                     channel: Channel::Torque,
                     joint: c,
@@ -154,14 +170,19 @@ impl<const N: usize> FaultDetector for ftarm_fdi::monitor::Monitor<N> {
             } else {
                 Detection {
                     channel: Channel::Innovation,
-                    joint: c - N,
+                    joint: c - n,
                 }
             }
         });
         Ok(DetectorSample {
             alarm: ms.alarm,
             raised,
+            isolated: ms.diagnosis.as_ref().map(|d| d.location.joint),
         })
+    }
+
+    fn isolates(&self) -> bool {
+        true
     }
 }
 
@@ -169,11 +190,14 @@ impl<T: FaultDetector + ?Sized> FaultDetector for Box<T> {
     fn detect(&mut self, t: f64, y: &[f64], v: &[f64], s: f64) -> Result<DetectorSample> {
         (**self).detect(t, y, v, s)
     }
+
+    fn isolates(&self) -> bool {
+        (**self).isolates()
+    }
 }
 
-/// The fdi crate's monitor for an arm of any n, reset to the measured angles `y0` at rest, as
-/// a boxed [`FaultDetector`]. (The monitor is sized at compile time today: the sizes 2–12
-/// are dispatched here; this is the one function to simplify once it is sized at run time.)
+/// The fdi crate's monitor for an arm of any n (sized at run time), reset to the measured
+/// angles `y0` at rest, as a boxed [`FaultDetector`].
 pub fn fdi_monitor(
     model: &ftarm_dynamics::Model,
     dt: f64,
@@ -181,18 +205,6 @@ pub fn fdi_monitor(
     opts: &ftarm_fdi::monitor::MonitorOptions,
     y0: &[f64],
 ) -> Result<Box<dyn FaultDetector + Send>> {
-    fn sized<const N: usize>(
-        model: &ftarm_dynamics::Model,
-        dt: f64,
-        noise: &ftarm_fdi::NoiseOptions,
-        opts: &ftarm_fdi::monitor::MonitorOptions,
-        y0: &[f64],
-    ) -> Result<Box<dyn FaultDetector + Send>> {
-        let mut m =
-            ftarm_fdi::monitor::Monitor::<N>::new(model, dt, noise, opts).map_err(fdi_err)?;
-        m.reset(y0, &[0.0; N]).map_err(fdi_err)?;
-        Ok(Box::new(m))
-    }
     let n = model.dof();
     if y0.len() != n {
         return Err(ftarm_kinematics::KinematicsError::DofMismatch {
@@ -201,23 +213,9 @@ pub fn fdi_monitor(
         }
         .into());
     }
-    match n {
-        2 => sized::<2>(model, dt, noise, opts, y0),
-        3 => sized::<3>(model, dt, noise, opts, y0),
-        4 => sized::<4>(model, dt, noise, opts, y0),
-        5 => sized::<5>(model, dt, noise, opts, y0),
-        6 => sized::<6>(model, dt, noise, opts, y0),
-        7 => sized::<7>(model, dt, noise, opts, y0),
-        8 => sized::<8>(model, dt, noise, opts, y0),
-        9 => sized::<9>(model, dt, noise, opts, y0),
-        10 => sized::<10>(model, dt, noise, opts, y0),
-        11 => sized::<11>(model, dt, noise, opts, y0),
-        12 => sized::<12>(model, dt, noise, opts, y0),
-        _ => Err(AccommodationError::InvalidInput {
-            what: "the fdi monitor is built for 2 to 12 joints; joints".into(),
-            value: n as f64,
-        }),
-    }
+    let mut m = ftarm_fdi::monitor::Monitor::new(model, dt, noise, opts).map_err(fdi_err)?;
+    m.reset(y0, &vec![0.0; n]).map_err(fdi_err)?;
+    Ok(Box::new(m))
 }
 
 /// What the supervisor needs of the arm once it has taken over (implemented for the dynamics
@@ -399,6 +397,10 @@ pub struct SupervisorOptions {
     /// the limits (the controller settles with a small overshoot, which must not cross a limit
     /// the configuration rests on).
     pub ik: LockedIkOptions,
+    /// Act on an isolating detector's verdict (default), or on the joint its first alarm names
+    /// (`false`: the paper's §4.3 reading, one residual per joint; on a coupled arm the first
+    /// alarm may come on another joint's channel).
+    pub act_on_isolation: bool,
 }
 
 impl Default for SupervisorOptions {
@@ -423,6 +425,7 @@ impl Default for SupervisorOptions {
                 limit_margin: 0.1f64.to_radians(),
                 ..LockedIkOptions::default()
             },
+            act_on_isolation: true,
         }
     }
 }
@@ -473,7 +476,8 @@ pub enum Mode {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "event")]
 pub enum Event {
-    /// The detector raised its first alarm (the end of the period it was raised in).
+    /// The detector raised its alarm and, if it isolates, named the faulty joint (the end of
+    /// the period of the verdict; the channel is the alarm's).
     FaultDetected {
         /// Time [s].
         t: f64,
@@ -630,6 +634,8 @@ pub struct Supervisor<D> {
     target: Target,
     dt: f64,
     detector: D,
+    /// The first alarm (time, what it named) while an isolating detector's verdict is awaited.
+    pending: Option<(f64, Detection)>,
     opts: SupervisorOptions,
     stage: Stage,
     events: Vec<Event>,
@@ -685,6 +691,7 @@ impl<D: FaultDetector> Supervisor<D> {
             target,
             dt,
             detector,
+            pending: None,
             opts,
             stage: Stage::Monitoring,
             events: Vec::new(),
@@ -773,7 +780,27 @@ impl<D: FaultDetector> Supervisor<D> {
         tk.q_ref.copy_from_slice(obs.q_ref);
         tk.v_command.copy_from_slice(obs.v_command);
         tk.alarm = ds.alarm;
-        if let Some(d) = ds.raised {
+        if let Some(d) = ds.raised
+            && self.pending.is_none()
+        {
+            self.pending = Some((obs.t, d));
+        }
+        // Act on the isolation's verdict when the detector gives one, else on the alarm.
+        let act = match (ds.isolated, self.pending) {
+            (Some(joint), pending) if self.opts.act_on_isolation => Some(Detection {
+                channel: pending.map_or(Channel::Torque, |(_, d)| d.channel),
+                joint,
+            }),
+            (None, Some((t0, d)))
+                if !(self.opts.act_on_isolation && self.detector.isolates())
+                    || obs.t - t0 >= ISOLATION_TIMEOUT - 1e-9 =>
+            {
+                Some(d)
+            }
+            _ => None,
+        };
+        if let Some(d) = act {
+            self.pending = None;
             self.take_over(sys.plant(), d)?;
         }
         Ok(())

@@ -44,6 +44,7 @@ impl FaultDetector for Scripted {
         Ok(DetectorSample {
             alarm: raised.is_some(),
             raised,
+            isolated: None,
         })
     }
 }
@@ -285,6 +286,7 @@ fn ur5_end_to_end_with_a_stuck_amplifier() {
             Ok(DetectorSample {
                 alarm: raised.is_some(),
                 raised,
+                isolated: None,
             })
         }
     }

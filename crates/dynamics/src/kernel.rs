@@ -17,7 +17,7 @@
 //! # Joint axis: every joint turns about z after a change of link frame
 //! A revolute joint about a unit axis a in its frame is, after rotating the link frame by a
 //! rotation Q with Q·e_z = a (the child quantities expressed in the new frame, the next placement
-//! premultiplied by Qᵀ), a joint about z: Rot(a, θ) = Q·Rz(θ)·Qᵀ. [`canonical_links`] does this
+//! premultiplied by Qᵀ), a joint about z: Rot(a, θ) = Q·Rz(θ)·Qᵀ. `canonical_links` does this
 //! once at model build. When a is a signed unit vector (±x, ±y, ±z: every DH and MDH arm, and
 //! the UR5 and Panda once their fixed joints are folded) Q is a signed permutation, so the change
 //! of frame is exact (no rounding) and the placement P' = Q_{j−1}ᵀ·P·Q_j stays a signed
@@ -25,7 +25,7 @@
 //! torques, H and every joint-space quantity are invariant under the change of link frame.
 //!
 //! With every joint about z, R_{j−1,j} = P·Rz(θ): products by R are a plane rotation followed by
-//! P, which is a fixed shuffle of components when P is a signed permutation ([`Place`]), and a
+//! P, which is a fixed shuffle of components when P is a signed permutation (`Place`), and a
 //! dense 3×3 product otherwise; the joint terms θ̇·z, θ̈·z touch one component and aᵀ·n = n_z.
 
 use crate::error::{DynamicsError, Result};

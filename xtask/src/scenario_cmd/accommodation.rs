@@ -346,6 +346,7 @@ fn end_to_end(scn: &Scenario, out: &mut Outputs) -> Result<()> {
         },
         fallback: ik_priority(policy.fallback.unwrap_or(spec::Priority::Position)),
         priority: ik_priority(policy.priority),
+        act_on_isolation: policy.act_on == Some(spec::ActOn::Isolation),
         ..ScenarioOptions::default()
     };
     let mut opts = opts;

@@ -351,6 +351,21 @@ pub struct AccommodationSpec {
     /// unreachable pose an error.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fallback: Option<Priority>,
+    /// What the end-to-end run acts on: `"alarm"` (default: the joint the first alarm names,
+    /// the paper's one residual per joint) or `"isolation"` (the fdi isolator's verdict, which a
+    /// coupled arm needs: its first alarm may come on another joint's channel).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub act_on: Option<ActOn>,
+}
+
+/// What the end-to-end accommodation acts on ([`AccommodationSpec::act_on`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActOn {
+    /// The first alarm's joint.
+    Alarm,
+    /// The isolator's verdict.
+    Isolation,
 }
 
 /// A joint locked at an angle.

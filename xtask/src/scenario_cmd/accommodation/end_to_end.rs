@@ -50,6 +50,9 @@ pub struct ScenarioOptions {
     /// The priority used when `priority` is the exact pose and the joints left cannot reach
     /// it. Default position first.
     pub fallback: Priority,
+    /// Act on the fdi isolator's verdict (`true`) or on the first alarm's joint (default, the
+    /// paper's reading; the scenario file's `accommodation.act_on`).
+    pub act_on_isolation: bool,
     /// Time from the power cut to the brake's engagement [s]. Default 0.02 (an assumption:
     /// spring-applied brakes engage in tens of milliseconds).
     pub brake_delay: f64,
@@ -107,6 +110,7 @@ impl Default for ScenarioOptions {
             lock_mode: LockMode::Original { angle: 0.0 },
             priority: Priority::OrientationFirst,
             fallback: Priority::PositionFirst,
+            act_on_isolation: false,
             brake_delay: 0.02,
             brake_capacity: 60.0,
             stop_speed: 1e-3,
@@ -470,6 +474,7 @@ pub fn run(robot: &Robot, opts: &ScenarioOptions) -> Result<ScenarioRun> {
         lock_mode: opts.lock_mode,
         priority: opts.priority,
         fallback: opts.fallback,
+        act_on_isolation: opts.act_on_isolation,
         brake: Brake {
             delay: opts.brake_delay,
             capacity: opts.brake_capacity,
