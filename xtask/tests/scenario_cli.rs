@@ -359,7 +359,7 @@ fn bad_lqr_and_kalman_weights_are_refused() {
 /// of five joints and falls back to position first, which it meets.
 #[test]
 fn real_arm_accommodation_files_keep_or_refuse_the_pose() {
-    let file = |name: &str| format!("fixtures/scenarios/real-arms/accommodation-{name}.json");
+    let file = |name: &str| format!("fixtures/scenarios/accommodation-{name}.json");
     let go = |name: &str| {
         let dir = scratch(&format!("real-arm-{name}")).join("out");
         let out = run(&[
@@ -459,13 +459,17 @@ fn real_arm_accommodation_files_keep_or_refuse_the_pose() {
         s["pose_fault_tolerance"]["keeps_pose_per_joint"],
         serde_json::json!(vec![false; 6])
     );
-    // The published UR5 URDF has no motors: the end-to-end run says why it did not run.
-    assert!(
-        s["end_to_end"]["skipped"]
-            .as_str()
-            .unwrap()
-            .contains("actuator")
-    );
+    // End to end with the assumed motors and the fdi monitor on the UR5's y axes: detected and
+    // isolated to joint 3 within 20 ms, no false alarm, locked where braked; the position is
+    // met within 1 mm with the limits respected (the orientation cannot be, and is not claimed).
+    let e = &s["end_to_end"];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    assert_eq!(e["detection"]["joint"], 3, "{e}");
+    assert_eq!(e["detection"]["false_alarms"], 0);
+    assert!(f(&e["detection"]["delay_s"]) > 0.0 && f(&e["detection"]["delay_s"]) < 0.02);
+    assert_eq!(f(&e["lock_angle_deg"]), f(&e["braking_angle_deg"]));
+    assert!(f(&e["final_position_error_m"]) < 1e-3, "{e}");
+    assert_eq!(e["limits_respected"], true);
 }
 
 /// Issue 13: a detection scenario file with no controller and no detector block on a 6R and a
@@ -474,9 +478,7 @@ fn real_arm_accommodation_files_keep_or_refuse_the_pose() {
 #[test]
 fn detection_scenario_files_for_the_ur5_and_the_xarm7() {
     for name in ["ur5", "xarm7"] {
-        let file = repo().join(format!(
-            "fixtures/scenarios/real-arms/detection-{name}.json"
-        ));
+        let file = repo().join(format!("fixtures/scenarios/detection-{name}.json"));
         let doc: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
         assert!(doc.get("controller").is_none() && doc.get("detector").is_none());
