@@ -239,35 +239,25 @@ pub fn solve(
             .filter(|l| !is_stable(time, *l, opts.stable_margin, scale))
             .collect()
     };
+    // For the dual (Kalman) problem, stabilisability of (A, B) is detectability of the
+    // original pair and vice versa: the error variant follows `names.dual`.
+    let structure_error = |detectable: bool, pair: &str, bad: &[Complex<f64>]| {
+        let (pair, modes) = (pair.to_owned(), format_poles(bad));
+        if detectable != names.dual {
+            ControlError::NotDetectable { pair, modes }
+        } else {
+            ControlError::NotStabilisable { pair, modes }
+        }
+    };
     let ctrb = controllability(a, b, &opts.structure)?;
     let bad = unstable(&ctrb.modes);
     if !bad.is_empty() {
-        return Err(if names.dual {
-            ControlError::NotDetectable {
-                pair: names.stabilisable.to_owned(),
-                modes: format_poles(&bad),
-            }
-        } else {
-            ControlError::NotStabilisable {
-                pair: names.stabilisable.to_owned(),
-                modes: format_poles(&bad),
-            }
-        });
+        return Err(structure_error(false, names.stabilisable, &bad));
     }
     let obsv = observability(a, q, &opts.structure)?;
     let bad = unstable(&obsv.modes);
     if !bad.is_empty() {
-        return Err(if names.dual {
-            ControlError::NotStabilisable {
-                pair: names.detectable.to_owned(),
-                modes: format_poles(&bad),
-            }
-        } else {
-            ControlError::NotDetectable {
-                pair: names.detectable.to_owned(),
-                modes: format_poles(&bad),
-            }
-        });
+        return Err(structure_error(true, names.detectable, &bad));
     }
 
     // G = B·R⁻¹·Bᵀ, then the weights scaled by α (Q → α·Q, G → G/α) so that ‖α·Q‖_F = ‖G/α‖_F:

@@ -25,15 +25,15 @@ pub fn control_options(scn: &Scenario) -> Result<ScenarioOptions> {
         ..ScenarioOptions::default()
     };
     if let Some(t) = &f.target {
-        o.target = match (&t.q_deg, &t.position_m) {
-            (Some(q), _) => Target::Joints(q.iter().map(|d| d.to_radians()).collect()),
-            (None, Some(_)) if t.pose().is_some() => Target::Pose(t.pose().expect("checked")),
-            (None, Some(p)) => Target::Cartesian {
+        o.target = match (&t.q_deg, &t.position_m, t.pose()) {
+            (Some(q), _, _) => Target::Joints(q.iter().map(|d| d.to_radians()).collect()),
+            (None, Some(_), Some(pose)) => Target::Pose(pose),
+            (None, Some(p), None) => Target::Cartesian {
                 p: *p,
                 pitch: t.pitch_deg.unwrap_or(0.0).to_radians(),
                 yaw: t.yaw_deg.unwrap_or(0.0).to_radians(),
             },
-            (None, None) => o.target,
+            (None, None, _) => o.target,
         };
     }
     if let Some(h) = f.step_s {
