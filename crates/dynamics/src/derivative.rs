@@ -107,10 +107,7 @@ fn derivative_into<D: Dim>(
             m[j + j * n] += ri[j];
         }
     }
-    if options.stops.is_none()
-        && effects.is_nominal_dynamics()
-        && nominal_torques(d, model, data, options, qd, v)
-    {
+    if options.stops.is_none() && nominal_torques(d, model, data, options, effects, qd, v) {
         // Nominal arm, no joint in the stick band: θ̈ = M⁻¹τ with τ in `data.qdd`.
         data.chol.as_mut_slice()[..n * n].copy_from_slice(&data.M.as_slice()[..n * n]);
         solve_in_place(d, data)?;
@@ -118,12 +115,13 @@ fn derivative_into<D: Dim>(
         xdot[n..2 * n].copy_from_slice(&data.qdd.as_slice()[..n]);
         return Ok(());
     }
-    let (any_candidate, any_accel_fault) = joint_torques(model, data, options, q, qd, v, effects);
+    let (any_candidate, any_accel_fault) =
+        joint_torques(d, model, data, options, q, qd, v, effects);
     if any_accel_fault {
         add_accel_fault(data, effects);
     }
     if any_candidate {
-        return finish_stick(data, effects, qd, xdot);
+        return finish_stick(d, data, effects, qd, xdot);
     }
     data.chol.as_mut_slice()[..n * n].copy_from_slice(&data.M.as_slice()[..n * n]);
     data.qdd.copy_from(&data.rhs2);
@@ -136,13 +134,16 @@ fn derivative_into<D: Dim>(
 /// The joint torques of the nominal arm (no fault, no stops) at size `d`, with `data.nle` =
 /// C·θ̇ + g: τ = N·Kc·K·sat(v) − N²·Fv·θ̇ − (C·θ̇ + g) + f_coulomb, into `data.qdd`, and the
 /// applied voltage, motor and friction torques into `data`. Returns false (writing nothing)
-/// when Karnopp stick–slip has a joint inside the stick band: that needs the reduced solve.
+/// when a fault acts on the dynamics or Karnopp stick–slip has a joint inside the stick band:
+/// that needs the general path. The band is tested first: near rest it is the cheaper test
+/// that fails.
 #[inline(always)]
 fn nominal_torques<D: Dim>(
     d: D,
     model: &Model,
     data: &mut Data,
     options: &DynamicsOptions,
+    effects: &FaultEffects,
     qd: &[f64],
     v: &[f64],
 ) -> bool {
@@ -153,6 +154,9 @@ fn nominal_torques<D: Dim>(
         if !qd.iter().all(|w| w.abs() >= band) {
             return false;
         }
+    }
+    if !effects.is_nominal_dynamics() {
+        return false;
     }
     let v = &v[..n];
     let lim = &model.voltage_limit().as_slice()[..n];
@@ -195,31 +199,37 @@ fn add_accel_fault(data: &mut Data, effects: &FaultEffects) {
 }
 
 /// The stick–slip solve with `data.M` and the torques in `data.rhs2`, then ẋ.
-fn finish_stick(
+#[inline(always)]
+fn finish_stick<D: Dim>(
+    d: D,
     data: &mut Data,
     effects: &FaultEffects,
     qd: &[f64],
     xdot: &mut [f64],
 ) -> Result<()> {
-    let n = qd.len();
+    let n = d.value();
     let mut tau = std::mem::take(&mut data.rhs2);
-    let r = stick_slip_solve(data, tau.as_mut_slice(), qd);
+    let r = stick_slip_solve(d, data, tau.as_mut_slice(), qd);
     data.rhs2 = tau;
     r?;
+    let locked = &effects.locked[..n];
     for i in 0..n {
-        if effects.locked[i] {
+        if locked[i] {
             data.lock_torque[i] = data.friction_torque[i];
         }
     }
-    xdot[..n].copy_from_slice(qd);
-    xdot[n..].copy_from_slice(data.qdd.as_slice());
+    xdot[..n].copy_from_slice(&qd[..n]);
+    xdot[n..2 * n].copy_from_slice(&data.qdd.as_slice()[..n]);
     Ok(())
 }
 
 /// Every joint torque but the sticking friction, into `data.rhs2` (with `data.nle` = C·θ̇ + g
 /// already computed); marks the stick candidates. Returns (any candidate, any acceleration
-/// fault).
-fn joint_torques(
+/// fault). Generic over the size, as the recursions: near rest it runs on every step.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn joint_torques<D: Dim>(
+    d: D,
     model: &Model,
     data: &mut Data,
     options: &DynamicsOptions,
@@ -228,41 +238,73 @@ fn joint_torques(
     v: &[f64],
     effects: &FaultEffects,
 ) -> (bool, bool) {
-    let n = model.dof();
+    let n = d.value();
+    let (q, qd) = (&q[..n], &qd[..n]);
     applied_voltage(model, v, effects, data.applied_voltage.as_mut_slice());
+    let gain = &model.input_gain().as_slice()[..n];
+    let visc = &model.viscous_joint().as_slice()[..n];
+    let coul = &model.coulomb_joint().as_slice()[..n];
+    let limits = &model.limits()[..n];
+    let e = effects;
+    let (torque_lost, gain_scale) = (&e.torque_lost[..n], &e.gain_scale[..n]);
+    let (coulomb_scale, viscous_scale) = (&e.coulomb_scale[..n], &e.viscous_scale[..n]);
+    let (additive_torque, additive_acc) = (&e.additive_torque[..n], &e.additive_acceleration[..n]);
+    let (locked, brake_capacity) = (&e.locked[..n], &e.brake_capacity[..n]);
+    let Data {
+        applied_voltage: va,
+        motor_torque,
+        stop_torque,
+        stuck,
+        lock_torque,
+        level,
+        friction_torque,
+        rhs2,
+        target,
+        nle,
+        ..
+    } = data;
+    let va = &va.as_slice()[..n];
+    let motor_torque = &mut motor_torque.as_mut_slice()[..n];
+    let stop_torque = &mut stop_torque.as_mut_slice()[..n];
+    let stuck = &mut stuck[..n];
+    let lock_torque = &mut lock_torque.as_mut_slice()[..n];
+    let level = &mut level.as_mut_slice()[..n];
+    let friction_torque = &mut friction_torque.as_mut_slice()[..n];
+    let rhs2 = &mut rhs2.as_mut_slice()[..n];
+    let target = &mut target.as_mut_slice()[..n];
+    let nle = &nle.as_slice()[..n];
+    let band = options.stick.velocity_band;
     let mut any_candidate = false;
     let mut any_accel_fault = false;
     for i in 0..n {
-        let motor = if effects.torque_lost[i] {
+        let motor = if torque_lost[i] {
             0.0
         } else {
-            effects.gain_scale[i] * model.input_gain()[i] * data.applied_voltage[i]
+            gain_scale[i] * gain[i] * va[i]
         };
-        data.motor_torque[i] = motor;
+        motor_torque[i] = motor;
         let stop = options.stops.map_or(0.0, |s| {
-            let l = model.limits()[i];
+            let l = limits[i];
             s.torque(q[i], qd[i], l.min, l.max)
         });
-        data.stop_torque[i] = stop;
-        let coulomb_level = effects.coulomb_scale[i] * model.coulomb_joint()[i];
+        stop_torque[i] = stop;
+        let coulomb_level = coulomb_scale[i] * coul[i];
         let mut tau =
-            motor - effects.viscous_scale[i] * model.viscous_joint()[i] * qd[i] - data.nle[i]
-                + stop
-                + effects.additive_torque[i];
-        data.stuck[i] = false;
-        data.lock_torque[i] = 0.0;
-        if effects.locked[i] {
-            let cap = effects.brake_capacity[i].unwrap_or(options.lock_capacity);
-            let level = cap + coulomb_level;
-            if level.is_infinite() || qd[i].abs() < options.stick.velocity_band {
-                data.stuck[i] = true;
-                data.level[i] = level;
+            motor - viscous_scale[i] * visc[i] * qd[i] - nle[i] + stop + additive_torque[i];
+        stuck[i] = false;
+        lock_torque[i] = 0.0;
+        if locked[i] {
+            let cap = brake_capacity[i].unwrap_or(options.lock_capacity);
+            let lv = cap + coulomb_level;
+            if lv.is_infinite() || qd[i].abs() < band {
+                stuck[i] = true;
+                level[i] = lv;
                 any_candidate = true;
-                data.friction_torque[i] = 0.0;
+                friction_torque[i] = 0.0;
             } else {
-                let f = -level * sign0(qd[i]);
-                data.friction_torque[i] = f;
-                data.lock_torque[i] = f;
+                let f = -lv * sign0(qd[i]);
+                friction_torque[i] = f;
+                lock_torque[i] = f;
                 tau += f;
             }
         } else {
@@ -273,9 +315,9 @@ fn joint_torques(
                     -coulomb_level * (qd[i] / velocity_scale).tanh()
                 }
                 CoulombFriction::StickSlip => {
-                    if qd[i].abs() < options.stick.velocity_band {
-                        data.stuck[i] = true;
-                        data.level[i] = coulomb_level;
+                    if qd[i].abs() < band {
+                        stuck[i] = true;
+                        level[i] = coulomb_level;
                         any_candidate = true;
                         0.0
                     } else {
@@ -283,14 +325,14 @@ fn joint_torques(
                     }
                 }
             };
-            data.friction_torque[i] = f;
+            friction_torque[i] = f;
             tau += f;
         }
-        if effects.additive_acceleration[i] != 0.0 {
+        if additive_acc[i] != 0.0 {
             any_accel_fault = true;
         }
-        data.rhs2[i] = tau;
-        data.target[i] = -qd[i] / options.stick.relaxation_time;
+        rhs2[i] = tau;
+        target[i] = -qd[i] / options.stick.relaxation_time;
     }
     (any_candidate, any_accel_fault)
 }

@@ -21,6 +21,7 @@
 use crate::error::{DynamicsError, Result};
 use crate::kernel::{ldlt_in_place, ldlt_solve};
 use crate::model::Data;
+use nalgebra::Dim;
 use serde::{Deserialize, Serialize};
 
 /// Default velocity scale of the smooth model σ [rad/s].
@@ -208,62 +209,89 @@ impl DynamicsOptions {
 /// `data.stuck` the joints that stick, `data.friction_torque[i]` (for candidates) the sticking
 /// or sliding friction, and `tau` includes the sliding friction of the candidates that slipped.
 /// `data.M` must hold M(θ). Allocates nothing.
-pub(crate) fn stick_slip_solve(data: &mut Data, tau: &mut [f64], qd: &[f64]) -> Result<()> {
-    let n = tau.len();
+///
+/// Generic over the size `d` (as the recursions of [`crate::kernel`]): near rest every
+/// dynamics step of a simulated arm comes here, and at a fixed size the loops unroll and the
+/// slices below carry no bounds checks.
+#[inline(always)]
+pub(crate) fn stick_slip_solve<D: Dim>(
+    d: D,
+    data: &mut Data,
+    tau: &mut [f64],
+    qd: &[f64],
+) -> Result<()> {
+    let n = d.value();
+    let Data {
+        M,
+        chol,
+        rhs,
+        qdd,
+        stuck,
+        level,
+        target,
+        friction_torque,
+        idx,
+        ..
+    } = data;
+    // M(i, j) = m[i + j·n] (column-major).
+    let m = &M.as_slice()[..n * n];
+    let chol = &mut chol.as_mut_slice()[..n * n];
+    let rhs = &mut rhs.as_mut_slice()[..n];
+    let qdd = &mut qdd.as_mut_slice()[..n];
+    let stuck = &mut stuck[..n];
+    let level = &level.as_slice()[..n];
+    let target = &target.as_slice()[..n];
+    let fric = &mut friction_torque.as_mut_slice()[..n];
+    let (tau, qd) = (&mut tau[..n], &qd[..n]);
     loop {
-        data.idx.clear();
-        for i in 0..n {
-            if !data.stuck[i] {
-                data.idx.push(i);
+        idx.clear();
+        for (i, &s) in stuck.iter().enumerate() {
+            if !s {
+                idx.push(i);
             }
         }
-        let k = data.idx.len();
+        let k = idx.len();
         // Reduced system M_FF·θ̈_F = τ_F − M_FS·a_S.
-        for (r, &i) in data.idx.iter().enumerate() {
+        for (r, &i) in idx.iter().enumerate() {
             let mut s = tau[i];
             for j in 0..n {
-                if data.stuck[j] {
-                    s -= data.M[(i, j)] * data.target[j];
+                if stuck[j] {
+                    s -= m[i + j * n] * target[j];
                 }
             }
-            data.rhs[r] = s;
-            for (c, &j) in data.idx.iter().enumerate() {
-                data.chol.as_mut_slice()[r + c * n] = data.M[(i, j)];
+            rhs[r] = s;
+            for (c, &j) in idx.iter().enumerate() {
+                chol[r + c * n] = m[i + j * n];
             }
         }
         if k > 0 {
-            ldlt_in_place(data.chol.as_mut_slice(), k, n)?;
-            ldlt_solve(
-                data.chol.as_slice(),
-                k,
-                n,
-                &mut data.rhs.as_mut_slice()[..k],
-            );
+            ldlt_in_place(chol, k, n)?;
+            ldlt_solve(chol, k, n, &mut rhs[..k]);
         }
         for i in 0..n {
-            if data.stuck[i] {
-                data.qdd[i] = data.target[i];
+            if stuck[i] {
+                qdd[i] = target[i];
             }
         }
-        for (r, &i) in data.idx.iter().enumerate() {
-            data.qdd[i] = data.rhs[r];
+        for (r, &i) in idx.iter().enumerate() {
+            qdd[i] = rhs[r];
         }
         // Friction each candidate needs to stick: f_s = (M·θ̈)_s − τ_s.
         let mut worst: Option<(usize, f64)> = None;
         for s in 0..n {
-            if !data.stuck[s] {
+            if !stuck[s] {
                 continue;
             }
             let mut f = -tau[s];
             for j in 0..n {
-                f += data.M[(s, j)] * data.qdd[j];
+                f += m[s + j * n] * qdd[j];
             }
-            data.friction_torque[s] = f;
-            let level = data.level[s];
-            let ratio = if level.is_infinite() {
+            fric[s] = f;
+            let lv = level[s];
+            let ratio = if lv.is_infinite() {
                 0.0
             } else {
-                f.abs() / level.max(f64::MIN_POSITIVE)
+                f.abs() / lv.max(f64::MIN_POSITIVE)
             };
             if ratio > 1.0 && worst.is_none_or(|(_, r)| ratio > r) {
                 worst = Some((s, ratio));
@@ -272,14 +300,14 @@ pub(crate) fn stick_slip_solve(data: &mut Data, tau: &mut [f64], qd: &[f64]) -> 
         let Some((s, _)) = worst else {
             return Ok(());
         };
-        data.stuck[s] = false;
-        let level = data.level[s];
+        stuck[s] = false;
+        let lv = level[s];
         let f = if qd[s] != 0.0 {
-            -level * qd[s].signum()
+            -lv * qd[s].signum()
         } else {
-            level * data.friction_torque[s].signum()
+            lv * fric[s].signum()
         };
-        data.friction_torque[s] = f;
+        fric[s] = f;
         tau[s] += f;
     }
 }
