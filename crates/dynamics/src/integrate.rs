@@ -84,7 +84,10 @@ impl Rk4 {
         if span <= 0.0 {
             return Ok(0);
         }
-        let steps = (span / max_step).ceil().max(1.0) as usize;
+        // A span that is a whole number of `max_step`s up to rounding (t accumulated in
+        // floating point: (t + 1 ms) − t is rarely 1 ms exactly) takes that number of steps,
+        // not one more of a third the length.
+        let steps = ((span / max_step) * (1.0 - SPAN_ROUNDING)).ceil().max(1.0) as usize;
         let h = span / steps as f64;
         for s in 0..steps {
             self.step(f, t0 + s as f64 * h, x, h)?;
@@ -92,6 +95,10 @@ impl Rk4 {
         Ok(steps)
     }
 }
+
+/// Relative slack of [`Rk4::integrate`]'s step count: far above the rounding of a time
+/// accumulated over 10⁹ steps, far below any intended fraction of a step.
+const SPAN_ROUNDING: f64 = 1e-9;
 
 /// Tunables of the Dormand–Prince 5(4) integrator.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -540,3 +540,38 @@ fn non_finite_inputs_are_named_on_both_paths() {
         }
     }
 }
+
+/// A span that is a whole number of `max_step`s up to the rounding of an accumulated time
+/// takes that many steps: 1 ms ticks with 0.5 ms substeps are two substeps each, for a
+/// thousand ticks from t = 0 (before the fix, (t + 1 ms) − t ≠ 1 ms gave most ticks three).
+/// A span really longer than a whole number of steps still takes one more.
+#[test]
+fn rk4_step_count_ignores_the_rounding_of_accumulated_time() {
+    let mut f = |_t: f64, _x: &[f64], xd: &mut [f64]| -> ftarm_dynamics::Result<()> {
+        xd[0] = 1.0;
+        Ok(())
+    };
+    let rhs: &mut Rhs<'_> = &mut f;
+    let mut rk4 = Rk4::new(1);
+    let (mut t, mut x, mut steps) = (0.0f64, [0.0], 0);
+    let mut uneven = 0;
+    for _ in 0..1000 {
+        let t1 = t + 1e-3;
+        if t1 - t != 1e-3 {
+            uneven += 1;
+        }
+        steps += rk4.integrate(rhs, t, t1, &mut x, 5e-4).unwrap();
+        t = t1;
+    }
+    assert!(
+        uneven > 100,
+        "the test needs spans that are not exactly 1 ms"
+    );
+    assert_eq!(steps, 2000);
+    assert!((x[0] - t).abs() < 1e-12);
+    assert_eq!(
+        rk4.integrate(rhs, 0.0, 1.0e-3 * (1.0 + 1e-6), &mut x, 5e-4)
+            .unwrap(),
+        3
+    );
+}
