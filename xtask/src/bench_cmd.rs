@@ -4,7 +4,11 @@
 //! limits, so that a user can see, for their own arm, what the criterion benches show for the
 //! paper's: ẋ = f(x, v) of the actuated model (eqs. 1–3), rigid forward dynamics
 //! (CRBA + RNEA + Cholesky), RNEA and CRBA (Featherstone 2008, chs. 5–6), and, where every joint
-//! has an actuator, one 1 ms closed-loop tick (simulated arm + controller + observer).
+//! has an actuator, one 1 ms closed-loop tick (simulated arm + controller + observer) and one
+//! 1 ms monitored tick as a detection campaign runs it (the same plus quantised encoders and the
+//! fault monitor: fault-torque observer, decisions, isolation). Both loops start at rest at the
+//! campaign's default operating point (the middle of the limits) and stay there, where a
+//! campaign run spends most of its ticks, with every joint in the stick–slip band.
 //!
 //! Method: 64 seeded states (θ uniform within the limits, clipped to ±π for continuous joints;
 //! 0.05 ≤ |θ̇| ≤ 1 rad/s, so that no joint sits in the stick–slip band; voltages within ±80 % of
@@ -15,10 +19,11 @@
 
 use crate::cli_util;
 use anyhow::{Context, Result};
-use ftarm_control::{Arm, ClosedLoop, DesignOptions, LoopOptions, design, operating_point};
+use ftarm_control::{Arm, ClosedLoop, Design, DesignOptions, LoopOptions, design, operating_point};
 use ftarm_dynamics::{
     Data, DynamicsOptions, FaultEffects, Model, crba, forward_dynamics, rnea, state_derivative,
 };
+use ftarm_fdi::{MonitorOptions, MonitoredLoop, NoiseOptions};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -73,6 +78,8 @@ struct Report {
     crba_ns: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     closed_loop_tick_ns: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    monitored_tick_ns: Option<f64>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     notes: Vec<String>,
 }
@@ -181,7 +188,7 @@ fn bench(a: &BenchArgs) -> Result<()> {
     }
     if let Err(e) = &actuated {
         notes.push(format!(
-            "state_derivative and closed_loop_tick need an actuator on every joint: {e}"
+            "state_derivative and the loop ticks need an actuator on every joint: {e}"
         ));
     }
     let state_derivative_ns = actuated.is_ok().then(|| {
@@ -213,31 +220,17 @@ fn bench(a: &BenchArgs) -> Result<()> {
         black_box(crba(&model, &mut data, black_box(&st[k].0))[(0, 0)]);
     });
 
-    let closed_loop_tick_ns = match actuated.is_ok().then(|| closed_loop(&arm)) {
-        None => None,
-        Some(r) => match r {
-            Ok(mut cl) => {
-                let mut failed = None;
-                let t = median_ns(|_| {
-                    if let Err(e) = cl.tick() {
-                        failed.get_or_insert(e.to_string());
-                    }
-                });
-                match failed {
-                    None => Some(t),
-                    Some(e) => {
-                        notes.push(format!(
-                            "closed_loop_tick: the loop failed while timed ({e})"
-                        ));
-                        None
-                    }
-                }
-            }
-            Err(e) => {
-                notes.push(format!("closed_loop_tick: no design for this arm ({e:#})"));
-                None
-            }
-        },
+    let (closed_loop_tick_ns, monitored_tick_ns) = if actuated.is_ok() {
+        (
+            time_loop("closed_loop_tick", closed_loop(&arm), &mut notes, |cl| {
+                cl.tick().map(|_| ()).map_err(|e| e.to_string())
+            }),
+            time_loop("monitored_tick", monitored_loop(&arm), &mut notes, |ml| {
+                ml.tick().map(|_| ()).map_err(|e| e.to_string())
+            }),
+        )
+    } else {
+        (None, None)
     };
 
     let report = Report {
@@ -251,6 +244,7 @@ fn bench(a: &BenchArgs) -> Result<()> {
         rnea_ns,
         crba_ns,
         closed_loop_tick_ns,
+        monitored_tick_ns,
         notes,
     };
     if a.json {
@@ -279,38 +273,80 @@ fn bench(a: &BenchArgs) -> Result<()> {
         "closed-loop tick (arm + controller + observer)",
         report.closed_loop_tick_ns,
     );
+    row(
+        "monitored tick (the same + monitor, as campaigns)",
+        report.monitored_tick_ns,
+    );
     for note in &report.notes {
         outln!("  note: {note}");
     }
     Ok(())
 }
 
-/// A closed loop to time: the arm's default design (its own servo poles, or poles derived from
-/// its linear model) at the paper's θe on a 5-joint arm, elsewhere at the middle of the limits
-/// (within ±1 rad). The tick's cost does not depend on the pole values (the same matrix
-/// products), only on n.
-fn closed_loop(arm: &Arm) -> Result<ClosedLoop> {
-    let n = arm.dof();
-    let opts = DesignOptions::default();
-    let q_e: Vec<f64> = if n == operating_point::paper_q_e().len() {
-        operating_point::paper_q_e().to_vec()
-    } else {
-        arm.model()
-            .limits()
-            .iter()
-            .map(|l| {
-                let (lo, hi) = (l.min.max(-1.0), l.max.min(1.0));
-                if hi >= lo { 0.5 * (lo + hi) } else { l.min }
-            })
-            .collect()
+/// The median tick of a loop built by `make` (`None`, with the reason in `notes`, when it
+/// cannot be built or fails while timed).
+fn time_loop<L>(
+    what: &str,
+    make: Result<L>,
+    notes: &mut Vec<String>,
+    mut tick: impl FnMut(&mut L) -> std::result::Result<(), String>,
+) -> Option<f64> {
+    let mut l = match make {
+        Ok(l) => l,
+        Err(e) => {
+            notes.push(format!("{what}: no loop for this arm ({e:#})"));
+            return None;
+        }
     };
+    let mut failed = None;
+    let t = median_ns(|_| {
+        if let Err(e) = tick(&mut l) {
+            failed.get_or_insert(e);
+        }
+    });
+    match failed {
+        None => Some(t),
+        Some(e) => {
+            notes.push(format!("{what}: the loop failed while timed ({e})"));
+            None
+        }
+    }
+}
+
+/// The design both loops run: the arm's default (its own servo poles, or poles derived from
+/// its linear model) at the campaign's default operating point
+/// ([`ftarm_fdi::campaign_sim::default_operating_point`]). The tick's cost does not depend on
+/// the pole values (the same matrix products), only on n and on the friction regime.
+fn default_design(arm: &Arm) -> Result<Design> {
+    let q_e = ftarm_fdi::campaign_sim::default_operating_point(arm);
     let op = operating_point::from_joints(arm, &q_e).context("operating point")?;
-    let d = design(arm, &op, &opts).context("design")?;
+    design(arm, &op, &DesignOptions::default()).context("design")
+}
+
+/// The closed loop (arm + controller + observer), from rest at the operating point.
+fn closed_loop(arm: &Arm) -> Result<ClosedLoop> {
+    let d = default_design(arm)?;
+    let q_e = d.op.q_e.clone();
     ClosedLoop::new(
         d,
         arm.model().clone(),
-        op.q_e.as_slice(),
+        q_e.as_slice(),
         &LoopOptions::default(),
     )
     .context("closed loop")
+}
+
+/// The monitored loop as a campaign builds it: quantised encoders and the monitor's defaults
+/// for the model, from rest at the operating point.
+fn monitored_loop(arm: &Arm) -> Result<MonitoredLoop> {
+    let d = default_design(arm)?;
+    let q_e = d.op.q_e.clone();
+    let noise = NoiseOptions::default();
+    let monitor = MonitorOptions::for_model(arm.model(), &noise).context("monitor")?;
+    let opts = ftarm_fdi::LoopOptions {
+        noise,
+        ..Default::default()
+    };
+    MonitoredLoop::new(d, arm.model().clone(), q_e.as_slice(), &opts, &monitor)
+        .context("monitored loop")
 }

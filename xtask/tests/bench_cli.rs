@@ -17,6 +17,7 @@ fn bench_reports_every_hot_path_of_an_actuated_arm() {
         "rnea_ns",
         "crba_ns",
         "closed_loop_tick_ns",
+        "monitored_tick_ns",
     ] {
         let ns = v[key]
             .as_f64()
@@ -53,6 +54,7 @@ fn bench_of_a_urdf_without_motor_data_gives_the_rigid_paths_and_says_why_not_the
     }
     assert!(v.get("state_derivative_ns").is_none(), "{v}");
     assert!(v.get("closed_loop_tick_ns").is_none(), "{v}");
+    assert!(v.get("monitored_tick_ns").is_none(), "{v}");
     let notes = v["notes"].to_string();
     assert!(notes.contains("actuator"), "{notes}");
 }

@@ -19,12 +19,13 @@
 //! A = M⁻¹(N²Fv + C), B = M⁻¹·N·Kc·K, G = M⁻¹·g; eq. 4 adds K_d·f_d to ẋ₂ and the output is
 //! y = C_y·x + K_m·f_m with C_y = [I 0] (positions measured).
 
+use crate::crba::{HOut, terms_into};
 use crate::error::{Result, check_vec};
 use crate::forward::solve_in_place;
 use crate::kernel::{ldlt_in_place, ldlt_solve};
-use crate::model::{Data, Model};
+use crate::model::{Data, Model, dispatch};
 use crate::{coriolis_matrix, crba, gravity, nonlinear_effects};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Dim};
 use serde::Serialize;
 
 /// The actuated mass matrix M(θ) = Ia·N² + H(θ) [kg·m²], written into `data.M`.
@@ -37,6 +38,57 @@ pub fn mass_matrix_actuated<'a>(model: &Model, data: &'a mut Data, q: &[f64]) ->
         data.M[(j, j)] += model.reflected_inertia()[j];
     }
     &data.M
+}
+
+/// M(θ) = Ia·N² + H(θ) into `data.M` and C(θ, θ̇)·θ̇ + g(θ) into `data.nle`, in one pass that
+/// shares the joint rotations (CRBA and RNEA, Featherstone 2008 §6.2 and §5.3): the same
+/// values as [`mass_matrix_actuated`] then [`crate::nonlinear_effects`], for the cost of
+/// about one and a half. For a model-based observer or controller that needs both at every
+/// stage. Panics (API misuse) on wrong lengths.
+#[track_caller]
+pub fn actuated_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
+    let n = model.dof();
+    assert!(
+        q.len() == n && qd.len() == n,
+        "actuated_terms: wrong vector length"
+    );
+    dispatch!(model, actuated_terms_into(model, data, q, qd));
+}
+
+#[inline(always)]
+fn actuated_terms_into<D: Dim>(d: D, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
+    let n = d.value();
+    terms_into(d, model, data, q, qd, HOut::M);
+    let m = &mut data.M.as_mut_slice()[..n * n];
+    let ri = &model.reflected_inertia().as_slice()[..n];
+    for j in 0..n {
+        m[j + j * n] += ri[j];
+    }
+}
+
+/// Solves M(θ)·x = b in place (`b` becomes x) with the actuated mass matrix `data.M` as
+/// [`actuated_terms`] or [`mass_matrix_actuated`] left it, by the LDLᵀ factorisation the
+/// dynamics use everywhere (its factor goes into the workspace; `data.M` is kept).
+///
+/// Errors: [`crate::DynamicsError::NotPositiveDefinite`] for a degenerate mass matrix. Panics
+/// (API misuse) if `b.len()` ≠ n.
+#[track_caller]
+pub fn solve_mass_matrix(model: &Model, data: &mut Data, b: &mut [f64]) -> Result<()> {
+    assert!(
+        b.len() == model.dof(),
+        "solve_mass_matrix: wrong vector length"
+    );
+    dispatch!(model, solve_mass_into(data, b))
+}
+
+#[inline(always)]
+fn solve_mass_into<D: Dim>(d: D, data: &mut Data, b: &mut [f64]) -> Result<()> {
+    let n = d.value();
+    let chol = &mut data.chol.as_mut_slice()[..n * n];
+    chol.copy_from_slice(&data.M.as_slice()[..n * n]);
+    ldlt_in_place(chol, n, n)?;
+    ldlt_solve(chol, n, n, &mut b[..n]);
+    Ok(())
 }
 
 /// The input matrix N·Kc·K (diagonal) [N·m/V].

@@ -262,3 +262,42 @@ proptest! {
         }
     }
 }
+
+/// `actuated_terms` is `mass_matrix_actuated` and `nonlinear_effects` in one pass, to the bit
+/// (the same recursions on the same rotations), on the paper arm's `Const<5>` and `Dyn`
+/// instances; `solve_mass_matrix` solves M·x = b (the residual M·x − b is at
+/// rounding) and leaves M untouched.
+#[test]
+fn actuated_terms_and_the_mass_solve_agree_with_the_separate_calls() {
+    use ftarm_dynamics::{actuated_terms, mass_matrix_actuated, solve_mass_matrix};
+    for model in [model(), general_model()] {
+        let n = model.dof();
+        let mut a = Data::new(&model);
+        let mut b = Data::new(&model);
+        for k in 0..6 {
+            let t = k as f64;
+            let q: Vec<f64> = (0..n)
+                .map(|j| (1.1 * t + 0.6 * j as f64).sin() * 2.0)
+                .collect();
+            let qd: Vec<f64> = (0..n).map(|j| (0.8 * t - 0.3 * j as f64).cos()).collect();
+            actuated_terms(&model, &mut a, &q, &qd);
+            let m = mass_matrix_actuated(&model, &mut b, &q).clone();
+            let nle = nonlinear_effects(&model, &mut b, &q, &qd).clone();
+            assert_eq!(a.M, m, "M at state {k}");
+            assert_eq!(a.nle, nle, "C·θ̇ + g at state {k}");
+            let rhs: Vec<f64> = (0..n).map(|j| (t + j as f64).cos() * 5.0).collect();
+            let mut x = rhs.clone();
+            solve_mass_matrix(&model, &mut a, &mut x).unwrap();
+            assert_eq!(a.M, m, "M kept");
+            let r = &m * nalgebra::DVector::from_column_slice(&x);
+            let scale = 1.0 + rhs.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            for j in 0..n {
+                assert!(
+                    (r[j] - rhs[j]).abs() < 1e-12 * scale,
+                    "residual {j}: {}",
+                    r[j] - rhs[j]
+                );
+            }
+        }
+    }
+}

@@ -1,13 +1,20 @@
 //! One residual + decision tick of the monitor (fault-torque observer, 10 decision channels,
-//! persistence, isolator bookkeeping), and the observer step alone.
+//! persistence, isolator bookkeeping), the observer step alone, and one 1 ms tick of the
+//! monitored closed loop as a campaign runs it (simulated arm with stick–slip friction and
+//! quantised encoders, controller, linear observer, monitor), at rest at θe.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use ftarm_control::{Arm, DesignOptions, design, operating_point};
 use ftarm_dynamics::Model;
-use ftarm_fdi::{FaultObserver, Monitor, MonitorOptions, NoiseOptions, ObserverOptions};
+use ftarm_fdi::{
+    FaultObserver, LoopOptions, Monitor, MonitorOptions, MonitoredLoop, NoiseOptions,
+    ObserverOptions,
+};
 use ftarm_kinematics::Robot;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
+use std::sync::Arc;
 
 /// Measured positions and commanded voltages of one sample.
 type Input = ([f64; 5], [f64; 5]);
@@ -62,5 +69,30 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// The campaign's loop (`CampaignSetup`'s): the paper arm's design at θe, the default
+/// simulation options, quantised encoders, the model-based monitor; started at rest at θe, where
+/// a campaign run spends most of its ticks (the settling move takes 0.1–0.3 s of 1.2 s).
+fn bench_loop(c: &mut Criterion) {
+    let robot = Robot::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/sirts.json"
+    ))
+    .unwrap();
+    let arm = Arm::new(robot).unwrap();
+    let q_e = [60.0f64, -4.0, 45.0, -31.0, 0.0].map(|d| d.to_radians());
+    let op = operating_point::from_joints(&arm, &q_e).unwrap();
+    let d = Arc::new(design(&arm, &op, &DesignOptions::default()).unwrap());
+    let noise = NoiseOptions::default();
+    let monitor = MonitorOptions::for_model(arm.model(), &noise).unwrap();
+    let opts = LoopOptions {
+        noise,
+        ..LoopOptions::default()
+    };
+    let mut ml = MonitoredLoop::new(d, arm.model().clone(), &q_e, &opts, &monitor).unwrap();
+    c.bench_function("monitored_loop_tick", |b| {
+        b.iter(|| black_box(ml.tick().unwrap().v_command[0]))
+    });
+}
+
+criterion_group!(benches, bench, bench_loop);
 criterion_main!(benches);

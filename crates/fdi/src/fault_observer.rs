@@ -45,8 +45,8 @@
 //! measurement is not a torque — see [`crate::isolation`].
 
 use crate::error::{FdiError, Result, invalid, positive};
-use ftarm_dynamics::{Data, Model, mass_matrix_actuated, nonlinear_effects};
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Vector3};
+use ftarm_dynamics::{Data, Model, actuated_terms, solve_mass_matrix};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Default bandwidth ω of the estimation error [rad/s].
@@ -165,8 +165,6 @@ pub struct FaultObserver {
     /// Σ of the stage velocities and accelerations with the RK4 weights.
     acc_q: DVector<f64>,
     acc_v: DVector<f64>,
-    /// The Cholesky factor's storage (moved into nalgebra's in-place factorisation and back).
-    chol: DMatrix<f64>,
 }
 
 impl FaultObserver {
@@ -209,7 +207,6 @@ impl FaultObserver {
             k: zero.clone(),
             acc_q: zero.clone(),
             acc_v: zero,
-            chol: DMatrix::zeros(n, n),
         })
     }
 
@@ -269,7 +266,12 @@ impl FaultObserver {
             self.tau_in[j] = self.input_gain[j] * v[j].clamp(-self.v_max[j], self.v_max[j]);
         }
         // The model at the corrected estimate serves both τ̂_f = M·d̂ and the first RK4 stage.
-        mass_matrix_actuated(&self.model, &mut self.data, self.q.as_slice());
+        actuated_terms(
+            &self.model,
+            &mut self.data,
+            self.q.as_slice(),
+            self.qd.as_slice(),
+        );
         self.out.m.copy_from(&self.data.M);
         self.out.q.copy_from(&self.q);
         self.out.qd.copy_from(&self.qd);
@@ -278,26 +280,18 @@ impl FaultObserver {
         // in self.q, self.qd until the end. The weighted sums are accumulated in the order
         // v₀ + 2v₁ + 2v₂ + v₃.
         let h = self.dt;
-        nonlinear_effects(
-            &self.model,
-            &mut self.data,
-            self.q.as_slice(),
-            self.qd.as_slice(),
-        );
         self.vs.copy_from(&self.qd);
         self.accel_at_data()?; // k1 at (θ̂, θ̂̇)
         self.acc_q.copy_from(&self.qd);
         self.acc_v.copy_from(&self.k);
-        for (stage, frac, w) in [(2, 0.5, 2.0), (3, 0.5, 2.0), (4, 1.0, 1.0)] {
-            let _ = stage;
+        for (frac, w) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)] {
             // (θ_s, θ̇_s) = (θ₀ + θ̇_{s−1}·c·h, θ̇₀ + k_{s−1}·c·h).
             for j in 0..n {
                 self.qs[j] = self.q[j] + self.vs[j] * (frac * h);
                 self.vs[j] = self.qd[j] + self.k[j] * (frac * h);
             }
             self.acc_q.axpy(w, &self.vs, 1.0);
-            mass_matrix_actuated(&self.model, &mut self.data, self.qs.as_slice());
-            nonlinear_effects(
+            actuated_terms(
                 &self.model,
                 &mut self.data,
                 self.qs.as_slice(),
@@ -325,22 +319,7 @@ impl FaultObserver {
             }
             self.k[j] = r;
         }
-        self.chol.copy_from(&self.data.M);
-        let buf = std::mem::replace(&mut self.chol, DMatrix::zeros(0, 0));
-        match Cholesky::<f64, Dyn>::new(buf) {
-            Some(c) => {
-                c.solve_mut(&mut self.k);
-                self.chol = c.unpack_dirty();
-            }
-            None => {
-                self.chol = DMatrix::zeros(n, n);
-                return Err(FdiError::NotFinite {
-                    what: "mass matrix (not positive definite)".into(),
-                    index: 0,
-                    value: self.data.M[(0, 0)],
-                });
-            }
-        }
+        solve_mass_matrix(&self.model, &mut self.data, self.k.as_mut_slice())?;
         self.k += &self.d;
         Ok(())
     }
