@@ -2,7 +2,7 @@
 //! through [`SimulatedArm::advance`] (zero-order hold on the voltage), and [`simulate`] which
 //! records a [`TimeSeries`].
 
-use crate::derivative::state_derivative;
+use crate::derivative::{applied_voltage, state_derivative};
 use crate::error::{DynamicsError, Result, check_vec};
 use crate::fault::{Fault, FaultEffects, FaultKind, FaultSet};
 use crate::friction::{CoulombFriction, DynamicsOptions};
@@ -282,7 +282,26 @@ impl SimulatedArm {
         self.evaluate(v_command)
     }
 
+    /// The applied voltages, motor torques and lock reactions at the current state under `v`.
+    /// Only a lock's reaction needs the dynamics (the stick–slip solve); without a locked
+    /// joint the amplifier and motor model alone give the same numbers as
+    /// [`state_derivative`] would, for a tenth of its cost, at the end of every interval.
     fn evaluate(&mut self, v: &[f64]) -> Result<()> {
+        let n = self.dof();
+        if !self.effects.locked.iter().any(|&l| l) {
+            applied_voltage(&self.model, v, &self.effects, &mut self.applied);
+            let gain = self.model.input_gain();
+            for i in 0..n {
+                // As the dynamics' joint torques: k·N·Kc·K·v_applied, 0 after loss of torque.
+                self.motor_torque[i] = if self.effects.torque_lost[i] {
+                    0.0
+                } else {
+                    self.effects.gain_scale[i] * gain[i] * self.applied[i]
+                };
+            }
+            self.reaction.fill(None);
+            return Ok(());
+        }
         state_derivative(
             &self.model,
             &mut self.data,
@@ -292,7 +311,6 @@ impl SimulatedArm {
             &self.effects,
             &mut self.xdot,
         )?;
-        let n = self.dof();
         self.applied
             .copy_from_slice(self.data.applied_voltage.as_slice());
         self.motor_torque
