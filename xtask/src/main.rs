@@ -86,14 +86,23 @@ fn parse_or_exit() -> Cli {
                 _ if message.is_empty() => "invalid command line",
                 _ => message,
             };
-            // The subcommand given, if any, so that the hint names its own --help.
-            let cmd = Cli::command();
-            let sub = std::env::args()
-                .nth(1)
-                .filter(|a| cmd.get_subcommands().any(|s| s.get_name() == a));
-            let help = match sub {
-                Some(s) => format!("cargo xtask {s} --help"),
-                None => "cargo xtask --help".to_string(),
+            // The subcommands given (`campaign merge`), if any, so that the hint names the
+            // innermost one's own --help.
+            let mut cmd = Cli::command();
+            let mut path = Vec::new();
+            for a in std::env::args().skip(1) {
+                match cmd.find_subcommand(&a) {
+                    Some(s) => {
+                        let s = s.clone();
+                        path.push(a);
+                        cmd = s;
+                    }
+                    None => break,
+                }
+            }
+            let help = match path.is_empty() {
+                false => format!("cargo xtask {} --help", path.join(" ")),
+                true => "cargo xtask --help".to_string(),
             };
             eprintln!("error: {first} (see `{help}`)");
             std::process::exit(2);

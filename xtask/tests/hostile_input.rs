@@ -352,6 +352,9 @@ fn class4_command_line_errors_are_one_line_naming_help() {
         assert_one_line_error(&o, &[needle, "--help"]);
         assert!(stderr(&o).starts_with("error: "), "{}", stderr(&o));
     }
+    // The hint names the innermost subcommand given.
+    let o = xtask(&["campaign", "merge", "--bogus"]);
+    assert_one_line_error(&o, &["--bogus", "`cargo xtask campaign merge --help`"]);
     // --help and --version are not errors.
     let o = xtask(&["fk", "--help"]);
     assert_eq!(o.status.code(), Some(0));
