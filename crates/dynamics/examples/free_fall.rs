@@ -14,7 +14,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/sirts.json").to_owned()
     });
     let model = Arc::new(Model::new(&Robot::from_file(&path)?)?);
-    let report = free_fall(&model, &FreeFallOptions::default())?;
+    // The paper's case, given explicitly: θ0 = 0, joint 2 (index 1) × 100, 5 s.
+    let options = FreeFallOptions::new(vec![0.0; model.dof()], 1, 100.0, 5.0);
+    let report = free_fall(&model, &options)?;
     println!(
         "{}: gravity on joint {} at θ0 = {:.2} N·m; Coulomb level {:.3} N·m nominal, {:.1} N·m faulty",
         report.robot,

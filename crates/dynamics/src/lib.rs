@@ -36,7 +36,8 @@
 //!
 //! [`simulate`] records a [`TimeSeries`] (t, θ, θ̇, v, τ, active faults) at a chosen output
 //! rate; [`integrate`] holds the fixed-step RK4 and adaptive Dormand–Prince integrators;
-//! [`scenario::free_fall`] is the §3.2 analysis (Fig. 3).
+//! [`scenario::free_fall`] is the free-fall analysis of any arm with a friction fault on one
+//! joint (§3.2, Fig. 3 for the paper's).
 //!
 //! ```
 //! use ftarm_dynamics::{Data, Model, crba, gravity};

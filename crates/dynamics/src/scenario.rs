@@ -1,12 +1,29 @@
-//! Scenarios of the paper that live in the library (the xtask writes their files and plots).
+//! The free-fall analysis of any arm (§3.2 and Fig. 3 are the paper's case): every amplifier
+//! input at 0 V from an initial posture, the nominal arm against the arm whose Coulomb
+//! coefficient on one joint is scaled, for each friction treatment asked for. The xtask writes
+//! the files and plots; the paper's numbers (θ0 = 0, joint 2, × 100, 5 s) are its scenario file
+//! `fixtures/scenarios/free-fall.json`, not defaults here.
 //!
-//! [`free_fall`]: §3.2 and Fig. 3. All amplifier inputs at 0 V for 5 s from the initial
-//! posture θ0 = 0 (Fig. 2): the nominal arm falls and hangs near vertical, while with joint 2's
-//! Coulomb coefficient × 100 joint 2 moves far less. At θ0 the gravity torque on joint 2
-//! (≈ 29 N·m) barely exceeds the faulty friction level (100·N·Fs = 24 N·m), so the faulty case
-//! depends on the friction treatment: both the smooth and the stick–slip models are reported.
-//! The joint limits are ignored unless mechanical stops are switched on (paper-notes #8: hanging
-//! down lies outside joint 2's −15°…80°).
+//! A case near the stick limit depends on the friction treatment: on the paper's arm at θ0 = 0
+//! the gravity torque on joint 2 (≈ 29 N·m) barely exceeds the faulty friction level
+//! (100·N·Fs = 24 N·m), which is why both the smooth and the stick–slip models are reported by
+//! default. The joint limits are ignored unless mechanical stops are switched on (paper-notes
+//! #8: hanging down lies outside the paper's joint-2 range −15°…80°).
+//!
+//! ```
+//! use ftarm_dynamics::Model;
+//! use ftarm_dynamics::scenario::{FreeFallOptions, free_fall};
+//! use ftarm_kinematics::Robot;
+//! use std::sync::Arc;
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/sirts.json");
+//! let model = Arc::new(Model::new(&Robot::from_file(path).unwrap()).unwrap());
+//! // Joint 2 (index 1) with its Coulomb friction × 100, 0.2 s from the zero posture.
+//! let mut options = FreeFallOptions::new(vec![0.0; 5], 1, 100.0, 0.2);
+//! options.treatments = vec![ftarm_dynamics::CoulombFriction::StickSlip];
+//! let report = free_fall(&model, &options).unwrap();
+//! assert_eq!(report.faulty_joint, 2);
+//! assert_eq!(report.cases.len(), 2); // nominal, faulty
+//! ```
 
 use crate::error::Result;
 use crate::fault::{Fault, FaultKind, FaultSet};
@@ -15,22 +32,22 @@ use crate::integrate::Integrator;
 use crate::model::{Data, Model};
 use crate::sim::{SimOptions, SimulatedArm, TimeSeries, simulate};
 use crate::{gravity, kinetic_energy};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::sync::Arc;
 
-/// Options of the free-fall analysis.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+/// Options of the free-fall analysis. [`FreeFallOptions::new`] takes what is the caller's case
+/// (posture, faulty joint, factor, duration); the rest has arm-neutral defaults.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FreeFallOptions {
-    /// Duration [s]. Default 5 (§3.2).
+    /// Duration [s].
     pub duration: f64,
     /// Output sample period [s]. Default 0.01.
     pub output_dt: f64,
-    /// Initial posture [rad]. Default 0 (Fig. 2).
-    pub q0: Option<Vec<f64>>,
-    /// The faulty joint (0-based). Default 1 (joint 2).
+    /// Initial posture [rad], one angle per joint.
+    pub q0: Vec<f64>,
+    /// The faulty joint (0-based).
     pub faulty_joint: usize,
-    /// Coulomb factor of the fault. Default 100.
+    /// Coulomb factor of the fault.
     pub coulomb_factor: f64,
     /// The friction treatments to report. Default: smooth (σ = 0.01 rad/s) and stick–slip.
     pub treatments: Vec<CoulombFriction>,
@@ -40,14 +57,17 @@ pub struct FreeFallOptions {
     pub integrator: Integrator,
 }
 
-impl Default for FreeFallOptions {
-    fn default() -> Self {
+impl FreeFallOptions {
+    /// The free fall from `q0` [rad] for `duration` [s], with the Coulomb coefficient of
+    /// `faulty_joint` (0-based) scaled by `coulomb_factor` in the faulty case; output every
+    /// 0.01 s, smooth and stick–slip friction, no stops, RK4 at 0.5 ms.
+    pub fn new(q0: Vec<f64>, faulty_joint: usize, coulomb_factor: f64, duration: f64) -> Self {
         Self {
-            duration: 5.0,
+            duration,
             output_dt: 0.01,
-            q0: None,
-            faulty_joint: 1,
-            coulomb_factor: 100.0,
+            q0,
+            faulty_joint,
+            coulomb_factor,
             treatments: vec![CoulombFriction::smooth(), CoulombFriction::StickSlip],
             stops: None,
             integrator: Integrator::default(),
@@ -110,11 +130,11 @@ impl FreeFallReport {
     }
 }
 
-/// Runs the §3.2 free-fall analysis: all inputs 0 V, nominal vs Coulomb × factor on one joint,
-/// for each friction treatment.
+/// Runs the free-fall analysis (§3.2 for the paper's arm): all inputs 0 V, nominal vs Coulomb
+/// × factor on one joint, for each friction treatment.
 pub fn free_fall(model: &Arc<Model>, options: &FreeFallOptions) -> Result<FreeFallReport> {
     let n = model.dof();
-    let q0 = options.q0.clone().unwrap_or_else(|| vec![0.0; n]);
+    let q0 = options.q0.clone();
     let fault = Fault::new(
         FaultKind::CoulombScale {
             joint: options.faulty_joint,

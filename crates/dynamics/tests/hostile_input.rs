@@ -20,7 +20,7 @@ fn stiff(treatments: Vec<CoulombFriction>, step: f64, duration: f64) -> FreeFall
         coulomb_factor: 1e5,
         treatments,
         integrator: Integrator::Rk4 { max_step: step },
-        ..FreeFallOptions::default()
+        ..paper_free_fall()
     }
 }
 
@@ -42,7 +42,7 @@ fn smooth_friction_too_stiff_for_the_step_is_refused() {
     assert!((max_step * rate - RK4_STABILITY_LIMIT).abs() < 1e-9);
     assert!(max_step < step);
     // The paper's × 100 at the same step is within the limit (the reproduction runs it).
-    let ok = free_fall(&model, &FreeFallOptions::default());
+    let ok = free_fall(&model, &paper_free_fall());
     assert!(ok.is_ok(), "{:?}", ok.err());
 }
 

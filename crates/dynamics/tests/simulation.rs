@@ -388,7 +388,7 @@ fn free_fall_matches_section_3_2() {
     // §3.2 / Fig. 3: 0 V for 5 s from θ0 = 0. Nominal: joint 1 does not move, joint 2 hangs
     // within a few degrees of −90° (limits ignored, paper-notes #8), joint 4 creeps; Coulomb ×
     // 100 on joint 2: joint 2 moves far less — for both friction treatments.
-    let report = free_fall(&Arc::new(model()), &FreeFallOptions::default()).unwrap();
+    let report = free_fall(&Arc::new(model()), &paper_free_fall()).unwrap();
     assert!((report.gravity_torque_at_start - 29.27).abs() < 0.01);
     assert!((report.faulty_coulomb_level - 24.0).abs() < 1e-9);
     for friction in ["smooth", "stick_slip"] {
@@ -428,7 +428,7 @@ fn stops_keep_joints_near_their_limits() {
         stops: Some(StopOptions::default()),
         treatments: vec![CoulombFriction::StickSlip],
         duration: 2.0,
-        ..Default::default()
+        ..paper_free_fall()
     };
     let report = free_fall(&Arc::new(model()), &options).unwrap();
     let q2 = report.case("stick_slip", false).unwrap().final_q_deg[1];
@@ -471,14 +471,14 @@ fn free_fall_does_not_depend_on_the_integrator() {
     // The §3.2 postures from adaptive DP5(4) (rtol 1e-6) agree with RK4's to a fraction of a
     // degree, through the stick–slip switches, for both friction treatments.
     let model = Arc::new(model());
-    let rk4 = free_fall(&model, &FreeFallOptions::default()).unwrap();
+    let rk4 = free_fall(&model, &paper_free_fall()).unwrap();
     let options = FreeFallOptions {
         integrator: Integrator::DormandPrince(DormandPrinceOptions {
             rtol: 1e-6,
             atol: 1e-8,
             ..Default::default()
         }),
-        ..Default::default()
+        ..paper_free_fall()
     };
     let dp = free_fall(&model, &options).unwrap();
     for (a, b) in rk4.cases.iter().zip(&dp.cases) {

@@ -25,27 +25,10 @@ fn options(scn: &Scenario) -> Result<FreeFallOptions> {
             "free-fall: the analysis of §3.2 holds every input at 0 V; inputs.voltage_v must be zeros"
         );
     }
-    let mut o = FreeFallOptions {
-        duration: scn.duration(),
-        q0: Some(scn.q0()),
-        stops: f
-            .mechanical_stops
-            .unwrap_or(false)
-            .then(StopOptions::default),
-        ..FreeFallOptions::default()
-    };
-    if let Some(h) = f.output_step_s {
-        o.output_dt = h;
-    }
-    if let Some(h) = f.step_s {
-        o.integrator = Integrator::Rk4 { max_step: h };
-    }
-    match f.faults.as_slice() {
+    // The faulty joint and factor are the file's (the paper's joint 2 × 100 in free-fall.json).
+    let (joint, factor) = match f.faults.as_slice() {
         [one] => match one.model {
-            FaultLink::FrictionScale { joint, factor } if one.onset_s == 0.0 => {
-                o.faulty_joint = joint;
-                o.coulomb_factor = factor;
-            }
+            FaultLink::FrictionScale { joint, factor } if one.onset_s == 0.0 => (joint, factor),
             _ => bail!(
                 "free-fall compares the nominal arm with one friction_scale fault from onset_s = 0; found {} at {} s",
                 one.model,
@@ -53,6 +36,17 @@ fn options(scn: &Scenario) -> Result<FreeFallOptions> {
             ),
         },
         _ => bail!("free-fall needs exactly one fault (friction_scale from onset_s = 0)"),
+    };
+    let mut o = FreeFallOptions::new(scn.q0(), joint, factor, scn.duration());
+    o.stops = f
+        .mechanical_stops
+        .unwrap_or(false)
+        .then(StopOptions::default);
+    if let Some(h) = f.output_step_s {
+        o.output_dt = h;
+    }
+    if let Some(h) = f.step_s {
+        o.integrator = Integrator::Rk4 { max_step: h };
     }
     Ok(o)
 }

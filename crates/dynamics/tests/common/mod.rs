@@ -19,6 +19,12 @@ pub fn model() -> Model {
     Model::new(&robot()).unwrap()
 }
 
+/// The paper's free fall (§3.2, Fig. 3; fixtures/scenarios/free-fall.json): θ0 = 0, joint 2's
+/// Coulomb friction × 100, 5 s.
+pub fn paper_free_fall() -> ftarm_dynamics::scenario::FreeFallOptions {
+    ftarm_dynamics::scenario::FreeFallOptions::new(vec![0.0; 5], 1, 100.0, 5.0)
+}
+
 pub fn general_model() -> Model {
     Model::new_general(&robot()).unwrap()
 }
