@@ -5,14 +5,17 @@
 //! [-- --continuous]`
 
 use ftarm_control::{
-    Arm, Implementation, IntegralOptions, Method, ScenarioOptions, operating_point_scenario,
+    Arm, Implementation, IntegralOptions, Method, ScenarioOptions, Target, operating_point,
+    operating_point_scenario,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/sirts.json");
     let arm = Arm::from_file(path)?;
     let args: Vec<String> = std::env::args().collect();
-    let mut opts = ScenarioOptions::default();
+    // The paper's case, given explicitly: from θ0 = 0 to its Cartesian target (§4.1).
+    let (p, pitch, yaw) = operating_point::paper_target();
+    let mut opts = ScenarioOptions::new(vec![0.0; 5], Target::Cartesian { p, pitch, yaw });
     if args.iter().any(|a| a == "--integral") {
         opts.design.integral = Some(IntegralOptions::default());
     }

@@ -1,8 +1,25 @@
-//! The operating-point scenario (§4.1–4.2, Fig. 5): design at θe, then drive the nonlinear arm
-//! from θ0 = 0 to θe with controller + observer, and report the step-response figures.
+//! The operating-point move of any arm (§4.1–4.2; Fig. 5 is the paper's case): design at the
+//! operating point θe of a target, drive the nonlinear arm from θ0 to θe with controller +
+//! observer, and report the step-response figures.
 //!
 //! [`operating_point_scenario`] returns a serialisable [`ScenarioReport`] and the recorded
-//! [`Series`]; writing files and plots is the caller's business (the xtask).
+//! [`Series`]; writing files and plots is the caller's business (the xtask). The caller gives
+//! the start and the target ([`ScenarioOptions::new`]): there is no default target. The paper's
+//! (P = (0.30, 0.30·tan 60°, 0.80) m, pitch 10°, yaw 0°, from θ0 = 0) is its scenario file
+//! `fixtures/scenarios/operating-point.json`.
+//!
+//! ```
+//! use ftarm_control::{Arm, ScenarioOptions, Target, operating_point_scenario};
+//! let arm = Arm::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/sirts.json"))
+//!     .unwrap();
+//! // From the zero posture towards θe = (60°, −4°, 45°, −31°, 0°), 0.3 s at 1 ms.
+//! let q_e = [60.0, -4.0, 45.0, -31.0, 0.0].map(f64::to_radians).to_vec();
+//! let mut opts = ScenarioOptions::new(vec![0.0; 5], Target::Joints(q_e));
+//! opts.duration = 0.3;
+//! let run = operating_point_scenario(&arm, &opts).unwrap();
+//! assert_eq!(run.series.len(), 300);
+//! assert!((run.report.q_e_deg[0] - 60.0).abs() < 1e-9);
+//! //! ```
 
 use crate::arm::Arm;
 use crate::closed_loop::{ClosedLoop, Implementation, LoopOptions, Series};
@@ -46,27 +63,20 @@ impl Target {
     }
 }
 
-impl Default for Target {
-    /// The paper's target (§4.1, paper-notes #1): P = (0.30, 0.30·tan 60°, 0.80) m, pitch 10°,
-    /// yaw 0°.
-    fn default() -> Self {
-        let (p, pitch, yaw) = operating_point::paper_target();
-        Target::Cartesian { p, pitch, yaw }
-    }
-}
-
-/// Options of the scenario.
+/// Options of the scenario. [`ScenarioOptions::new`] takes the start and the target; the rest
+/// has arm-neutral defaults.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioOptions {
-    /// Initial joint angles [rad]; `None` (default): all zero (the paper's Fig. 2).
-    pub q0: Option<Vec<f64>>,
-    /// The target. Default the paper's Cartesian target.
+    /// Initial joint angles θ0 [rad], one per joint.
+    pub q0: Vec<f64>,
+    /// The target.
     pub target: Target,
     /// Simulated duration [s]. Default 2 s.
     pub duration: f64,
     /// Record every k-th tick. Default 1.
     pub record_every: usize,
-    /// Controller and observer design.
+    /// Controller and observer design. Default [`DesignOptions::default`] (the robot file's
+    /// poles, or poles derived for the arm).
     pub design: DesignOptions,
     /// Implementation, simulated-arm options, faults.
     pub loop_options: LoopOptions,
@@ -74,11 +84,13 @@ pub struct ScenarioOptions {
     pub step: StepOptions,
 }
 
-impl Default for ScenarioOptions {
-    fn default() -> Self {
+impl ScenarioOptions {
+    /// The move from `q0` [rad] to `target`: 2 s recorded at every tick, the default design,
+    /// loop and step-figure options.
+    pub fn new(q0: Vec<f64>, target: Target) -> Self {
         Self {
-            q0: None,
-            target: Target::default(),
+            q0,
+            target,
             duration: 2.0,
             record_every: 1,
             design: DesignOptions::default(),
@@ -196,7 +208,7 @@ pub struct ScenarioRun {
 /// Runs the operating-point scenario on `arm` (see the module docs).
 pub fn operating_point_scenario(arm: &Arm, opts: &ScenarioOptions) -> Result<ScenarioRun> {
     let n = arm.dof();
-    let q0 = opts.q0.clone().unwrap_or_else(|| vec![0.0; n]);
+    let q0 = opts.q0.clone();
     if q0.len() != n {
         return Err(ControlError::Dimension {
             what: "q0".to_owned(),

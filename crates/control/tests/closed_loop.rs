@@ -15,6 +15,13 @@ fn arm() -> Arm {
     .unwrap()
 }
 
+/// The paper's move (§4.1–4.2, Fig. 5; fixtures/scenarios/operating-point.json): from θ0 = 0 to
+/// the closed-form IK of its target (P = (0.30, 0.30·tan 60°, 0.80) m, pitch 10°, yaw 0°).
+fn paper_move() -> ScenarioOptions {
+    let (p, pitch, yaw) = operating_point::paper_target();
+    ScenarioOptions::new(vec![0.0; 5], Target::Cartesian { p, pitch, yaw })
+}
+
 /// Encoder resolution 2π/(2000·N) of the coarsest joint (N = 60) [deg].
 fn encoder_step_deg() -> f64 {
     360.0_f64 / (2000.0 * 60.0)
@@ -27,7 +34,7 @@ fn plain_state_feedback_settles_within_the_coulomb_dead_band() {
     // the default poles is itself below 0.5° on every joint — so ≤ 0.5° holds whatever side a
     // joint comes to rest from.
     let arm = arm();
-    let run = operating_point_scenario(&arm, &ScenarioOptions::default()).unwrap();
+    let run = operating_point_scenario(&arm, &paper_move()).unwrap();
     let r = &run.report;
     let settle = r
         .settling_time_abs_s
@@ -76,7 +83,7 @@ fn rest_offset_is_the_static_friction_map_through_the_observer() {
     let arm = arm();
     let opts = ScenarioOptions {
         duration: 3.0,
-        ..ScenarioOptions::default()
+        ..paper_move()
     };
     let run = operating_point_scenario(&arm, &opts).unwrap();
     let s = &run.series;
@@ -126,7 +133,7 @@ fn reference_poles_leave_joint_3_at_the_edge_of_a_wider_band() {
     // The reference poles (joints 2–3 at (−12, −14)): joint 3's dead band exceeds 0.5°
     // and the overdamped approach ends near its edge — the reason the defaults are stiffer.
     let arm = arm();
-    let mut opts = ScenarioOptions::default();
+    let mut opts = paper_move();
     opts.design.controller_poles = reference_controller_poles();
     let run = operating_point_scenario(&arm, &opts).unwrap();
     let band = run
@@ -146,7 +153,7 @@ fn reference_poles_leave_joint_3_at_the_edge_of_a_wider_band() {
 fn without_coulomb_friction_the_offset_vanishes() {
     // The offset is Coulomb friction's: with it off (and exact encoders) the loop reaches θe.
     let arm = arm();
-    let mut opts = ScenarioOptions::default();
+    let mut opts = paper_move();
     opts.loop_options.sim.dynamics.coulomb = CoulombFriction::Off;
     opts.loop_options.sim.quantize_encoders = false;
     opts.duration = 2.5;
@@ -161,7 +168,7 @@ fn without_coulomb_friction_the_offset_vanishes() {
 #[test]
 fn integral_action_reaches_two_hundredths_of_a_degree() {
     let arm = arm();
-    let mut opts = ScenarioOptions::default();
+    let mut opts = paper_move();
     opts.design.integral = Some(IntegralOptions::default());
     opts.duration = 3.0;
     let run = operating_point_scenario(&arm, &opts).unwrap();
@@ -181,7 +188,7 @@ fn continuous_and_digital_implementations_agree() {
     let arm = arm();
     let mut opts = ScenarioOptions {
         duration: 1.0,
-        ..ScenarioOptions::default()
+        ..paper_move()
     };
     let d = operating_point_scenario(&arm, &opts).unwrap();
     opts.loop_options.implementation = Implementation::Continuous { step: 1e-4 };
@@ -274,12 +281,12 @@ fn joint_target_and_bad_inputs() {
     let opts = ScenarioOptions {
         target: Target::Joints(operating_point::paper_q_e().to_vec()),
         duration: 0.2,
-        ..ScenarioOptions::default()
+        ..paper_move()
     };
     let run = operating_point_scenario(&arm, &opts).unwrap();
     assert_eq!(run.series.len(), 200);
     let bad_q0 = ScenarioOptions {
-        q0: Some(vec![0.0; 3]),
+        q0: vec![0.0; 3],
         ..opts.clone()
     };
     assert!(operating_point_scenario(&arm, &bad_q0).is_err());

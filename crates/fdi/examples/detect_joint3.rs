@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release -p ftarm-fdi --example detect_joint3`
 
-use ftarm_control::{Arm, Implementation};
+use ftarm_control::{Arm, Implementation, Target, operating_point};
+use ftarm_dynamics::{Fault, FaultKind};
 use ftarm_fdi::{DetectionOptions, detection_scenario};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -12,6 +13,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         env!("CARGO_MANIFEST_DIR"),
         "/../../fixtures/sirts.json"
     ))?;
+    // The paper's case, given explicitly (as fixtures/scenarios/detection.json): from θ0 = 0 to
+    // the closed-form IK of its target, amplifier 3 (index 2) stuck at +5 V from 3 s, 3.5 s.
+    let (p, pitch, yaw) = operating_point::paper_target();
+    let stuck = Fault::new(
+        FaultKind::AmplifierStuck {
+            joint: 2,
+            voltage: 5.0,
+        },
+        3.0,
+    );
+    let paper = DetectionOptions::new(
+        vec![0.0; 5],
+        Target::Cartesian { p, pitch, yaw },
+        stuck,
+        3.5,
+    );
     for (name, implementation) in [
         ("1 ms digital", Implementation::Discrete),
         (
@@ -23,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &arm,
             &DetectionOptions {
                 implementation,
-                ..DetectionOptions::default()
+                ..paper.clone()
             },
         )?;
         let r = &run.report;

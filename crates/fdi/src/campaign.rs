@@ -75,22 +75,6 @@ pub struct ArmLimits {
     pub v_max: f64,
 }
 
-/// Default amplifier range of the reference robot (shared/design/robot.md) [V].
-pub const REFERENCE_V_MAX: f64 = 10.0;
-
-impl Default for ArmLimits {
-    /// The reference robot: 5 joints, ±10 V.
-    fn default() -> Self {
-        Self {
-            dof: 5,
-            v_max: REFERENCE_V_MAX,
-        }
-    }
-}
-
-/// The paper's operating point θe (§4.1) [deg], the reference campaign's.
-pub const PAPER_OPERATING_POINT_DEG: [f64; 5] = [60.0, -4.0, 45.0, -31.0, 0.0];
-
 /// A campaign: how many runs, which faults, how long, how measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -141,68 +125,7 @@ pub struct ControllerSpec {
     pub observer_speedup: Option<f64>,
 }
 
-/// The paper-arm's controller poles [rad/s] (the control crate's documented 5R table), pair by
-/// pair: what the reference campaign gives explicitly.
-pub const PAPER_CONTROLLER_POLES: [[f64; 2]; 5] = [
-    [-7.0, -9.0],
-    [-14.0, -16.0],
-    [-13.0, -15.0],
-    [-30.0, -40.0],
-    [-30.0, -40.0],
-];
-
 impl CampaignSpec {
-    /// The default campaign over all five joints of the reference robot at the paper's
-    /// operating point θe = (60°, −4°, 45°, −31°, 0°) (§4.1) with the paper arm's controller
-    /// poles ([`PAPER_CONTROLLER_POLES`], observer 4× faster): amplifier stuck at
-    /// ±(2…10) V, gain loss of 30–100 %, encoder offset of ±(0.2°…5°), onsets in 0.2–0.8 s of
-    /// 1.2 s runs sampled at 1 ms starting within ±1° of the operating point, a 50 ms deadline,
-    /// 3 fault-free runs per 15 faulty ones, quantised encoders, thresholds calibrated on 24
-    /// fault-free runs.
-    pub fn reference(runs: usize, seed: u64) -> Self {
-        let all = vec![0, 1, 2, 3, 4];
-        let onset = [0.2, 0.8];
-        Self {
-            runs,
-            seed,
-            duration_s: 1.2,
-            dt_s: 1e-3,
-            deadline_s: 0.05,
-            families: vec![
-                FaultFamily {
-                    kind: FaultKind::ActuatorStuck,
-                    joints: all.clone(),
-                    magnitude: [2.0, 10.0],
-                    signed: true,
-                    onset_s: onset,
-                },
-                FaultFamily {
-                    kind: FaultKind::ActuatorGainLoss,
-                    joints: all.clone(),
-                    magnitude: [0.3, 1.0],
-                    signed: false,
-                    onset_s: onset,
-                },
-                FaultFamily {
-                    kind: FaultKind::EncoderOffset,
-                    joints: all,
-                    magnitude: [0.2_f64.to_radians(), 5.0_f64.to_radians()],
-                    signed: true,
-                    onset_s: onset,
-                },
-            ],
-            fault_free_per_cycle: 3,
-            start_offset_rad: 1f64.to_radians(),
-            noise: NoiseOptions::default(),
-            calibration: CalibrationSpec::default(),
-            operating_point_deg: Some(PAPER_OPERATING_POINT_DEG.to_vec()),
-            controller: Some(ControllerSpec {
-                poles: PAPER_CONTROLLER_POLES.to_vec(),
-                observer_speedup: Some(4.0),
-            }),
-        }
-    }
-
     /// Parses a spec from JSON (no validation: call [`CampaignSpec::validate`]).
     pub fn from_json_str(text: &str) -> Result<Self> {
         serde_json::from_str(text).map_err(|e| FdiError::Json {

@@ -1,17 +1,35 @@
-//! The paper's detection case (§4.3.1, Fig. 7): the closed-loop move θ0 → θe, then the
-//! amplifier of joint 3 stuck at +5 V from t = 3 s.
+//! The detection scenario of any arm (§4.3.1; Fig. 7 is the paper's case): the closed-loop move
+//! θ0 → θe, a fault at its onset, the monitor watching.
 //!
 //! [`detection_scenario`] runs it with the detection stage and returns a serialisable
 //! [`DetectionReport`] and the time series ([`DetectionSeries`]: t, θ, θ̂, the paper's residual
 //! r = y − θ̂ per joint, the fault-torque estimate and innovations with their thresholds, alarm
-//! flags). Writing files and plots is the caller's business.
+//! flags). Writing files and plots is the caller's business. The caller gives the start, the
+//! target, the fault and the duration ([`DetectionOptions::new`]); the paper's case (from θ0 = 0
+//! to its Cartesian target, the amplifier of joint 3 stuck at +5 V from t = 3 s, 3.5 s) is its
+//! scenario file `fixtures/scenarios/detection.json`, not a default here.
 //!
-//! The report reproduces the paper's description of r (Fig. 7): large during the motion — the
+//! The report measures the paper's description of r (Fig. 7): large during the motion — the
 //! linear model is wrong away from θe —, almost nil once the arm has settled, large after the
 //! fault. It also measures what thresholding r itself would do (a fixed threshold raises false
 //! alarms during the motion; a threshold that grows with the distance to θe does not) next to
 //! the detection stage the project uses, the nonlinear fault-torque observer
 //! ([`crate::fault_observer`]), whose residuals stay small during the motion.
+//!
+//! ```
+//! use ftarm_control::{Arm, Target};
+//! use ftarm_dynamics::{Fault, FaultKind};
+//! use ftarm_fdi::{DetectionOptions, detection_scenario};
+//! let arm = Arm::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/sirts.json"))
+//!     .unwrap();
+//! // Start at rest at θe; amplifier 3 stuck at +5 V from 0.1 s; 0.2 s.
+//! let q_e = [60.0, -4.0, 45.0, -31.0, 0.0].map(f64::to_radians).to_vec();
+//! let stuck = FaultKind::AmplifierStuck { joint: 2, voltage: 5.0 };
+//! let opts = DetectionOptions::new(q_e.clone(), Target::Joints(q_e), Fault::new(stuck, 0.1), 0.2);
+//! let r = detection_scenario(&arm, &opts).unwrap().report;
+//! assert_eq!(r.false_alarms, 0);
+//! assert_eq!(r.isolated_joint, Some(3));
+//! ```
 
 use crate::campaign::NoiseOptions;
 use crate::decision::{AdaptiveThreshold, DecisionRule, FixedThreshold};
@@ -21,7 +39,7 @@ use crate::monitor::MonitorOptions;
 use crate::monitored_loop::{LoopOptions, MonitoredLoop};
 use crate::record::Component;
 use ftarm_control::{Arm, DesignOptions, Implementation, OperatingPoint, Target, design};
-use ftarm_dynamics::{Fault, FaultKind, FaultSet, SimOptions};
+use ftarm_dynamics::{Fault, FaultSet, SimOptions};
 use serde::Serialize;
 
 /// Window before the fault over which the settled value of r is averaged [s].
@@ -29,26 +47,21 @@ const SETTLED_WINDOW: f64 = 0.25;
 /// The transient ends when |r − settled| falls below this fraction of its peak.
 const TRANSIENT_FRACTION: f64 = 0.05;
 
-/// Default time of the fault [s] (§4.3.1).
-pub const PAPER_FAULT_TIME: f64 = 3.0;
-/// Default stuck voltage of amplifier 3 [V] (§3.3).
-pub const PAPER_STUCK_VOLTAGE: f64 = 5.0;
-
-/// Options of [`detection_scenario`].
+/// Options of [`detection_scenario`]. [`DetectionOptions::new`] takes the caller's case (start,
+/// target, fault, duration); the rest has arm-neutral defaults.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DetectionOptions {
-    /// Initial joint angles [rad]; `None` (default): all zero (the paper's Fig. 2).
-    pub q0: Option<Vec<f64>>,
-    /// The operating point. Default the paper's Cartesian target (θe ≈ (60°, −4°, 45°, −31°,
-    /// 0°)).
+    /// Initial joint angles θ0 [rad], one per joint.
+    pub q0: Vec<f64>,
+    /// The operating point's target.
     pub target: Target,
-    /// The fault. Default: amplifier of joint 3 stuck at +5 V from t = 3 s.
+    /// The fault.
     pub fault: Fault,
-    /// Simulated duration [s]. Default 3.5 s.
+    /// Simulated duration [s].
     pub duration: f64,
     /// Digital (1 ms) or continuous. Default digital.
     pub implementation: Implementation,
-    /// The simulated arm's options (its `quantize_encoders` follows `noise.quantise`).
+    /// The simulated arm's options (its `quantize_encoders` is overridden by `noise.quantise`).
     pub sim: SimOptions,
     /// Encoder quantisation (default on) and Gaussian noise (default off).
     pub noise: NoiseOptions,
@@ -68,6 +81,29 @@ pub struct DetectionOptions {
     pub record_every: usize,
 }
 
+impl DetectionOptions {
+    /// The move from `q0` [rad] to `target` with `fault`, for `duration` [s]: digital at the
+    /// default period, quantised encoders, the default design and detection stage for the arm,
+    /// the default [`PaperRule`], every tick recorded.
+    pub fn new(q0: Vec<f64>, target: Target, fault: Fault, duration: f64) -> Self {
+        Self {
+            q0,
+            target,
+            fault,
+            duration,
+            implementation: Implementation::Discrete,
+            sim: SimOptions::default(),
+            noise: NoiseOptions::default(),
+            noise_seed: 0,
+            design: None,
+            period: ftarm_control::design::DEFAULT_PERIOD,
+            monitor: None,
+            paper_rule: PaperRule::default(),
+            record_every: 1,
+        }
+    }
+}
+
 /// Thresholds on the paper's residual |r_j|, for comparison with the detection stage.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PaperRule {
@@ -83,32 +119,6 @@ impl Default for PaperRule {
         Self {
             counts: 4.0,
             schedule_gain: 2000.0,
-        }
-    }
-}
-
-impl Default for DetectionOptions {
-    fn default() -> Self {
-        Self {
-            q0: None,
-            target: Target::default(),
-            fault: Fault::new(
-                FaultKind::AmplifierStuck {
-                    joint: 2,
-                    voltage: PAPER_STUCK_VOLTAGE,
-                },
-                PAPER_FAULT_TIME,
-            ),
-            duration: 3.5,
-            implementation: Implementation::Discrete,
-            sim: SimOptions::default(),
-            noise: NoiseOptions::default(),
-            noise_seed: 0,
-            design: None,
-            period: ftarm_control::design::DEFAULT_PERIOD,
-            monitor: None,
-            paper_rule: PaperRule::default(),
-            record_every: 1,
         }
     }
 }
@@ -306,7 +316,13 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
         return Err(invalid("record_every", "must be at least 1"));
     }
     let model = arm.model().clone();
-    let q0 = opts.q0.clone().unwrap_or_else(|| vec![0.0; n]);
+    let q0 = opts.q0.clone();
+    if q0.len() != n {
+        return Err(invalid(
+            "q0",
+            format!("{} angles for a {n}-joint arm", q0.len()),
+        ));
+    }
     let op: OperatingPoint = opts.target.operating_point(arm, &q0)?;
     let design_opts = match &opts.design {
         Some(d) => d.clone(),

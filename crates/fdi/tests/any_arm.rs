@@ -5,10 +5,13 @@
 //! joint 3's actuator, with no false alarm, encoders quantised. And a small campaign on the 7R
 //! arm: no failed run, no false alarm.
 
+mod common;
+
+use common::*;
 use ftarm_control::{Arm, scenario::Target};
 use ftarm_fdi::{
-    CampaignSetup, CampaignSpec, Component, DetectionOptions, DetectionRun, FaultFamily, FaultKind,
-    Monitor, MonitorOptions, NoiseOptions, detection_scenario,
+    CampaignSetup, Component, DetectionOptions, DetectionRun, FaultFamily, FaultKind, Monitor,
+    MonitorOptions, NoiseOptions, detection_scenario,
 };
 use ftarm_kinematics::Robot;
 
@@ -33,11 +36,12 @@ const UR5_QE_DEG: [f64; 6] = [20.0, -30.0, 45.0, -20.0, 30.0, 0.0];
 const XARM7_QE_DEG: [f64; 7] = [20.0, 15.0, -20.0, 60.0, 10.0, 40.0, 0.0];
 
 fn detect(arm: &Arm, q_e_deg: &[f64]) -> DetectionRun {
-    let o = DetectionOptions {
-        target: Target::Joints(q_e_deg.iter().map(|d| d.to_radians()).collect()),
-        duration: 3.05,
-        ..DetectionOptions::default()
-    };
+    let o = DetectionOptions::new(
+        vec![0.0; arm.dof()],
+        Target::Joints(q_e_deg.iter().map(|d| d.to_radians()).collect()),
+        joint3_stuck_at_3s(),
+        3.05,
+    );
     assert!(o.design.is_none() && o.monitor.is_none() && o.noise.quantise);
     detection_scenario(arm, &o).unwrap()
 }
@@ -107,7 +111,7 @@ fn the_monitor_is_sized_on_the_arm() {
 #[test]
 fn a_small_campaign_on_the_7r_arm_has_no_failed_run_and_no_false_alarm() {
     let arm = xarm7();
-    let mut spec = CampaignSpec::reference(20, 3);
+    let mut spec = reference_campaign(20, 3);
     spec.operating_point_deg = Some(XARM7_QE_DEG.to_vec());
     spec.controller = None; // the paper arm's poles are for five joints: the arm's defaults
     let all: Vec<usize> = (0..7).collect();

@@ -1,20 +1,23 @@
 //! Campaign specs: validation errors, determinism and coverage of the run plan.
 
+mod common;
+
+use common::*;
 use ftarm_fdi::{ArmLimits, CampaignSpec, FaultKind, FdiError};
 use std::collections::BTreeMap;
 
 fn arm() -> ArmLimits {
-    ArmLimits::default()
+    paper_arm_limits()
 }
 
 #[test]
-fn reference_spec_is_valid() {
-    CampaignSpec::reference(1000, 1).validate(&arm()).unwrap();
+fn reference_spec_is_valid_on_the_paper_arm() {
+    reference_campaign(1000, 1).validate(&arm()).unwrap();
 }
 
 #[test]
 fn negative_magnitude_is_a_typed_error() {
-    let mut s = CampaignSpec::reference(10, 1);
+    let mut s = reference_campaign(10, 1);
     s.families[1].magnitude = [-0.1, 0.5];
     let e = s.validate(&arm()).unwrap_err();
     assert!(
@@ -26,7 +29,7 @@ fn negative_magnitude_is_a_typed_error() {
 #[test]
 fn joint_six_on_a_five_joint_arm_is_a_typed_error() {
     // Joint 6 in the file is index 5 in Rust.
-    let text = serde_json::to_string(&CampaignSpec::reference(10, 1))
+    let text = serde_json::to_string(&reference_campaign(10, 1))
         .unwrap()
         .replacen("\"joints\":[1,2,3,4,5]", "\"joints\":[2,6]", 1);
     let s = CampaignSpec::from_json_str(&text).unwrap();
@@ -46,7 +49,7 @@ fn joint_six_on_a_five_joint_arm_is_a_typed_error() {
 
 #[test]
 fn onset_past_the_end_is_a_typed_error() {
-    let mut s = CampaignSpec::reference(10, 1);
+    let mut s = reference_campaign(10, 1);
     s.families[2].onset_s = [0.5, 1.2];
     let e = s.validate(&arm()).unwrap_err();
     assert!(
@@ -56,7 +59,7 @@ fn onset_past_the_end_is_a_typed_error() {
 
 #[test]
 fn other_bad_fields_are_refused() {
-    let base = CampaignSpec::reference(10, 1);
+    let base = reference_campaign(10, 1);
     let mut bad = Vec::new();
     let mut s = base.clone();
     s.runs = 0;
@@ -92,7 +95,7 @@ fn other_bad_fields_are_refused() {
 fn runs_are_reproducible_and_cover_every_cell() {
     // Each run depends on (seed, id) only; 18 slots per cycle (15 cells + 3 fault-free), so
     // 180 runs give every cell exactly 10 runs and 30 fault-free runs.
-    let s = CampaignSpec::reference(180, 42);
+    let s = reference_campaign(180, 42);
     let a: Vec<_> = (0..s.runs).map(|i| s.run(i)).collect();
     let b: Vec<_> = (0..s.runs).rev().map(|i| s.run(i)).collect();
     assert!(a.iter().eq(b.iter().rev()));
@@ -118,7 +121,7 @@ fn runs_are_reproducible_and_cover_every_cell() {
             .all(|(_, &n)| n == 10)
     );
     // Another seed gives other draws.
-    let t = CampaignSpec::reference(180, 43);
+    let t = reference_campaign(180, 43);
     assert_ne!(s.run(0), t.run(0));
     // Signs are mixed for the signed families.
     let signs: Vec<bool> = a

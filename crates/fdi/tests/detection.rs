@@ -2,8 +2,11 @@
 //! θ0 → θe. Done when: detected within 20 ms of the onset and isolated to joint 3, with no
 //! alarm before 3 s, noise-free and quantised, continuous and 1 ms digital.
 
+mod common;
+
+use common::*;
 use ftarm_control::{Arm, Implementation};
-use ftarm_fdi::{Component, DetectionOptions, DetectionRun, detection_scenario};
+use ftarm_fdi::{Component, DetectionRun, detection_scenario};
 
 fn arm() -> Arm {
     Arm::from_file(concat!(
@@ -15,11 +18,8 @@ fn arm() -> Arm {
 
 /// The scenario cut 50 ms after the fault (enough for the 20 ms deadline).
 fn run(implementation: Implementation, quantise: bool) -> DetectionRun {
-    let mut o = DetectionOptions {
-        duration: 3.05,
-        implementation,
-        ..DetectionOptions::default()
-    };
+    let mut o = paper_detection(3.05);
+    o.implementation = implementation;
     o.noise.quantise = quantise;
     detection_scenario(&arm(), &o).unwrap()
 }

@@ -1,10 +1,11 @@
 //! The parallel runner with a synthetic simulator: one line per run, resume, refusals.
 
+mod common;
+
+use common::*;
 use ftarm_fdi::campaign::RunSpec;
 use ftarm_fdi::runner::{RUNS_FILE, SPEC_FILE, read_runs};
-use ftarm_fdi::{
-    ArmLimits, CampaignSpec, FaultLocation, FdiError, RunRecord, RunnerOptions, run_campaign,
-};
+use ftarm_fdi::{FaultLocation, FdiError, RunRecord, RunnerOptions, run_campaign};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -46,7 +47,7 @@ fn no_progress(_: usize, _: usize) {}
 #[test]
 fn writes_one_line_per_run_and_resumes() {
     let dir = scratch("resume");
-    let spec = CampaignSpec::reference(40, 5);
+    let spec = reference_campaign(40, 5);
     let opts = RunnerOptions {
         jobs: Some(2),
         resume: false,
@@ -57,7 +58,7 @@ fn writes_one_line_per_run_and_resumes() {
         assert_eq!(total, 40);
         last.fetch_max(done, Ordering::Relaxed);
     };
-    let out = run_campaign(&spec, &ArmLimits::default(), &dir, &opts, fake, &progress).unwrap();
+    let out = run_campaign(&spec, &paper_arm_limits(), &dir, &opts, fake, &progress).unwrap();
     assert_eq!((out.executed, out.skipped), (40, 0));
     assert_eq!(last.load(Ordering::Relaxed), 40);
     assert!(out.records.iter().enumerate().all(|(i, r)| r.id == i));
@@ -67,15 +68,7 @@ fn writes_one_line_per_run_and_resumes() {
     assert!(dir.join(SPEC_FILE).exists());
 
     // A second start without resume is refused.
-    let e = run_campaign(
-        &spec,
-        &ArmLimits::default(),
-        &dir,
-        &opts,
-        fake,
-        &no_progress,
-    )
-    .unwrap_err();
+    let e = run_campaign(&spec, &paper_arm_limits(), &dir, &opts, fake, &no_progress).unwrap_err();
     assert!(matches!(e, FdiError::AlreadyStarted { runs: 40, .. }));
 
     // Interrupt: keep 25 complete lines and a torn 26th, then resume.
@@ -106,7 +99,7 @@ fn writes_one_line_per_run_and_resumes() {
     };
     let out = run_campaign(
         &spec,
-        &ArmLimits::default(),
+        &paper_arm_limits(),
         &dir,
         &resume,
         counting,
@@ -128,7 +121,7 @@ fn writes_one_line_per_run_and_resumes() {
     // Resuming a finished campaign runs nothing.
     let out = run_campaign(
         &spec,
-        &ArmLimits::default(),
+        &paper_arm_limits(),
         &dir,
         &resume,
         fake,
@@ -154,21 +147,13 @@ fn writes_one_line_per_run_and_resumes() {
 #[test]
 fn resume_with_another_spec_is_refused() {
     let dir = scratch("mismatch");
-    let spec = CampaignSpec::reference(5, 1);
+    let spec = reference_campaign(5, 1);
     let opts = RunnerOptions::default();
-    run_campaign(
-        &spec,
-        &ArmLimits::default(),
-        &dir,
-        &opts,
-        fake,
-        &no_progress,
-    )
-    .unwrap();
-    let other = CampaignSpec::reference(5, 2);
+    run_campaign(&spec, &paper_arm_limits(), &dir, &opts, fake, &no_progress).unwrap();
+    let other = reference_campaign(5, 2);
     let e = run_campaign(
         &other,
-        &ArmLimits::default(),
+        &paper_arm_limits(),
         &dir,
         &RunnerOptions {
             jobs: None,
@@ -185,11 +170,11 @@ fn resume_with_another_spec_is_refused() {
 #[test]
 fn a_bad_spec_runs_nothing() {
     let dir = scratch("bad");
-    let mut spec = CampaignSpec::reference(5, 1);
+    let mut spec = reference_campaign(5, 1);
     spec.families[0].joints = vec![5];
     let e = run_campaign(
         &spec,
-        &ArmLimits::default(),
+        &paper_arm_limits(),
         &dir,
         &RunnerOptions::default(),
         fake,

@@ -2,11 +2,13 @@
 //! is the unsharded campaign, whatever the number of shards, and a set of folders that is not
 //! exactly one campaign is refused naming the folder.
 
+mod common;
+
+use common::*;
 use ftarm_fdi::campaign::RunSpec;
 use ftarm_fdi::runner::RUNS_FILE;
 use ftarm_fdi::{
-    ArmLimits, CampaignSpec, FdiError, RunRecord, RunnerOptions, Shard, merge_shards, run_campaign,
-    summarise,
+    CampaignSpec, FdiError, RunRecord, RunnerOptions, Shard, merge_shards, run_campaign, summarise,
 };
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
@@ -46,7 +48,7 @@ fn run(spec: &CampaignSpec, dir: &Path, shard: Option<Shard>) -> Vec<RunRecord> 
         resume: false,
         shard,
     };
-    run_campaign(spec, &ArmLimits::default(), dir, &opts, fake, &quiet)
+    run_campaign(spec, &paper_arm_limits(), dir, &opts, fake, &quiet)
         .unwrap()
         .records
 }
@@ -89,7 +91,7 @@ fn shard_parsing_refuses_what_is_not_k_of_n() {
 
 #[test]
 fn merged_shards_equal_the_unsharded_campaign() {
-    let spec = CampaignSpec::reference(60, 3);
+    let spec = reference_campaign(60, 3);
     let whole = run(&spec, &scratch("whole/all"), None);
     for n in [1usize, 2, 3, 7] {
         let mut dirs = shards(&spec, &format!("n{n}"), n);
@@ -105,7 +107,7 @@ fn merged_shards_equal_the_unsharded_campaign() {
 
 #[test]
 fn merge_refuses_sets_that_are_not_one_campaign() {
-    let spec = CampaignSpec::reference(30, 4);
+    let spec = reference_campaign(30, 4);
     let dirs = shards(&spec, "refuse", 3);
     let reason = |dirs: &[PathBuf]| merge_shards(dirs).unwrap_err().to_string();
 
@@ -119,7 +121,7 @@ fn merge_refuses_sets_that_are_not_one_campaign() {
     let twice = [dirs[0].clone(), dirs[1].clone(), dirs[1].clone()];
     assert!(reason(&twice).contains("given twice"));
     // A shard of another campaign (another seed).
-    let other = CampaignSpec::reference(30, 5);
+    let other = reference_campaign(30, 5);
     let d = scratch("refuse/other");
     run(&other, &d, Some(Shard::new(2, 3).unwrap()));
     let e = reason(&[dirs[0].clone(), dirs[1].clone(), d.clone()]);
@@ -160,12 +162,12 @@ fn merge_refuses_sets_that_are_not_one_campaign() {
 
 #[test]
 fn a_resumed_folder_must_be_the_same_shard() {
-    let spec = CampaignSpec::reference(12, 1);
+    let spec = reference_campaign(12, 1);
     let d = scratch("resume/other");
     run(&spec, &d, Some(Shard::new(0, 2).unwrap()));
     let e = run_campaign(
         &spec,
-        &ArmLimits::default(),
+        &paper_arm_limits(),
         &d,
         &RunnerOptions {
             jobs: Some(1),
@@ -190,20 +192,4 @@ proptest! {
         let owners = (0..n).filter(|&j| Shard::new(j, n).unwrap().contains(id)).count();
         prop_assert_eq!(owners, 1);
     }
-}
-
-/// The committed spec that the cluster recipes run (fixtures/campaigns/reference.json) is the
-/// reference campaign of the library, so the two cannot drift apart.
-#[test]
-fn the_committed_reference_spec_is_the_library_one() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/campaigns/reference.json"
-    ))
-    .unwrap();
-    let spec = CampaignSpec::from_json_str(&text).unwrap();
-    assert_eq!(
-        serde_json::to_value(&spec).unwrap(),
-        serde_json::to_value(CampaignSpec::reference(1000, 1)).unwrap()
-    );
 }

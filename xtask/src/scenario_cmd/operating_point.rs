@@ -8,7 +8,7 @@ use super::output::{Outputs, round, round_all};
 use super::plot::{self, Mark, Stroke, Target as Cross};
 use super::series::{self, Curve, DEG, Quantity};
 use super::spec::{Method as SpecMethod, ObserverMethod, Scenario};
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use ftarm_control::scenario::{ScenarioOptions, ScenarioRun, Target};
 use ftarm_control::{
     Arm, IntegralOptions, KalmanWeights, LqrWeights, Method, Series, operating_point_scenario,
@@ -16,26 +16,32 @@ use ftarm_control::{
 use nalgebra::Complex;
 use serde_json::json;
 
+/// The target of the scenario file: joint angles, a tool pose (numeric IK, any arm) or a
+/// position with pitch and yaw (the closed-form IK of the paper's 5R arm). Every kind that moves
+/// the arm requires one (spec validation), so there is no default target.
+pub fn target(scn: &Scenario) -> Result<Target> {
+    let t = scn
+        .file
+        .target
+        .as_ref()
+        .context("the scenario has no target")?;
+    Ok(match (&t.q_deg, &t.position_m, t.pose()) {
+        (Some(q), _, _) => Target::Joints(q.iter().map(|d| d.to_radians()).collect()),
+        (None, Some(_), Some(pose)) => Target::Pose(pose),
+        (None, Some(p), None) => Target::Cartesian {
+            p: *p,
+            pitch: t.pitch_deg.unwrap_or(0.0).to_radians(),
+            yaw: t.yaw_deg.unwrap_or(0.0).to_radians(),
+        },
+        (None, None, _) => bail!("target: give either q_deg or position_m"),
+    })
+}
+
 /// The control crate's scenario options from the scenario file.
 pub fn control_options(scn: &Scenario) -> Result<ScenarioOptions> {
     let f = &scn.file;
-    let mut o = ScenarioOptions {
-        q0: Some(scn.q0()),
-        duration: scn.duration(),
-        ..ScenarioOptions::default()
-    };
-    if let Some(t) = &f.target {
-        o.target = match (&t.q_deg, &t.position_m, t.pose()) {
-            (Some(q), _, _) => Target::Joints(q.iter().map(|d| d.to_radians()).collect()),
-            (None, Some(_), Some(pose)) => Target::Pose(pose),
-            (None, Some(p), None) => Target::Cartesian {
-                p: *p,
-                pitch: t.pitch_deg.unwrap_or(0.0).to_radians(),
-                yaw: t.yaw_deg.unwrap_or(0.0).to_radians(),
-            },
-            (None, None, _) => o.target,
-        };
-    }
+    let mut o = ScenarioOptions::new(scn.q0(), target(scn)?);
+    o.duration = scn.duration();
     if let Some(h) = f.step_s {
         o.design.dt = h;
     }
