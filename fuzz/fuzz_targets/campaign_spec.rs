@@ -8,8 +8,13 @@ fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
+    // Validated against the paper's arm (five joints, ±10 V), the reference campaign's.
+    let paper_arm = ftarm_fdi::ArmLimits {
+        dof: 5,
+        v_max: 10.0,
+    };
     if let Ok(spec) = ftarm_fdi::CampaignSpec::from_json_str(text)
-        && spec.validate(&ftarm_fdi::ArmLimits::default()).is_ok()
+        && spec.validate(&paper_arm).is_ok()
     {
         for id in [0, spec.runs / 2, spec.runs - 1] {
             let r = spec.run(id);

@@ -37,7 +37,7 @@ pub enum Cmd {
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
     /// Robot file (.json) or URDF (.urdf).
-    #[arg(long, default_value = "fixtures/sirts.json")]
+    #[arg(long, default_value = crate::scenario_cmd::paper::ROBOT)]
     pub robot: PathBuf,
     /// The chain in a URDF tree.
     #[command(flatten)]
@@ -292,8 +292,9 @@ fn bench(a: &BenchArgs) -> Result<()> {
 fn closed_loop(arm: &Arm) -> Result<ClosedLoop> {
     let n = arm.dof();
     let opts = DesignOptions::default();
-    let q_e: Vec<f64> = if n == operating_point::paper_q_e().len() {
-        operating_point::paper_q_e().to_vec()
+    let paper_q_e = crate::scenario_cmd::paper::q_e();
+    let q_e: Vec<f64> = if n == paper_q_e.len() {
+        paper_q_e
     } else {
         arm.model()
             .limits()

@@ -1,7 +1,7 @@
 //! Control subcommands: `linearise` (eqs. 5–6 at an operating point) and `place` (state-feedback
 //! and observer gains by pole placement, §4.2, or by LQR and Kalman designs).
 //!
-//! The operating point is the paper's θe = (60°, −4°, 45°, −31°, 0°) unless `--q` gives joint
+//! The operating point is the paper's θe = (60°, −4°, 45°, −31°, 0°) on a 5-joint arm unless `--q` gives joint
 //! angles or `--position`/`--pitch`/`--yaw` a Cartesian target (closed-form IK of §4.1). Angles on
 //! the command line are radians, or degrees with `--deg`; the JSON output is always SI (rad,
 //! rad/s, V) with matrices as row-major nested arrays and poles as `[re, im]` pairs [rad/s].
@@ -40,7 +40,8 @@ pub struct PointArgs {
     /// The chain in a URDF tree.
     #[command(flatten)]
     pub chain: cli_util::ChainArgs,
-    /// Joint angles θ1,…,θn of the operating point (comma-separated); default the paper's θe.
+    /// Joint angles θ1,…,θn of the operating point (comma-separated); default on a 5-joint arm
+    /// the paper's θe (60°, −4°, 45°, −31°, 0°), required on any other.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "position")]
     pub q: Option<String>,
     /// Cartesian target: tool position Px,Py,Pz [m], with --pitch (closed-form IK of §4.1, the
@@ -184,7 +185,7 @@ fn operating_point(arm: &Arm, p: &PointArgs) -> Result<OperatingPoint> {
     }
     let q = match &p.q {
         Some(s) => cli_util::parse_angles(s, "--q", p.deg)?,
-        None if n == 5 => operating_point::paper_q_e().to_vec(),
+        None if n == 5 => crate::scenario_cmd::paper::q_e(),
         None => bail!(
             "--q is required for a robot with {n} joints (the default θe is the paper's 5-joint one)"
         ),

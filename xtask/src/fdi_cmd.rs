@@ -4,8 +4,9 @@
 //! [--spec FILE] [--robot FILE] [--shard K/N] [--json]`, and
 //! `cargo xtask campaign merge --out DIR SHARD_DIR…`
 //!
-//! The campaign (the reference one of `ftarm_fdi::CampaignSpec::reference`, or a JSON spec
-//! file, with `--runs`/`--seed` overriding it) is validated first: a bad spec (negative
+//! The campaign (a JSON spec file, or without `--spec` the paper arm's reference campaign,
+//! `fixtures/campaigns/reference.json`, built in: see [`crate::scenario_cmd::paper`]; with
+//! `--runs`/`--seed` overriding it) is validated first: a bad spec (negative
 //! magnitude, a joint the arm lacks, an onset past the end, …) is an error and nothing runs.
 //! The monitor's thresholds are then calibrated on fault-free runs seeded apart from the
 //! campaign's (`DIR/calibration.json`), and the runs go to rayon's workers with a progress bar:
@@ -69,11 +70,12 @@ pub struct CampaignArgs {
     /// Continue the campaign already in DIR (skips the run ids in DIR/runs.jsonl).
     #[arg(long)]
     pub resume: bool,
-    /// Campaign spec (JSON); default the reference campaign over the five joints.
+    /// Campaign spec (JSON); default the reference campaign of the paper's arm
+    /// (fixtures/campaigns/reference.json: its five joints at θe, 1000 runs, seed 1).
     #[arg(long)]
     pub spec: Option<PathBuf>,
     /// Robot file (.json) or URDF (.urdf); every chain joint needs an actuator.
-    #[arg(long, default_value = "fixtures/sirts.json")]
+    #[arg(long, default_value = crate::scenario_cmd::paper::ROBOT)]
     pub robot: PathBuf,
     /// The chain in a URDF tree (kept in DIR/robot_chain.json: a resumed or merged campaign
     /// must use the same).
@@ -109,11 +111,6 @@ pub struct MergeArgs {
 fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
     s.parse::<Shard>().map_err(|e| e.to_string())
 }
-
-/// Default number of runs without a spec file.
-const DEFAULT_RUNS: usize = 1000;
-/// Default seed.
-const DEFAULT_SEED: u64 = 1;
 
 /// `DIR/summary.json`.
 #[derive(Serialize)]
@@ -153,7 +150,7 @@ fn load_spec(a: &CampaignArgs) -> Result<CampaignSpec> {
             CampaignSpec::from_json_str(&text)
                 .with_context(|| format!("campaign spec {}", path.display()))?
         }
-        None => CampaignSpec::reference(DEFAULT_RUNS, DEFAULT_SEED),
+        None => crate::scenario_cmd::paper::reference_campaign()?,
     };
     if let Some(n) = a.runs {
         spec.runs = n;

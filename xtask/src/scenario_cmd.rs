@@ -20,6 +20,7 @@ mod fmea_check;
 mod free_fall;
 mod operating_point;
 mod output;
+pub mod paper;
 mod pipeline;
 mod plot;
 mod report;
@@ -103,7 +104,7 @@ pub struct FmeaCheckArgs {
     #[arg(long)]
     pub(crate) out: PathBuf,
     /// Robot file (.json) or URDF (.urdf); every chain joint needs an actuator.
-    #[arg(long, default_value = "fixtures/sirts.json")]
+    #[arg(long, default_value = paper::ROBOT)]
     pub(crate) robot: PathBuf,
     /// The chain in a URDF tree.
     #[command(flatten)]
@@ -120,9 +121,9 @@ pub struct FmeaCheckArgs {
     /// Gaussian encoder noise on top of the quantisation [deg].
     #[arg(long, default_value_t = 0.0)]
     pub(crate) noise_deg: f64,
-    /// The operating point θe of the task, one angle per joint [deg], comma-separated (the
-    /// paper's: 60,-4,45,-31,0); default the middle of each joint's limits (0 for a continuous
-    /// joint).
+    /// The operating point θe of the task, one angle per joint [deg], comma-separated; default
+    /// the middle of each joint's limits (0 for a continuous joint), on the paper's arm too:
+    /// its θe is 60,-4,45,-31,0.
     #[arg(
         long,
         value_delimiter = ',',

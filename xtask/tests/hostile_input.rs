@@ -679,11 +679,11 @@ mod mutated {
 
         #[test]
         fn campaign_specs(e in edits()) {
-            let base = serde_json::to_string_pretty(
-                &ftarm_fdi::CampaignSpec::reference(1000, 1)).unwrap();
-            let text = mutate(&base, &e);
+            let text = mutate(&read("campaigns/reference.json"), &e);
+            // Validated against the paper's arm, the reference campaign's.
+            let paper_arm = ftarm_fdi::ArmLimits { dof: 5, v_max: 10.0 };
             if let Ok(spec) = ftarm_fdi::CampaignSpec::from_json_str(&text)
-                && spec.validate(&ftarm_fdi::ArmLimits::default()).is_ok()
+                && spec.validate(&paper_arm).is_ok()
             {
                 // A valid spec: every run's parameters are finite and inside the ranges.
                 prop_assert!(spec.runs <= ftarm_fdi::MAX_RUNS);

@@ -1,5 +1,5 @@
 //! Scenario `detection` (§4.3, Fig. 7): the closed-loop move to θe, a fault at its onset (the
-//! paper's amplifier 3 stuck at +5 V from t = 3 s), the paper's residual r = θ − θ̂ with what a
+//! file's: the paper's amplifier 3 stuck at +5 V from t = 3 s in detection.json), the paper's residual r = θ − θ̂ with what a
 //! threshold on it would do, and the fdi crate's detection stage (fault-torque observer,
 //! thresholds, alarms, isolation).
 
@@ -12,9 +12,7 @@ use super::series::{self, Curve, DEG, Quantity};
 use super::spec::Scenario;
 use anyhow::{Context, Result, bail};
 use ftarm_control::Arm;
-use ftarm_control::scenario::Target;
 use ftarm_dynamics::Fault;
-use ftarm_fdi::campaign_sim::default_operating_point;
 use ftarm_fdi::{
     DetectionOptions, DetectionRun, MonitorOptions, NoiseOptions, RuleSpec, detection_scenario,
 };
@@ -52,28 +50,17 @@ pub fn detection_options(scn: &Scenario, arm: &Arm, fault: Fault) -> Result<Dete
     } else {
         None
     };
-    // A file with no target moves to the arm's default operating point; one with no controller
-    // block gets the fdi crate's default design for the arm (the paper's files give both).
-    let target = match &f.target {
-        Some(_) => ctl.target,
-        None => Target::Joints(default_operating_point(arm)),
-    };
+    // A file with no controller block gets the fdi crate's default design for the arm (the
+    // paper's files give one).
     let period = ctl.design.dt;
     let design = f.controller.as_ref().map(|_| ctl.design);
-    let mut o = DetectionOptions {
-        q0: Some(scn.q0()),
-        target,
-        fault,
-        duration: scn.duration(),
-        noise,
-        noise_seed: scn.seed(),
-        design,
-        period,
-        monitor,
-        record_every: ctl.record_every,
-        ..DetectionOptions::default()
-    };
-    o.sim.quantize_encoders = noise.quantise;
+    let mut o = DetectionOptions::new(ctl.q0, ctl.target, fault, scn.duration());
+    o.noise = noise;
+    o.noise_seed = scn.seed();
+    o.design = design;
+    o.period = period;
+    o.monitor = monitor;
+    o.record_every = ctl.record_every;
     Ok(o)
 }
 

@@ -2,8 +2,11 @@
 //! simulation.
 //!
 //! Every row whose failure mode names a fault model (its [`FaultLink`]) is simulated in seeded
-//! runs of the paper's task — the closed-loop move θ0 → θe and the hold — with the fault
-//! striking at a random time, and watched by the fdi crate's detection stage. A run counts as a
+//! runs of the task — the closed-loop move from the zero posture θ0 = 0 to the operating point
+//! θe and the hold — with the fault striking at a random time, and watched by the fdi crate's
+//! detection stage. θe is `--operating-point-deg`, or else the middle of each joint's limits
+//! (on the paper's arm too; its θe is `--operating-point-deg 60,-4,45,-31,0`, see
+//! [`super::paper`]). A run counts as a
 //! detection when an alarm comes within the window after the onset with no false alarm
 //! before it; it counts as isolated when the diagnosis names the row's joint and component.
 //! The measured rate gives an implied D on the analysis's scale (bands below), set beside the
@@ -159,15 +162,16 @@ fn simulate_run(
             Some(q) => q.clone(),
             None => ftarm_fdi::campaign_sim::default_operating_point(arm),
         };
-        let mut o = DetectionOptions {
-            target: ftarm_control::scenario::Target::Joints(q_e),
+        // The task: from the zero posture to θe, the fault at its onset, watched until the
+        // end of the window.
+        let mut o = DetectionOptions::new(
+            vec![0.0; arm.dof()],
+            ftarm_control::scenario::Target::Joints(q_e),
             fault,
-            duration: onset + opts.window_s,
-            noise,
-            noise_seed: opts.seed.wrapping_add(run as u64),
-            ..DetectionOptions::default()
-        };
-        o.sim.quantize_encoders = true;
+            onset + opts.window_s,
+        );
+        o.noise = noise;
+        o.noise_seed = opts.seed.wrapping_add(run as u64);
         let r = detection_scenario(arm, &o)?.report;
         let delay = r.detection_delay.filter(|d| *d <= opts.window_s);
         let detected = delay.is_some() && r.false_alarms == 0;
@@ -276,7 +280,7 @@ fn markdown(system: &str, file: &str, checks: &[RowCheck], opts: &CheckOptions) 
     let _ = writeln!(s, "# FMEA detectability check: {system}\n");
     let _ = writeln!(
         s,
-        "`cargo xtask fmea-check {file}`: every failure mode linked to a fault model is simulated in {} seeded runs of the paper's task (move θ0 → θe, then hold), the fault starting uniformly in {}–{} s, watched by the fdi crate's detection stage; an alarm within {} ms of the onset with no false alarm counts as a detection. The implied D uses the bands of the 1–4 scale (≥ 95 % → 1, ≥ 80 % → 2, ≥ 50 % → 3, else 4); *optimistic* means the stated D promises better detection than measured.\n",
+        "`cargo xtask fmea-check {file}`: every failure mode linked to a fault model is simulated in {} seeded runs of the task (move θ0 = 0 → θe, then hold; θe in the JSON report), the fault starting uniformly in {}–{} s, watched by the fdi crate's detection stage; an alarm within {} ms of the onset with no false alarm counts as a detection. The implied D uses the bands of the 1–4 scale (≥ 95 % → 1, ≥ 80 % → 2, ≥ 50 % → 3, else 4); *optimistic* means the stated D promises better detection than measured.\n",
         opts.runs,
         opts.onset_s[0],
         opts.onset_s[1],

@@ -661,9 +661,6 @@ pub fn markdown(rep: &Reproduction, rows: &[Row]) -> String {
     s
 }
 
-/// The robot file of the paper's arm; every scenario on another robot is "beyond the paper".
-const PAPER_ROBOT: &str = "fixtures/sirts.json";
-
 /// The section "Beyond the paper: real arms": one row per scenario run on another robot than the
 /// paper's (the real arms of `fixtures/robots/`, with their assumed motors), with its headline
 /// figures; empty when there is none.
@@ -673,8 +670,8 @@ fn real_arms(rep: &Reproduction) -> String {
     for (name, o) in &rep.outputs {
         let robot = at(&all, name, "robot")
             .and_then(Value::as_str)
-            .unwrap_or(PAPER_ROBOT);
-        if robot == PAPER_ROBOT {
+            .unwrap_or(super::paper::ROBOT);
+        if robot == super::paper::ROBOT {
             continue;
         }
         rows.push(format!(
