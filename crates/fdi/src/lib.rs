@@ -14,6 +14,10 @@
 //!   onset × magnitude with typed validation errors, a parallel resumable runner writing one
 //!   JSON line per run, and the statistics (detection rate, false alarms per hour, missed
 //!   detections within a deadline, delay median and 95th percentile, confusion matrix).
+//! - **the detection scenario** ([`scenario`]): one monitored closed-loop run of any arm from
+//!   the caller's start to its target with the caller's fault, and the paper's residual r
+//!   measured beside the detection stage (Fig. 7 is the paper's case, given by its scenario
+//!   file; there is no default case).
 //!
 //! ```
 //! use ftarm_fdi::{AlarmBank, ChannelOutput, RuleSpec, stats};
