@@ -112,3 +112,25 @@ fn paper_fault_continuous_noise_free() {
         "continuous, noise-free",
     );
 }
+
+#[test]
+fn a_case_that_does_not_fit_the_arm_is_a_typed_error() {
+    // The caller gives the whole case: a start, or a faulty joint, the arm lacks is refused,
+    // naming the field, before anything is simulated.
+    let arm = arm();
+    let mut short = paper_detection(0.1);
+    short.q0 = vec![0.0; 4];
+    match detection_scenario(&arm, &short) {
+        Err(ftarm_fdi::FdiError::Invalid { field, .. }) => assert_eq!(field, "q0"),
+        other => panic!("expected Invalid q0, got {other:?}"),
+    }
+    let mut joint6 = paper_detection(0.1);
+    joint6.fault = ftarm_dynamics::Fault::new(
+        ftarm_dynamics::FaultKind::AmplifierStuck {
+            joint: 5,
+            voltage: 5.0,
+        },
+        0.05,
+    );
+    assert!(detection_scenario(&arm, &joint6).is_err());
+}
