@@ -131,19 +131,6 @@ pub use ftarm_fmea::detectability::implied_detection as implied_d;
 /// The verdict on a stated D against the measured rate ([`ftarm_fmea::detectability`]).
 pub use ftarm_fmea::detectability::verdict;
 
-fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
-}
-
 fn simulate_run(
     arm: &Arm,
     link: &FaultLink,
@@ -245,7 +232,7 @@ fn row_check(
     let n = ok.len();
     let detected = ok.iter().filter(|o| o.detected).count();
     let rate = detected as f64 / n as f64;
-    let mut delays: Vec<f64> = ok
+    let delays: Vec<f64> = ok
         .iter()
         .filter_map(|o| o.delay_s.filter(|_| o.detected))
         .collect();
@@ -257,7 +244,7 @@ fn row_check(
     let mut c = base(verdict(r.row.detection, implied, rate).to_string());
     c.runs = n;
     c.detection_rate = Some(rate);
-    c.median_delay_s = median(&mut delays);
+    c.median_delay_s = ftarm_fdi::stats::quantile(&delays, 0.5);
     c.max_delay_s = max_delay;
     c.isolation_rate =
         (detected > 0).then(|| ok.iter().filter(|o| o.isolated).count() as f64 / detected as f64);
