@@ -71,6 +71,18 @@ impl Rk4 {
         check_finite(x, t + h)
     }
 
+    /// The number of equal steps no longer than `max_step` that [`Self::integrate`] takes over
+    /// `span` [s] (0 for an empty span).
+    pub fn steps(span: f64, max_step: f64) -> usize {
+        if span <= 0.0 {
+            return 0;
+        }
+        // A span that is a whole number of `max_step`s up to rounding (t accumulated in
+        // floating point: (t + 1 ms) − t is rarely 1 ms exactly) takes that number of steps,
+        // not one more of a third the length.
+        ((span / max_step) * (1.0 - SPAN_ROUNDING)).ceil().max(1.0) as usize
+    }
+
     /// Integrates from `t0` to `t1` in equal steps no longer than `max_step` [s].
     pub fn integrate(
         &mut self,
@@ -81,13 +93,10 @@ impl Rk4 {
         max_step: f64,
     ) -> Result<usize> {
         let span = t1 - t0;
-        if span <= 0.0 {
+        let steps = Self::steps(span, max_step);
+        if steps == 0 {
             return Ok(0);
         }
-        // A span that is a whole number of `max_step`s up to rounding (t accumulated in
-        // floating point: (t + 1 ms) − t is rarely 1 ms exactly) takes that number of steps,
-        // not one more of a third the length.
-        let steps = ((span / max_step) * (1.0 - SPAN_ROUNDING)).ceil().max(1.0) as usize;
         let h = span / steps as f64;
         for s in 0..steps {
             self.step(f, t0 + s as f64 * h, x, h)?;

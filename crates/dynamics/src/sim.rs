@@ -321,54 +321,100 @@ impl SimulatedArm {
         Ok(())
     }
 
-    /// A rigid lock engaging on a moving joint stops it at once: the plastic impact
-    /// θ̇⁺_L = 0, θ̇⁺_F = θ̇_F + M_FF⁻¹·M_FL·θ̇_L that conserves the free joints' generalised
-    /// momentum (M·Δθ̇ has no component on the free joints).
+    /// A rigid lock engaging on a moving joint stops it at once (see [`Self::plastic_stop`]).
     fn engage_locks(&mut self) -> Result<()> {
         let n = self.dof();
         let mut newly = false;
         for i in 0..n {
-            let rigid = self.effects.brake_capacity[i]
-                .unwrap_or(self.options.dynamics.lock_capacity)
-                .is_infinite();
-            if self.effects.locked[i] && !self.was_locked[i] && rigid && self.x[n + i] != 0.0 {
+            if self.effects.locked[i]
+                && !self.was_locked[i]
+                && self.rigid(i)
+                && self.x[n + i] != 0.0
+            {
                 newly = true;
             }
         }
         if newly {
-            let m = mass_matrix_actuated(&self.model, &mut self.data, &self.x[..n]).clone();
             let lock: Vec<bool> = (0..n)
-                .map(|i| {
-                    self.effects.locked[i]
-                        && self.effects.brake_capacity[i]
-                            .unwrap_or(self.options.dynamics.lock_capacity)
-                            .is_infinite()
-                })
+                .map(|i| self.effects.locked[i] && self.rigid(i))
                 .collect();
-            let free: Vec<usize> = (0..n).filter(|&i| !lock[i]).collect();
-            let locked: Vec<usize> = (0..n).filter(|&i| lock[i]).collect();
-            if !free.is_empty() {
-                let mff = DMatrix::from_fn(free.len(), free.len(), |r, c| m[(free[r], free[c])]);
-                let rhs = DVector::from_fn(free.len(), |r, _| {
-                    locked
-                        .iter()
-                        .map(|&l| m[(free[r], l)] * self.x[n + l])
-                        .sum::<f64>()
-                });
-                let k = free.len();
-                let mut l = mff;
-                ldlt_in_place(l.as_mut_slice(), k, k)?;
-                let mut dq = rhs;
-                ldlt_solve(l.as_slice(), k, k, dq.as_mut_slice());
-                for (r, &i) in free.iter().enumerate() {
-                    self.x[n + i] += dq[r];
-                }
-            }
-            for &l in &locked {
-                self.x[n + l] = 0.0;
-            }
+            self.plastic_stop(&lock)?;
         }
         self.was_locked.copy_from_slice(&self.effects.locked);
+        Ok(())
+    }
+
+    /// Whether joint `i`'s lock, when engaged, is rigid (infinite holding capacity).
+    fn rigid(&self, i: usize) -> bool {
+        self.effects.brake_capacity[i]
+            .unwrap_or(self.options.dynamics.lock_capacity)
+            .is_infinite()
+    }
+
+    /// Stops the joints of `stop` at once by the plastic impact θ̇⁺_S = 0,
+    /// θ̇⁺_F = θ̇_F + M_FF⁻¹·M_FS·θ̇_S that conserves the free joints' generalised momentum
+    /// (M·Δθ̇ has no component on the free joints F).
+    fn plastic_stop(&mut self, stop: &[bool]) -> Result<()> {
+        let n = self.dof();
+        let m = mass_matrix_actuated(&self.model, &mut self.data, &self.x[..n]).clone();
+        let free: Vec<usize> = (0..n).filter(|&i| !stop[i]).collect();
+        let locked: Vec<usize> = (0..n).filter(|&i| stop[i]).collect();
+        if !free.is_empty() {
+            let mff = DMatrix::from_fn(free.len(), free.len(), |r, c| m[(free[r], free[c])]);
+            let rhs = DVector::from_fn(free.len(), |r, _| {
+                locked
+                    .iter()
+                    .map(|&l| m[(free[r], l)] * self.x[n + l])
+                    .sum::<f64>()
+            });
+            let k = free.len();
+            let mut l = mff;
+            ldlt_in_place(l.as_mut_slice(), k, k)?;
+            let mut dq = rhs;
+            ldlt_solve(l.as_slice(), k, k, dq.as_mut_slice());
+            for (r, &i) in free.iter().enumerate() {
+                self.x[n + i] += dq[r];
+            }
+        }
+        for &l in &locked {
+            self.x[n + l] = 0.0;
+        }
+        Ok(())
+    }
+
+    /// A joint held by a slipping brake of finite capacity that the brake alone would stop
+    /// within the coming step of `h` [s] — |θ̇_i| < level_i·h/M_ii, with level_i the brake's
+    /// capacity plus the joint's Coulomb level — is stopped now, by [`Self::plastic_stop`]
+    /// (the rigid locks held at zero); the Karnopp solve then decides, inside the stick band,
+    /// whether the brake holds. Left to the explicit step, such a joint never sticks once
+    /// level·h/M_ii exceeds the stick band (`stick.velocity_band`): the brake's torque changes
+    /// sign between the RK4 stages, and the joint creeps at a speed where the stages' ±level
+    /// average out. The stop comes at most one step early and removes at most level·h/M_ii of
+    /// speed, which the brake would have removed within the step anyway.
+    fn stop_braked_joints(&mut self, h: f64) -> Result<()> {
+        let n = self.dof();
+        let band = self.options.dynamics.stick.velocity_band;
+        let slipping: Vec<bool> = (0..n)
+            .map(|i| self.effects.locked[i] && !self.rigid(i) && self.x[n + i].abs() >= band)
+            .collect();
+        if !slipping.iter().any(|&s| s) {
+            return Ok(());
+        }
+        let m = mass_matrix_actuated(&self.model, &mut self.data, &self.x[..n]).clone();
+        let stop: Vec<bool> = (0..n)
+            .map(|i| {
+                if self.effects.locked[i] && self.rigid(i) {
+                    return true;
+                }
+                let level = self.effects.brake_capacity[i]
+                    .unwrap_or(self.options.dynamics.lock_capacity)
+                    + self.effects.coulomb_scale[i] * self.model.coulomb_joint()[i];
+                slipping[i] && self.x[n + i].abs() < level * h / m[(i, i)]
+            })
+            .collect();
+        if (0..n).any(|i| stop[i] && !(self.effects.locked[i] && self.rigid(i))) {
+            self.plastic_stop(&stop)?;
+        }
         Ok(())
     }
 
@@ -406,7 +452,26 @@ impl SimulatedArm {
             let mut rhs = |_t: f64, x: &[f64], xd: &mut [f64]| {
                 state_derivative(model, data, opts, x, v_command, effects, xd)
             };
+            let braking = self.effects.locked.iter().any(|&l| l);
             match self.options.integrator {
+                Integrator::Rk4 { max_step } if braking => {
+                    // Step by step, so that a brake that stops its joint within a step can
+                    // do so (see `stop_braked_joints`).
+                    let span = seg_end - self.t;
+                    let steps = Rk4::steps(span, max_step);
+                    let h = span / steps.max(1) as f64;
+                    for s in 0..steps {
+                        self.stop_braked_joints(h)?;
+                        let (model, data) = (&self.model, &mut self.data);
+                        let (opts, effects) = (&self.options.dynamics, &self.effects);
+                        let mut rhs = |_t: f64, x: &[f64], xd: &mut [f64]| {
+                            state_derivative(model, data, opts, x, v_command, effects, xd)
+                        };
+                        self.rk4
+                            .step(&mut rhs, self.t + s as f64 * h, &mut self.x, h)?;
+                    }
+                    self.stats.accepted += steps;
+                }
                 Integrator::Rk4 { max_step } => {
                     let k = self
                         .rk4
@@ -414,6 +479,7 @@ impl SimulatedArm {
                     self.stats.accepted += k;
                 }
                 Integrator::DormandPrince(_) => {
+                    // Adaptive steps shrink to follow the brake's sign changes; no stop needed.
                     let s = self.dp.integrate(&mut rhs, self.t, seg_end, &mut self.x)?;
                     self.stats.accepted += s.accepted;
                     self.stats.rejected += s.rejected;

@@ -410,6 +410,41 @@ fn weak_brake_slips_under_gravity_and_strong_one_holds() {
 }
 
 #[test]
+fn a_strong_finite_brake_stops_a_moving_joint_and_holds_it() {
+    // Joint 3 of the paper arm, moving at 1.5 rad/s, locked at t = 0 by a brake of 200 N·m:
+    // its deceleration, ≈ 200/M₃₃ rad/s², changes θ̇₃ by far more than the stick band
+    // (0.01 rad/s) in one 0.5 ms step, so the explicit step alone jumps over the band and the
+    // joint chatters. The brake must stop it within about |θ̇₃|·M₃₃/200 s (+ a step) and then
+    // hold it: the load (gravity and the other joints' coupling, well under 200 N·m) stays
+    // within its capacity.
+    let m = model();
+    let mut d = Data::new(&m);
+    let m33 = mass_matrix_actuated(&m, &mut d, &q_op())[(2, 2)];
+    let capacity = 200.0;
+    let step_change = capacity / m33 * 5e-4;
+    assert!(
+        step_change > 10.0 * 1e-2,
+        "the case must defeat the band: {step_change}"
+    );
+    let faults = FaultSet::new()
+        .with(Fault::new(FaultKind::Locked { joint: 2 }, 0.0))
+        .with(Fault::new(FaultKind::BrakeWeak { joint: 2, capacity }, 0.0));
+    let mut qd0 = [0.0; N];
+    qd0[2] = 1.5;
+    let mut a = SimulatedArm::new(m.clone(), &q_op(), &qd0, faults, SimOptions::default()).unwrap();
+    let v = v_eq();
+    let t_stop = 1.5 * m33 / capacity;
+    run(&mut a, &v, 2.0 * t_stop + 2e-3);
+    assert!(a.qd()[2].abs() < 1e-2, "still moving: {:?}", a.qd());
+    let q3 = a.q()[2];
+    run(&mut a, &v, 0.2);
+    assert!((a.q()[2] - q3).abs() < 1e-4, "crept {} rad", a.q()[2] - q3);
+    assert!(a.qd()[2].abs() < 1e-2, "{:?}", a.qd());
+    let r = a.locked_reaction()[2].unwrap();
+    assert!(r.abs() < capacity, "holding {r} N·m");
+}
+
+#[test]
 fn fault_end_restores_the_nominal_arm() {
     // An additive torque active on [0.1, 0.2) s: its effect starts and stops there (the
     // accelerations after 0.2 s equal the nominal ones at the same state).
