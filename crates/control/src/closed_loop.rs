@@ -10,7 +10,8 @@
 //! v_k^sat    = clamp(v_k, ±v_max)                                 (what the amplifier delivers)
 //! arm        ← advance over [t_k, t_k + T] holding v_k           (ZOH; the arm saturates too)
 //! x̂[k+1|k]   = Φ·x̂[k|k] + Γ·(v_k^sat − v_e) + Γ_y·(y_k − θe)     (observer prediction)
-//! z_{k+1}    = z_k + T·(y_k − θe)   for joints within the band    (integral action, optional)
+//! z_{k+1}    = z_k + T·(y_k − θe)   for joints within the band whose amplifier is not
+//!                                    saturated                      (integral action, optional)
 //! ```
 //!
 //! The observer is fed the saturated command — the voltage actually applied as far as the
@@ -332,7 +333,13 @@ impl Controller {
         self.observer.predict(&mut self.state, &self.v_dev);
         if self.k_i.is_some() {
             for i in 0..n {
-                self.iz[i] = if self.y_dev[i].abs() < self.band {
+                // Conditional integration (Åström & Hägglund, *Advanced PID Control*, 2006,
+                // §3.5): a joint integrates only inside the band and while its amplifier is
+                // not saturated, so that a joint held off target against a saturated
+                // amplifier (or by static friction beyond what the rail allows) does not wind
+                // up its integrator.
+                let saturated = self.v_saturated[i] != self.v_command[i];
+                self.iz[i] = if self.y_dev[i].abs() < self.band && !saturated {
                     self.dt * self.y_dev[i]
                 } else {
                     0.0
