@@ -446,10 +446,33 @@ fn place_on_a_real_arm_from_a_tool_pose_with_derived_poles() {
     let (a, b) = (matrix(&lin["A"]), matrix(&lin["B"]));
     let k = matrix(&j["K"]);
     assert_eq!(k.shape(), (7, 14));
+    // Derived poles: integral action by default, K_i (7×7) and the augmented loop
+    // ([[A, 0], [C, 0]], [B; 0]) with [K, K_i] has the achieved poles, a triple per joint.
+    assert_eq!(j["integral_source"], "default", "{j}");
+    assert!(j["integral_band_deg"].as_f64().unwrap() >= 0.5, "{j}");
+    let ki = matrix(&j["K_i"]);
+    assert_eq!(ki.shape(), (7, 7));
+    let mut aa = nalgebra::DMatrix::zeros(21, 21);
+    aa.view_mut((0, 0), (14, 14)).copy_from(&a);
+    for i in 0..7 {
+        aa[(14 + i, i)] = 1.0;
+    }
+    let mut ba = nalgebra::DMatrix::zeros(21, 7);
+    ba.view_mut((0, 0), (14, 7)).copy_from(&b);
+    let mut kfull = nalgebra::DMatrix::zeros(7, 21);
+    kfull.view_mut((0, 0), (7, 14)).copy_from(&k);
+    kfull.view_mut((0, 14), (7, 7)).copy_from(&ki);
     // rpy (180°, 0, 0) and the quaternion (0, 1, 0, 0) are the same rotation, so the same θe.
     let want = poles(&j["achieved_poles"]);
-    assert_eigenvalues(&(&a - &b * &k), &want);
-    assert!(want.iter().all(|p| p.re < 0.0 && p.im == 0.0));
+    assert_eq!(want.len(), 21);
+    assert_eigenvalues(&(&aa - &ba * &kfull), &want);
+    // Real poles (the seven integral poles sit together at −3 rad/s, where the eigenvalue
+    // solver may split them into pairs with a rounding-sized imaginary part).
+    assert!(
+        want.iter()
+            .all(|p| p.re < 0.0 && p.im.abs() <= 1e-4 * p.re.abs()),
+        "{want:?}"
+    );
     assert_eq!(j["pole_source"], "derived", "{j}");
     // An orientation is required with a position, and named when missing.
     let o = xtask(&["place", "--robot", &robot, "--position", "0.45,0.2,0.35"]);

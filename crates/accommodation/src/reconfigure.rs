@@ -171,7 +171,7 @@ impl ReducedArm {
             .observer_poles
             .as_ref()
             .map(|p| reduced_poles(p, self.lock));
-        if let Some(int) = &mut o.integral {
+        if let ftarm_control::IntegralChoice::On(int) = &mut o.integral {
             int.poles = int
                 .poles
                 .iter()

@@ -6,8 +6,8 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ftarm_control::{
-    Arm, ClosedLoop, Controller, DesignOptions, Implementation, IntegralOptions, LoopOptions,
-    design, operating_point,
+    Arm, ClosedLoop, Controller, DesignOptions, Implementation, IntegralChoice, IntegralOptions,
+    LoopOptions, design, operating_point,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -49,7 +49,7 @@ fn bench(c: &mut Criterion) {
         &arm,
         &op,
         &DesignOptions {
-            integral: Some(IntegralOptions::default()),
+            integral: IntegralChoice::On(IntegralOptions::default()),
             ..DesignOptions::default()
         },
     )

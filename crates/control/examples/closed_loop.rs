@@ -5,7 +5,8 @@
 //! [-- --continuous]`
 
 use ftarm_control::{
-    Arm, Implementation, IntegralOptions, Method, ScenarioOptions, operating_point_scenario,
+    Arm, Implementation, IntegralChoice, IntegralOptions, Method, ScenarioOptions,
+    operating_point_scenario,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -14,7 +15,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let mut opts = ScenarioOptions::default();
     if args.iter().any(|a| a == "--integral") {
-        opts.design.integral = Some(IntegralOptions::default());
+        opts.design.integral = IntegralChoice::On(IntegralOptions::default());
     }
     if args.iter().any(|a| a == "--robust") {
         opts.design.method = Method::Robust;

@@ -27,13 +27,37 @@
 //! −40 rad/s times T = 1 ms is 0.04, well inside the range where emulation is accurate, which is
 //! the rule's cap), and the observer is designed exactly on the sampled model (poles e^{p·T}).
 //!
-//! **Integral action** (optional) augments the state with z = ∫(y − θe) dt: ż = C·x̃, and
+//! **Integral action** augments the state with z = ∫(y − θe) dt: ż = C·x̃, and
 //! `v = v_e − K·x̃ − K_i·z`. With the canonical method each joint gets a pole triple, its
 //! characteristic polynomial s³ + c2·s² + c1·s + c0 = Π(s − p_k) giving
 //! `K_i = B2⁻¹·diag(c0)`, `K_p = B2⁻¹·(A21 + diag(c1))`, `K_v = B2⁻¹·(A22 + diag(c2))`
 //! (the second-order block form of [`crate::place::canonical`] one order up). The integrator
 //! runs only while the joint is within `band` of its target (conditional integration, against
 //! wind-up during the large move); outside the band the loop is the PD part s² + c2·s + c1.
+//!
+//! **Integral action by default where the poles are derived** ([`IntegralChoice::Auto`], the
+//! default of [`DesignOptions::integral`]). A real arm tuned by the rule rests wherever its
+//! joints' static friction balances the PD torque: the Coulomb dead band
+//! ([`Design::coulomb_dead_band`]) is 1–2° on the 7R arms of fixtures/robots. A user expects
+//! the arm to reach its operating point, so where the poles are derived the design adds
+//! integral action with [`IntegralOptions::default()`], and:
+//! - the rule budgets the proportional gain the loop runs, that of the triple:
+//!   c1 = ρ·ω² + |p_i|·(1 + ρ)·ω ([`derived_integral_poles`]) — a design step still fits the
+//!   voltage budget, so the integral action adds no saturation on the move;
+//! - the band is widened to 1.1 × the widest dead band of the PD part where that exceeds the
+//!   default 0.5°: the integrator must reach where friction can hold the joint, or it never
+//!   starts (the loop has one band for all joints, so the widest joint sets it). The
+//!   conditional integration is also the anti-windup: in the fault-free loop a joint inside
+//!   the band asks far less than the budget (which holds a 20° step). A joint held inside the
+//!   band against a saturated amplifier would still integrate: the loop does not stop the
+//!   integrator on saturation;
+//! - [`Design::integral_source`] says it came from the default ([`IntegralSource::Default`]).
+//!
+//! Where the poles are given by the options or by the robot file (the paper arm's
+//! `servo_poles_rad_s`), and with LQR, the default stays plain state feedback, so the paper's
+//! numbers are unchanged; [`IntegralChoice::On`] / [`IntegralChoice::Off`] decide explicitly.
+//! The fdi monitor works on the commanded voltage and the measurement, not on the control law,
+//! so it is indifferent to the choice.
 
 use crate::arm::Arm;
 use crate::discretise::{Discrete, map_poles, zoh};
@@ -126,6 +150,32 @@ pub fn derived_controller_poles(
     dt: f64,
     rule: &PoleRule,
 ) -> Result<Vec<Complex<f64>>> {
+    derive_poles(lin, op, dt, rule, None)
+}
+
+/// [`derived_controller_poles`] for a loop with integral action `integral`: joint i's
+/// proportional gain is then set by c1 = ρ·ω² + |p_i|·(1 + ρ)·ω (the triple (−ω, −ρ·ω, p_i)),
+/// not ρ·ω², so the rule solves that for the budgeted c1 — the loop outside the integral band
+/// runs exactly that K_p, and the budget keeps holding. With the default integral poles
+/// (p_i = −min(3, ω/2)) the equation depends on the branch: ω = √(c1/(ρ + (1 + ρ)/2)) where
+/// that ω ≤ 6, else the quadratic with |p_i| = 3 (the two agree at ω = 6).
+pub fn derived_integral_poles(
+    lin: &LinearModel,
+    op: &OperatingPoint,
+    dt: f64,
+    rule: &PoleRule,
+    integral: &IntegralOptions,
+) -> Result<Vec<Complex<f64>>> {
+    derive_poles(lin, op, dt, rule, Some(integral))
+}
+
+fn derive_poles(
+    lin: &LinearModel,
+    op: &OperatingPoint,
+    dt: f64,
+    rule: &PoleRule,
+    integral: Option<&IntegralOptions>,
+) -> Result<Vec<Complex<f64>>> {
     let positive = [
         ("pole_rule.design_step", rule.design_step),
         ("pole_rule.max_pole_period", rule.max_pole_period),
@@ -147,6 +197,15 @@ pub fn derived_controller_poles(
         });
     }
     let n = lin.dof();
+    if let Some(int) = integral
+        && !int.poles.is_empty()
+        && int.poles.len() != n
+    {
+        return Err(ControlError::PoleCount {
+            expected: n,
+            got: int.poles.len(),
+        });
+    }
     let b2 = lin.B.view((n, 0), (n, n)).into_owned();
     let a21 = lin.A.view((n, 0), (n, n)).into_owned();
     let b2_inv = b2.try_inverse().ok_or_else(|| ControlError::Singular {
@@ -167,7 +226,27 @@ pub fn derived_controller_poles(
             let budget = (op.v_limit[k] - op.v_e[k].abs()).max(0.0);
             c1 = c1.min((budget / rule.design_step - gravity[(k, i)].abs()) / per_c1);
         }
-        let w = (c1.max(0.0) / rule.ratio).sqrt().clamp(w_min, w_max);
+        let c1 = c1.max(0.0);
+        let rho = rule.ratio;
+        // ρ·ω² + a·(1 + ρ)·ω = c1 for a fixed integral pole magnitude a.
+        let with_pole = |a: f64| {
+            let b = a * (1.0 + rho);
+            (-b + (b * b + 4.0 * rho * c1).sqrt()) / (2.0 * rho)
+        };
+        let w = match integral {
+            None => (c1 / rho).sqrt(),
+            Some(int) if !int.poles.is_empty() => with_pole(int.poles[i].norm()),
+            Some(_) => {
+                // p_i = −ω/2 while ω ≤ 6, then −3 ([`IntegralOptions::poles`]).
+                let w = (c1 / (rho + 0.5 * (1.0 + rho))).sqrt();
+                if w <= 2.0 * DEFAULT_INTEGRAL_POLE_CAP {
+                    w
+                } else {
+                    with_pole(DEFAULT_INTEGRAL_POLE_CAP)
+                }
+            }
+        }
+        .clamp(w_min, w_max);
         poles.push(Complex::new(-w, 0.0));
         poles.push(Complex::new(-rule.ratio * w, 0.0));
     }
@@ -184,6 +263,9 @@ pub fn reference_controller_poles() -> Vec<Complex<f64>> {
     .map(|r| Complex::new(r, 0.0))
     .to_vec()
 }
+
+/// The fastest default integral pole [rad/s] ([`IntegralOptions::poles`]).
+const DEFAULT_INTEGRAL_POLE_CAP: f64 = 3.0;
 
 /// Options of the integral action.
 #[derive(Debug, Clone, PartialEq)]
@@ -209,6 +291,37 @@ impl Default for IntegralOptions {
     }
 }
 
+/// Whether the design adds integral action ([`DesignOptions::integral`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum IntegralChoice {
+    /// Plain state feedback.
+    Off,
+    /// Integral action with these options.
+    On(IntegralOptions),
+    /// The default: integral action with [`IntegralOptions::default()`] where the controller
+    /// poles are derived ([`PoleSource::Derived`]), plain state feedback where they are given
+    /// by the options or by the robot file, and with the LQR method (module docs).
+    #[default]
+    Auto,
+}
+
+impl From<Option<IntegralOptions>> for IntegralChoice {
+    /// `Some` → [`IntegralChoice::On`], `None` → [`IntegralChoice::Off`].
+    fn from(o: Option<IntegralOptions>) -> Self {
+        o.map_or(Self::Off, Self::On)
+    }
+}
+
+/// Where a design's integral action came from ([`Design::integral_source`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntegralSource {
+    /// [`IntegralChoice::On`] in the options.
+    Given,
+    /// [`IntegralChoice::Auto`] on derived poles.
+    Default,
+}
+
 /// Options of the design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DesignOptions {
@@ -227,8 +340,9 @@ pub struct DesignOptions {
     pub observer_factor: f64,
     /// Sampling period of the digital implementation [s]. Default [`DEFAULT_PERIOD`] (1 ms).
     pub dt: f64,
-    /// Integral action; `None` (default) for plain state feedback.
-    pub integral: Option<IntegralOptions>,
+    /// Integral action. Default [`IntegralChoice::Auto`]: on where the controller poles are
+    /// derived, off where the options or the robot file give them (module docs).
+    pub integral: IntegralChoice,
     /// Placement tunables.
     pub place: PlaceOptions,
     /// LQR weights, used when `method` is [`Method::Lqr`] (then `controller_poles` is
@@ -251,7 +365,7 @@ impl Default for DesignOptions {
             observer_poles: None,
             observer_factor: 4.0,
             dt: DEFAULT_PERIOD,
-            integral: None,
+            integral: IntegralChoice::Auto,
             place: PlaceOptions::default(),
             lqr: None,
             kalman: None,
@@ -297,8 +411,10 @@ pub struct Design {
     pub observer_poles: Vec<Complex<f64>>,
     /// Where the controller poles came from (`None` with LQR, which places none).
     pub controller_pole_source: Option<PoleSource>,
-    /// Integral action settings, if any.
+    /// Integral action settings, if any (poles filled in).
     pub integral: Option<IntegralOptions>,
+    /// Where the integral action came from; `None` without integral action.
+    pub integral_source: Option<IntegralSource>,
     /// The digital implementation.
     pub digital: DigitalDesign,
 }
@@ -409,23 +525,33 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
         });
     }
     let model = zoh(&lin.A, &lin.B, opts.dt)?;
-    let (resolved, pole_source) = if !opts.controller_poles.is_empty() {
-        (opts.controller_poles.clone(), PoleSource::Given)
-    } else if let Some(p) = arm.robot().servo_poles() {
-        (
-            p.iter().flatten().map(|&r| Complex::new(r, 0.0)).collect(),
-            PoleSource::Robot,
-        )
+    let lqr_method = opts.method == Method::Lqr;
+    let robot_poles = arm.robot().servo_poles();
+    let pole_source = if !opts.controller_poles.is_empty() {
+        PoleSource::Given
+    } else if robot_poles.is_some() {
+        PoleSource::Robot
     } else {
-        (
-            derived_controller_poles(&lin, op, opts.dt, &opts.pole_rule)?,
-            PoleSource::Derived,
-        )
+        PoleSource::Derived
     };
-    let integral = opts
-        .integral
-        .as_ref()
-        .map(|int| resolve_integral(&resolved, int));
+    // The integral action asked for, before its poles are filled in.
+    let (asked, integral_source) = match &opts.integral {
+        IntegralChoice::Off => (None, None),
+        IntegralChoice::On(int) => (Some(int.clone()), Some(IntegralSource::Given)),
+        // LQR places no poles of ours: the derived ones are not used, nor is the default
+        // integral action.
+        IntegralChoice::Auto if pole_source == PoleSource::Derived && !lqr_method => (
+            Some(IntegralOptions::default()),
+            Some(IntegralSource::Default),
+        ),
+        IntegralChoice::Auto => (None, None),
+    };
+    let resolved: Vec<Complex<f64>> = match (pole_source, robot_poles) {
+        (PoleSource::Given, _) => opts.controller_poles.clone(),
+        (PoleSource::Robot, Some(p)) => p.iter().flatten().map(|&r| Complex::new(r, 0.0)).collect(),
+        _ => derive_poles(&lin, op, opts.dt, &opts.pole_rule, asked.as_ref())?,
+    };
+    let integral = asked.as_ref().map(|int| resolve_integral(&resolved, int));
     let (controller, controller_d) = if opts.method == Method::Lqr {
         let w = opts
             .lqr
@@ -434,7 +560,7 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
                 name: "lqr".to_owned(),
                 reason: "the LQR method needs the weights Q and R".to_owned(),
             })?;
-        if opts.integral.is_some() {
+        if integral_source == Some(IntegralSource::Given) {
             return Err(ControlError::InvalidOption {
                 name: "integral".to_owned(),
                 reason: "integral action is designed by pole placement, not with the LQR method"
@@ -507,7 +633,7 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
         None => controller.k.columns(0, 2 * n).into_owned(),
     };
     let controller_poles_z = eigenvalues(&(&model.phi - &model.gamma * &k))?;
-    Ok(Design {
+    let mut d = Design {
         op: op.clone(),
         lin,
         controllability: ctrb,
@@ -521,6 +647,7 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
             Some(pole_source)
         },
         integral,
+        integral_source,
         digital: DigitalDesign {
             model,
             observer: observer_d,
@@ -528,7 +655,31 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
             controller_placement: controller_d,
             controller_poles_z,
         },
-    })
+    };
+    if integral_source == Some(IntegralSource::Default) {
+        widen_band_over_dead_band(&mut d, arm);
+    }
+    Ok(d)
+}
+
+/// Margin of the default integral band over the PD part's Coulomb dead band.
+const BAND_OVER_DEAD_BAND: f64 = 1.1;
+
+/// The default integral action's band, widened to [`BAND_OVER_DEAD_BAND`] × the largest
+/// Coulomb dead band of the design's PD part ([`Design::coulomb_dead_band`]) where that is
+/// wider than [`IntegralOptions::default()`]'s: conditional integration only works if the
+/// joint can come to rest inside the band, and on a real arm with derived poles static friction
+/// holds it up to a few degrees out (the xArm7's joint 3: 2°), which a 0.5° band would never
+/// reach. The band is one figure for all joints (the loop's), so the widest joint sets it.
+fn widen_band_over_dead_band(d: &mut Design, arm: &Arm) {
+    let coulomb = arm.model().coulomb_joint();
+    let Some(dead) = d.coulomb_dead_band(coulomb.as_slice()) else {
+        return;
+    };
+    let widest = dead.iter().copied().fold(0.0, f64::max);
+    if let Some(int) = &mut d.integral {
+        int.band = int.band.max(BAND_OVER_DEAD_BAND * widest);
+    }
 }
 
 /// The integral options with their poles filled in when empty: −min(3, ω_i/2) rad/s for joint
@@ -538,7 +689,7 @@ fn resolve_integral(cp: &[Complex<f64>], int: &IntegralOptions) -> IntegralOptio
         cp.chunks(2)
             .map(|pair| {
                 let slow = pair.iter().map(|p| p.norm()).fold(f64::INFINITY, f64::min);
-                Complex::new(-(0.5 * slow).min(3.0), 0.0)
+                Complex::new(-(0.5 * slow).min(DEFAULT_INTEGRAL_POLE_CAP), 0.0)
             })
             .collect()
     } else {

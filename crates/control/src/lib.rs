@@ -64,8 +64,9 @@ pub mod structure;
 pub use arm::Arm;
 pub use closed_loop::{ClosedLoop, Controller, Implementation, LoopOptions, Series, Tick};
 pub use design::{
-    Design, DesignOptions, IntegralOptions, PoleRule, PoleSource, derived_controller_poles, design,
-    paper_controller_poles, reference_controller_poles,
+    Design, DesignOptions, IntegralChoice, IntegralOptions, IntegralSource, PoleRule, PoleSource,
+    derived_controller_poles, derived_integral_poles, design, paper_controller_poles,
+    reference_controller_poles,
 };
 pub use discretise::{Discrete, zoh};
 pub use error::{ControlError, Result};

@@ -1,8 +1,8 @@
 //! The closed loop on the nonlinear simulated arm: the paper's move from θ0 = 0 to θe.
 
 use ftarm_control::{
-    Arm, ClosedLoop, Implementation, IntegralOptions, LoopOptions, ScenarioOptions, Target,
-    operating_point, operating_point_scenario, reference_controller_poles,
+    Arm, ClosedLoop, Implementation, IntegralChoice, IntegralOptions, LoopOptions, ScenarioOptions,
+    Target, operating_point, operating_point_scenario, reference_controller_poles,
 };
 use ftarm_dynamics::{CoulombFriction, Data, Fault, FaultKind, FaultSet, gravity};
 use nalgebra::DVector;
@@ -162,7 +162,7 @@ fn without_coulomb_friction_the_offset_vanishes() {
 fn integral_action_reaches_two_hundredths_of_a_degree() {
     let arm = arm();
     let mut opts = ScenarioOptions::default();
-    opts.design.integral = Some(IntegralOptions::default());
+    opts.design.integral = IntegralChoice::On(IntegralOptions::default());
     opts.duration = 3.0;
     let run = operating_point_scenario(&arm, &opts).unwrap();
     assert!(

@@ -2,8 +2,8 @@
 //! rule that derives a pair per joint from the linear model and the voltage budget.
 
 use ftarm_control::{
-    Arm, DesignOptions, PoleRule, PoleSource, design, eigenvalues, operating_point,
-    paper_controller_poles,
+    Arm, DesignOptions, IntegralChoice, IntegralSource, PoleRule, PoleSource, design, eigenvalues,
+    operating_point, paper_controller_poles,
 };
 use ftarm_kinematics::{Robot, RobotFile};
 use nalgebra::Complex;
@@ -35,58 +35,84 @@ fn the_paper_arm_uses_its_own_poles() {
     assert_eq!(d.controller.requested, paper_controller_poles());
 }
 
+/// The derived poles keep a design step within the voltage budget, with plain state feedback
+/// and with the default integral action (whose proportional gain, from the pole triple, is the
+/// one budgeted: module docs of `design`).
 #[test]
 fn derived_poles_keep_a_design_step_within_the_voltage_budget() {
-    let arm = untuned_arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
-    let opts = DesignOptions::default();
-    let d = design(&arm, &op, &opts).unwrap();
-    assert_eq!(d.controller_pole_source, Some(PoleSource::Derived));
-    let n = arm.dof();
-    let rule = PoleRule::default();
-    let p = &d.controller.requested;
-    assert_eq!(p.len(), 2 * n);
-    let w_max = rule.max_pole_period / opts.dt;
-    let kp = d.k().columns(0, n).into_owned();
-    let mut bound_reached = 0;
-    for i in 0..n {
-        let (a, b) = (p[2 * i], p[2 * i + 1]);
-        assert!(a.im == 0.0 && b.im == 0.0 && a.re < 0.0);
-        assert!((b.re / a.re - rule.ratio).abs() < 1e-12, "pair {a} {b}");
-        assert!(-b.re <= w_max * (1.0 + 1e-12) && -a.re >= rule.min_pole * (1.0 - 1e-12));
-        // An error of one design step on joint i alone: v = −K_p[:, i]·Δ within every budget.
-        let worst = (0..n)
-            .map(|k| {
-                let budget = op.v_limit[k] - op.v_e[k].abs();
-                (kp[(k, i)] * rule.design_step).abs() / budget
-            })
-            .fold(0.0, f64::max);
-        assert!(
-            worst <= 1.0 + 1e-9,
-            "joint {}: {worst} of the budget",
-            i + 1
+    for choice in [IntegralChoice::Off, IntegralChoice::Auto] {
+        let with_integral = choice == IntegralChoice::Auto;
+        let arm = untuned_arm();
+        let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+        let opts = DesignOptions {
+            integral: choice,
+            ..DesignOptions::default()
+        };
+        let d = design(&arm, &op, &opts).unwrap();
+        assert_eq!(d.controller_pole_source, Some(PoleSource::Derived));
+        assert_eq!(
+            d.integral_source,
+            with_integral.then_some(IntegralSource::Default)
         );
-        if -b.re < w_max * (1.0 - 1e-9) && worst > 0.5 {
-            bound_reached += 1;
+        let n = arm.dof();
+        let rule = PoleRule::default();
+        let per_joint = if with_integral { 3 } else { 2 };
+        let p = &d.controller.requested;
+        assert_eq!(p.len(), per_joint * n);
+        let w_max = rule.max_pole_period / opts.dt;
+        let kp = d.k().columns(0, n).into_owned();
+        let mut bound_reached = 0;
+        for i in 0..n {
+            let (a, b) = (p[per_joint * i], p[per_joint * i + 1]);
+            assert!(a.im == 0.0 && b.im == 0.0 && a.re < 0.0);
+            assert!((b.re / a.re - rule.ratio).abs() < 1e-12, "pair {a} {b}");
+            assert!(-b.re <= w_max * (1.0 + 1e-12) && -a.re >= rule.min_pole * (1.0 - 1e-12));
+            // An error of one design step on joint i alone: v = −K_p[:, i]·Δ within every
+            // budget.
+            let worst = (0..n)
+                .map(|k| {
+                    let budget = op.v_limit[k] - op.v_e[k].abs();
+                    (kp[(k, i)] * rule.design_step).abs() / budget
+                })
+                .fold(0.0, f64::max);
+            assert!(
+                worst <= 1.0 + 1e-9,
+                "joint {}: {worst} of the budget",
+                i + 1
+            );
+            if -b.re < w_max * (1.0 - 1e-9) && worst > 0.5 {
+                bound_reached += 1;
+            }
+            eprintln!(
+                "integral {with_integral}, joint {}: ({:.2}, {:.2}) uses {:.2} of the budget",
+                i + 1,
+                a.re,
+                b.re,
+                worst
+            );
         }
-        eprintln!(
-            "joint {}: ({:.2}, {:.2}) uses {:.2} of the budget",
-            i + 1,
-            a.re,
-            b.re,
-            worst
-        );
-    }
-    // The rule is not needlessly soft: the joints below the cap use a good part of it.
-    assert!(bound_reached >= 1);
-    // And the linear closed loop has exactly those poles.
-    let cl = eigenvalues(&(&d.lin.A - &d.lin.B * d.k())).unwrap();
-    let mut got: Vec<f64> = cl.iter().map(|z: &Complex<f64>| z.re).collect();
-    let mut want: Vec<f64> = p.iter().map(|z| z.re).collect();
-    got.sort_by(f64::total_cmp);
-    want.sort_by(f64::total_cmp);
-    for (g, w) in got.iter().zip(&want) {
-        assert!((g - w).abs() < 1e-6 * w.abs(), "{got:?} vs {want:?}");
+        // The rule is not needlessly soft: the joints below the cap use a good part of it.
+        assert!(bound_reached >= 1);
+        // And the linear closed loop (augmented with the integrators where there are) has
+        // exactly those poles.
+        let (a, b) = if with_integral {
+            let mut aa = nalgebra::DMatrix::zeros(3 * n, 3 * n);
+            aa.view_mut((0, 0), (2 * n, 2 * n)).copy_from(&d.lin.A);
+            aa.view_mut((2 * n, 0), (n, 2 * n)).copy_from(&d.lin.C);
+            let mut ba = nalgebra::DMatrix::zeros(3 * n, n);
+            ba.view_mut((0, 0), (2 * n, n)).copy_from(&d.lin.B);
+            (aa, ba)
+        } else {
+            (d.lin.A.clone(), d.lin.B.clone())
+        };
+        let cl = eigenvalues(&(&a - &b * &d.controller.k)).unwrap();
+        let mut got: Vec<f64> = cl.iter().map(|z: &Complex<f64>| z.re).collect();
+        let mut want: Vec<f64> = p.iter().map(|z| z.re).collect();
+        got.sort_by(f64::total_cmp);
+        want.sort_by(f64::total_cmp);
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-6 * w.abs(), "{got:?} vs {want:?}");
+        }
     }
 }
 
@@ -136,7 +162,7 @@ fn integral_poles_default_to_each_joints_scale() {
     let arm = untuned_arm();
     let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
     let opts = DesignOptions {
-        integral: Some(ftarm_control::IntegralOptions::default()),
+        integral: ftarm_control::IntegralChoice::On(ftarm_control::IntegralOptions::default()),
         ..DesignOptions::default()
     };
     let d = design(&arm, &op, &opts).unwrap();
@@ -188,11 +214,19 @@ fn real_arms_get_an_operating_point_from_a_pose_and_a_derived_design() {
             Some(PoleSource::Derived),
             "{file}"
         );
+        // Outside the integral band the loop is the PD part: stable on its own.
         let cl = eigenvalues(&(&d.lin.A - &d.lin.B * d.k())).unwrap();
         assert!(cl.iter().all(|z| z.re < 0.0), "{file}: unstable {cl:?}");
-        // The observer is 4× faster than the controller, for any arm.
-        for (o, c) in d.observer_poles.iter().zip(&d.controller.requested) {
-            assert!((o - c * 4.0).norm() < 1e-9);
+        // The default design adds integral action on derived poles: each joint's triple is
+        // its pair and the integral pole.
+        assert_eq!(d.integral_source, Some(IntegralSource::Default), "{file}");
+        let triples = &d.controller.requested;
+        assert_eq!(triples.len(), 3 * arm.dof());
+        // The observer is 4× faster than the controller's pairs, for any arm.
+        for (j, o) in d.observer_poles.chunks(2).enumerate() {
+            for (k, p) in o.iter().enumerate() {
+                assert!((p - triples[3 * j + k] * 4.0).norm() < 1e-9);
+            }
         }
     }
 }

@@ -141,7 +141,7 @@ fn integral_design_places_the_augmented_poles() {
     for method in [Method::Canonical, Method::Robust] {
         let opts = DesignOptions {
             method,
-            integral: Some(Default::default()),
+            integral: ftarm_control::IntegralChoice::On(Default::default()),
             ..DesignOptions::default()
         };
         let d = design(&arm, &op, &opts).unwrap();

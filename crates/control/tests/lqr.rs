@@ -207,7 +207,7 @@ fn design_with_lqr_and_kalman_runs_the_sampled_gains() {
         DesignOptions {
             method: Method::Lqr,
             lqr: Some(r.lqr.clone()),
-            integral: Some(Default::default()),
+            integral: ftarm_control::IntegralChoice::On(Default::default()),
             ..DesignOptions::default()
         },
     ] {

@@ -11,7 +11,8 @@ use super::spec::{Method as SpecMethod, ObserverMethod, Scenario};
 use anyhow::{Context, Result};
 use ftarm_control::scenario::{ScenarioOptions, ScenarioRun, Target};
 use ftarm_control::{
-    Arm, IntegralOptions, KalmanWeights, LqrWeights, Method, Series, operating_point_scenario,
+    Arm, IntegralChoice, IntegralOptions, KalmanWeights, LqrWeights, Method, Series,
+    operating_point_scenario,
 };
 use nalgebra::Complex;
 use serde_json::json;
@@ -84,8 +85,12 @@ pub fn control_options(scn: &Scenario) -> Result<ScenarioOptions> {
         if let (Some(w), Some(v)) = (&c.w_diag, &c.v_diag) {
             o.design.kalman = Some(KalmanWeights::diagonal(w, v)?);
         }
-        if c.integral == Some(true) {
-            o.design.integral = Some(IntegralOptions::default());
+        // `true`: on; `false`: off; absent: the design's default (on where the poles are
+        // derived).
+        match c.integral {
+            Some(true) => o.design.integral = IntegralChoice::On(IntegralOptions::default()),
+            Some(false) => o.design.integral = IntegralChoice::Off,
+            None => {}
         }
     }
     if let Some(d) = &f.detector
@@ -235,6 +240,14 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
         r.coulomb_dead_band_deg.as_ref().map(|b| round_all(b, 4)),
         "deg",
     );
+    // Only with integral action (the paper arm's files have none, and their summaries stay).
+    if let (Some(int), Some(src)) = (&run.design.integral, run.design.integral_source) {
+        out.summary.put(
+            "integral",
+            json!({"source": src, "band_deg": round(int.band.to_degrees(), 4)}),
+            "see field names",
+        );
+    }
     out.summary
         .put("saturated_joints", &r.saturated_joints, "1");
     out.summary.put("joints", &r.joints, "see field names");
