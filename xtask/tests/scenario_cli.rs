@@ -443,6 +443,31 @@ fn real_arm_accommodation_files_keep_or_refuse_the_pose() {
     assert_eq!(e["limits_respected"], true);
     assert_eq!(e["reduced_states"], 12);
 
+    // The xArm7 (7R, its URDF with assumed motors): the same, joint 3 locked where its brake
+    // (21 N·m, the file's) stopped it, priority pose kept by the six joints left.
+    let s = go("xarm7");
+    let acc = &s["accommodated"];
+    assert_eq!(acc["pose_reached"], true, "{acc}");
+    assert_eq!(acc["priority"], "pose");
+    assert_eq!(
+        s["pose_fault_tolerance"]["keeps_pose_per_joint"],
+        serde_json::json!(vec![true; 7])
+    );
+    let e = &s["end_to_end"];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    assert_eq!(e["detection"]["joint"], 3, "{e}");
+    assert_eq!(e["detection"]["false_alarms"], 0);
+    assert!(f(&e["detection"]["delay_s"]) > 0.0 && f(&e["detection"]["delay_s"]) < 0.02);
+    assert_eq!(f(&e["lock_angle_deg"]), f(&e["braking_angle_deg"]));
+    assert_eq!(e["alternative"]["met"], "pose");
+    assert!(f(&e["final_position_error_m"]) < 1e-3, "{e}");
+    assert!(
+        f(&e["final_orientation_error_rad"]).to_degrees() < 0.1,
+        "{e}"
+    );
+    assert_eq!(e["limits_respected"], true);
+    assert_eq!(e["reduced_states"], 12);
+
     let s = go("ur5");
     let acc = &s["accommodated"];
     assert_eq!(acc["pose_reached"], false, "{acc}");

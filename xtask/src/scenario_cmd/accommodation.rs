@@ -350,6 +350,9 @@ fn end_to_end(scn: &Scenario, out: &mut Outputs) -> Result<()> {
         ..ScenarioOptions::default()
     };
     let mut opts = opts;
+    if let Some(c) = policy.brake_capacity_nm {
+        opts.brake_capacity = c;
+    }
     if let Some(h) = scn.file.step_s {
         opts.design.dt = h;
     }

@@ -356,6 +356,11 @@ pub struct AccommodationSpec {
     /// coupled arm needs: its first alarm may come on another joint's channel).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub act_on: Option<ActOn>,
+    /// Holding torque of the failed joint's brake, joint side [N·m], for the end-to-end run.
+    /// Default 60 N·m, the paper arm's assumption (about 70 % of its joint-3 stall torque);
+    /// an arm with other motors gives its own (fixtures/scenarios/accommodation-xarm7.json).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brake_capacity_nm: Option<f64>,
 }
 
 /// What the end-to-end accommodation acts on ([`AccommodationSpec::act_on`]).
@@ -774,6 +779,10 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
                 bail!("workspace.locks[{}].angle_deg is not finite", i + 1);
             }
         }
+    }
+
+    if let Some(c) = f.accommodation.as_ref().and_then(|a| a.brake_capacity_nm) {
+        positive("accommodation.brake_capacity_nm", c, "N·m")?;
     }
 
     // What each kind needs.
