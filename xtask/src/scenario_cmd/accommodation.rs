@@ -1,7 +1,9 @@
 //! Scenario `accommodation` (§5.1, Fig. 9): the failed joint locked, the alternative
 //! configuration for the same target by the accommodation crate's locked-joint IK under each
 //! task priority (and the closed form derived from eq. 8 as a cross-check), drawn as stick
-//! figures in the arm's plane.
+//! figures in the arm's plane — or, for an arm whose joints leave that plane (6R, 7R), in top
+//! and side views of the joint origins from FK, which the summary's `configurations_figure`
+//! says.
 //!
 //! The static analysis locks the faulty joint at its initial angle, the paper's assumption that
 //! the arm is brought back there during the maintenance stop.
@@ -255,55 +257,93 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
             .put("closed_form", Value::Object(cf), "see field names");
     }
 
-    out.svg(
-        "configurations.svg",
-        "§5.1 / Fig. 9: joint 3 locked, the alternative configurations for the operating point",
-        || {
-            let mut postures = Vec::new();
-            if let Some(qe) = healthy_q(scn) {
-                postures.push(arm::posture(
-                    chain,
-                    &qe,
-                    format!("healthy arm at θe = {}", arm::angles_text(&qe)),
-                    plot::COLORS[7],
-                    Stroke::Dashed,
-                )?);
-            }
-            for ((key, s), (color, stroke)) in sols.iter().zip([
-                (plot::COLORS[0], Stroke::Solid),
-                (plot::COLORS[1], Stroke::Dashed),
-            ]) {
-                postures.push(arm::posture(
-                    chain,
-                    &s.q,
-                    format!(
-                        "{}: {} ({:.0} mm off)",
-                        key.replace('_', " "),
-                        arm::angles_text(&s.q),
-                        s.position_error * 1e3
-                    ),
-                    color,
-                    stroke,
-                )?);
-            }
-            let theta1 = target.position.y.atan2(target.position.x);
-            let (s1, c1) = theta1.sin_cos();
-            let p = target.position;
-            plot::stick_figures(
+    // The postures drawn: the healthy arm at θe, then each priority's solution.
+    let healthy = healthy_q(scn);
+    let mut drawn: Vec<arm::Drawn> = Vec::new();
+    if let Some(qe) = &healthy {
+        drawn.push(arm::Drawn {
+            q: qe,
+            label: format!("healthy arm at θe = {}", arm::angles_text(qe)),
+            color: plot::COLORS[7],
+            stroke: Stroke::Dashed,
+        });
+    }
+    for ((key, s), (color, stroke)) in sols.iter().zip([
+        (plot::COLORS[0], Stroke::Solid),
+        (plot::COLORS[1], Stroke::Dashed),
+    ]) {
+        drawn.push(arm::Drawn {
+            q: &s.q,
+            label: format!(
+                "{}: {} ({:.0} mm off)",
+                key.replace('_', " "),
+                arm::angles_text(&s.q),
+                s.position_error * 1e3
+            ),
+            color,
+            stroke,
+        });
+    }
+    let fig_title = format!(
+        "Joint {} locked at {:.0}° (§5.1, Fig. 9): alternative configurations",
+        joint + 1,
+        lock.angle.to_degrees()
+    );
+    let p = target.position;
+    let target_label = format!("target P = ({:.3}, {:.3}, {:.3}) m", p.x, p.y, p.z);
+    let qs: Vec<&[f64]> = drawn.iter().map(|d| d.q).collect();
+    match arm::leaves_plane(chain, &qs)? {
+        None => out.svg(
+            "configurations.svg",
+            "§5.1 / Fig. 9: joint 3 locked, the alternative configurations for the operating point",
+            || {
+                let postures = drawn
+                    .iter()
+                    .map(|d| arm::posture(chain, d.q, d.label.clone(), d.color, d.stroke))
+                    .collect::<Result<Vec<_>>>()?;
+                let theta1 = p.y.atan2(p.x);
+                let (s1, c1) = theta1.sin_cos();
+                plot::stick_figures(
+                    &fig_title,
+                    &postures,
+                    &[Cross {
+                        label: target_label.clone(),
+                        at: (p.x * c1 + p.y * s1, p.z),
+                        color: plot::COLORS[3],
+                    }],
+                )
+            },
+        )?,
+        Some(off) => {
+            // A 6R/7R arm's joints leave the vertical plane of joint 1, where the paper's
+            // figure draws: top and side views of the joint origins (FK) instead.
+            let how = format!(
+                "top (x, y) and side (x, z) views of the joint origins from FK: the joints leave the vertical plane of joint 1 by up to {:.0} mm, so the paper's in-plane stick figure would misdraw this arm",
+                off * 1e3
+            );
+            out.say(format!("configurations figure: {how}"));
+            out.summary.put("configurations_figure", &how, "");
+            out.svg(
+                "configurations.svg",
                 &format!(
-                    "Joint {} locked at {:.0}° (§5.1, Fig. 9): alternative configurations",
-                    joint + 1,
-                    lock.angle.to_degrees()
+                    "§5.1 / Fig. 9 for this arm: joint {} locked, the alternative configurations, top and side views",
+                    joint + 1
                 ),
-                &postures,
-                &[Cross {
-                    label: format!("target P = ({:.3}, {:.3}, {:.3}) m", p.x, p.y, p.z),
-                    at: (p.x * c1 + p.y * s1, p.z),
-                    color: plot::COLORS[3],
-                }],
-            )
-        },
-    )?;
+                || {
+                    arm::views_svg(
+                        chain,
+                        &fig_title,
+                        &drawn,
+                        &[arm::Mark {
+                            label: target_label.clone(),
+                            at: p,
+                            color: plot::COLORS[3],
+                        }],
+                    )
+                },
+            )?
+        }
+    }
     let missing: Vec<String> = (0..chain.dof())
         .filter(|&j| scn.robot.actuator(j).is_none())
         .map(|j| (j + 1).to_string())

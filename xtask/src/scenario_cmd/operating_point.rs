@@ -304,39 +304,70 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
             "Applied motor voltages",
         )
     })?;
-    let postures = vec![
-        arm::posture(
-            chain,
-            &scn.q0(),
-            format!("start θ0 = {}", arm::angles_text(&scn.q0())),
-            plot::COLORS[7],
-            Stroke::Dashed,
-        )?,
-        arm::posture(
-            chain,
-            &q_end,
-            format!("end of the run, θ = {}", arm::angles_text(&q_end)),
-            plot::COLORS[0],
-            Stroke::Solid,
-        )?,
-    ];
-    let (s, c) = q_e[0].sin_cos();
-    let target = Cross {
-        label: format!("P = ({:.3}, {:.3}, {:.3}) m of θe", p_e.x, p_e.y, p_e.z),
-        at: (p_e.x * c + p_e.y * s, p_e.z),
-        color: plot::COLORS[3],
-    };
-    out.svg(
-        "posture.svg",
-        "Fig. 5: the operating point reached in fault-free mode",
-        || {
-            plot::stick_figures(
-                "Operating point in fault-free mode (Fig. 5), in the plane of θ1",
-                &postures,
-                &[target],
-            )
+    let q0 = scn.q0();
+    let drawn = [
+        arm::Drawn {
+            q: &q0,
+            label: format!("start θ0 = {}", arm::angles_text(&q0)),
+            color: plot::COLORS[7],
+            stroke: Stroke::Dashed,
         },
-    )?;
+        arm::Drawn {
+            q: &q_end,
+            label: format!("end of the run, θ = {}", arm::angles_text(&q_end)),
+            color: plot::COLORS[0],
+            stroke: Stroke::Solid,
+        },
+    ];
+    let target_label = format!("P = ({:.3}, {:.3}, {:.3}) m of θe", p_e.x, p_e.y, p_e.z);
+    match arm::leaves_plane(chain, &[&q0, &q_end, &q_e])? {
+        None => {
+            let postures = drawn
+                .iter()
+                .map(|d| arm::posture(chain, d.q, d.label.clone(), d.color, d.stroke))
+                .collect::<Result<Vec<_>>>()?;
+            let (s, c) = q_e[0].sin_cos();
+            let target = Cross {
+                label: target_label,
+                at: (p_e.x * c + p_e.y * s, p_e.z),
+                color: plot::COLORS[3],
+            };
+            out.svg(
+                "posture.svg",
+                "Fig. 5: the operating point reached in fault-free mode",
+                || {
+                    plot::stick_figures(
+                        "Operating point in fault-free mode (Fig. 5), in the plane of θ1",
+                        &postures,
+                        &[target],
+                    )
+                },
+            )?;
+        }
+        Some(off) => {
+            // The joints leave the vertical plane of joint 1 (a 6R/7R arm): top and side views.
+            out.say(format!(
+                "posture figure: top and side views of the joint origins from FK (the joints leave the plane of θ1 by up to {:.0} mm)",
+                off * 1e3
+            ));
+            out.svg(
+                "posture.svg",
+                "The operating point reached in fault-free mode, top and side views",
+                || {
+                    arm::views_svg(
+                        chain,
+                        "Operating point in fault-free mode: top and side views",
+                        &drawn,
+                        &[arm::Mark {
+                            label: target_label.clone(),
+                            at: p_e,
+                            color: plot::COLORS[3],
+                        }],
+                    )
+                },
+            )?;
+        }
+    }
     Ok(out)
 }
 

@@ -1,5 +1,6 @@
 //! SVG plots (plotters, SVG backend): time series in stacked panels, stick figures of the arm in
-//! its vertical plane, point clouds, and horizontal bar charts. Every plot has a title, axis
+//! its vertical plane (or in top and side views, for arms whose joints leave that plane), point
+//! clouds, and horizontal bar charts. Every plot has a title, axis
 //! labels with units and a legend. Text is emitted as SVG `<text>`, so no font is needed.
 
 use anyhow::{Result, anyhow};
@@ -333,6 +334,72 @@ pub struct Target {
 /// Stick figures overlaid in the arm's vertical plane, equal scales on both axes.
 pub fn stick_figures(title: &str, postures: &[Posture], targets: &[Target]) -> Result<String> {
     let (w, h) = (900u32, 760u32);
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        draw_sticks(
+            &root,
+            &StickPanel {
+                caption: title.to_owned(),
+                x_label: "horizontal reach in the arm's plane [m]".to_owned(),
+                y_label: "height z [m]".to_owned(),
+                floor: true,
+                postures: postures.to_vec(),
+                targets: targets.to_vec(),
+            },
+            22,
+        )?;
+        root.present().map_err(err)?;
+    }
+    Ok(buf)
+}
+
+/// One panel of [`stick_views`]: postures and targets already projected on its two axes.
+#[derive(Debug, Clone)]
+pub struct StickPanel {
+    /// Panel caption.
+    pub caption: String,
+    /// X axis label with unit.
+    pub x_label: String,
+    /// Y axis label with unit.
+    pub y_label: String,
+    /// Draw the floor z = 0 (the y axis is the height).
+    pub floor: bool,
+    /// The postures in this projection.
+    pub postures: Vec<Posture>,
+    /// The targets in this projection.
+    pub targets: Vec<Target>,
+}
+
+/// Stick figures in several projections side by side (e.g. the top and side views of a 6R or
+/// 7R arm, whose joints leave any one plane), equal scales on both axes of each panel.
+pub fn stick_views(title: &str, panels: &[StickPanel]) -> Result<String> {
+    let (pw, ph) = (760u32, 720u32);
+    let w = pw * panels.len().max(1) as u32;
+    let h = ph + 50;
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            draw_sticks(area, panel, 18)?;
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(buf)
+}
+
+/// Draws one stick-figure panel on `area` (see [`stick_figures`]).
+fn draw_sticks(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    panel: &StickPanel,
+    caption_size: u32,
+) -> Result<()> {
+    let (postures, targets) = (&panel.postures, &panel.targets);
+    let (w, h) = area.dim_in_pixel();
     let all = || {
         postures
             .iter()
@@ -354,28 +421,24 @@ pub fn stick_figures(title: &str, postures: &[Posture], targets: &[Target]) -> R
         x0 -= extra;
         x1 += extra;
     }
-    let mut buf = String::new();
-    {
-        let root = SVGBackend::with_string(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("horizontal reach in the arm's plane [m]")
-            .y_desc("height z [m]")
-            .label_style(("sans-serif", 13))
-            .axis_desc_style(("sans-serif", 15))
-            .light_line_style(RGBColor(235, 235, 235))
-            .max_light_lines(4)
-            .draw()
-            .map_err(err)?;
-        // The floor.
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.caption, ("sans-serif", caption_size))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(&panel.x_label)
+        .y_desc(&panel.y_label)
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(4)
+        .draw()
+        .map_err(err)?;
+    if panel.floor {
         chart
             .draw_series(LineSeries::new(
                 [(x0, 0.0), (x1, 0.0)],
@@ -384,66 +447,65 @@ pub fn stick_figures(title: &str, postures: &[Posture], targets: &[Target]) -> R
             .map_err(err)?
             .label("floor z = 0")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        for p in postures {
-            let color = p.color;
-            let style = color.stroke_width(4);
-            let anno = match p.stroke {
-                Stroke::Solid | Stroke::Thin => chart
-                    .draw_series(LineSeries::new(p.points.iter().copied(), style))
-                    .map_err(err)?,
-                Stroke::Dashed => chart
-                    .draw_series(DashedLineSeries::new(
-                        p.points.iter().copied(),
-                        10,
-                        6,
-                        style,
-                    ))
-                    .map_err(err)?,
-            };
-            let dashed = p.stroke == Stroke::Dashed;
-            anno.label(&p.label).legend(move |(x, y)| {
-                if dashed {
-                    PathElement::new(vec![(x, y), (x + 9, y)], color.stroke_width(4))
-                } else {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(4))
-                }
-            });
-            chart
-                .draw_series(p.points.iter().map(|&q| Circle::new(q, 5, color.filled())))
-                .map_err(err)?;
-        }
-        for t in targets {
-            let color = t.color;
-            chart
-                .draw_series([Cross::new(t.at, 9, color.stroke_width(3))])
-                .map_err(err)?
-                .label(&t.label)
-                .legend(move |(x, y)| Cross::new((x + 10, y), 6, color.stroke_width(2)));
-        }
-        // Sample the links densely so the corner count sees them, not only their joints.
-        let dense = postures.iter().flat_map(|p| {
-            p.points.windows(2).flat_map(|w| {
-                (0..=20).map(move |k| {
-                    let a = k as f64 / 20.0;
-                    (
-                        w[0].0 + a * (w[1].0 - w[0].0),
-                        w[0].1 + a * (w[1].1 - w[0].1),
-                    )
-                })
-            })
-        });
-        let corner = emptiest_corner(dense, (x0, x1), (y0, y1));
-        chart
-            .configure_series_labels()
-            .position(corner)
-            .label_font(("sans-serif", 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .draw()
-            .map_err(err)?;
-        root.present().map_err(err)?;
     }
-    Ok(buf)
+    for p in postures {
+        let color = p.color;
+        let style = color.stroke_width(4);
+        let anno = match p.stroke {
+            Stroke::Solid | Stroke::Thin => chart
+                .draw_series(LineSeries::new(p.points.iter().copied(), style))
+                .map_err(err)?,
+            Stroke::Dashed => chart
+                .draw_series(DashedLineSeries::new(
+                    p.points.iter().copied(),
+                    10,
+                    6,
+                    style,
+                ))
+                .map_err(err)?,
+        };
+        let dashed = p.stroke == Stroke::Dashed;
+        anno.label(&p.label).legend(move |(x, y)| {
+            if dashed {
+                PathElement::new(vec![(x, y), (x + 9, y)], color.stroke_width(4))
+            } else {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(4))
+            }
+        });
+        chart
+            .draw_series(p.points.iter().map(|&q| Circle::new(q, 5, color.filled())))
+            .map_err(err)?;
+    }
+    for t in targets {
+        let color = t.color;
+        chart
+            .draw_series([Cross::new(t.at, 9, color.stroke_width(3))])
+            .map_err(err)?
+            .label(&t.label)
+            .legend(move |(x, y)| Cross::new((x + 10, y), 6, color.stroke_width(2)));
+    }
+    // Sample the links densely so the corner count sees them, not only their joints.
+    let dense = postures.iter().flat_map(|p| {
+        p.points.windows(2).flat_map(|w| {
+            (0..=20).map(move |k| {
+                let a = k as f64 / 20.0;
+                (
+                    w[0].0 + a * (w[1].0 - w[0].0),
+                    w[0].1 + a * (w[1].1 - w[0].1),
+                )
+            })
+        })
+    });
+    let corner = emptiest_corner(dense, (x0, x1), (y0, y1));
+    chart
+        .configure_series_labels()
+        .position(corner)
+        .label_font(("sans-serif", 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .draw()
+        .map_err(err)?;
+    Ok(())
 }
 
 /// A layer of filled cells (an occupancy map): axis-aligned rectangles `[(x0, y0), (x1, y1)]`.
