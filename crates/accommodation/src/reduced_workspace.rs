@@ -15,7 +15,7 @@
 //! (`position_rank < 3`) and their kept volume fraction is reported as exactly 0, the voxel
 //! ratio being kept alongside for what it is (an area-like figure, voxel-size dependent).
 
-use crate::error::Result;
+use crate::error::{AccommodationError, Result};
 use crate::task::Lock;
 use ftarm_kinematics::Chain;
 use ftarm_kinematics::workspace::{self, Sampling, WorkspaceOptions};
@@ -219,12 +219,12 @@ pub fn reduced_workspace(
     })
 }
 
-/// One lock against the healthy arm, both sampled alike (the kinematics crate's
-/// [`workspace::compare_locked`]), with the volumes of Fig. 8.
+/// One lock against the healthy arm, both sampled alike (as the kinematics crate's
+/// [`workspace::compare_locked`] does), with the volumes of Fig. 8.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LockedVolume {
-    /// The two samplings and their voxel sets.
-    pub comparison: workspace::LockedComparison,
+    /// The locked arm's sampling and voxel set.
+    pub locked: workspace::Workspace,
     /// Volume of the locked arm's voxels [m³].
     pub locked_volume: f64,
     /// Volume of the healthy arm's voxels united with the locked arm's [m³]: every position of
@@ -237,21 +237,50 @@ pub struct LockedVolume {
 }
 
 /// The volumes of the healthy and the locked workspace for one lock (see [`LockedVolume`]).
-pub fn locked_volume(chain: &Chain, opts: &WorkspaceOptions, lock: Lock) -> Result<LockedVolume> {
+///
+/// `healthy` is the healthy arm's workspace sampled once with the same `opts`
+/// ([`workspace::sample`] with no lock), shared by every lock: only the locked arm is sampled
+/// here. A `healthy` sampled with another voxel size, or with a lock, is refused.
+pub fn locked_volume(
+    chain: &Chain,
+    opts: &WorkspaceOptions,
+    healthy: &workspace::Workspace,
+    lock: Lock,
+) -> Result<LockedVolume> {
     lock.check_in(chain)?;
-    let cmp = workspace::compare_locked(
+    if healthy.lock.is_some() {
+        return Err(AccommodationError::InvalidInput {
+            what: "healthy workspace: sampled with a lock (joint angle)".to_owned(),
+            value: healthy.lock.map_or(f64::NAN, |l| l.angle),
+        });
+    }
+    if healthy.voxel_size != opts.voxel_size {
+        return Err(AccommodationError::InvalidInput {
+            what: format!(
+                "healthy workspace: voxel size differs from the options' {} m",
+                opts.voxel_size
+            ),
+            value: healthy.voxel_size,
+        });
+    }
+    let locked = workspace::sample(
         chain,
         opts,
-        workspace::Lock {
+        Some(workspace::Lock {
             joint: lock.joint,
             angle: lock.angle,
-        },
+        }),
     )?;
-    let h3 = opts.voxel_size.powi(3);
+    let union = healthy.voxels.union(&locked.voxels).count();
+    let kept_fraction = if union == 0 {
+        0.0
+    } else {
+        locked.voxels.len() as f64 / union as f64
+    };
     Ok(LockedVolume {
-        locked_volume: cmp.locked.volume(),
-        union_volume: cmp.full_voxels as f64 * h3,
-        kept_fraction: cmp.kept_fraction,
-        comparison: cmp,
+        locked_volume: locked.volume(),
+        union_volume: union as f64 * opts.voxel_size.powi(3),
+        kept_fraction,
+        locked,
     })
 }

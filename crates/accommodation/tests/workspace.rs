@@ -126,3 +126,70 @@ fn kept_fractions() {
         .is_err()
     );
 }
+
+/// `locked_volume` on one healthy sampling shared by every lock gives the figures of the
+/// kinematics crate's `compare_locked` (which samples the healthy arm again for each lock), and
+/// refuses a healthy sampling taken with a lock or at another voxel size.
+#[test]
+fn locked_volume_shares_one_healthy_sampling() {
+    use ftarm_kinematics::workspace::{self, compare_locked};
+    let r = robot();
+    let chain = r.chain();
+    let opts = WorkspaceOptions {
+        sampling: Sampling::Random {
+            samples: 20_000,
+            seed: 7,
+        },
+        ..WorkspaceOptions::default()
+    };
+    let healthy = workspace::sample(chain, &opts, None).unwrap();
+    for (joint, angle) in [(1usize, 0.3f64), (2, -0.4), (3, 0.2)] {
+        let lock = Lock { joint, angle };
+        let v = ftarm_accommodation::locked_volume(chain, &opts, &healthy, lock).unwrap();
+        let c = compare_locked(chain, &opts, workspace::Lock { joint, angle }).unwrap();
+        assert_eq!(v.locked.voxels, c.locked.voxels, "joint {}", joint + 1);
+        assert_eq!(v.kept_fraction, c.kept_fraction);
+        assert_eq!(
+            v.union_volume,
+            c.full_voxels as f64 * opts.voxel_size.powi(3)
+        );
+        assert_eq!(v.locked_volume, c.locked.volume());
+    }
+    let locked = workspace::sample(
+        chain,
+        &opts,
+        Some(workspace::Lock {
+            joint: 2,
+            angle: 0.0,
+        }),
+    )
+    .unwrap();
+    let e = ftarm_accommodation::locked_volume(
+        chain,
+        &opts,
+        &locked,
+        Lock {
+            joint: 1,
+            angle: 0.0,
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("healthy workspace"), "{e}");
+    let coarse = WorkspaceOptions {
+        voxel_size: 0.05,
+        ..opts.clone()
+    };
+    let e = ftarm_accommodation::locked_volume(
+        chain,
+        &coarse,
+        &healthy,
+        Lock {
+            joint: 1,
+            angle: 0.0,
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("voxel size"), "{e}");
+}

@@ -118,9 +118,10 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
         };
         // The volumes (locked, and the union that estimates the healthy one) are the
         // accommodation crate's.
-        let v = ftarm_accommodation::locked_volume(chain, &opts, lock)
+        // The healthy sampling `full` is shared by every lock.
+        let v = ftarm_accommodation::locked_volume(chain, &opts, &full, lock)
             .with_context(|| format!("workspace with joint {} locked", l.joint))?;
-        let cmp = &v.comparison;
+        let cmp = &v;
         let label = format!("joint {} locked at {}°", l.joint, l.angle_deg);
         out.say(format!(
             "{label}: volume ≈ {:.3} m³, keeps {:.1} % of the workspace (of {:.3} m³: the healthy arm's voxels with those only the locked arm's denser samples found)",
