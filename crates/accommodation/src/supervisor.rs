@@ -21,8 +21,9 @@
 //!    falls back to `fallback` (reported) where it does not — and a synchronised trajectory
 //!    goes there within velocity and acceleration limits, tracked with a computed-torque
 //!    feedforward;
-//! 7. **resume**: the task resumes when every joint is within `arrival_band` of the
-//!    alternative configuration after the move.
+//! 7. **resume**: [`Event::Arrived`] at the first period after the move with every joint
+//!    within `arrival_band` of the alternative configuration (an online event: the first
+//!    period inside the band, not "inside it for good", which only the whole run can tell).
 //!
 //! Every transition is an [`Event`] with its time, kept in [`Supervisor::events`]. Nothing here
 //! knows the paper's arm: n, the axes, the fault and the target are the user's.
@@ -386,8 +387,8 @@ pub struct SupervisorOptions {
     pub profile: Profile,
     /// Trajectory limits; `None` (default): 0.5 rad/s and 1 rad/s² on every joint.
     pub trajectory_limits: Option<TrajectoryLimits>,
-    /// The task has resumed once every joint is within this of the alternative configuration
-    /// after the move [rad]. Default 0.5°.
+    /// [`Event::Arrived`] comes once every joint is within this of the alternative
+    /// configuration after the move [rad]. Default 0.5°.
     pub arrival_band: f64,
     /// The full arm's controller and observer design (the reduced arm drops the locked joint's
     /// poles). Default the control crate's (the paper's 5R table: give
@@ -539,8 +540,12 @@ pub enum Event {
         /// Time [s].
         t: f64,
     },
-    /// Every joint within the arrival band of the alternative configuration after the move.
-    TaskResumed {
+    /// The first period, once the move has ended, with every joint within
+    /// [`SupervisorOptions::arrival_band`] of the alternative configuration: an online event,
+    /// so it says "arrived", not "stays there" (a report that has the whole run can say when
+    /// the joints entered the band for good, which is no earlier than the move's start and
+    /// may be before its end: the xtask's `task_resumed_s`).
+    Arrived {
         /// Time [s].
         t: f64,
     },
@@ -557,7 +562,7 @@ impl Event {
             | Event::Locked { t, .. }
             | Event::Replanned { t, .. }
             | Event::MoveEnded { t }
-            | Event::TaskResumed { t } => *t,
+            | Event::Arrived { t } => *t,
         }
     }
 
@@ -571,7 +576,7 @@ impl Event {
             Event::Locked { .. } => "locked",
             Event::Replanned { .. } => "replanned",
             Event::MoveEnded { .. } => "move_ended",
-            Event::TaskResumed { .. } => "task_resumed",
+            Event::Arrived { .. } => "arrived",
         }
     }
 }
@@ -939,7 +944,7 @@ impl<D: FaultDetector> Supervisor<D> {
                     let q_alt = &p.accommodated.solution.q;
                     if q.iter().zip(q_alt).all(|(a, b)| (a - b).abs() <= band) {
                         *resumed = true;
-                        self.events.push(Event::TaskResumed { t: now });
+                        self.events.push(Event::Arrived { t: now });
                     }
                 }
             }

@@ -86,7 +86,7 @@ fn alarm_to_resumed_task_with_every_event_timed() {
     let mut sup = Supervisor::new(&r, target, dt, det, opts).unwrap();
     let mut modes = Vec::new();
     let mut cut_at = None;
-    while !sup.events().iter().any(|e| e.name() == "task_resumed") {
+    while !sup.events().iter().any(|e| e.name() == "arrived") {
         let tk = sup.step(&mut sys).unwrap().clone();
         if modes.last() != Some(&tk.mode) {
             modes.push(tk.mode);
@@ -122,7 +122,7 @@ fn alarm_to_resumed_task_with_every_event_timed() {
             "locked",
             "replanned",
             "move_ended",
-            "task_resumed"
+            "arrived"
         ]
     );
     // Times: non-decreasing; the alarm at the end of the first period at or after 0.2 s; the
@@ -292,7 +292,7 @@ fn ur5_end_to_end_with_a_stuck_amplifier() {
     }
     let mut sup = Supervisor::new(&r, target, dt, At(0.21), SupervisorOptions::default()).unwrap();
     let mut limits_ok = true;
-    while !sup.events().iter().any(|e| e.name() == "task_resumed") {
+    while !sup.events().iter().any(|e| e.name() == "arrived") {
         let tk = sup.step(&mut sys).unwrap().clone();
         assert!(tk.t < 15.0, "never resumed: {:?}", sup.events());
         limits_ok &= r.chain().check_limits(&sys.plant().angles()).is_ok();

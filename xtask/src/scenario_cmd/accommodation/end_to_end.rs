@@ -324,7 +324,11 @@ pub struct ScenarioReport {
     pub reduced_poles: Vec<f64>,
     /// States of the reduced controller (2(n − 1)).
     pub reduced_states: usize,
-    /// The task resumed (every joint within the band of the alternative for good) [s].
+    /// The task resumed: from this time on, every joint stays within `arrival_band` of the
+    /// alternative configuration, found post hoc on the recorded series (from the move's
+    /// start, so it may come before the move ends when the tracking stays inside the band).
+    /// Not the supervisor's online `Event::Arrived` (the first period inside the band after
+    /// the move's end), which cannot know the future [s].
     pub task_resumed_s: Option<f64>,
     /// Final joint angles [deg].
     pub final_q_deg: Vec<f64>,
