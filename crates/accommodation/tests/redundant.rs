@@ -149,8 +149,8 @@ fn ur5_cannot_keep_the_pose_and_falls_back() {
     let ftp = fault_tolerance(p.chain(), &qp, task).unwrap();
     assert_eq!(ftp.keeps_task(1e-6), vec![true; 7], "{:?}", ftp.per_joint);
     // Not everywhere: with θ5 = 0 joints 4 and 6 of the Panda are parallel, and a lock on
-    // either leaves the other five unable to turn the tool about one axis (σ₆ = 0; Pinocchio
-    // gives the same 1e-16 at this configuration).
+    // either leaves the other five unable to turn the tool about one axis (σ₆ = 0; checked
+    // against Pinocchio in `panda_sigma6_per_lock_matches_pinocchio`).
     let mut q5 = qp.clone();
     q5[4] = 0.0;
     let ft5 = fault_tolerance(p.chain(), &q5, task).unwrap();
@@ -294,5 +294,53 @@ fn locked_solver_on_a_seven_joint_arm_with_random_axes() {
                 .zip(chain.joints())
                 .all(|(q, j)| j.limits.contains(*q))
         );
+    }
+}
+
+/// The pose-task fault-tolerance measure σ₆ per locked joint on the Panda against Pinocchio
+/// (tests/reference/panda_sigma6.json, minted by tests/reference/mint_panda_sigma6.py): a
+/// generic configuration, two seeded random ones, and each with θ5 = 0, where joints 4 and 6
+/// are parallel and a lock on either loses one tool direction (σ₆ = 0).
+#[test]
+fn panda_sigma6_per_lock_matches_pinocchio() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/reference/panda_sigma6.json"
+    ))
+    .unwrap();
+    let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let floats = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let length = doc["length_m"].as_f64().unwrap();
+    let task = TaskSpace::Pose { length };
+    let p = fixture("panda.json");
+    let cases = doc["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 6);
+    for c in cases {
+        let name = c["name"].as_str().unwrap();
+        let q = floats(&c["q"]);
+        let want = floats(&c["sigma6_per_joint"]);
+        let ft = fault_tolerance(p.chain(), &q, task).unwrap();
+        for (k, (got, w)) in ft.per_joint.iter().zip(&want).enumerate() {
+            assert!(
+                (got - w).abs() < 1e-9,
+                "{name}, joint {} locked: σ₆ {got} vs Pinocchio {w}",
+                k + 1
+            );
+        }
+        let h = c["sigma6_healthy"].as_f64().unwrap();
+        assert!((ft.sigma_min_healthy - h).abs() < 1e-9, "{name}: {h}");
+        let kept = ft.keeps_task(1e-9);
+        if name.ends_with("theta5=0") {
+            assert!(!kept[3] && !kept[5], "{name}: {:?}", ft.per_joint);
+            assert_eq!(kept.iter().filter(|k| !**k).count(), 2, "{name}");
+        } else {
+            assert_eq!(kept, vec![true; 7], "{name}: {:?}", ft.per_joint);
+        }
     }
 }
