@@ -127,7 +127,7 @@ fn gravity_jacobian_is_symmetric_and_matches_finite_differences() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 32, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1713), ..ProptestConfig::default() })]
 
     /// Away from equilibrium: A, B equal the finite-difference Jacobians of f, and the reported
     /// drift is f(x0, v0).

@@ -101,7 +101,7 @@ fn well_controllable(a: &DMatrix<f64>, b: &DMatrix<f64>) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 128, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1713), ..ProptestConfig::default() })]
 
     /// eig(A − B·K) equals the requested poles, robust method, random MIMO systems.
     #[test]
