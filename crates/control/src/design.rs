@@ -313,7 +313,7 @@ impl From<Option<IntegralOptions>> for IntegralChoice {
 }
 
 /// Where a design's integral action came from ([`Design::integral_source`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum IntegralSource {
     /// [`IntegralChoice::On`] in the options.

@@ -324,6 +324,10 @@ pub struct ScenarioReport {
     pub reduced_poles: Vec<f64>,
     /// States of the reduced controller (2(n − 1)).
     pub reduced_states: usize,
+    /// Where the healthy arm's controller got its integral action (`default`: on derived
+    /// poles); absent without integral action (the paper arm's own poles).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub integral_source: Option<ftarm_control::IntegralSource>,
     /// The task resumed: from this time on, every joint stays within `arrival_band` of the
     /// alternative configuration, found post hoc on the recorded series (from the move's
     /// start, so it may come before the move ends when the tracking stays inside the band).
@@ -456,6 +460,7 @@ pub fn run(robot: &Robot, opts: &ScenarioOptions) -> Result<ScenarioRun> {
 
     // 1–2: the user's loop (the §4.2 design at θe) with the fault, and its monitor.
     let full_design = design(&arm, &op, &opts.design)?;
+    let integral_source = full_design.integral_source;
     let sim_opts = SimOptions {
         quantize_encoders: opts.noise.quantise,
         ..opts.sim
@@ -686,6 +691,7 @@ pub fn run(robot: &Robot, opts: &ScenarioOptions) -> Result<ScenarioRun> {
         trajectory_peak_velocity_deg_s: deg(&traj.peak_velocity()),
         reduced_poles: plan.reduced_poles.clone(),
         reduced_states: plan.reduced_states,
+        integral_source,
         task_resumed_s: resumed,
         final_deviation_deg: q_final
             .iter()
