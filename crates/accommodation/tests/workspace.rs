@@ -178,7 +178,7 @@ fn locked_volume_shares_one_healthy_sampling() {
     assert!(e.contains("healthy workspace"), "{e}");
     let coarse = WorkspaceOptions {
         voxel_size: 0.05,
-        ..opts.clone()
+        ..opts
     };
     let e = ftarm_accommodation::locked_volume(
         chain,
