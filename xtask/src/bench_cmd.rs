@@ -42,7 +42,7 @@ pub enum Cmd {
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
     /// Robot file (.json) or URDF (.urdf).
-    #[arg(long, default_value = "fixtures/sirts.json")]
+    #[arg(long, default_value = crate::scenario_cmd::paper::ROBOT)]
     pub robot: PathBuf,
     /// The chain in a URDF tree.
     #[command(flatten)]

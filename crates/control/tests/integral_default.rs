@@ -123,20 +123,14 @@ fn a_real_arm_settles_at_its_operating_point() {
         .map(|j| j.limits)
         .collect();
     let run = |integral: IntegralChoice| {
-        let opts = ScenarioOptions {
-            q0: Some(
-                [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0]
-                    .map(f64::to_radians)
-                    .to_vec(),
-            ),
-            target: Target::Joints(q_e.clone()),
-            duration: 3.0,
-            design: DesignOptions {
-                integral,
-                ..DesignOptions::default()
-            },
-            ..ScenarioOptions::default()
-        };
+        let mut opts = ScenarioOptions::new(
+            [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0]
+                .map(f64::to_radians)
+                .to_vec(),
+            Target::Joints(q_e.clone()),
+        );
+        opts.duration = 3.0;
+        opts.design.integral = integral;
         operating_point_scenario(&arm, &opts).unwrap()
     };
     let with = run(IntegralChoice::Auto);

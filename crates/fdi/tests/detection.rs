@@ -2,8 +2,11 @@
 //! θ0 → θe. Done when: detected within 20 ms of the onset and isolated to joint 3, with no
 //! alarm before 3 s, noise-free and quantised, continuous and 1 ms digital.
 
+mod common;
+
+use common::*;
 use ftarm_control::{Arm, Implementation};
-use ftarm_fdi::{Component, DetectionOptions, DetectionRun, detection_scenario};
+use ftarm_fdi::{Component, DetectionRun, detection_scenario};
 
 fn arm() -> Arm {
     Arm::from_file(concat!(
@@ -15,11 +18,8 @@ fn arm() -> Arm {
 
 /// The scenario cut 50 ms after the fault (enough for the 20 ms deadline).
 fn run(implementation: Implementation, quantise: bool) -> DetectionRun {
-    let mut o = DetectionOptions {
-        duration: 3.05,
-        implementation,
-        ..DetectionOptions::default()
-    };
+    let mut o = paper_detection(3.05);
+    o.implementation = implementation;
     o.noise.quantise = quantise;
     detection_scenario(&arm(), &o).unwrap()
 }
@@ -111,4 +111,26 @@ fn paper_fault_continuous_noise_free() {
         &run(Implementation::Continuous { step: 1e-4 }, false),
         "continuous, noise-free",
     );
+}
+
+#[test]
+fn a_case_that_does_not_fit_the_arm_is_a_typed_error() {
+    // The caller gives the whole case: a start, or a faulty joint, the arm lacks is refused,
+    // naming the field, before anything is simulated.
+    let arm = arm();
+    let mut short = paper_detection(0.1);
+    short.q0 = vec![0.0; 4];
+    match detection_scenario(&arm, &short) {
+        Err(ftarm_fdi::FdiError::Invalid { field, .. }) => assert_eq!(field, "q0"),
+        other => panic!("expected Invalid q0, got {other:?}"),
+    }
+    let mut joint6 = paper_detection(0.1);
+    joint6.fault = ftarm_dynamics::Fault::new(
+        ftarm_dynamics::FaultKind::AmplifierStuck {
+            joint: 5,
+            voltage: 5.0,
+        },
+        0.05,
+    );
+    assert!(detection_scenario(&arm, &joint6).is_err());
 }
