@@ -294,6 +294,9 @@ pub struct DetectionReport {
     pub monitor: MonitorOptions,
     /// The operating point θe [rad].
     pub q_e: Vec<f64>,
+    /// Where the controller's integral action came from (`default`: on derived poles, the
+    /// control crate's `IntegralChoice::Auto`); `None` without integral action.
+    pub integral_source: Option<ftarm_control::IntegralSource>,
     /// The paper's residual.
     pub paper_residual: PaperResidualSummary,
 }
@@ -329,6 +332,7 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
         None => crate::campaign_sim::default_design_options(arm, op.q_e.as_slice(), opts.period)?,
     };
     let d = design(arm, &op, &design_opts)?;
+    let integral_source = d.integral_source;
     let monitor = match &opts.monitor {
         Some(m) => m.clone(),
         None => MonitorOptions::for_model(&model, &opts.noise)?,
@@ -516,6 +520,7 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
         gaussian_std_rad: opts.noise.gaussian_std_rad,
         monitor,
         q_e: op.q_e.as_slice().to_vec(),
+        integral_source,
         paper_residual: PaperResidualSummary {
             peak_before_fault_rad: peak,
             settled_rad: settled,

@@ -101,6 +101,10 @@ pub fn summarise(out: &mut Outputs, run: &DetectionRun, fault_joint: usize) {
         "s",
     );
     out.summary.put("false_alarms", r.false_alarms, "1");
+    // Only with integral action (the paper arm's design has none, and its summary stays).
+    if let Some(src) = r.integral_source {
+        out.summary.put("integral_source", src, "");
+    }
     out.summary
         .put("joint_limit_exceeded", r.joint_limit_exceeded_s, "s");
     out.summary.put("implementation", r.implementation, "");
