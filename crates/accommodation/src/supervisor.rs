@@ -21,8 +21,9 @@
 //!    falls back to `fallback` (reported) where it does not — and a synchronised trajectory
 //!    goes there within velocity and acceleration limits, tracked with a computed-torque
 //!    feedforward;
-//! 7. **resume**: the task resumes when every joint is within `arrival_band` of the
-//!    alternative configuration after the move.
+//! 7. **resume**: [`Event::Arrived`] at the first period after the move with every joint
+//!    within `arrival_band` of the alternative configuration (an online event: the first
+//!    period inside the band, not "inside it for good", which only the whole run can tell).
 //!
 //! Every transition is an [`Event`] with its time, kept in [`Supervisor::events`]. Nothing here
 //! knows the paper's arm: n, the axes, the fault and the target are the user's.
@@ -233,7 +234,7 @@ pub trait Plant {
     /// Joint `j`'s speed [rad/s], to see the braked joint come to rest.
     fn joint_speed(&self, j: usize) -> f64;
     /// Cuts joint `j`'s power now; its brake engages `brake.delay` later and holds up to
-    /// `brake.capacity`.
+    /// its capacity ([`Brake::capacity_for`] on a simulated arm).
     fn cut_power(&mut self, j: usize, brake: Brake) -> Result<()>;
     /// The maintenance stop: joint `j` brought to `angle` [rad] and held at rest there.
     fn reposition(&mut self, j: usize, angle: f64) -> Result<()>;
@@ -246,8 +247,26 @@ pub trait Plant {
 pub struct Brake {
     /// Time from the power cut to the engagement [s].
     pub delay: f64,
-    /// Holding torque, joint side [N·m] (`f64::INFINITY`: a rigid lock).
-    pub capacity: f64,
+    /// Holding torque, joint side [N·m] (`f64::INFINITY`: a rigid lock); `None`:
+    /// [`DEFAULT_BRAKE_STALL_FRACTION`] of the braked joint's stall torque
+    /// ([`Brake::capacity_for`]).
+    pub capacity: Option<f64>,
+}
+
+/// Holding torque of a brake whose capacity is not given, as a fraction of its joint's stall
+/// torque N·Kc·K·V_max: an assumption (holding brakes are commonly sized near the motor's
+/// rated torque, below its stall torque). The paper arm's 60 N·m on joint 3 is 0.71 of its
+/// 84 N·m.
+pub const DEFAULT_BRAKE_STALL_FRACTION: f64 = 0.7;
+
+impl Brake {
+    /// The holding torque on joint `j` of `model` [N·m]: the given capacity, or
+    /// [`DEFAULT_BRAKE_STALL_FRACTION`] × N·Kc·K·V_max of the joint.
+    pub fn capacity_for(&self, model: &ftarm_dynamics::Model, j: usize) -> f64 {
+        self.capacity.unwrap_or_else(|| {
+            DEFAULT_BRAKE_STALL_FRACTION * model.input_gain()[j] * model.voltage_limit()[j]
+        })
+    }
 }
 
 impl Plant for SimulatedArm {
@@ -271,15 +290,10 @@ impl Plant for SimulatedArm {
         // The motor gives no torque from the cut; the brake slips above its capacity.
         self.add_fault(Fault::new(FaultKind::TorqueLoss { joint }, t))
             .map_err(dyn_err)?;
-        if brake.capacity.is_finite() {
-            self.add_fault(Fault::new(
-                FaultKind::BrakeWeak {
-                    joint,
-                    capacity: brake.capacity,
-                },
-                t,
-            ))
-            .map_err(dyn_err)?;
+        let capacity = brake.capacity_for(self.model(), joint);
+        if capacity.is_finite() {
+            self.add_fault(Fault::new(FaultKind::BrakeWeak { joint, capacity }, t))
+                .map_err(dyn_err)?;
         }
         self.add_fault(Fault::new(FaultKind::Locked { joint }, t + brake.delay))
             .map_err(dyn_err)
@@ -386,8 +400,8 @@ pub struct SupervisorOptions {
     pub profile: Profile,
     /// Trajectory limits; `None` (default): 0.5 rad/s and 1 rad/s² on every joint.
     pub trajectory_limits: Option<TrajectoryLimits>,
-    /// The task has resumed once every joint is within this of the alternative configuration
-    /// after the move [rad]. Default 0.5°.
+    /// [`Event::Arrived`] comes once every joint is within this of the alternative
+    /// configuration after the move [rad]. Default 0.5°.
     pub arrival_band: f64,
     /// The full arm's controller and observer design (the reduced arm drops the locked joint's
     /// poles). Default the control crate's (the paper's 5R table: give
@@ -411,7 +425,7 @@ impl Default for SupervisorOptions {
             fallback: Priority::PositionFirst,
             brake: Brake {
                 delay: 0.02,
-                capacity: f64::INFINITY,
+                capacity: Some(f64::INFINITY),
             },
             stop_speed: 1e-3,
             max_braking_time: 1.0,
@@ -446,10 +460,12 @@ impl SupervisorOptions {
         ] {
             non_negative(what, v)?;
         }
-        if self.brake.capacity.is_nan() || self.brake.capacity < 0.0 {
+        if let Some(c) = self.brake.capacity
+            && (c.is_nan() || c < 0.0)
+        {
             return Err(AccommodationError::InvalidInput {
                 what: "brake_capacity".into(),
-                value: self.brake.capacity,
+                value: c,
             });
         }
         Ok(())
@@ -539,8 +555,12 @@ pub enum Event {
         /// Time [s].
         t: f64,
     },
-    /// Every joint within the arrival band of the alternative configuration after the move.
-    TaskResumed {
+    /// The first period, once the move has ended, with every joint within
+    /// [`SupervisorOptions::arrival_band`] of the alternative configuration: an online event,
+    /// so it says "arrived", not "stays there" (a report that has the whole run can say when
+    /// the joints entered the band for good, which is no earlier than the move's start and
+    /// may be before its end: the xtask's `task_resumed_s`).
+    Arrived {
         /// Time [s].
         t: f64,
     },
@@ -557,7 +577,7 @@ impl Event {
             | Event::Locked { t, .. }
             | Event::Replanned { t, .. }
             | Event::MoveEnded { t }
-            | Event::TaskResumed { t } => *t,
+            | Event::Arrived { t } => *t,
         }
     }
 
@@ -571,7 +591,7 @@ impl Event {
             Event::Locked { .. } => "locked",
             Event::Replanned { .. } => "replanned",
             Event::MoveEnded { .. } => "move_ended",
-            Event::TaskResumed { .. } => "task_resumed",
+            Event::Arrived { .. } => "arrived",
         }
     }
 }
@@ -939,7 +959,7 @@ impl<D: FaultDetector> Supervisor<D> {
                     let q_alt = &p.accommodated.solution.q;
                     if q.iter().zip(q_alt).all(|(a, b)| (a - b).abs() <= band) {
                         *resumed = true;
-                        self.events.push(Event::TaskResumed { t: now });
+                        self.events.push(Event::Arrived { t: now });
                     }
                 }
             }

@@ -5,8 +5,8 @@
 //! [-- --continuous]`
 
 use ftarm_control::{
-    Arm, Implementation, IntegralOptions, Method, ScenarioOptions, Target, operating_point,
-    operating_point_scenario,
+    Arm, Implementation, IntegralChoice, IntegralOptions, Method, ScenarioOptions, Target,
+    operating_point, operating_point_scenario,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -17,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (p, pitch, yaw) = operating_point::paper_target();
     let mut opts = ScenarioOptions::new(vec![0.0; 5], Target::Cartesian { p, pitch, yaw });
     if args.iter().any(|a| a == "--integral") {
-        opts.design.integral = Some(IntegralOptions::default());
+        opts.design.integral = IntegralChoice::On(IntegralOptions::default());
     }
     if args.iter().any(|a| a == "--robust") {
         opts.design.method = Method::Robust;

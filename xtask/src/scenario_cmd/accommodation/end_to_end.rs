@@ -56,9 +56,11 @@ pub struct ScenarioOptions {
     /// Time from the power cut to the brake's engagement [s]. Default 0.02 (an assumption:
     /// spring-applied brakes engage in tens of milliseconds).
     pub brake_delay: f64,
-    /// Holding torque of the brake, joint side [N·m]. Default 60 (an assumption: about 70 % of
-    /// the motor's stall torque N·Kc·K·10 V = 84 N·m; `f64::INFINITY` for a rigid lock).
-    pub brake_capacity: f64,
+    /// Holding torque of the brake, joint side [N·m] (`f64::INFINITY` for a rigid lock).
+    /// Default `None`: [`ftarm_accommodation::supervisor::DEFAULT_BRAKE_STALL_FRACTION`] of the
+    /// braked joint's stall torque N·Kc·K·V_max (an assumption; the paper's scenario file gives
+    /// the paper arm's 60 N·m).
+    pub brake_capacity: Option<f64>,
     /// The locked joint counts as stopped below this speed [rad/s]. Default 1e-3.
     pub stop_speed: f64,
     /// Longest braking allowed before the scenario fails [s]. Default 1.
@@ -112,7 +114,7 @@ impl Default for ScenarioOptions {
             fallback: Priority::PositionFirst,
             act_on_isolation: false,
             brake_delay: 0.02,
-            brake_capacity: 60.0,
+            brake_capacity: None,
             stop_speed: 1e-3,
             max_braking_time: 1.0,
             hold_time: 0.3,
@@ -324,7 +326,15 @@ pub struct ScenarioReport {
     pub reduced_poles: Vec<f64>,
     /// States of the reduced controller (2(n − 1)).
     pub reduced_states: usize,
-    /// The task resumed (every joint within the band of the alternative for good) [s].
+    /// Where the healthy arm's controller got its integral action (`default`: on derived
+    /// poles); absent without integral action (the paper arm's own poles).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub integral_source: Option<ftarm_control::IntegralSource>,
+    /// The task resumed: from this time on, every joint stays within `arrival_band` of the
+    /// alternative configuration, found post hoc on the recorded series (from the move's
+    /// start, so it may come before the move ends when the tracking stays inside the band).
+    /// Not the supervisor's online `Event::Arrived` (the first period inside the band after
+    /// the move's end), which cannot know the future [s].
     pub task_resumed_s: Option<f64>,
     /// Final joint angles [deg].
     pub final_q_deg: Vec<f64>,
@@ -452,6 +462,7 @@ pub fn run(robot: &Robot, opts: &ScenarioOptions) -> Result<ScenarioRun> {
 
     // 1–2: the user's loop (the §4.2 design at θe) with the fault, and its monitor.
     let full_design = design(&arm, &op, &opts.design)?;
+    let integral_source = full_design.integral_source;
     let sim_opts = SimOptions {
         quantize_encoders: opts.noise.quantise,
         ..opts.sim
@@ -682,6 +693,7 @@ pub fn run(robot: &Robot, opts: &ScenarioOptions) -> Result<ScenarioRun> {
         trajectory_peak_velocity_deg_s: deg(&traj.peak_velocity()),
         reduced_poles: plan.reduced_poles.clone(),
         reduced_states: plan.reduced_states,
+        integral_source,
         task_resumed_s: resumed,
         final_deviation_deg: q_final
             .iter()
