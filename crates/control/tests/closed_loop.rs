@@ -299,3 +299,54 @@ fn joint_target_and_bad_inputs() {
     bad_step.loop_options.implementation = Implementation::Continuous { step: -1.0 };
     assert!(operating_point_scenario(&arm, &bad_step).is_err());
 }
+
+/// Conditional integration: a joint whose amplifier is saturated does not integrate, so that a
+/// joint held off target against a rail cannot wind up. The paper arm's design with integral
+/// action (band wide enough to cover the offset), fed a measurement held 40° off θe on joint 2
+/// (twice the step the paper arm's poles are sized to take within the amplifier's range):
+/// the command saturates after a few samples, and from then on z₂ stays put; the same offset
+/// with no rail in reach (0.01°) keeps integrating.
+#[test]
+fn a_saturated_joint_does_not_wind_up_its_integrator() {
+    use ftarm_control::{Controller, DesignOptions, design};
+    let arm = arm();
+    let (p, pitch, yaw) = operating_point::paper_target();
+    let op = operating_point::from_cartesian(&arm, p, pitch, yaw).unwrap();
+    let opts = DesignOptions {
+        integral: IntegralChoice::On(IntegralOptions {
+            band: 60f64.to_radians(),
+            ..IntegralOptions::default()
+        }),
+        ..DesignOptions::default()
+    };
+    let d = design(&arm, &op, &opts).unwrap();
+    let run = |offset_deg: f64| {
+        let mut y: Vec<f64> = op.q_e.iter().copied().collect();
+        y[1] += offset_deg.to_radians();
+        let mut c = Controller::new(d.clone(), Implementation::Discrete, &y).unwrap();
+        let mut z = Vec::new();
+        let mut saturated = Vec::new();
+        for _ in 0..200 {
+            c.update(&y);
+            saturated.push(c.v_saturated()[1] != c.v_command()[1]);
+            z.push(c.z()[1]);
+        }
+        (z, saturated)
+    };
+    let (z, sat) = run(40.0);
+    let first = sat
+        .iter()
+        .position(|&s| s)
+        .expect("a 40° offset saturates joint 2");
+    assert!(sat[first..].iter().all(|&s| s), "stays saturated");
+    assert!(
+        z[first..].windows(2).all(|w| w[1] == w[0]),
+        "z₂ moved while saturated"
+    );
+    let (z, sat) = run(0.01);
+    assert!(sat.iter().all(|&s| !s));
+    assert!(
+        z[199].abs() > z[10].abs(),
+        "an unsaturated joint integrates"
+    );
+}
