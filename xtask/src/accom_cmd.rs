@@ -19,7 +19,7 @@ use crate::cli_util;
 use anyhow::{Context, Result, bail};
 use ftarm_accommodation::{
     Lock, LockedIk, LockedIkOptions, LockedIkRequest, LockedIkSolution, OrientationComponents,
-    Priority, Target, pitch_yaw_of,
+    Priority, Target, pitch_yaw_of_pose,
 };
 use ftarm_kinematics::Robot;
 use nalgebra::Vector3;
@@ -182,12 +182,7 @@ fn solution_value(
     let x = robot.chain().forward_unchecked(&sol.q);
     let p = x.translation.vector;
     // Pitch and yaw of the reached rotation, relative to the arm plane through the tool.
-    let theta1 = if p.x == 0.0 && p.y == 0.0 {
-        0.0
-    } else {
-        p.y.atan2(p.x)
-    };
-    let (pitch, yaw) = pitch_yaw_of(&x.rotation, theta1);
+    let (pitch, yaw) = pitch_yaw_of_pose(&x);
     json!({
         "robot": robot.name(),
         "unit": if deg { "deg" } else { "rad" },

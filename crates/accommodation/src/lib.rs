@@ -71,5 +71,8 @@ pub use reduced_workspace::{
 pub use supervisor::{
     Event, FaultDetector, LockMode, Mode, NominalLoop, Plant, Supervisor, SupervisorOptions,
 };
-pub use task::{Lock, OrientationComponents, Priority, Target, eq8_rotation, pitch_yaw_of};
+pub use task::{
+    Lock, OrientationComponents, Priority, Target, arm_plane_azimuth, eq8_rotation, pitch_yaw_of,
+    pitch_yaw_of_pose,
+};
 pub use trajectory::{JointTrajectory, Profile, TrajectoryLimits, TrajectoryPoint};

@@ -92,12 +92,10 @@ impl Target {
     /// rotation being eq. 8's `[s n a]` at θ1 = atan2(Py, Px). At Px = Py = 0 the arm plane is
     /// undefined and θ1 = 0 is used.
     pub fn pitch_yaw(position: Vector3<f64>, pitch: f64, yaw: f64) -> Self {
-        let theta1 = if position.x == 0.0 && position.y == 0.0 {
-            0.0
-        } else {
-            position.y.atan2(position.x)
-        };
-        Self::new(position, eq8_rotation(theta1, pitch, yaw))
+        Self::new(
+            position,
+            eq8_rotation(arm_plane_azimuth(&position), pitch, yaw),
+        )
     }
 
     /// Checks that every number is finite.
@@ -219,6 +217,25 @@ pub fn eq8_rotation(theta1: f64, pitch: f64, yaw: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
         ftarm_kinematics::Sirts5r::rotation(theta1, pitch, yaw),
     ))
+}
+
+/// The azimuth θ1 = atan2(p_y, p_x) [rad] of the vertical arm plane through a tool position `p`
+/// of the 5R arm (§4.1: joint 1 turns that plane, joints 2–4 move in it); 0 on the base axis,
+/// where every plane contains the tool.
+pub fn arm_plane_azimuth(p: &Vector3<f64>) -> f64 {
+    if p.x == 0.0 && p.y == 0.0 {
+        0.0
+    } else {
+        p.y.atan2(p.x)
+    }
+}
+
+/// Pitch θ234 and yaw θ5 [rad] of a tool pose of the 5R arm, relative to the vertical arm plane
+/// through its position ([`arm_plane_azimuth`], [`pitch_yaw_of`]): the inverse of
+/// [`Target::pitch_yaw`] for poses of that form.
+pub fn pitch_yaw_of_pose(pose: &Isometry3<f64>) -> (f64, f64) {
+    let p = pose.translation.vector;
+    pitch_yaw_of(&pose.rotation, arm_plane_azimuth(&p))
 }
 
 /// Pitch θ234 and yaw θ5 [rad] of a tool rotation of the 5R arm, relative to the vertical arm

@@ -263,3 +263,36 @@ fn demanded_tolerance_is_a_typed_error_when_it_cannot_be_met() {
     req.tolerance = Some(1e-3);
     assert!(ik.solve(&req).unwrap().orientation_met);
 }
+
+/// `pitch_yaw_of_pose` inverts `Target::pitch_yaw`, and agrees with the pitch θ2 + θ3 + θ4 and
+/// yaw θ5 of the 5R arm's FK (eq. 8), over seeded postures inside the pitch range where the
+/// decomposition is unique (|pitch| < 90°), including the tool on the base axis.
+#[test]
+fn pitch_and_yaw_of_a_pose_round_trip() {
+    use ftarm_accommodation::{arm_plane_azimuth, pitch_yaw_of_pose};
+    use rand::{RngExt, SeedableRng};
+    let chain = robot().chain().clone();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    for _ in 0..200 {
+        let p = Vector3::new(
+            rng.random_range(-0.6..0.6),
+            rng.random_range(-0.6..0.6),
+            rng.random_range(0.2..1.0),
+        );
+        let (pitch, yaw) = (rng.random_range(-1.4..1.4), rng.random_range(-3.0..3.0));
+        let t = Target::pitch_yaw(p, pitch, yaw);
+        let pose = nalgebra::Isometry3::from_parts(p.into(), t.orientation);
+        let (a, b) = pitch_yaw_of_pose(&pose);
+        assert!(
+            (a - pitch).abs() < 1e-12 && (b - yaw).abs() < 1e-12,
+            "{a} {b} vs {pitch} {yaw}"
+        );
+    }
+    let on_axis = Vector3::new(0.0, 0.0, 0.9);
+    assert_eq!(arm_plane_azimuth(&on_axis), 0.0);
+    let q = [0.7, -0.2, 0.5, 0.3, -1.1];
+    let x = chain.forward(&q).unwrap();
+    let (pitch, yaw) = pitch_yaw_of_pose(&x);
+    assert!((pitch - (q[1] + q[2] + q[3])).abs() < 1e-12, "{pitch}");
+    assert!((yaw - q[4]).abs() < 1e-12, "{yaw}");
+}

@@ -301,8 +301,7 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
                     .iter()
                     .map(|d| arm::posture(chain, d.q, d.label.clone(), d.color, d.stroke))
                     .collect::<Result<Vec<_>>>()?;
-                let theta1 = p.y.atan2(p.x);
-                let (s1, c1) = theta1.sin_cos();
+                let (s1, c1) = ftarm_accommodation::arm_plane_azimuth(&p).sin_cos();
                 plot::stick_figures(
                     &fig_title,
                     &postures,
