@@ -40,7 +40,7 @@
 //! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/sirts.json");
 //! let robot = Robot::from_file(path)?;
 //! let arm = Arm::new(robot.clone())?;
-//! let q_e = operating_point::paper_q_e().to_vec();
+//! let q_e = ftarm_paper::q_e().to_vec();
 //! let op = operating_point::from_joints(&arm, &q_e)?;
 //! let d = design(&arm, &op, &DesignOptions::default())?;
 //! // The user's loop: the §4.2 controller at θe, amplifier 3 stuck at +5 V from t = 0.5 s.

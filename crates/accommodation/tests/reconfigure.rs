@@ -3,7 +3,7 @@
 
 use ftarm_accommodation::reconfigure::{expand, free_joints, reduce, reduced_poles};
 use ftarm_accommodation::{Lock, ReducedArm, reduced_robot};
-use ftarm_control::{DesignOptions, paper_controller_poles};
+use ftarm_control::DesignOptions;
 use ftarm_dynamics::{Data, Model, mass_matrix_actuated, rnea};
 use ftarm_kinematics::Robot;
 use nalgebra::{Complex, DMatrix};
@@ -86,7 +86,7 @@ fn redesigned_controller_places_the_remaining_poles() {
         .collect();
     let d = red.redesign(&q_alt, &DesignOptions::default()).unwrap();
     assert_eq!(d.lin.A.nrows(), 8);
-    let want = reduced_poles(&paper_controller_poles(), lock);
+    let want = reduced_poles(&ftarm_paper::controller_poles(), lock);
     assert_eq!(want.len(), 8);
     let acl: DMatrix<f64> = &d.lin.A - &d.lin.B * d.k();
     let mut got: Vec<Complex<f64>> = acl.complex_eigenvalues().iter().copied().collect();

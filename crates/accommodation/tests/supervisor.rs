@@ -52,7 +52,7 @@ impl FaultDetector for Scripted {
 /// The user's loop: the §4.2 design regulating at θe, healthy arm, starting there.
 fn user_loop(r: &Robot) -> (ControlLoop, Vec<f64>, f64) {
     let arm = Arm::new(r.clone()).unwrap();
-    let q_e = operating_point::paper_q_e().to_vec();
+    let q_e = ftarm_paper::q_e().to_vec();
     let op = operating_point::from_joints(&arm, &q_e).unwrap();
     let d = design(&arm, &op, &DesignOptions::default()).unwrap();
     let opts = LoopOptions {

@@ -23,7 +23,7 @@ fn arm() -> Arm {
 
 fn bench(c: &mut Criterion) {
     let arm = arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let d = design(&arm, &op, &DesignOptions::default()).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     // Measurements within a degree of θe, cycled through.

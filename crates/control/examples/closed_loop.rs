@@ -6,7 +6,7 @@
 
 use ftarm_control::{
     Arm, Implementation, IntegralChoice, IntegralOptions, Method, ScenarioOptions, Target,
-    operating_point, operating_point_scenario,
+    operating_point_scenario,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -14,7 +14,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let arm = Arm::from_file(path)?;
     let args: Vec<String> = std::env::args().collect();
     // The paper's case, given explicitly: from θ0 = 0 to its Cartesian target (§4.1).
-    let (p, pitch, yaw) = operating_point::paper_target();
+    let (p, pitch, yaw) = ftarm_paper::target();
     let mut opts = ScenarioOptions::new(vec![0.0; 5], Target::Cartesian { p, pitch, yaw });
     if args.iter().any(|a| a == "--integral") {
         opts.design.integral = IntegralChoice::On(IntegralOptions::default());

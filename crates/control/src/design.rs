@@ -12,7 +12,7 @@
 //!
 //! The paper arm's own setting (fixtures/sirts.json) is the reference set made slightly
 //! stiffer: joint 1 (−7, −9), joint 2 (−14, −16), joint 3 (−13, −15), joints 4–5 (−30, −40)
-//! ([`paper_controller_poles`]). The reference set ([`reference_controller_poles`]: joints 2–3
+//! (`ftarm_paper::controller_poles`). The reference set (`ftarm_paper::reference_controller_poles`: joints 2–3
 //! (−12, −14)) leaves joint 3 a Coulomb dead band of 0.55° with the observer in the loop (see
 //! [`Design::coulomb_dead_band`]): the observer, which does not model friction, holds a phantom
 //! speed estimate at rest that the K_v term turns into torque. Joint 3 one rad/s stiffer brings
@@ -75,22 +75,6 @@ use serde::Serialize;
 
 /// Sampling period of the digital controller by default [s].
 pub const DEFAULT_PERIOD: f64 = 1e-3;
-
-/// The paper arm's controller poles [rad/s], joint by joint: (−7, −9), (−14, −16), (−13, −15),
-/// (−30, −40), (−30, −40) — its own setting, also written in fixtures/sirts.json
-/// (`servo_poles_rad_s`).
-///
-/// The reference set ([`reference_controller_poles`]) with joints 2 and 3 made slightly
-/// stiffer so that every joint's Coulomb dead band under observer-based feedback is below 0.5°
-/// at the paper's θe (0.27, 0.19, 0.48, 0.20, 0.27)° against (0.27, 0.26, 0.55, 0.20, 0.27)°,
-/// with still only joint 1 briefly above 10 V on the move from θ0 = 0 (module docs).
-pub fn paper_controller_poles() -> Vec<Complex<f64>> {
-    [
-        -7.0, -9.0, -14.0, -16.0, -13.0, -15.0, -30.0, -40.0, -30.0, -40.0,
-    ]
-    .map(|r| Complex::new(r, 0.0))
-    .to_vec()
-}
 
 /// Where a design's controller poles came from (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -251,17 +235,6 @@ fn derive_poles(
         poles.push(Complex::new(-rule.ratio * w, 0.0));
     }
     Ok(poles)
-}
-
-/// The reference poles [rad/s], joint by joint: (−7, −9), (−12, −14), (−12, −14),
-/// (−30, −40), (−30, −40). They settle the paper's move within 1° in 0.77 s but leave joint 3
-/// at 0.51° (its dead band is 0.55°); kept for comparison and reproduction.
-pub fn reference_controller_poles() -> Vec<Complex<f64>> {
-    [
-        -7.0, -9.0, -12.0, -14.0, -12.0, -14.0, -30.0, -40.0, -30.0, -40.0,
-    ]
-    .map(|r| Complex::new(r, 0.0))
-    .to_vec()
 }
 
 /// The fastest default integral pole [rad/s] ([`IntegralOptions::poles`]).

@@ -34,7 +34,7 @@
 //! ```
 //! use ftarm_control::{Arm, ClosedLoop, LoopOptions, design, operating_point};
 //! let arm = Arm::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/sirts.json")).unwrap();
-//! let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+//! let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
 //! let d = design(&arm, &op, &Default::default()).unwrap(); // default poles, 1 ms, canonical
 //! assert!(d.controller.achieved.max_rel_error < 1e-9 && d.observer.achieved.max_rel_error < 1e-9);
 //! let mut cl = ClosedLoop::new(d, arm.model().clone(), &[0.0; 5], &LoopOptions::default()).unwrap();
@@ -65,8 +65,7 @@ pub use arm::Arm;
 pub use closed_loop::{ClosedLoop, Controller, Implementation, LoopOptions, Series, Tick};
 pub use design::{
     Design, DesignOptions, IntegralChoice, IntegralOptions, IntegralSource, PoleRule, PoleSource,
-    derived_controller_poles, derived_integral_poles, design, paper_controller_poles,
-    reference_controller_poles,
+    derived_controller_poles, derived_integral_poles, design,
 };
 pub use discretise::{Discrete, zoh};
 pub use error::{ControlError, Result};

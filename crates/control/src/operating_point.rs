@@ -181,19 +181,3 @@ pub fn from_pose(
         },
     )
 }
-
-/// The paper's Cartesian target (§4.1, paper-notes #1): P = (0.30, 0.30·tan 60°, 0.80) m,
-/// pitch 10°, yaw 0° — returned as (P [m], pitch [rad], yaw [rad]).
-pub fn paper_target() -> ([f64; 3], f64, f64) {
-    let px = 0.30;
-    (
-        [px, px * 60f64.to_radians().tan(), 0.80],
-        10f64.to_radians(),
-        0.0,
-    )
-}
-
-/// The paper's θe = (60°, −4°, 45°, −31°, 0°) [rad] as printed (§4.1).
-pub fn paper_q_e() -> [f64; 5] {
-    [60.0, -4.0, 45.0, -31.0, 0.0].map(f64::to_radians)
-}

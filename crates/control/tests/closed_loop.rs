@@ -2,7 +2,7 @@
 
 use ftarm_control::{
     Arm, ClosedLoop, Implementation, IntegralChoice, IntegralOptions, LoopOptions, ScenarioOptions,
-    Target, operating_point, operating_point_scenario, reference_controller_poles,
+    Target, operating_point, operating_point_scenario,
 };
 use ftarm_dynamics::{CoulombFriction, Data, Fault, FaultKind, FaultSet, gravity};
 use nalgebra::DVector;
@@ -18,7 +18,7 @@ fn arm() -> Arm {
 /// The paper's move (§4.1–4.2, Fig. 5; fixtures/scenarios/operating-point.json): from θ0 = 0 to
 /// the closed-form IK of its target (P = (0.30, 0.30·tan 60°, 0.80) m, pitch 10°, yaw 0°).
 fn paper_move() -> ScenarioOptions {
-    let (p, pitch, yaw) = operating_point::paper_target();
+    let (p, pitch, yaw) = ftarm_paper::target();
     ScenarioOptions::new(vec![0.0; 5], Target::Cartesian { p, pitch, yaw })
 }
 
@@ -134,7 +134,7 @@ fn reference_poles_leave_joint_3_at_the_edge_of_a_wider_band() {
     // and the overdamped approach ends near its edge — the reason the defaults are stiffer.
     let arm = arm();
     let mut opts = paper_move();
-    opts.design.controller_poles = reference_controller_poles();
+    opts.design.controller_poles = ftarm_paper::reference_controller_poles();
     let run = operating_point_scenario(&arm, &opts).unwrap();
     let band = run
         .design
@@ -215,7 +215,7 @@ fn continuous_and_digital_implementations_agree() {
 #[test]
 fn tick_api_reports_a_consistent_loop() {
     let arm = arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let d = ftarm_control::design(&arm, &op, &Default::default()).unwrap();
     let mut cl =
         ClosedLoop::new(d, arm.model().clone(), &[0.0; 5], &LoopOptions::default()).unwrap();
@@ -246,7 +246,7 @@ fn a_stuck_amplifier_shows_in_the_residual() {
     // the controller believes applied, so its residual on joint 3 grows; the arm reports the
     // stuck voltage as applied.
     let arm = arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let d = ftarm_control::design(&arm, &op, &Default::default()).unwrap();
     let opts = LoopOptions {
         faults: FaultSet::new().with(Fault::new(
@@ -279,7 +279,7 @@ fn a_stuck_amplifier_shows_in_the_residual() {
 fn joint_target_and_bad_inputs() {
     let arm = arm();
     let opts = ScenarioOptions {
-        target: Target::Joints(operating_point::paper_q_e().to_vec()),
+        target: Target::Joints(ftarm_paper::q_e().to_vec()),
         duration: 0.2,
         ..paper_move()
     };
@@ -310,7 +310,7 @@ fn joint_target_and_bad_inputs() {
 fn a_saturated_joint_does_not_wind_up_its_integrator() {
     use ftarm_control::{Controller, DesignOptions, design};
     let arm = arm();
-    let (p, pitch, yaw) = operating_point::paper_target();
+    let (p, pitch, yaw) = ftarm_paper::target();
     let op = operating_point::from_cartesian(&arm, p, pitch, yaw).unwrap();
     let opts = DesignOptions {
         integral: IntegralChoice::On(IntegralOptions {

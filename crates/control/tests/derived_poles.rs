@@ -3,7 +3,7 @@
 
 use ftarm_control::{
     Arm, DesignOptions, IntegralChoice, IntegralSource, PoleRule, PoleSource, design, eigenvalues,
-    operating_point, paper_controller_poles,
+    operating_point,
 };
 use ftarm_kinematics::{Robot, RobotFile};
 use nalgebra::Complex;
@@ -29,10 +29,10 @@ fn untuned_arm() -> Arm {
 #[test]
 fn the_paper_arm_uses_its_own_poles() {
     let arm = Arm::new(Robot::new(sirts_file()).unwrap()).unwrap();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let d = design(&arm, &op, &DesignOptions::default()).unwrap();
     assert_eq!(d.controller_pole_source, Some(PoleSource::Robot));
-    assert_eq!(d.controller.requested, paper_controller_poles());
+    assert_eq!(d.controller.requested, ftarm_paper::controller_poles());
 }
 
 /// The derived poles keep a design step within the voltage budget, with plain state feedback
@@ -43,7 +43,7 @@ fn derived_poles_keep_a_design_step_within_the_voltage_budget() {
     for choice in [IntegralChoice::Off, IntegralChoice::Auto] {
         let with_integral = choice == IntegralChoice::Auto;
         let arm = untuned_arm();
-        let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+        let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
         let opts = DesignOptions {
             integral: choice,
             ..DesignOptions::default()
@@ -119,7 +119,7 @@ fn derived_poles_keep_a_design_step_within_the_voltage_budget() {
 #[test]
 fn a_larger_budget_or_a_smaller_step_gives_stiffer_poles() {
     let arm = untuned_arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let base = design(&arm, &op, &DesignOptions::default()).unwrap();
     let mut opts = DesignOptions::default();
     opts.pole_rule.design_step *= 2.0;
@@ -144,7 +144,7 @@ fn a_larger_budget_or_a_smaller_step_gives_stiffer_poles() {
 #[test]
 fn bad_rules_are_refused_by_name() {
     let arm = untuned_arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     for (f, v) in [("design_step", 0.0), ("ratio", 0.5), ("min_pole", f64::NAN)] {
         let mut opts = DesignOptions::default();
         match f {
@@ -160,7 +160,7 @@ fn bad_rules_are_refused_by_name() {
 #[test]
 fn integral_poles_default_to_each_joints_scale() {
     let arm = untuned_arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let opts = DesignOptions {
         integral: ftarm_control::IntegralChoice::On(ftarm_control::IntegralOptions::default()),
         ..DesignOptions::default()

@@ -35,7 +35,7 @@ fn assert_same_poles(got: Vec<Complex<f64>>, want: &[Complex<f64>], rel: f64) {
 
 fn setup(method: Method) -> ftarm_control::Design {
     let arm = arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let opts = DesignOptions {
         method,
         observer_method: method,
@@ -57,7 +57,7 @@ fn both_methods_place_the_default_poles_with_different_gains() {
     // eig(A − B·K) = the requested poles for the canonical (decoupled) and robust (coupled) K.
     let c = setup(Method::Canonical);
     let r = setup(Method::Robust);
-    let want = ftarm_control::paper_controller_poles();
+    let want = ftarm_paper::controller_poles();
     for d in [&c, &r] {
         let acl = &d.lin.A - &d.lin.B * d.k();
         assert_same_poles(eigenvalues(&acl).unwrap(), &want, 1e-6);
@@ -84,7 +84,7 @@ fn both_methods_place_the_default_poles_with_different_gains() {
 fn canonical_gain_decouples_the_joints() {
     // A − B·K = [[0, I], [−diag(p1·p2), diag(p1 + p2)]]: joint i obeys (s − p1)(s − p2).
     let d = setup(Method::Canonical);
-    let p = ftarm_control::paper_controller_poles();
+    let p = ftarm_paper::controller_poles();
     let acl = &d.lin.A - &d.lin.B * d.k();
     for i in 0..5 {
         for j in 0..5 {
@@ -137,7 +137,7 @@ fn pole_repeated_beyond_rank_b_on_the_arm_is_a_typed_error() {
 fn integral_design_places_the_augmented_poles() {
     // With z = ∫(θ − θe): eig([[A − B·K, −B·K_i], [C, 0]]) = joint triples (p1, p2, p_i).
     let arm = arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     for method in [Method::Canonical, Method::Robust] {
         let opts = DesignOptions {
             method,
@@ -212,7 +212,7 @@ fn coulomb_dead_band_is_the_friction_bound() {
 #[test]
 fn bad_design_options_are_typed_errors() {
     let arm = arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let short = DesignOptions {
         controller_poles: vec![Complex::new(-1.0, 0.0); 4],
         ..DesignOptions::default()
@@ -241,7 +241,7 @@ fn bad_design_options_are_typed_errors() {
         Err(ControlError::InvalidOption { .. })
     ));
     // Canonical pairing: joint 1 gets (−7 + 1i, −9): neither real nor conjugate.
-    let mut p = ftarm_control::paper_controller_poles();
+    let mut p = ftarm_paper::controller_poles();
     p[0] = Complex::new(-7.0, 1.0);
     p[2] = Complex::new(-7.0, -1.0);
     let unpaired = DesignOptions {

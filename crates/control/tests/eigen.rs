@@ -67,7 +67,7 @@ fn repeated_poles_on_decoupled_joints_of_the_arm() {
         "/../../fixtures/sirts.json"
     ))
     .unwrap();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let mut poles = Vec::new();
     for _ in 0..5 {
         poles.extend(re(&[-10.0, -10.0]));

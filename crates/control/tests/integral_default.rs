@@ -6,7 +6,6 @@
 use ftarm_control::{
     Arm, DesignOptions, IntegralChoice, IntegralOptions, IntegralSource, Method, PoleSource,
     ScenarioOptions, Target, design, operating_point, operating_point_scenario,
-    paper_controller_poles,
 };
 use nalgebra::Complex;
 
@@ -32,7 +31,7 @@ fn panda_q_e() -> Vec<f64> {
 #[test]
 fn the_paper_arm_keeps_plain_state_feedback_by_default() {
     let arm = paper_arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let auto = design(&arm, &op, &DesignOptions::default()).unwrap();
     let off = design(
         &arm,
@@ -49,7 +48,7 @@ fn the_paper_arm_keeps_plain_state_feedback_by_default() {
     assert_eq!(auto.k_i(), None);
     // The same design, bit for bit: every 5R number stays.
     assert_eq!(auto, off);
-    assert_eq!(auto.controller.requested, paper_controller_poles());
+    assert_eq!(auto.controller.requested, ftarm_paper::controller_poles());
 }
 
 #[test]

@@ -71,7 +71,7 @@ fn assert_close(what: &str, got: &DMatrix<f64>, want: &DMatrix<f64>, tol: f64) {
 fn equilibrium_linearisation_matches_finite_differences() {
     // A_lin = ∂f/∂x, B_lin = ∂f/∂v at (θe, 0, v_e), f the Coulomb-free eq. 2; C_lin = [I 0].
     let arm = arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let lin = linearise_at(&arm, &op).unwrap();
     let x0 = op.x_e();
     let (a, b) = fd_jacobians(&arm, x0.as_slice(), op.v_e.as_slice(), 1e-6);
@@ -93,7 +93,7 @@ fn equilibrium_linearisation_matches_finite_differences() {
 fn holding_voltage_is_gravity_over_gain() {
     // v_e = (N·Kc·K)⁻¹ g(θe): the motor torque N·Kc·K·v_e equals the gravity torque.
     let arm = arm();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let mut data = Data::new(arm.model());
     let g = gravity(arm.model(), &mut data, op.q_e.as_slice()).clone();
     for j in 0..5 {
@@ -154,7 +154,7 @@ fn cartesian_operating_point_is_the_papers() {
     // P = (0.30, 0.30·tan 60°, 0.80) m, pitch 10°, yaw 0° gives θe = (60°, −4°, 45°, −31°, 0°) to
     // the paper's rounding (half a degree), and FK(θe) is the target.
     let arm = arm();
-    let (p, pitch, yaw) = operating_point::paper_target();
+    let (p, pitch, yaw) = ftarm_paper::target();
     let op = operating_point::from_cartesian(&arm, p, pitch, yaw).unwrap();
     let paper = [60.0, -4.0, 45.0, -31.0, 0.0];
     for (q, want) in op.q_e.iter().zip(paper) {
@@ -184,7 +184,7 @@ fn saturating_equilibrium_is_a_typed_error() {
     .clone();
     file.joints[1].actuator.as_mut().unwrap().voltage_limit = 1.0;
     let arm = Arm::new(Robot::new(file).unwrap()).unwrap();
-    match operating_point::from_joints(&arm, &operating_point::paper_q_e()) {
+    match operating_point::from_joints(&arm, &ftarm_paper::q_e()) {
         Err(ControlError::EquilibriumSaturates {
             joint: 2,
             voltage,
@@ -200,7 +200,7 @@ fn saturating_equilibrium_is_a_typed_error() {
 fn bad_operating_points_are_typed_errors() {
     let arm = arm();
     // Joint 2 beyond its 80° limit.
-    let mut q = operating_point::paper_q_e();
+    let mut q = ftarm_paper::q_e();
     q[1] = 85f64.to_radians();
     assert!(matches!(
         operating_point::from_joints(&arm, &q),
@@ -213,7 +213,7 @@ fn bad_operating_points_are_typed_errors() {
     // Out of reach.
     assert!(operating_point::from_cartesian(&arm, [3.0, 0.0, 0.8], 0.0, 0.0).is_err());
     // Linearisation inputs.
-    let ok = operating_point::paper_q_e();
+    let ok = ftarm_paper::q_e();
     assert!(matches!(
         linearise(&arm, &ok, &[0.0; 4], &[0.0; 5]),
         Err(ControlError::Dimension { .. })

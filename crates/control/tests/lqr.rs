@@ -81,7 +81,7 @@ fn reference_model_is_the_crates_linearisation() {
     // arm's): A, B, C at the paper's θe within 1e-9 relative.
     let r = load();
     let arm = Arm::from_file(root().join("fixtures/sirts.json")).unwrap();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let lin = linearise_at(&arm, &op).unwrap();
     assert!(rel(&lin.A, &r.a) < 1e-9);
     assert!(rel(&lin.B, &r.b) < 1e-9);
@@ -175,7 +175,7 @@ fn design_with_lqr_and_kalman_runs_the_sampled_gains() {
     // predictor); both closed loops are stable and their poles checked.
     let r = load();
     let arm = Arm::from_file(root().join("fixtures/sirts.json")).unwrap();
-    let op = operating_point::from_joints(&arm, &operating_point::paper_q_e()).unwrap();
+    let op = operating_point::from_joints(&arm, &ftarm_paper::q_e()).unwrap();
     let opts = DesignOptions {
         method: Method::Lqr,
         observer_method: Method::Kalman,

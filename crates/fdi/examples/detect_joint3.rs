@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p ftarm-fdi --example detect_joint3`
 
-use ftarm_control::{Arm, Implementation, Target, operating_point};
+use ftarm_control::{Arm, Implementation, Target};
 use ftarm_dynamics::{Fault, FaultKind};
 use ftarm_fdi::{DetectionOptions, detection_scenario};
 
@@ -15,7 +15,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ))?;
     // The paper's case, given explicitly (as fixtures/scenarios/detection.json): from θ0 = 0 to
     // the closed-form IK of its target, amplifier 3 (index 2) stuck at +5 V from 3 s, 3.5 s.
-    let (p, pitch, yaw) = operating_point::paper_target();
+    let (p, pitch, yaw) = ftarm_paper::target();
     let stuck = Fault::new(
         FaultKind::AmplifierStuck {
             joint: 2,

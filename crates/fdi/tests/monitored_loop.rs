@@ -16,7 +16,7 @@ fn compare(implementation: Implementation) {
     // Without Gaussian noise the monitored loop is the control crate's loop plus an observer
     // that only listens: every measurement and every command must be the same, bit for bit.
     let arm = arm();
-    let q_e = ftarm_control::operating_point::paper_q_e();
+    let q_e = ftarm_paper::q_e();
     let op = ftarm_control::operating_point::from_joints(&arm, &q_e).unwrap();
     let d = design(&arm, &op, &DesignOptions::default()).unwrap();
     let q0 = [0.0; 5];
@@ -85,7 +85,7 @@ fn gaussian_noise_is_seeded_and_has_its_std() {
     // y − quantise(θ) is the added noise: same seed, same noise; its sample std is σ within
     // 10 % over 5 joints × 400 samples; another seed gives other samples.
     let arm = arm();
-    let q_e = ftarm_control::operating_point::paper_q_e();
+    let q_e = ftarm_paper::q_e();
     let op = ftarm_control::operating_point::from_joints(&arm, &q_e).unwrap();
     let d = design(&arm, &op, &DesignOptions::default()).unwrap();
     let sigma = 1e-4;

@@ -21,7 +21,6 @@
 //! `pipeline` scenario, whose file gives the paper's target, hence θe.
 
 use anyhow::{Context, Result};
-use ftarm_control::operating_point;
 use ftarm_fdi::CampaignSpec;
 
 /// The paper's arm (its robot file, relative to the repository root).
@@ -43,9 +42,9 @@ pub fn reference_campaign() -> Result<CampaignSpec> {
 }
 
 /// The paper's operating point θe = (60°, −4°, 45°, −31°, 0°) as printed (§4.1) [rad]: the
-/// control crate's [`operating_point::paper_q_e`].
+/// [`ftarm_paper::q_e`].
 pub fn q_e() -> Vec<f64> {
-    operating_point::paper_q_e().to_vec()
+    ftarm_paper::q_e().to_vec()
 }
 
 #[cfg(test)]

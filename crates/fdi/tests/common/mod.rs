@@ -2,7 +2,7 @@
 //! campaign from its committed file, and the §4.3.1 detection case.
 #![allow(dead_code)]
 
-use ftarm_control::{Target, operating_point};
+use ftarm_control::Target;
 use ftarm_dynamics::{Fault, FaultKind};
 use ftarm_fdi::{CampaignSpec, DetectionOptions};
 
@@ -36,7 +36,7 @@ pub fn joint3_stuck_at_3s() -> Fault {
 /// to the closed-form IK of its target, joint 3's amplifier stuck at +5 V from 3 s, for
 /// `duration` [s].
 pub fn paper_detection(duration: f64) -> DetectionOptions {
-    let (p, pitch, yaw) = operating_point::paper_target();
+    let (p, pitch, yaw) = ftarm_paper::target();
     DetectionOptions::new(
         vec![0.0; 5],
         Target::Cartesian { p, pitch, yaw },

@@ -38,8 +38,10 @@ use serde::{Deserialize, Serialize};
 pub struct ScenarioOptions {
     /// Initial joint angles [rad]; `None` (default): all zero (Fig. 2).
     pub q0: Option<Vec<f64>>,
-    /// Operating point [rad]; `None` (default): the paper's θe = (60°, −4°, 45°, −31°, 0°),
-    /// whose tool pose is the target of the reconfiguration.
+    /// Operating point [rad], whose tool pose is the target of the reconfiguration; `None`
+    /// (default): the arm-neutral default, the middle of each joint's limits
+    /// ([`ftarm_fdi::campaign_sim::default_operating_point`]). The paper's scenario file gives
+    /// its θe through its target.
     pub q_e: Option<Vec<f64>>,
     /// The fault. Default: amplifier of joint 3 stuck at +5 V from t = 3 s (§3.3, §4.3.1).
     pub fault: Fault,
@@ -452,8 +454,7 @@ pub fn run(robot: &Robot, opts: &ScenarioOptions) -> Result<ScenarioRun> {
     chain.check_q(&q0)?;
     let q_e = match &opts.q_e {
         Some(q) => q.clone(),
-        None if n == 5 => operating_point::paper_q_e().to_vec(),
-        None => bail!("q_e: the operating point is needed for a {n}-joint arm"),
+        None => ftarm_fdi::campaign_sim::default_operating_point(&arm),
     };
     let op = operating_point::from_joints(&arm, &q_e)?;
     let x_e = chain.forward(&q_e)?;
@@ -733,7 +734,10 @@ mod tests {
     #[test]
     fn paper_scenario_end_to_end() {
         let r = robot();
-        let opts = ScenarioOptions::default();
+        let opts = ScenarioOptions {
+            q_e: Some(crate::scenario_cmd::paper::q_e()),
+            ..ScenarioOptions::default()
+        };
         let run = run(&r, &opts).unwrap();
         let (rep, s) = (&run.report, &run.series);
         // Detection of the stuck amplifier of joint 3, shortly after 3 s, no false alarm.
@@ -815,7 +819,7 @@ mod tests {
         // The reduced controller has 8 states and the full arm's poles minus joint 3's pair.
         assert_eq!(rep.reduced_states, 8);
         // (The control crate's defaults, joint by joint: pair j is entries 2j and 2j + 1.)
-        let full: Vec<f64> = ftarm_control::paper_controller_poles()
+        let full: Vec<f64> = ftarm_paper::controller_poles()
             .iter()
             .map(|p| p.re)
             .collect();
@@ -834,6 +838,7 @@ mod tests {
     fn locked_where_braked() {
         let r = robot();
         let opts = ScenarioOptions {
+            q_e: Some(crate::scenario_cmd::paper::q_e()),
             lock_mode: LockMode::WhereBraked,
             priority: Priority::PositionFirst,
             ..ScenarioOptions::default()
