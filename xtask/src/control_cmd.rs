@@ -40,8 +40,8 @@ pub struct PointArgs {
     /// The chain in a URDF tree.
     #[command(flatten)]
     pub chain: cli_util::ChainArgs,
-    /// Joint angles θ1,…,θn of the operating point (comma-separated); default on a 5-joint arm
-    /// the paper's θe (60°, −4°, 45°, −31°, 0°), required on any other.
+    /// Joint angles θ1,…,θn of the operating point (comma-separated); default on the paper's
+    /// arm (fixtures/sirts.json) its θe (60°, −4°, 45°, −31°, 0°), required on any other.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "position")]
     pub q: Option<String>,
     /// Cartesian target: tool position Px,Py,Pz [m], with --pitch (closed-form IK of §4.1, the
@@ -185,9 +185,11 @@ fn operating_point(arm: &Arm, p: &PointArgs) -> Result<OperatingPoint> {
     }
     let q = match &p.q {
         Some(s) => cli_util::parse_angles(s, "--q", p.deg)?,
-        None if n == 5 => crate::scenario_cmd::paper::q_e(),
+        None if crate::scenario_cmd::paper::is_paper_arm(arm.robot()) => {
+            crate::scenario_cmd::paper::q_e()
+        }
         None => bail!(
-            "--q is required for a robot with {n} joints (the default θe is the paper's 5-joint one)"
+            "--q (or --position) is required: the default θe is the paper arm's, and this is another arm"
         ),
     };
     operating_point::from_joints(arm, &q).context("operating point")

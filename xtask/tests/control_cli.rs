@@ -61,6 +61,31 @@ fn paper_q_e() -> Vec<f64> {
         .collect()
 }
 
+/// Without `--q`, only the paper's own arm falls back on its θe: the same arm read from a copy
+/// of its file does, a 5-joint arm with one link changed is refused, naming `--q`.
+#[test]
+fn the_default_operating_point_is_the_paper_arms_only() {
+    let text = std::fs::read_to_string(fixture("sirts.json")).unwrap();
+    let dir = scratch("paper_arm_default");
+    let copy = dir.join("copy.json");
+    std::fs::write(&copy, &text).unwrap();
+    let j = json_of(&xtask(&[
+        "linearise",
+        "--robot",
+        copy.to_str().unwrap(),
+        "--json",
+    ]));
+    for (q, want) in floats(&j["q_e"]).iter().zip(paper_q_e()) {
+        assert!((q - want).abs() < 1e-12);
+    }
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["name"] = "not-the-paper-arm".into();
+    let other = dir.join("other.json");
+    std::fs::write(&other, serde_json::to_string(&v).unwrap()).unwrap();
+    let o = xtask(&["linearise", "--robot", other.to_str().unwrap(), "--json"]);
+    assert_one_line_error(&o, &["--q"]);
+}
+
 #[test]
 fn linearise_prints_the_model_of_eq_6() {
     let robot = fixture("sirts.json");

@@ -13,7 +13,7 @@
 //! |---|---|
 //! | `--robot` (`campaign`, `fmea-check`, `bench`) | [`ROBOT`], the paper's arm |
 //! | `campaign` without `--spec` | [`reference_campaign`] (its five joints: the paper's arm only) |
-//! | `linearise`/`place` without `--q` or `--position`, on a 5-joint arm | [`q_e`] |
+//! | `linearise`/`place` without `--q` or `--position`, on the paper's arm ([`is_paper_arm`]) | [`q_e`] |
 //!
 //! `fmea-check` without `--operating-point-deg` takes the arm-neutral default (the middle of
 //! each joint's limits), on the paper's arm too: pass `--operating-point-deg 60,-4,45,-31,0`
@@ -39,6 +39,13 @@ pub const REFERENCE_CAMPAIGN: &str = "fixtures/campaigns/reference.json";
 pub fn reference_campaign() -> Result<CampaignSpec> {
     const TEXT: &str = include_str!("../../../fixtures/campaigns/reference.json");
     CampaignSpec::from_json_str(TEXT).with_context(|| format!("campaign spec {REFERENCE_CAMPAIGN}"))
+}
+
+/// Whether `robot` is the paper's arm: the same robot as [`ROBOT`] (built into the binary),
+/// whatever file it was read from. The CLI falls back on the paper's θe only for that arm.
+pub fn is_paper_arm(robot: &ftarm_kinematics::Robot) -> bool {
+    const TEXT: &str = include_str!("../../../fixtures/sirts.json");
+    ftarm_kinematics::Robot::from_json_str(TEXT).is_ok_and(|paper| paper == *robot)
 }
 
 /// The paper's operating point θe = (60°, −4°, 45°, −31°, 0°) as printed (§4.1) [rad]: the
