@@ -106,10 +106,10 @@ impl Default for ScenarioOptions {
             q_e: None,
             fault: Fault::new(
                 FaultKind::AmplifierStuck {
-                    joint: 2,
-                    voltage: 5.0,
+                    joint: ftarm_paper::FAULTY_JOINT,
+                    voltage: ftarm_paper::STUCK_VOLTAGE,
                 },
-                3.0,
+                ftarm_paper::FAULT_TIME,
             ),
             lock_mode: LockMode::Original { angle: 0.0 },
             priority: Priority::OrientationFirst,
