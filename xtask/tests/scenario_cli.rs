@@ -497,12 +497,12 @@ fn real_arm_accommodation_files_keep_or_refuse_the_pose() {
     assert_eq!(e["limits_respected"], true);
 }
 
-/// Issue 13: a detection scenario file with no controller and no detector block on a 6R and a
-/// 7R arm (their URDFs with assumed motor data): the stuck amplifier of joint 3 at t = 3 s is
-/// detected within 20 ms and isolated to joint 3's actuator, with no false alarm.
+/// Issue 13: a detection scenario file with no controller and no detector block on a 6R and
+/// two 7R arms (their URDFs with assumed motor data): the stuck amplifier of joint 3 at t = 3 s
+/// is detected within 20 ms and isolated to joint 3's actuator, with no false alarm.
 #[test]
-fn detection_scenario_files_for_the_ur5_and_the_xarm7() {
-    for name in ["ur5", "xarm7"] {
+fn detection_scenario_files_for_the_ur5_the_panda_and_the_xarm7() {
+    for name in ["ur5", "panda", "xarm7"] {
         let file = repo().join(format!("fixtures/scenarios/detection-{name}.json"));
         let doc: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
