@@ -247,9 +247,9 @@ pub trait Plant {
 pub struct Brake {
     /// Time from the power cut to the engagement [s].
     pub delay: f64,
-    /// Holding torque, joint side [N·m] (`f64::INFINITY`: a rigid lock); `None`:
-    /// [`DEFAULT_BRAKE_STALL_FRACTION`] of the braked joint's stall torque
-    /// ([`Brake::capacity_for`]).
+    /// Holding torque, joint side [N·m] (`f64::INFINITY`: a rigid lock); `None`: the robot
+    /// file's `brake_holding_torque` of the braked joint, or else
+    /// [`DEFAULT_BRAKE_STALL_FRACTION`] of its stall torque ([`Brake::capacity_for`]).
     pub capacity: Option<f64>,
 }
 
@@ -260,12 +260,15 @@ pub struct Brake {
 pub const DEFAULT_BRAKE_STALL_FRACTION: f64 = 0.7;
 
 impl Brake {
-    /// The holding torque on joint `j` of `model` [N·m]: the given capacity, or
+    /// The holding torque on joint `j` of `model` [N·m]: the given capacity; else the robot
+    /// file's published `brake_holding_torque` for the joint; else the assumption
     /// [`DEFAULT_BRAKE_STALL_FRACTION`] × N·Kc·K·V_max of the joint.
     pub fn capacity_for(&self, model: &ftarm_dynamics::Model, j: usize) -> f64 {
-        self.capacity.unwrap_or_else(|| {
-            DEFAULT_BRAKE_STALL_FRACTION * model.input_gain()[j] * model.voltage_limit()[j]
-        })
+        self.capacity
+            .or_else(|| model.brake_holding_torque(j))
+            .unwrap_or_else(|| {
+                DEFAULT_BRAKE_STALL_FRACTION * model.input_gain()[j] * model.voltage_limit()[j]
+            })
     }
 }
 

@@ -317,3 +317,37 @@ fn ur5_end_to_end_with_a_stuck_amplifier() {
         target.position_error(&x)
     );
 }
+
+/// A brake's holding torque: the one given, else the robot file's published
+/// `brake_holding_torque`, else 70 % of the joint's stall torque N·Kc·K·V_max.
+#[test]
+fn the_brake_capacity_comes_from_the_options_the_file_or_the_stall_torque() {
+    use ftarm_accommodation::supervisor::DEFAULT_BRAKE_STALL_FRACTION;
+    use ftarm_dynamics::Model;
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/sirts.json"
+    ))
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["joints"][2]["actuator"]["brake_holding_torque"] = 45.0.into();
+    let published = Model::new(&Robot::from_json_str(&v.to_string()).unwrap()).unwrap();
+    let plain = Model::new(&robot()).unwrap();
+    let unset = Brake {
+        delay: 0.02,
+        capacity: None,
+    };
+    assert_eq!(unset.capacity_for(&published, 2), 45.0);
+    let stall = plain.input_gain()[2] * plain.voltage_limit()[2];
+    assert_eq!(
+        unset.capacity_for(&plain, 2),
+        DEFAULT_BRAKE_STALL_FRACTION * stall
+    );
+    // The paper arm's joint 3: N·Kc·K·10 V = 84 N·m, so the rule gives 58.8 N·m.
+    assert!((stall - 84.0).abs() < 1e-9, "{stall}");
+    let given = Brake {
+        capacity: Some(60.0),
+        ..unset
+    };
+    assert_eq!(given.capacity_for(&published, 2), 60.0);
+}

@@ -252,6 +252,12 @@ impl Model {
     pub fn has_brake(&self, j: usize) -> bool {
         self.actuators[j].is_some_and(|a| a.brake)
     }
+    /// The published holding torque of joint `j`'s brake, joint side [N·m], where the robot
+    /// file gives it (`brake_holding_torque`).
+    #[track_caller]
+    pub fn brake_holding_torque(&self, j: usize) -> Option<f64> {
+        self.actuators[j].and_then(|a| a.brake_holding_torque)
+    }
     /// Link mass of joint `j` (0-based) [kg].
     #[track_caller]
     pub fn link_mass(&self, j: usize) -> f64 {

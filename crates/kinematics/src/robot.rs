@@ -200,6 +200,11 @@ pub struct Actuator {
     pub amplifier_gain: f64,
     /// Whether the joint has a brake (engaged when power is cut, Table 1).
     pub brake: bool,
+    /// The brake's holding torque, joint side [N·m], where the maker publishes it; absent, the
+    /// accommodation assumes a fraction of the stall torque
+    /// (`ftarm_accommodation::supervisor::DEFAULT_BRAKE_STALL_FRACTION`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brake_holding_torque: Option<f64>,
     /// Amplifier input range ±`voltage_limit` [V].
     pub voltage_limit: f64,
     /// Encoder counts per motor revolution.
@@ -590,6 +595,23 @@ fn validate_link(j: usize, l: &LinkFile) -> Result<LinkInertia> {
 }
 
 fn validate_actuator(j: usize, a: &Actuator) -> Result<()> {
+    if let Some(h) = a.brake_holding_torque {
+        check_finite(j, "actuator.brake_holding_torque", h)?;
+        if h <= 0.0 {
+            return Err(field_err(
+                j,
+                "actuator.brake_holding_torque",
+                &format!("{h} N·m is not positive"),
+            ));
+        }
+        if !a.brake {
+            return Err(field_err(
+                j,
+                "actuator.brake_holding_torque",
+                "given for a joint without a brake (brake: false)",
+            ));
+        }
+    }
     let positive = [
         ("actuator.gear_ratio", a.gear_ratio),
         ("actuator.torque_constant", a.torque_constant),

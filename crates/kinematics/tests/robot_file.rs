@@ -104,6 +104,18 @@ fn triangle_inequality_is_enforced() {
 }
 
 #[test]
+fn a_brake_holding_torque_must_be_positive_and_belong_to_a_brake() {
+    // Joint 2 of the paper's arm has a brake, joint 1 has none.
+    let ok = load_edited_ok(|v| v["joints"][1]["actuator"]["brake_holding_torque"] = 50.0.into());
+    assert_eq!(ok.actuator(1).unwrap().brake_holding_torque, Some(50.0));
+    let e = load_edited(|v| v["joints"][1]["actuator"]["brake_holding_torque"] = (-1.0).into());
+    assert_field(e, 2, "actuator.brake_holding_torque");
+    let e = load_edited(|v| v["joints"][0]["actuator"]["brake_holding_torque"] = 50.0.into());
+    assert!(e.to_string().contains("without a brake"), "{e}");
+    assert_field(e, 1, "actuator.brake_holding_torque");
+}
+
+#[test]
 fn negative_gear_ratio_asks_for_its_magnitude() {
     let e = load_edited(|v| v["joints"][1]["actuator"]["gear_ratio"] = serde_json::json!(-120));
     assert!(e.to_string().contains("give |G| = 120"), "{e}");
