@@ -7,15 +7,6 @@ use crate::scale::Scale;
 use serde::Serialize;
 use std::collections::HashMap;
 
-/// The paper's decomposition of a manipulator (§2): a controller subsystem and an arm made of
-/// mechanical, actuator and sensor subsystems, as subsystem paths.
-pub const PAPER_SUBSYSTEMS: [&str; 4] = [
-    "controller",
-    "arm/mechanical",
-    "arm/actuators",
-    "arm/sensors",
-];
-
 /// One line of the analysis: a failure mode of a component, its causes and effects, and its
 /// occurrence (O), severity (S) and detection (D) indices (Table 1's columns).
 ///

@@ -73,7 +73,7 @@ pub mod scale;
 pub mod summary;
 
 pub use action_priority::{ActionPriority, action_priority};
-pub use analysis::{Analysis, PAPER_SUBSYSTEMS, Row};
+pub use analysis::{Analysis, Row};
 pub use error::{FmeaError, RowRef};
 pub use export::Format;
 pub use fault::FaultLink;

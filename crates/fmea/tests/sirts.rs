@@ -2,7 +2,7 @@
 //! assumed, links the rows a simulation can represent, and ranks and exports in all three
 //! formats, the exports loading back.
 
-use ftarm_fmea::{Analysis, FaultLink, Format, PAPER_SUBSYSTEMS, ReportOptions, Scale};
+use ftarm_fmea::{Analysis, FaultLink, Format, ReportOptions, Scale};
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
@@ -39,7 +39,7 @@ fn covers_the_decomposition_of_section_2() {
         .map(|r| (r.subsystem.as_str(), r.component.as_str()))
         .collect();
     assert_eq!(got, expected.into_iter().collect());
-    for path in PAPER_SUBSYSTEMS {
+    for path in ftarm_paper::SUBSYSTEMS {
         assert!(a.rows.iter().any(|r| r.subsystem == path), "{path}");
     }
 }

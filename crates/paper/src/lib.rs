@@ -4,7 +4,8 @@
 //! The library crates of ftarm work on any revolute arm and default to nothing of the paper's:
 //! their scenarios take the start, the target and the fault from the caller. What the paper
 //! fixes for its 5R arm — the Cartesian target of §4.1 and its θe, the controller poles the
-//! project tuned for that arm, the fault of §3.3 and §4.3.1 — lives here, for the reproduction
+//! project tuned for that arm, the fault of §3.3 and §4.3.1, the FMEA's decomposition of §2 —
+//! lives here, for the reproduction
 //! (`cargo xtask reproduce`), the tests that check the paper's figures and the examples. The
 //! arm itself is `fixtures/sirts.json` (its motors, and the same poles as `servo_poles_rad_s`);
 //! the scenario files under `fixtures/scenarios/` state the same case for the command line.
@@ -66,6 +67,15 @@ pub fn reference_controller_poles() -> Vec<Complex<f64>> {
     .map(|r| Complex::new(r, 0.0))
     .to_vec()
 }
+
+/// The paper's decomposition of a manipulator (§2, Table 1): a controller subsystem and an arm
+/// made of mechanical, actuator and sensor subsystems, as the FMEA's subsystem paths.
+pub const SUBSYSTEMS: [&str; 4] = [
+    "controller",
+    "arm/mechanical",
+    "arm/actuators",
+    "arm/sensors",
+];
 
 /// The faulty joint of §3.3 and §4.3.1 (0-based: joint 3).
 pub const FAULTY_JOINT: usize = 2;
