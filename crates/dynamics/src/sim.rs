@@ -394,28 +394,26 @@ impl SimulatedArm {
     fn stop_braked_joints(&mut self, h: f64) -> Result<()> {
         let n = self.dof();
         let band = self.options.dynamics.stick.velocity_band;
-        let slipping: Vec<bool> = (0..n)
-            .map(|i| self.effects.locked[i] && !self.rigid(i) && self.x[n + i].abs() >= band)
-            .collect();
-        if !slipping.iter().any(|&s| s) {
+        let slipping =
+            |a: &Self, i: usize| a.effects.locked[i] && !a.rigid(i) && a.x[n + i].abs() >= band;
+        // Called before every substep while a joint is locked: nothing is computed or
+        // allocated unless a finite brake slips.
+        if !(0..n).any(|i| slipping(self, i)) {
             return Ok(());
         }
-        let m = mass_matrix_actuated(&self.model, &mut self.data, &self.x[..n]).clone();
-        let stop: Vec<bool> = (0..n)
-            .map(|i| {
-                if self.effects.locked[i] && self.rigid(i) {
-                    return true;
-                }
-                let level = self.effects.brake_capacity[i]
-                    .unwrap_or(self.options.dynamics.lock_capacity)
-                    + self.effects.coulomb_scale[i] * self.model.coulomb_joint()[i];
-                slipping[i] && self.x[n + i].abs() < level * h / m[(i, i)]
-            })
-            .collect();
-        if (0..n).any(|i| stop[i] && !(self.effects.locked[i] && self.rigid(i))) {
-            self.plastic_stop(&stop)?;
+        mass_matrix_actuated(&self.model, &mut self.data, &self.x[..n]);
+        let stops = |a: &Self, i: usize| {
+            let level = a.effects.brake_capacity[i].unwrap_or(a.options.dynamics.lock_capacity)
+                + a.effects.coulomb_scale[i] * a.model.coulomb_joint()[i];
+            slipping(a, i) && a.x[n + i].abs() < level * h / a.data.M[(i, i)]
+        };
+        if !(0..n).any(|i| stops(self, i)) {
+            return Ok(());
         }
-        Ok(())
+        let stop: Vec<bool> = (0..n)
+            .map(|i| stops(self, i) || (self.effects.locked[i] && self.rigid(i)))
+            .collect();
+        self.plastic_stop(&stop)
     }
 
     /// Integrates from t to t + `dt` [s] holding `v_command` [V] (zero-order hold), with
