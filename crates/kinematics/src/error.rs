@@ -123,6 +123,15 @@ pub enum KinematicsError {
         /// Why, and what is supported.
         reason: String,
     },
+    /// A URDF in which two links, or two joints, share a name. URDF names each uniquely, and a
+    /// repeated name makes the tree ambiguous (which joint drives which link).
+    #[error("URDF names two {element}s '{name}': each {element} name must be unique")]
+    UrdfDuplicateName {
+        /// `"link"` or `"joint"`.
+        element: &'static str,
+        /// The repeated name.
+        name: String,
+    },
     /// A URDF whose links do not form one tree (an undefined link, several roots without a
     /// chosen base, a link not connected to the others).
     #[error("URDF is not a tree at link '{link}': {reason}")]
@@ -172,6 +181,15 @@ pub enum KinematicsError {
         joints: usize,
         /// The candidate tip links.
         candidates: Vec<String>,
+    },
+    /// A result that cannot be computed in floating point from the inputs given (it would
+    /// overflow or lose all precision); names the input that makes it so.
+    #[error("cannot compute {what}: {reason}")]
+    NotComputable {
+        /// The quantity.
+        what: String,
+        /// The input that makes it so, and what would work.
+        reason: String,
     },
     /// An IK or workspace target that is not usable (NaN, infinite, zero axis, …).
     #[error("invalid target: {reason}")]

@@ -330,10 +330,28 @@ struct Tree<'a> {
     joints: HashMap<&'a str, &'a urdf_rs::Joint>,
 }
 
+/// The elements by name; a name given twice is an error naming it (a map built with `collect`
+/// would keep the last silently, and the chain walk would then index past the chain).
+fn unique_names<'a, T>(
+    element: &'static str,
+    items: impl Iterator<Item = (&'a str, T)>,
+) -> Result<HashMap<&'a str, T>> {
+    let mut map = HashMap::new();
+    for (name, item) in items {
+        if map.insert(name, item).is_some() {
+            return Err(KinematicsError::UrdfDuplicateName {
+                element,
+                name: name.to_owned(),
+            });
+        }
+    }
+    Ok(map)
+}
+
 impl<'a> Tree<'a> {
     fn new(u: &'a urdf_rs::Robot) -> Result<Self> {
-        let links: HashMap<&str, &urdf_rs::Link> =
-            u.links.iter().map(|l| (l.name.as_str(), l)).collect();
+        let links = unique_names("link", u.links.iter().map(|l| (l.name.as_str(), l)))?;
+        let joints = unique_names("joint", u.joints.iter().map(|j| (j.name.as_str(), j)))?;
         let mut parent: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
         let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
         for j in &u.joints {
@@ -360,7 +378,7 @@ impl<'a> Tree<'a> {
             links,
             parent,
             children,
-            joints: u.joints.iter().map(|j| (j.name.as_str(), j)).collect(),
+            joints,
         };
         for l in &u.links {
             tree.ancestors(&l.name)?;

@@ -360,3 +360,33 @@ fn continuous_joint_round_trips_through_urdf() {
     let l = back.chain().joints()[4].limits;
     assert_eq!((l.min, l.max), (f64::NEG_INFINITY, f64::INFINITY));
 }
+
+/// URDF names links and joints uniquely: a repeated name is refused with the name (it used to
+/// index past the chain).
+#[test]
+fn a_repeated_link_or_joint_name_is_refused_naming_it() {
+    let limit = r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#;
+    let doc = |j2: &str, l3: &str| {
+        format!(
+            r#"<robot name="d"><link name="a"/><link name="b"/><link name="{l3}"/>
+      <joint name="j1" type="revolute"><parent link="a"/><child link="b"/>{limit}</joint>
+      <joint name="{j2}" type="revolute"><parent link="b"/><child link="{l3}"/>{limit}</joint>
+    </robot>"#
+        )
+    };
+    assert!(Robot::from_urdf_str(&doc("j2", "c")).is_ok());
+    for (text, element, name) in [
+        (doc("j1", "c"), "joint", "j1"),
+        (doc("j2", "b"), "link", "b"),
+    ] {
+        match Robot::from_urdf_str(&text) {
+            Err(KinematicsError::UrdfDuplicateName {
+                element: e,
+                name: n,
+            }) => {
+                assert_eq!((e, n.as_str()), (element, name));
+            }
+            other => panic!("expected a duplicate-name error, got {other:?}"),
+        }
+    }
+}
