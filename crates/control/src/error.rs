@@ -125,7 +125,7 @@ pub enum ControlError {
     },
     /// The equilibrium needs a voltage beyond the amplifier's range.
     #[error(
-        "joint {joint}: holding the operating point needs {voltage} V, beyond the amplifier \
+        "joint {joint}: holding the operating point needs {voltage:.4e} V, beyond the amplifier \
          range ±{limit} V"
     )]
     EquilibriumSaturates {

@@ -120,6 +120,32 @@ impl Chain {
         &self.tool
     }
 
+    /// An upper bound on the tool's distance from the base origin over every `q`: the sum of
+    /// the placements' and the tool's translation lengths (rotations keep lengths, so the
+    /// triangle inequality bounds |p_E|). With the part that contributes most, as
+    /// `(bound [m], joint index or None for the tool, its length [m])`.
+    pub fn reach_bound(&self) -> (f64, Option<usize>, f64) {
+        // |v| scaled by its largest component, so that 1e200 m is 1e200 m, not ∞ (v·v overflows).
+        let length = |v: &Vector3<f64>| {
+            let m = v.amax();
+            if m > 0.0 && m.is_finite() {
+                m * (v / m).norm()
+            } else {
+                m
+            }
+        };
+        let mut sum = length(&self.tool.translation.vector);
+        let mut largest = (None, sum);
+        for (i, j) in self.joints.iter().enumerate() {
+            let l = length(&j.placement.translation.vector);
+            sum += l;
+            if l > largest.1 || l.is_nan() {
+                largest = (Some(i), l);
+            }
+        }
+        (sum, largest.0, largest.1)
+    }
+
     /// Checks that `q` has one finite value per joint.
     pub fn check_q(&self, q: &[f64]) -> Result<()> {
         if q.len() != self.dof() {
@@ -203,13 +229,47 @@ impl Chain {
         self.check_q(q)?;
         let mut out = vec![Isometry3::identity(); self.dof()];
         self.frames_into(q, &mut out);
+        self.check_finite(
+            out.iter()
+                .flat_map(|x| x.translation.vector.iter().chain(x.rotation.coords.iter())),
+            "the joint frames",
+        )?;
         Ok(out)
     }
 
     /// Tool pose in the base, `X_0E` (the product of all joint transforms, then the tool).
     pub fn forward(&self, q: &[f64]) -> Result<Isometry3<f64>> {
         self.check_q(q)?;
-        Ok(self.forward_unchecked(q))
+        let x = self.forward_unchecked(q);
+        self.check_finite(
+            x.translation.vector.iter().chain(x.rotation.coords.iter()),
+            "the tool pose",
+        )?;
+        Ok(x)
+    }
+
+    /// An error naming the chain's largest part when a result computed from finite angles is
+    /// not finite (placements too large for f64 arithmetic).
+    fn check_finite<'a>(
+        &self,
+        values: impl IntoIterator<Item = &'a f64>,
+        what: &str,
+    ) -> Result<()> {
+        if values.into_iter().all(|v| v.is_finite()) {
+            return Ok(());
+        }
+        let (bound, part, length) = self.reach_bound();
+        let part = match part {
+            Some(i) => format!("joint {} ('{}')'s placement", i + 1, self.joints[i].name),
+            None => "the tool placement".to_owned(),
+        };
+        Err(KinematicsError::NotComputable {
+            what: what.to_owned(),
+            reason: format!(
+                "it overflows: the chain's reach bound is {bound:e} m, the largest part {part}, \
+                 {length:e} m long"
+            ),
+        })
     }
 
     /// [`Chain::forward`] without the checks (for inner loops of solvers). Panics on a wrong length.
@@ -231,6 +291,7 @@ impl Chain {
         let mut frames = vec![Isometry3::identity(); self.dof()];
         let mut jac = Matrix6xX::zeros(self.dof());
         self.jacobian_into(q, &mut frames, &mut jac);
+        self.check_finite(jac.iter(), "the Jacobian")?;
         Ok(jac)
     }
 

@@ -40,6 +40,12 @@ use std::collections::HashSet;
 /// are about 50 MB and a few seconds of forward kinematics.
 pub const MAX_SAMPLES: usize = 2_000_000;
 
+/// Most voxels the ball of the chain's reach may hold: a thousand per sample of
+/// [`MAX_SAMPLES`]. Past it, even the whole budget leaves all but a thousandth of the voxels
+/// empty, and the volume estimate (at most samples × voxel volume) measures the sample count,
+/// not the workspace; the voxel is refused before sampling.
+pub const MAX_REACH_VOXELS: f64 = 1000.0 * MAX_SAMPLES as f64;
+
 /// How the joint space is sampled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Sampling {
@@ -137,6 +143,7 @@ pub fn sample(chain: &Chain, opts: &WorkspaceOptions, lock: Option<Lock>) -> Res
             reason: format!("voxel size {} m is not positive", opts.voxel_size),
         });
     }
+    let reach = check_voxel(chain, opts.voxel_size)?;
     if let Some(l) = lock {
         check_lock(chain, l)?;
     }
@@ -206,7 +213,92 @@ pub fn sample(chain: &Chain, opts: &WorkspaceOptions, lock: Option<Lock>) -> Res
             }
         }
     }
-    Ok(summarise(points, opts.voxel_size, lock))
+    let w = summarise(points, opts.voxel_size, lock);
+    check_finite(&w, &reach)?;
+    Ok(w)
+}
+
+/// The chain's reach bound and the part that contributes most to it, for the messages.
+struct Reach {
+    bound: f64,
+    largest: String,
+}
+
+impl Reach {
+    fn of(chain: &Chain) -> Self {
+        let (bound, part, length) = chain.reach_bound();
+        let largest = match part {
+            Some(i) => format!(
+                "joint {} ('{}')'s placement, {length:e} m",
+                i + 1,
+                chain.joints()[i].name
+            ),
+            None => format!("the tool placement, {length:e} m"),
+        };
+        Self { bound, largest }
+    }
+}
+
+/// Refuses, before sampling, a voxel that cannot give a volume estimate for this chain: larger
+/// than the box every tool position lies in (side 2 × the reach bound), or so small that the
+/// reach ball holds more voxels than the sample budget could fill. Also refuses a chain whose
+/// reach is not finite.
+fn check_voxel(chain: &Chain, h: f64) -> Result<Reach> {
+    let reach = Reach::of(chain);
+    let r = reach.bound;
+    if !r.is_finite() {
+        return Err(KinematicsError::NotComputable {
+            what: "the workspace".to_owned(),
+            reason: format!(
+                "the chain's reach overflows (largest part: {})",
+                reach.largest
+            ),
+        });
+    }
+    if h > 2.0 * r {
+        return Err(KinematicsError::InvalidTarget {
+            reason: format!(
+                "voxel size {h:e} m is larger than the workspace's bounding box, which lies \
+                 within a cube of side {:.4e} m (twice the chain's reach bound): choose a voxel \
+                 several times smaller",
+                2.0 * r
+            ),
+        });
+    }
+    // Voxels in the reach ball, (4/3)π(r/h)³, against what the budget of samples can fill.
+    let ball = 4.0 / 3.0 * std::f64::consts::PI;
+    let cells = ball * (r / h).powi(3);
+    if cells > MAX_REACH_VOXELS {
+        let h_min = r * (ball / MAX_REACH_VOXELS).cbrt();
+        return Err(KinematicsError::InvalidTarget {
+            reason: format!(
+                "voxel size {h:e} m is too small for the sample budget: the reach ball \
+                 (radius {r:.4e} m; largest part: {}) holds about {cells:.3e} voxels, over \
+                 {MAX_REACH_VOXELS:e} (a thousand per sample of the budget), so the estimate \
+                 would count samples, not the workspace; use a voxel of at least {h_min:.3e} m",
+                reach.largest
+            ),
+        });
+    }
+    Ok(reach)
+}
+
+/// Refuses a workspace whose figures overflowed (placements too large for f64 arithmetic).
+fn check_finite(w: &Workspace, reach: &Reach) -> Result<()> {
+    let finite = w.points.iter().all(|p| p.iter().all(|v| v.is_finite()))
+        && w.volume().is_finite()
+        && w.bbox_volume().is_finite();
+    if finite {
+        return Ok(());
+    }
+    Err(KinematicsError::NotComputable {
+        what: "the workspace".to_owned(),
+        reason: format!(
+            "its positions or volume overflow with a voxel of {:e} m and a reach bound of {:e} \
+                 m (largest part: {})",
+            w.voxel_size, reach.bound, reach.largest
+        ),
+    })
 }
 
 /// Samples the full and the locked workspace with the same options and compares them.

@@ -197,3 +197,63 @@ fn bad_requests_are_typed_errors() {
     };
     assert!(workspace::sample(c.chain(), &empty_grid, None).is_err());
 }
+
+/// The reach bound bounds every tool position (triangle inequality over the placements), and is
+/// reached by the straight shell arm (l1 + l2 at the elbow's zero).
+#[test]
+fn the_reach_bound_bounds_every_tool_position() {
+    let r = robot();
+    let (bound, _, _) = r.chain().reach_bound();
+    let w = workspace::sample(r.chain(), &random(5000, 3), None).unwrap();
+    assert!(w.points.iter().all(|p| p.norm() <= bound + 1e-12));
+    let shell = shell_arm(0.4, 0.3);
+    assert!((shell.reach_bound().0 - 0.7).abs() < 1e-12);
+    let straight = shell.forward(&[0.0, 0.0, 0.0]).unwrap();
+    assert!((straight.translation.vector.norm() - 0.7).abs() < 1e-12);
+}
+
+/// A voxel larger than the reach cube, or so small that the reach ball holds more voxels than
+/// MAX_REACH_VOXELS, is refused before sampling; the limits sit where the reach says.
+#[test]
+fn voxels_that_cannot_give_a_volume_are_refused() {
+    let shell = shell_arm(0.4, 0.3);
+    let with = |h: f64| WorkspaceOptions {
+        sampling: Sampling::Random {
+            samples: 10,
+            seed: 0,
+        },
+        voxel_size: h,
+    };
+    // Side of the reach cube: 1.4 m.
+    assert!(workspace::sample(&shell, &with(1.4), None).is_ok());
+    let e = workspace::sample(&shell, &with(1.41), None).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("larger than the workspace's bounding box"),
+        "{e}"
+    );
+    // Smallest voxel: r·(4π/3 / MAX_REACH_VOXELS)^(1/3).
+    let h_min = 0.7 * (4.0 / 3.0 * PI / workspace::MAX_REACH_VOXELS).cbrt();
+    assert!(workspace::sample(&shell, &with(h_min * 1.001), None).is_ok());
+    let e = workspace::sample(&shell, &with(h_min * 0.999), None).unwrap_err();
+    assert!(
+        e.to_string().contains("too small for the sample budget"),
+        "{e}"
+    );
+}
+
+/// A chain whose placements overflow f64 gives an error naming the joint, not a null volume;
+/// so does its FK.
+#[test]
+fn an_overflowing_chain_is_an_error_naming_the_joint() {
+    let mut shell = shell_arm(0.4, 0.3).joints().to_vec();
+    shell[1].placement = Isometry3::translation(1.0e308, 0.0, 0.0);
+    shell[2].placement = Isometry3::translation(1.7e308, 0.0, 0.0);
+    let chain = Chain::new(shell, Isometry3::translation(0.3, 0.0, 0.0));
+    let e = workspace::sample(&chain, &random(10, 0), None).unwrap_err();
+    assert!(matches!(e, KinematicsError::NotComputable { .. }), "{e}");
+    assert!(e.to_string().contains("joint 3 ('elbow')"), "{e}");
+    let e = chain.forward(&[0.0, 0.0, 0.0]).unwrap_err();
+    assert!(e.to_string().contains("joint 3 ('elbow')"), "{e}");
+    assert!(chain.jacobian(&[0.0, 0.0, 0.0]).is_err());
+}
