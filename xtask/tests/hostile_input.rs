@@ -1,4 +1,4 @@
-//! Hostile input and failing writes (issue 16): for every class of the issue, one `error:` line
+//! Hostile input and failing writes (issues 16 and 27): for every class of the issues, one `error:` line
 //! and exit 2 (or a correct result), within seconds; a failed run leaves its output folder as
 //! it was. Plus a seeded property test that feeds mutated robot, FMEA (JSON and CSV) and
 //! campaign files to the loaders and asserts a typed error or a valid value, never a panic
@@ -610,12 +610,524 @@ fn class6_free_fall_headline_and_caption_use_the_real_duration() {
     assert!(svg.contains("t = 0.4 s"), "postures.svg title");
 }
 
+// ---- Round 2 (issue 27): repeated URDF names, non-finite figures, long runs -----------------
+
+/// `fixtures/sirts.urdf` with `from` replaced by `to` (once), written to `dir/name`.
+fn urdf_with(dir: &Path, name: &str, from: &str, to: &str) -> String {
+    let text = std::fs::read_to_string(fixture("sirts.urdf")).unwrap();
+    assert!(text.contains(from), "{from} not in sirts.urdf");
+    write(dir, name, &text.replacen(from, to, 1))
+}
+
+/// The URDF commands a user reaches a file through: import, FK, workspace.
+fn urdf_commands<'a>(file: &'a str, out: &'a str) -> Vec<Vec<&'a str>> {
+    vec![
+        vec!["urdf", "--robot", file],
+        vec!["fk", "--robot", file, "--q", "0,0,0,0,0", "--json"],
+        vec![
+            "workspace",
+            "--robot",
+            file,
+            "--samples",
+            "100",
+            "--out",
+            out,
+            "--json",
+        ],
+    ]
+}
+
+#[test]
+fn class7_a_urdf_with_a_repeated_joint_or_link_name_is_refused_naming_it() {
+    let dir = scratch("urdf_dup");
+    let out = dir.join("w");
+    let out = out.to_str().unwrap();
+    let joint = urdf_with(
+        &dir,
+        "joint.urdf",
+        r#"<joint name="joint2""#,
+        r#"<joint name="joint1""#,
+    );
+    let link = urdf_with(
+        &dir,
+        "link.urdf",
+        r#"<link name="link3">"#,
+        r#"<link name="link2">"#,
+    );
+    for (file, needles) in [
+        (&joint, ["two joints", "'joint1'"]),
+        (&link, ["two links", "'link2'"]),
+    ] {
+        for args in urdf_commands(file, out) {
+            let o = within(QUICK, &args);
+            assert_one_line_error(&o, &needles);
+        }
+    }
+    assert!(!dir.join("w").exists());
+}
+
+#[test]
+fn class7_a_voxel_larger_than_the_workspace_or_too_small_for_the_budget_is_refused() {
+    let dir = scratch("ws_voxel");
+    let out = dir.join("w");
+    let out = out.to_str().unwrap();
+    for (voxel, needles) in [
+        (
+            "--voxel=1e308",
+            ["larger than the workspace's bounding box", "1e308"],
+        ),
+        (
+            "--voxel=1e-300",
+            ["too small for the sample budget", "1e-300"],
+        ),
+    ] {
+        let o = within(
+            QUICK,
+            &[
+                "workspace",
+                "--robot",
+                "fixtures/sirts.json",
+                "--samples",
+                "100",
+                voxel,
+                "--out",
+                out,
+                "--json",
+            ],
+        );
+        assert_one_line_error(&o, &needles);
+    }
+    assert!(!dir.join("w").exists());
+}
+
+/// sirts.urdf with joint3's origin huge (finite, so the file loads: `1e308 0 0`), and with
+/// one whose length overflows (`1.7e308` thrice), written to `dir`.
+fn extreme_origins(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(fixture("sirts.urdf")).unwrap();
+    let at = text.find(r#"<joint name="joint3""#).unwrap();
+    let k = at + text[at..].find("xyz=\"").unwrap() + 5;
+    let end = k + text[k..].find('"').unwrap();
+    ["1e308 0 0", "1.7e308 1.7e308 1.7e308"]
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let mut t = text.clone();
+            t.replace_range(k..end, v);
+            write(dir, &format!("extreme{i}.urdf"), &t)
+        })
+        .collect()
+}
+
+#[test]
+fn class7_an_extreme_joint_origin_gives_an_error_naming_the_joint() {
+    let dir = scratch("ws_origin");
+    let out = dir.join("w");
+    let out = out.to_str().unwrap();
+    for f in extreme_origins(&dir) {
+        let o = within(
+            QUICK,
+            &[
+                "workspace",
+                "--robot",
+                &f,
+                "--samples",
+                "100",
+                "--out",
+                out,
+                "--json",
+            ],
+        );
+        assert_one_line_error(&o, &["joint 3", "joint3"]);
+    }
+    assert!(!dir.join("w").exists());
+}
+
+/// An FMEA file of `rows` failure modes, each linked to a fault of the 5R arm (the linked rows
+/// of fixtures/fmea/sirts.json, repeated with new ids).
+fn big_fmea(dir: &Path, rows: usize) -> String {
+    let text = std::fs::read_to_string(fixture("fmea/sirts.json")).unwrap();
+    let mut a: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let linked: Vec<serde_json::Value> = a["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r.get("fault").is_some())
+        .cloned()
+        .collect();
+    let many: Vec<serde_json::Value> = (0..rows)
+        .map(|k| {
+            let mut r = linked[k % linked.len()].clone();
+            r["id"] = format!("row-{k}").into();
+            r
+        })
+        .collect();
+    a["rows"] = many.into();
+    write(dir, "big.json", &a.to_string())
+}
+
+#[test]
+fn class7_fmea_check_refuses_a_run_budget_over_the_limit_before_simulating() {
+    let dir = scratch("fmea_budget");
+    let f = big_fmea(&dir, 5000);
+    let out = dir.join("o");
+    let o = within(
+        QUICK,
+        &[
+            "fmea-check",
+            &f,
+            "--runs",
+            "1000",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_one_line_error(&o, &["× --runs 1000", "over the limit of 1000000"]);
+    assert!(!out.exists());
+}
+
+#[test]
+fn class7_a_long_fmea_check_shows_progress_on_a_terminal() {
+    let dir = scratch("fmea_progress");
+    let f = big_fmea(&dir, 5000);
+    let out = dir.join("o");
+    let log = dir.join("tty.log");
+    // `script` gives the program a terminal; its output is copied to `log` as it comes.
+    let cmd = format!(
+        "{} fmea-check {f} --runs 1 --out {}",
+        env!("CARGO_BIN_EXE_xtask"),
+        out.display()
+    );
+    let mut child = Command::new("script")
+        .args(["-qfec", &cmd, log.to_str().unwrap()])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("script (util-linux) runs");
+    let t = Instant::now();
+    let mut seen = false;
+    while t.elapsed() < Duration::from_secs(30) && !seen {
+        std::thread::sleep(Duration::from_millis(200));
+        let text = std::fs::read(&log).unwrap_or_default();
+        seen = String::from_utf8_lossy(&text).contains("fmea-check runs");
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    // `script` runs the program in its own session: end it too.
+    let _ = Command::new("pkill")
+        .args(["-f", &format!("--out {}", out.display())])
+        .status();
+    assert!(
+        seen,
+        "no progress bar within 30 s: {:?}",
+        std::fs::read_to_string(&log)
+    );
+}
+
+/// The JSON keys that docs/architecture.md says may be `null` (its section "Absent values in
+/// JSON outputs": the first `key` of each table row).
+fn documented_nulls() -> Vec<String> {
+    let doc = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../docs/architecture.md"
+    ))
+    .unwrap();
+    let start = doc
+        .find("## Absent values in JSON outputs")
+        .expect("the section exists");
+    let section = &doc[start + 3..];
+    let section = &section[..section.find("\n## ").unwrap_or(section.len())];
+    let keys: Vec<String> = section
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split('`').next())
+        .map(String::from)
+        .collect();
+    assert!(!keys.is_empty(), "no keys in the section");
+    keys
+}
+
+/// Every number under `v` is finite (serde_json has no NaN: a non-finite f64 prints as null),
+/// and every null stands at a documented key (its own, or its array's).
+fn check_json(
+    v: &serde_json::Value,
+    key: &str,
+    path: &str,
+    allowed: &[String],
+    bad: &mut Vec<String>,
+) {
+    match v {
+        serde_json::Value::Null if !allowed.iter().any(|k| k == key) => {
+            bad.push(format!("null at {path}"))
+        }
+        serde_json::Value::Number(n) if !n.as_f64().is_some_and(f64::is_finite) => {
+            bad.push(format!("{n} at {path}"))
+        }
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                check_json(x, key, &format!("{path}[{i}]"), allowed, bad);
+            }
+        }
+        serde_json::Value::Object(o) => {
+            for (k, x) in o {
+                check_json(x, k, &format!("{path}.{k}"), allowed, bad);
+            }
+        }
+        _ => {}
+    }
+}
+
+#[test]
+fn class7_every_json_command_prints_finite_numbers_and_only_documented_nulls() {
+    let allowed = documented_nulls();
+    let dir = scratch("json_finite");
+    let d = |name: &str| dir.join(name).display().to_string();
+    let spec = write(&dir, "spec.json", &campaign_spec(serde_json::json!({})));
+    let extreme = extreme_origins(&dir);
+    // The paper's arm (with its motors) with joint 3's length d huge, and overflowing.
+    let arm: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture("sirts.json")).unwrap()).unwrap();
+    let extreme_arm: Vec<String> = [1e300, 1.7e308]
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let mut a = arm.clone();
+            a["joints"][2]["placement"]["mdh"]["d"] = (*d).into();
+            write(&dir, &format!("extreme{i}.json"), &a.to_string())
+        })
+        .collect();
+    let q5 = "0.3,-0.2,0.9,0.1,-0.4";
+    let mut cmds: Vec<Vec<String>> = Vec::new();
+    let mut add = |args: &[&str]| cmds.push(args.iter().map(|a| a.to_string()).collect());
+    let robots = [
+        "fixtures/sirts.json",
+        &extreme[0],
+        &extreme[1],
+        &extreme_arm[0],
+        &extreme_arm[1],
+    ];
+    for robot in robots {
+        add(&["fk", "--robot", robot, "--q", q5, "--frames", "--json"]);
+        add(&[
+            "workspace",
+            "--robot",
+            robot,
+            "--samples",
+            "500",
+            "--out",
+            &d("w"),
+            "--json",
+        ]);
+        add(&[
+            "dynamics",
+            "--robot",
+            robot,
+            "--q",
+            q5,
+            "--qd",
+            q5,
+            "--v",
+            "1,2,3,4,5",
+            "--json",
+        ]);
+        add(&["linearise", "--robot", robot, "--q", q5, "--json"]);
+        add(&["place", "--robot", robot, "--q", q5, "--json"]);
+        add(&["bench", "--robot", robot, "--json"]);
+    }
+    add(&[
+        "fk",
+        "--robot",
+        "fixtures/robots/ur5_robot.urdf",
+        "--tip",
+        "tool0",
+        "--q",
+        "0,1,2,3,4,5",
+        "--json",
+    ]);
+    add(&[
+        "dynamics",
+        "--robot",
+        "fixtures/robots/ur5_robot.urdf",
+        "--tip",
+        "tool0",
+        "--q",
+        "0.1,0.2,0.3,0.4,0.5,0.6",
+        "--qdd",
+        "1,1,1,1,1,1",
+        "--json",
+    ]);
+    add(&[
+        "workspace",
+        "--robot",
+        "fixtures/sirts.json",
+        "--samples",
+        "500",
+        "--lock",
+        "3=0",
+        "--deg",
+        "--out",
+        &d("wl"),
+        "--json",
+    ]);
+    add(&[
+        "workspace",
+        "--robot",
+        "fixtures/sirts.json",
+        "--samples",
+        "100",
+        "--voxel=1e308",
+        "--out",
+        &d("wv"),
+        "--json",
+    ]);
+    add(&[
+        "ik",
+        "--robot",
+        "fixtures/sirts.json",
+        "--position",
+        "0.3003,0.5201,0.7997",
+        "--pitch",
+        "10",
+        "--deg",
+        "--json",
+    ]);
+    add(&[
+        "ik",
+        "--robot",
+        "fixtures/sirts.json",
+        "--position",
+        "0.3003,0.52014,0.79965",
+        "--pitch",
+        "10",
+        "--deg",
+        "--lock",
+        "3=0",
+        "--priority",
+        "orientation",
+        "--json",
+    ]);
+    add(&["linearise", "--robot", "fixtures/sirts.json", "--json"]);
+    add(&["place", "--robot", "fixtures/sirts.json", "--json"]);
+    add(&[
+        "place",
+        "--robot",
+        "fixtures/robots/panda_assumed_motors.json",
+        "--position",
+        "0.45,0.2,0.35",
+        "--rpy",
+        "180,0,0",
+        "--deg",
+        "--json",
+    ]);
+    add(&["fmea", "fixtures/fmea/sirts.json", "--json"]);
+    add(&[
+        "campaign",
+        "--spec",
+        &spec,
+        "--out",
+        &d("c"),
+        "--quiet",
+        "--json",
+    ]);
+    add(&[
+        "campaign",
+        "--spec",
+        &spec,
+        "--shard",
+        "1/2",
+        "--out",
+        &d("c1"),
+        "--quiet",
+    ]);
+    add(&[
+        "campaign",
+        "--spec",
+        &spec,
+        "--shard",
+        "2/2",
+        "--out",
+        &d("c2"),
+        "--quiet",
+    ]);
+    add(&[
+        "campaign",
+        "merge",
+        &d("c1"),
+        &d("c2"),
+        "--out",
+        &d("cm"),
+        "--json",
+    ]);
+    let mut names: Vec<String> = std::fs::read_dir(fixture("scenarios"))
+        .unwrap()
+        .map(|e| {
+            e.unwrap()
+                .path()
+                .file_stem()
+                .unwrap()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    names.sort();
+    for name in &names {
+        add(&[
+            "scenario",
+            name,
+            "--out",
+            &d(&format!("s-{name}")),
+            "--quiet",
+            "--json",
+        ]);
+    }
+    let mut bad = Vec::new();
+    for args in &cmds {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = xtask(&args);
+        match o.status.code() {
+            Some(0) if args.contains(&"--json") => {
+                let v = json_of(&o);
+                let mut found = Vec::new();
+                check_json(&v, "", "", &allowed, &mut found);
+                bad.extend(found.into_iter().map(|f| format!("{args:?}: {f}")));
+            }
+            Some(0) => {}
+            _ => assert_one_line_error(&o, &[]),
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
 // ---- The loaders under mutation --------------------------------------------------------------
 
 mod mutated {
     use super::fixture;
-    use crate::common::mutate::{config, edits, mutate};
+    use crate::common::mutate::{config, edits, mutate, named_edits};
     use proptest::prelude::*;
+
+    /// The first link or joint name that the URDF text gives twice, read independently of the
+    /// loader (each `<link name=…` / `<joint name=…` element in document order).
+    fn repeated_name(text: &str) -> Option<(&'static str, String)> {
+        let mut seen: Vec<(&'static str, String)> = Vec::new();
+        for element in ["link", "joint"] {
+            let open = format!("<{element} name=\"");
+            let mut from = 0;
+            while let Some(k) = text[from..].find(&open) {
+                let s = from + k + open.len();
+                let Some(len) = text[s..].find('"') else {
+                    break;
+                };
+                let item = (element, text[s..s + len].to_string());
+                if seen.contains(&item) {
+                    return Some(item);
+                }
+                seen.push(item);
+                from = s + len;
+            }
+        }
+        None
+    }
 
     fn read(name: &str) -> String {
         std::fs::read_to_string(fixture(name)).unwrap()
@@ -657,10 +1169,26 @@ mod mutated {
         }
 
         #[test]
-        fn urdf_files(e in edits()) {
+        fn urdf_files(e in named_edits()) {
             let text = mutate(&read("sirts.urdf"), &e);
-            if let Ok(robot) = ftarm_kinematics::Robot::from_urdf_str(&text) {
-                prop_assert!(robot.dof() >= 1);
+            match ftarm_kinematics::Robot::from_urdf_str(&text) {
+                Ok(robot) => {
+                    // A valid value, whose names are unique, and whose FK and workspace run.
+                    prop_assert!(robot.dof() >= 1);
+                    prop_assert!(repeated_name(&text).is_none(), "{:?}", repeated_name(&text));
+                    let _ = robot.chain().forward(&vec![0.1; robot.dof()]);
+                    let opts = ftarm_kinematics::workspace::WorkspaceOptions {
+                        sampling: ftarm_kinematics::workspace::Sampling::Random { samples: 50, seed: 1 },
+                        voxel_size: 0.05,
+                    };
+                    if let Ok(w) = ftarm_kinematics::workspace::sample(robot.chain(), &opts, None) {
+                        prop_assert!(w.volume().is_finite() && w.bbox_volume().is_finite());
+                    }
+                }
+                Err(ftarm_kinematics::KinematicsError::UrdfDuplicateName { element, name }) => {
+                    prop_assert_eq!(repeated_name(&text), Some((element, name)));
+                }
+                Err(_) => {}
             }
         }
 

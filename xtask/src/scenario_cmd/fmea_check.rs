@@ -370,6 +370,7 @@ pub fn check(
     let arm = Arm::new(robot).context("building the controlled arm")?;
     // The runs to do: (row index, run number, onset), seeded per row so a row's runs do not
     // depend on the others.
+    check_run_budget(&report.rows, opts.runs)?;
     let mut jobs = Vec::new();
     let mut skipped = Vec::new();
     for (i, r) in report.rows.iter().enumerate() {
@@ -514,6 +515,24 @@ pub fn check(
 /// Most seeded runs per failure mode: each is a simulation of the whole task, listed before
 /// the runs start, so a larger `--runs` is refused with the number and this limit.
 pub const MAX_RUNS_PER_ROW: usize = 10_000;
+
+/// Most simulations in one check, rows × runs: the campaign's own limit
+/// ([`ftarm_fdi::campaign::MAX_RUNS`]), as each is a whole task simulated.
+pub const MAX_TOTAL_RUNS: usize = ftarm_fdi::campaign::MAX_RUNS;
+
+/// Refuses, before the first simulation, a check of more than [`MAX_TOTAL_RUNS`] runs, with
+/// the count and the limit.
+fn check_run_budget(rows: &[ftarm_fmea::RankedRow], runs: usize) -> Result<()> {
+    let linked = rows.iter().filter(|r| r.row.fault.is_some()).count();
+    let total = linked.saturating_mul(runs);
+    if total > MAX_TOTAL_RUNS {
+        anyhow::bail!(
+            "{linked} linked rows × --runs {runs} = {total} simulations, over the limit of \
+             {MAX_TOTAL_RUNS} per check"
+        );
+    }
+    Ok(())
+}
 
 /// The `fmea-check` subcommand from its arguments.
 pub fn run_args(a: &super::FmeaCheckArgs) -> Result<()> {

@@ -832,6 +832,7 @@ pub fn validate(file: ScenarioFile, dir: &Path, repo: &Path) -> Result<Scenario>
 // folder: the loader lives in the binary, so its property test is a unit test).
 #[cfg(test)]
 #[path = "../../tests/common/mutate.rs"]
+#[allow(dead_code)] // the URDF-only edits are used by hostile_input.rs, not here
 mod mutate;
 
 #[cfg(test)]

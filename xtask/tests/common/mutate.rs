@@ -33,6 +33,9 @@ pub enum Edit {
     Delete(usize, usize),
     Duplicate(usize, usize),
     Truncate(usize),
+    /// The value of the k-th `name="…"` attribute replaced by the m-th's (mod their count):
+    /// two links or two joints that share a name, in a URDF.
+    Rename(usize, usize),
 }
 
 pub fn edits() -> impl Strategy<Value = Vec<Edit>> {
@@ -43,6 +46,31 @@ pub fn edits() -> impl Strategy<Value = Vec<Edit>> {
         1 => any::<usize>().prop_map(Edit::Truncate),
     ];
     proptest::collection::vec(e, 1..4)
+}
+
+/// [`edits`] plus repeated names (for XML files whose elements are named, URDF's links and
+/// joints).
+pub fn named_edits() -> impl Strategy<Value = Vec<Edit>> {
+    let e = prop_oneof![
+        3 => edits().prop_map(|v| v[0].clone()),
+        1 => (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Edit::Rename(a, b)),
+    ];
+    proptest::collection::vec(e, 1..4)
+}
+
+/// The spans of the values of `name="…"` attributes.
+pub fn name_values(text: &str) -> Vec<(usize, usize)> {
+    let mut v = Vec::new();
+    let mut from = 0;
+    while let Some(k) = text[from..].find("name=\"") {
+        let s = from + k + "name=\"".len();
+        let Some(len) = text[s..].find('"') else {
+            break;
+        };
+        v.push((s, s + len));
+        from = s + len;
+    }
+    v
 }
 
 /// Char-boundary-safe position `k mod len`.
@@ -111,6 +139,15 @@ pub fn mutate(text: &str, edits: &[Edit]) -> String {
             Edit::Truncate(k) => {
                 let s = at(&t, k);
                 t.truncate(s);
+            }
+            Edit::Rename(k, m) => {
+                let spans = name_values(&t);
+                if !spans.is_empty() {
+                    let (s, e) = spans[k % spans.len()];
+                    let (a, b) = spans[m % spans.len()];
+                    let name = t[a..b].to_string();
+                    t.replace_range(s..e, &name);
+                }
             }
         }
     }

@@ -314,8 +314,9 @@ pub struct ScenarioReport {
     pub alternative: AlternativeSummary,
     /// The paper's printed alternative (60°, 18°, 0°, −8°, 0°) and its position error [m].
     pub paper_alternative_deg: Vec<f64>,
-    /// Position error of the paper's printed configuration [m].
-    pub paper_alternative_position_error_m: f64,
+    /// Position error of the paper's printed configuration [m]; `None` (null) on other arms,
+    /// which have no printed configuration.
+    pub paper_alternative_position_error_m: Option<f64>,
     /// Trajectory profile.
     pub profile: Profile,
     /// The reconfiguration starts [s].
@@ -633,9 +634,9 @@ pub fn run(robot: &Robot, opts: &ScenarioOptions) -> Result<ScenarioRun> {
         Vec::new()
     };
     let paper_err = if paper_alt.is_empty() {
-        f64::NAN
+        None
     } else {
-        target.position_error(&chain.forward(&paper_alt)?)
+        Some(target.position_error(&chain.forward(&paper_alt)?))
     };
     let deg = |v: &[f64]| v.iter().map(|a| a.to_degrees()).collect::<Vec<_>>();
     let report = ScenarioReport {
