@@ -1,0 +1,75 @@
+//! The crate's one error type.
+
+use thiserror::Error;
+
+/// What can go wrong in identification.
+#[derive(Debug, Error)]
+pub enum IdentError {
+    /// A joint without link parameters where the standard parameters are read from the robot.
+    #[error("joint {joint}: the robot file gives no link parameters (mass, com, inertia)")]
+    MissingLink {
+        /// The joint (1-based).
+        joint: usize,
+    },
+    /// A state or torque vector of the wrong length.
+    #[error("{what}: {got} values for {expected} joints")]
+    Length {
+        /// Which vector.
+        what: String,
+        /// Its length.
+        got: usize,
+        /// The number of joints.
+        expected: usize,
+    },
+    /// A NaN or infinite value in the data.
+    #[error("{what}: sample {sample}, joint {joint} is {value}, not finite")]
+    NonFinite {
+        /// Which signal.
+        what: String,
+        /// The sample (0-based).
+        sample: usize,
+        /// The joint (1-based).
+        joint: usize,
+        /// The value.
+        value: f64,
+    },
+    /// Data that does not excite the base parameters enough to identify them.
+    #[error(
+        "the data do not identify the {base} base parameters: the stacked regressor has rank \
+         {rank} and condition number {condition:.3e} (tolerance {tolerance:e}); excite every \
+         joint (more motion, longer logs)"
+    )]
+    NotExciting {
+        /// Numerical rank of the data's base regressor.
+        rank: usize,
+        /// Number of base parameters.
+        base: usize,
+        /// Its condition number.
+        condition: f64,
+        /// The relative rank tolerance.
+        tolerance: f64,
+    },
+    /// Too few samples for the number of parameters.
+    #[error(
+        "{samples} torque samples for {parameters} parameters: at least as many samples as parameters plus one are needed"
+    )]
+    TooShort {
+        /// Scalar equations (samples × joints).
+        samples: usize,
+        /// Parameters to estimate.
+        parameters: usize,
+    },
+    /// A request over a stated budget, refused before allocating.
+    #[error("{what}: {value} is over the limit of {limit}")]
+    Budget {
+        /// What is sized.
+        what: String,
+        /// The size asked.
+        value: usize,
+        /// The limit.
+        limit: usize,
+    },
+}
+
+/// `Result` with [`IdentError`].
+pub type Result<T> = std::result::Result<T, IdentError>;
