@@ -59,6 +59,12 @@ pub enum IdentError {
         /// Parameters to estimate.
         parameters: usize,
     },
+    /// A filter or differentiation that cannot be done on the signal given.
+    #[error("signal processing: {reason}")]
+    Signal {
+        /// What is wrong, with the figures.
+        reason: String,
+    },
     /// A request over a stated budget, refused before allocating.
     #[error("{what}: {value} is over the limit of {limit}")]
     Budget {

@@ -5,7 +5,8 @@
 //! ([`regressor`]); only some combinations of π act on the torques, the **base parameters**,
 //! found by a column-pivoted QR of Y stacked over random states ([`base`]); they are estimated
 //! by least squares, ordinary or weighted by each joint's error variance, with their standard
-//! deviations ([`estimate`]).
+//! deviations ([`estimate`]). Logged positions are filtered without phase and differentiated
+//! ([`signal`]).
 //!
 //! ```
 //! use ftarm_ident::{Columns, Regressor, base::{self, BaseOptions}};
@@ -27,6 +28,7 @@ pub mod base;
 pub mod error;
 pub mod estimate;
 pub mod regressor;
+pub mod signal;
 
 pub use base::{BaseOptions, BaseParameters};
 pub use error::{IdentError, Result};
