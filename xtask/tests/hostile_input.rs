@@ -814,9 +814,10 @@ fn class7_a_long_fmea_check_shows_progress_on_a_terminal() {
     }
     let _ = child.kill();
     let _ = child.wait();
-    // `script` runs the program in its own session: end it too.
+    // `script` runs the program in its own session (it gets SIGHUP when the terminal closes);
+    // end it by its output path in case it did not.
     let _ = Command::new("pkill")
-        .args(["-f", &format!("--out {}", out.display())])
+        .args(["-f", &out.display().to_string()])
         .status();
     assert!(
         seen,
