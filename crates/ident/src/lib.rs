@@ -27,6 +27,7 @@
 pub mod base;
 pub mod error;
 pub mod estimate;
+pub mod excitation;
 pub mod regressor;
 pub mod signal;
 

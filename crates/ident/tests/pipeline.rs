@@ -1,0 +1,102 @@
+//! Identification end to end on a log simulated by ftarm: a designed Fourier excitation of the
+//! paper's arm sampled at 1 kHz, its torques from ftarm's RNEA plus the motors' friction and
+//! armature; from the logged q alone (zero-phase filtered, differentiated twice) the base
+//! parameters come back.
+
+use ftarm_dynamics::{Data, Model};
+use ftarm_ident::base::{self, BaseOptions};
+use ftarm_ident::estimate::{Weighting, estimate};
+use ftarm_ident::excitation::{self, Bounds, DesignOptions};
+use ftarm_ident::signal::{Butterworth, derivative};
+use ftarm_ident::{Columns, Regressor};
+use ftarm_kinematics::Robot;
+use nalgebra::{DMatrix, DVector};
+
+#[test]
+fn the_base_parameters_come_back_from_a_simulated_excitation_log() {
+    let robot = Robot::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/sirts.json"
+    ))
+    .unwrap();
+    // Viscous friction and armature; no Coulomb column (its sign at q̇ ≈ 0 is what a
+    // differentiated log gets wrong, the subject of another test).
+    let cols = Columns {
+        coulomb: false,
+        offset: false,
+        ..Columns::default()
+    };
+    let reg = Regressor::new(&robot, cols);
+    let b = base::base_parameters(&reg, &robot, &BaseOptions::default()).unwrap();
+    let bounds = Bounds::uniform(&robot, 1.5, 4.0);
+    let opts = DesignOptions {
+        iterations: 60,
+        samples: 100,
+        ..DesignOptions::default()
+    };
+    let d = excitation::design(&reg, &b, &bounds, &opts).unwrap();
+    assert!(d.condition < 1e4, "condition {}", d.condition);
+    // The limits hold on a fine grid.
+    let fs = 1000.0;
+    let len = (d.trajectory.period * fs) as usize;
+    let path: Vec<_> = (0..len).map(|k| d.trajectory.at(k as f64 / fs)).collect();
+    for (q, qd, qdd) in &path {
+        for j in 0..reg.dof() {
+            assert!(q[j] >= bounds.position[j].0 && q[j] <= bounds.position[j].1);
+            assert!(qd[j].abs() <= 1.5 && qdd[j].abs() <= 4.0);
+        }
+    }
+    // The log: torques from ftarm's own RNEA with the motors' terms.
+    let model = Model::new(&robot).unwrap();
+    let mut data = Data::new(&model);
+    let n = reg.dof();
+    let tau: Vec<Vec<f64>> = path
+        .iter()
+        .map(|(q, qd, qdd)| {
+            let t = ftarm_dynamics::rnea(&model, &mut data, q, qd, qdd).clone();
+            (0..n)
+                .map(|i| {
+                    let a = robot.actuator(i).unwrap();
+                    let g = a.gear_ratio;
+                    t[i] + a.rotor_inertia * g * g * qdd[i] + a.viscous * g * g * qd[i]
+                })
+                .collect()
+        })
+        .collect();
+    // From q alone: filter, differentiate twice.
+    let f = Butterworth::low_pass(4, 20.0, fs).unwrap();
+    let mut q_f = vec![vec![0.0; len]; n];
+    let mut qd_f = q_f.clone();
+    let mut qdd_f = q_f.clone();
+    for j in 0..n {
+        let q: Vec<f64> = path.iter().map(|s| s.0[j]).collect();
+        q_f[j] = f.filtfilt(&q).unwrap();
+        qd_f[j] = derivative(&q_f[j], 1.0 / fs).unwrap();
+        qdd_f[j] = derivative(&qd_f[j], 1.0 / fs).unwrap();
+    }
+    // Leave out half a second at each end, where the filter settles from its padding (a
+    // real log records several periods and keeps the middle ones).
+    let keep: Vec<usize> = (500..len - 500).step_by(5).collect();
+    let mut w = DMatrix::zeros(keep.len() * n, b.rank());
+    let mut y = DMatrix::zeros(n, reg.parameters());
+    let mut t = DVector::zeros(keep.len() * n);
+    for (r, &k) in keep.iter().enumerate() {
+        let at = |v: &Vec<Vec<f64>>| (0..n).map(|j| v[j][k]).collect::<Vec<_>>();
+        reg.compute_into(&at(&q_f), &at(&qd_f), &at(&qdd_f), &mut y)
+            .unwrap();
+        w.view_mut((r * n, 0), (n, b.rank()))
+            .copy_from(&b.reduce(&y));
+        for j in 0..n {
+            t[r * n + j] = tau[k][j];
+        }
+    }
+    let e = estimate(&w, &t, n, Weighting::Ordinary, 1e-12).unwrap();
+    let truth = b.of(&reg.parameters_of(&robot).unwrap());
+    let err = (&e.beta - &truth).amax() / truth.amax();
+    eprintln!(
+        "condition {:.1}, relative error {err:e}, torque RMS {:?}",
+        d.condition, e.rms
+    );
+    // 1.3e-6 reached: the O(h²) error of the differences at 1 kHz (≈ 1e-6 rad/s on q̇).
+    assert!(err < 1e-5, "relative error {err:e}");
+}
