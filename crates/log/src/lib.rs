@@ -6,6 +6,8 @@
 //! Monitor replay, calibration and identification read this type and never a format.
 //!
 //! - [`rtde`]: UR RTDE recordings (UR's `record.py`, ur_rtde's file recording).
+//! - [`columns`]: any CSV with a column map (time column and unit, a pattern and unit per
+//!   signal).
 //!
 //! Every table's time is strictly increasing. An exact repeat of a sample is dropped and
 //! counted ([`Table::repeats_dropped`]); the same stamp with other values, time going back,
@@ -41,6 +43,7 @@
 //! ```
 
 mod align;
+pub mod columns;
 mod csvio;
 mod error;
 mod names;

@@ -6,6 +6,7 @@ mod common;
 use std::path::Path;
 
 use common::mutate::{config, edits, mutate};
+use ftarm_log::columns::{ColumnMap, read_csv_from};
 use ftarm_log::rtde::{RtdeInput, read_rtde_from};
 use ftarm_log::{Budget, Table};
 use proptest::prelude::*;
@@ -45,6 +46,17 @@ proptest! {
         let text = mutate(&fixture("ur_record_py.txt"), &e);
         if let Ok(t) = read_rtde_from(Path::new("m.txt"), text.as_bytes(),
                                       RtdeInput::ActualCurrent, Budget::default()) {
+            valid(&t);
+        }
+    }
+
+    #[test]
+    fn csv_with_map(e in edits()) {
+        let text = mutate(&fixture("generic_deg_ms.csv"), &e);
+        let map = ColumnMap::parse(Path::new("m.csv"),
+            "time=time_ms[ms]; joints=1..3; q=pos_{j}[deg]; qd=vel_{j}[deg/s]; input=tau_{j}[A]")
+            .unwrap();
+        if let Ok(t) = read_csv_from(Path::new("m.csv"), text.as_bytes(), &map, Budget::default()) {
             valid(&t);
         }
     }

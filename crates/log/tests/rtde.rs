@@ -1,4 +1,4 @@
-//! UR RTDE readers on the project's minted fixtures (fixtures/logs/make_rtde_fixtures.py):
+//! UR RTDE readers on the project's minted fixtures (fixtures/logs/make_log_fixtures.py):
 //! values are checked against the closed-form signals the script wrote, not against the
 //! reader's own output.
 

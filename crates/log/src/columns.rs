@@ -1,0 +1,282 @@
+//! Any CSV with a column map: which column is time and in what unit, and a pattern per
+//! signal (`q=pos_{j}`) with its unit. Units are never guessed: a signal without one is
+//! [`LogError::UnitNotGiven`].
+//!
+//! The map is JSON or a `--columns`-style string, fields separated by `;`:
+//!
+//! ```text
+//! time=t[ms]; joints=1..7; q=pos_{j}[deg]; qd=vel_{j}[deg/s]; input=tau_{j}[N·m]
+//! {"time": "t[ms]", "joints": ["1", "2"], "q": "pos_{j}[deg]", "input": "i_{j}[A]"}
+//! ```
+//!
+//! `joints` is a list of names (`a,b,c`) or an inclusive integer range (`1..7`); `{j}` in a
+//! pattern is replaced by each in turn, and the table's joints carry those names. Units:
+//! time `s`, `ms`, `us`, `ns`; q `rad`, `deg`; q̇ `rad/s`, `deg/s`; input `N·m` (also `Nm`,
+//! `N.m`: torque), `A` (current), `V` (voltage).
+
+use std::io::Read;
+use std::path::Path;
+
+use crate::csvio::CsvStream;
+use crate::error::LogError;
+use crate::table::{Budget, Builder, InputKind, Row, Table};
+
+/// A column map, parsed and checked (see the module doc for its text forms).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColumnMap {
+    /// Time column.
+    pub time: String,
+    /// Seconds per unit of the time column.
+    pub time_scale: f64,
+    /// Joint names, substituted for `{j}`.
+    pub joints: Vec<String>,
+    /// Position pattern and its factor to rad.
+    pub q: (String, f64),
+    /// Velocity pattern and its factor to rad/s.
+    pub qd: Option<(String, f64)>,
+    /// Input pattern and its kind.
+    pub input: Option<(String, InputKind)>,
+}
+
+#[derive(serde::Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    time: Option<String>,
+    joints: Option<Joints>,
+    q: Option<String>,
+    qd: Option<String>,
+    input: Option<String>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(untagged)]
+enum Joints {
+    List(Vec<String>),
+    Text(String),
+}
+
+impl ColumnMap {
+    /// Parses a map, JSON if it starts with `{`, else the `;`-separated string. `file` (the
+    /// log the map is for) is named in errors.
+    pub fn parse(file: &Path, text: &str) -> Result<ColumnMap, LogError> {
+        let bad = |detail: String| LogError::BadMap {
+            file: file.to_path_buf(),
+            detail,
+        };
+        let raw = if text.trim_start().starts_with('{') {
+            serde_json::from_str::<Raw>(text).map_err(|e| bad(e.to_string()))?
+        } else {
+            raw_from_string(text).map_err(bad)?
+        };
+        let need = |v: Option<String>, f: &str| v.ok_or_else(|| bad(format!("no `{f}` entry")));
+        let (time, tu) = split_unit(&need(raw.time, "time")?);
+        let joints = match raw.joints.ok_or_else(|| bad("no `joints` entry".into()))? {
+            Joints::List(v) => v,
+            Joints::Text(s) => joint_list(&s).map_err(bad)?,
+        };
+        if joints.is_empty() {
+            return Err(bad("`joints` is empty".into()));
+        }
+        let (q, qu) = split_unit(&need(raw.q, "q")?);
+        let time_scale = unit(
+            file,
+            "time",
+            tu,
+            &[("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)],
+        )?;
+        let deg = std::f64::consts::PI / 180.0;
+        let q = (q, unit(file, "q", qu, &[("rad", 1.0), ("deg", deg)])?);
+        let qd = match raw.qd {
+            Some(s) => {
+                let (p, u) = split_unit(&s);
+                Some((p, unit(file, "qd", u, &[("rad/s", 1.0), ("deg/s", deg)])?))
+            }
+            None => None,
+        };
+        let input = match raw.input {
+            Some(s) => Some(input_unit(file, &s)?),
+            None => None,
+        };
+        Ok(ColumnMap {
+            time,
+            time_scale,
+            joints,
+            q,
+            qd,
+            input,
+        })
+    }
+
+    fn columns(&self, pattern: &str) -> Vec<String> {
+        self.joints
+            .iter()
+            .map(|j| pattern.replace("{j}", j))
+            .collect()
+    }
+}
+
+/// `key=value; key=value` into the raw map.
+fn raw_from_string(text: &str) -> Result<Raw, String> {
+    let mut raw = Raw::default();
+    for part in text.split(';').map(str::trim).filter(|p| !p.is_empty()) {
+        let (k, v) = part
+            .split_once('=')
+            .ok_or(format!("entry {part:?} is not key=value"))?;
+        let v = Some(v.trim().to_string());
+        match k.trim() {
+            "time" => raw.time = v,
+            "joints" => raw.joints = v.map(Joints::Text),
+            "q" => raw.q = v,
+            "qd" => raw.qd = v,
+            "input" => raw.input = v,
+            other => {
+                return Err(format!(
+                    "unknown entry `{other}` (time, joints, q, qd, input)"
+                ));
+            }
+        }
+    }
+    Ok(raw)
+}
+
+/// `a,b,c` or the inclusive range `1..7`.
+fn joint_list(s: &str) -> Result<Vec<String>, String> {
+    if let Some((a, b)) = s.split_once("..") {
+        let (a, b): (u32, u32) = (
+            a.trim().parse().map_err(|_| format!("bad range {s:?}"))?,
+            b.trim().parse().map_err(|_| format!("bad range {s:?}"))?,
+        );
+        if b < a || b - a > 1000 {
+            return Err(format!("bad range {s:?}"));
+        }
+        return Ok((a..=b).map(|k| k.to_string()).collect());
+    }
+    Ok(s.split(',')
+        .map(|j| j.trim().to_string())
+        .filter(|j| !j.is_empty())
+        .collect())
+}
+
+/// `pattern[unit]` into the pattern and the unit, if given.
+fn split_unit(s: &str) -> (String, Option<String>) {
+    let s = s.trim();
+    match s.strip_suffix(']').and_then(|r| r.rsplit_once('[')) {
+        Some((p, u)) => (p.trim().to_string(), Some(u.trim().to_string())),
+        None => (s.to_string(), None),
+    }
+}
+
+fn unit(
+    file: &Path,
+    field: &str,
+    u: Option<String>,
+    known: &[(&str, f64)],
+) -> Result<f64, LogError> {
+    let hint = || known.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
+    let u = u.ok_or_else(|| LogError::UnitNotGiven {
+        file: file.to_path_buf(),
+        field: field.to_string(),
+        hint: format!("write {field}=pattern[unit], unit one of {}", hint()),
+    })?;
+    known
+        .iter()
+        .find(|(n, _)| *n == u)
+        .map(|(_, f)| *f)
+        .ok_or_else(|| LogError::BadMap {
+            file: file.to_path_buf(),
+            detail: format!("`{field}`: unknown unit `{u}` (one of {})", hint()),
+        })
+}
+
+fn input_unit(file: &Path, s: &str) -> Result<(String, InputKind), LogError> {
+    let (p, u) = split_unit(s);
+    let known = [
+        ("N·m", 0.0),
+        ("Nm", 0.0),
+        ("N.m", 0.0),
+        ("A", 1.0),
+        ("V", 2.0),
+    ];
+    let code = unit(file, "input", u, &known)?;
+    let kind = match code as u8 {
+        0 => InputKind::Torque,
+        1 => InputKind::Current,
+        _ => InputKind::Voltage,
+    };
+    Ok((p, kind))
+}
+
+/// Reads a CSV at `path` with `map`; see [`read_csv_from`].
+pub fn read_csv(path: &Path, map: &ColumnMap, budget: Budget) -> Result<Table, LogError> {
+    let f = std::fs::File::open(path).map_err(|source| LogError::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    read_csv_from(path, f, map, budget)
+}
+
+/// Reads a CSV (delimiter from its header line: `,`, `;`, tab or space) with `map`. Every
+/// column the map names must be in the header ([`LogError::UnknownColumn`]); others are
+/// ignored. Values are converted to s, rad, rad/s.
+pub fn read_csv_from<R: Read>(
+    name: &Path,
+    reader: R,
+    map: &ColumnMap,
+    budget: Budget,
+) -> Result<Table, LogError> {
+    let mut s = CsvStream::open(name, reader, None)?;
+    let col = |c: &str| {
+        s.columns
+            .get(c)
+            .copied()
+            .ok_or_else(|| LogError::UnknownColumn {
+                file: name.to_path_buf(),
+                column: c.to_string(),
+                detail: "unknown",
+            })
+    };
+    let cols = |p: &str| -> Result<Vec<(usize, String)>, LogError> {
+        map.columns(p)
+            .into_iter()
+            .map(|c| Ok((col(&c)?, c)))
+            .collect()
+    };
+    let t_col = col(&map.time)?;
+    let q_cols = cols(&map.q.0)?;
+    let qd_cols = map.qd.as_ref().map(|(p, _)| cols(p)).transpose()?;
+    let in_cols = map.input.as_ref().map(|(p, _)| cols(p)).transpose()?;
+    let n = map.joints.len();
+    let mut b = Builder::new(
+        name,
+        &map.time,
+        map.joints.clone(),
+        qd_cols.is_some(),
+        map.input.as_ref().map(|(_, k)| *k),
+        budget,
+    );
+    let mut row = Row::sized(n, qd_cols.is_some(), in_cols.is_some());
+    while s.next()? {
+        row.t = s.number(t_col, &map.time)? * map.time_scale;
+        fill(&s, &q_cols, map.q.1, &mut row.q)?;
+        if let (Some(c), Some((_, f))) = (&qd_cols, &map.qd) {
+            fill(&s, c, *f, &mut row.qd)?;
+        }
+        if let Some(c) = &in_cols {
+            fill(&s, c, 1.0, &mut row.input)?;
+        }
+        b.push(&|| s.at(), &row)?;
+    }
+    b.finish()
+}
+
+fn fill<R: Read>(
+    s: &CsvStream<R>,
+    cols: &[(usize, String)],
+    scale: f64,
+    out: &mut [f64],
+) -> Result<(), LogError> {
+    for (o, (c, name)) in out.iter_mut().zip(cols) {
+        *o = s.number(*c, name)? * scale;
+    }
+    Ok(())
+}
