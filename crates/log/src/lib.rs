@@ -8,6 +8,7 @@
 //! - [`rtde`]: UR RTDE recordings (UR's `record.py`, ur_rtde's file recording).
 //! - [`columns`]: any CSV with a column map (time column and unit, a pattern and unit per
 //!   signal).
+//! - [`franka`]: Franka RobotState logs (q, dq, tau_J or tau_J_d), one value per line.
 //!
 //! Every table's time is strictly increasing. An exact repeat of a sample is dropped and
 //! counted ([`Table::repeats_dropped`]); the same stamp with other values, time going back,
@@ -46,6 +47,7 @@ mod align;
 pub mod columns;
 mod csvio;
 mod error;
+pub mod franka;
 mod names;
 pub mod rtde;
 mod table;
