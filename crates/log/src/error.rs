@@ -159,6 +159,37 @@ pub enum LogError {
         /// What is wrong.
         detail: String,
     },
+    /// A message's CDR bytes do not decode as the expected type.
+    #[error("{}: {at}: field `{field}`: bad CDR: {detail}", file.display())]
+    Cdr {
+        /// The bag.
+        file: PathBuf,
+        /// Which message.
+        at: String,
+        /// The message field being read.
+        field: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// The bag's sqlite database could not be read.
+    #[error("{}: sqlite: {source}", file.display())]
+    Sqlite {
+        /// The bag file.
+        file: PathBuf,
+        /// rusqlite's reason.
+        #[source]
+        source: rusqlite::Error,
+    },
+    /// The bag has no topic of joint states (or not the one asked for).
+    #[error("{}: no sensor_msgs/msg/JointState topic{asked}; the bag has: {found}", file.display())]
+    NoJointStates {
+        /// The bag.
+        file: PathBuf,
+        /// " named `…`" when a topic was asked for, else empty.
+        asked: String,
+        /// Its topics and their types.
+        found: String,
+    },
     /// Reading on would exceed the memory budget.
     #[error(
         "{}: {at}: over the budget of {limit} samples (raise Budget::max_samples or stream the log)",

@@ -9,6 +9,7 @@
 //! - [`columns`]: any CSV with a column map (time column and unit, a pattern and unit per
 //!   signal).
 //! - [`franka`]: Franka RobotState logs (q, dq, tau_J or tau_J_d), one value per line.
+//! - [`ros2`]: ROS 2 bags (sqlite3) of `sensor_msgs/msg/JointState`, matched by joint name.
 //!
 //! Every table's time is strictly increasing. An exact repeat of a sample is dropped and
 //! counted ([`Table::repeats_dropped`]); the same stamp with other values, time going back,
@@ -49,6 +50,7 @@ mod csvio;
 mod error;
 pub mod franka;
 mod names;
+pub mod ros2;
 pub mod rtde;
 mod table;
 
