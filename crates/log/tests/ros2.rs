@@ -272,3 +272,19 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_truncated_bag_is_an_error_naming_it() {
+    let data = std::fs::read(bag("ur10_exciting_trajectory.db3")).unwrap();
+    for (i, keep) in [data.len() / 2, 4096, 100].into_iter().enumerate() {
+        let p = std::env::temp_dir().join(format!("ftarm-log-cut{i}-{}.db3", std::process::id()));
+        std::fs::write(&p, &data[..keep]).unwrap();
+        let e = read_ros2(&p, &Ros2Options::default()).unwrap_err();
+        let line = e.to_string();
+        assert!(line.starts_with(&p.display().to_string()), "{line}");
+        assert!(
+            matches!(e, LogError::Sqlite { .. } | LogError::Cdr { .. }),
+            "{line}"
+        );
+    }
+}
