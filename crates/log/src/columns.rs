@@ -190,18 +190,24 @@ fn unit(
 
 fn input_unit(file: &Path, s: &str) -> Result<(String, InputKind), LogError> {
     let (p, u) = split_unit(s);
-    let known = [
-        ("N·m", 0.0),
-        ("Nm", 0.0),
-        ("N.m", 0.0),
-        ("A", 1.0),
-        ("V", 2.0),
-    ];
-    let code = unit(file, "input", u, &known)?;
-    let kind = match code as u8 {
-        0 => InputKind::Torque,
-        1 => InputKind::Current,
-        _ => InputKind::Voltage,
+    let known = "N·m (or Nm, N.m: torque), A (current), V (voltage)";
+    let kind = match u.as_deref() {
+        Some("N·m" | "Nm" | "N.m") => InputKind::Torque,
+        Some("A") => InputKind::Current,
+        Some("V") => InputKind::Voltage,
+        Some(other) => {
+            return Err(LogError::BadMap {
+                file: file.to_path_buf(),
+                detail: format!("`input`: unknown unit `{other}` (one of {known})"),
+            });
+        }
+        None => {
+            return Err(LogError::UnitNotGiven {
+                file: file.to_path_buf(),
+                field: "input".into(),
+                hint: format!("write input=pattern[unit], unit one of {known}"),
+            });
+        }
     };
     Ok((p, kind))
 }

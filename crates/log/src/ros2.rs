@@ -9,7 +9,8 @@
 //! crates that decode CDR generically need the message's IDL at build time or a ROS
 //! install. Joints are matched by name in every message, never by index (UR drivers publish
 //! them alphabetically); a [`NameMap`] renames the log's names to the model's first.
-//! Time is the message's `header.stamp` [s].
+//! Time is the message's `header.stamp` [s], as an f64: on stamps since the Unix epoch
+//! (about 1.7·10⁹ s) that keeps about 0.24 µs, ample at 1 kHz.
 
 use std::path::{Path, PathBuf};
 

@@ -67,6 +67,10 @@ fn map_errors_name_the_field() {
         ),
         ("time=time_ms[ms]; q=pos_{j}[rad]", "no `joints` entry"),
         (
+            "time=t[s]; joints=1..3; q=p_{j}[rad]; input=i_{j}[mA]",
+            "`input`: unknown unit `mA`",
+        ),
+        (
             "time=t[s]; joints=1..3; q=p_{j}[rad]; speed=v",
             "unknown entry `speed`",
         ),
