@@ -201,7 +201,11 @@ pub fn read_ros2(path: &Path, opts: &Ros2Options) -> Result<Table, LogError> {
             })?;
             let rd = match reader.as_mut() {
                 Some(rd) => rd,
-                None => reader.insert(Reader::new(&file, opts, &js)),
+                None => {
+                    let rd = reader.insert(Reader::new(&file, opts, &js));
+                    rd.b.reserve(count as usize);
+                    rd
+                }
             };
             rd.push(&file, &at, &js, opts)?;
         }

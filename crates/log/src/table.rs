@@ -216,6 +216,25 @@ impl Builder {
         }
     }
 
+    /// Reserves room for `count` more samples when the count is known beforehand (a bag's
+    /// message count), so that the table grows once instead of by doubling; a count over the
+    /// budget reserves nothing (the budget check of [`Builder::push`] then refuses).
+    pub fn reserve(&mut self, count: usize) {
+        let t = &mut self.table;
+        if t.time.len().saturating_add(count) > self.budget.max_samples {
+            return;
+        }
+        let n = t.joints.len();
+        t.time.reserve_exact(count);
+        t.q.reserve_exact(count * n);
+        if let Some(v) = t.qd.as_mut() {
+            v.reserve_exact(count * n);
+        }
+        if let Some((_, v)) = t.input.as_mut() {
+            v.reserve_exact(count * n);
+        }
+    }
+
     /// Appends `row`, read at `at` (e.g. "row 12"). Value checks name the field as
     /// `q[joint]`, `qd[joint]`, `input[joint]`.
     pub fn push(&mut self, at: &dyn Fn() -> String, row: &Row) -> Result<(), LogError> {
