@@ -17,7 +17,8 @@ use crate::crba::{HOut, terms_into};
 use crate::error::{DynamicsError, Result, check_vec};
 use crate::fault::FaultEffects;
 use crate::forward::solve_in_place;
-use crate::friction::{CoulombFriction, DynamicsOptions, stick_slip_solve};
+use crate::friction::{CoulombFriction, DynamicsOptions, stick_slip_aba, stick_slip_solve};
+use crate::kernel;
 use crate::model::{Data, Model, dispatch};
 use nalgebra::{DVector, Dim};
 
@@ -41,9 +42,12 @@ pub fn applied_voltage(model: &Model, v_cmd: &[f64], effects: &FaultEffects, out
 
 /// ẋ = f(x, v) for state `x` = (θ [rad], θ̇ [rad/s]) (length 2n) and commanded amplifier
 /// voltages `v` [V] (length n), with the faults resolved in `effects`; written into `xdot`
-/// (length 2n: θ̇, then θ̈ [rad/s²]). Also fills `data.M`, `data.nle`, `data.applied_voltage`,
-/// `data.motor_torque`, `data.friction_torque`, `data.stop_torque`, `data.lock_torque`,
-/// `data.stuck` and `data.qdd`.
+/// (length 2n: θ̇, then θ̈ [rad/s²]). Also fills `data.applied_voltage`, `data.motor_torque`,
+/// `data.friction_torque`, `data.stop_torque`, `data.lock_torque`, `data.stuck` and
+/// `data.qdd`; on the CRBA path (the model's [`crate::ForwardAlgorithm`]: by default below
+/// [`crate::ABA_MIN_DOF`] joints, and with an acceleration fault) also `data.M` and `data.nle`,
+/// which the articulated-body algorithm does not form (call [`crate::actuated_terms`] for
+/// them).
 ///
 /// Errors: [`DynamicsError::NonFiniteInput`] if `x` or `v` holds NaN or ±∞,
 /// [`DynamicsError::NotPositiveDefinite`] for a degenerate mass matrix. Panics (API misuse) on
@@ -97,6 +101,9 @@ fn derivative_into<D: Dim>(
     xdot: &mut [f64],
 ) -> Result<()> {
     let n = d.value();
+    if model.aba && effects.additive_acceleration[..n].iter().all(|&a| a == 0.0) {
+        return derivative_aba(d, model, data, options, x, v, effects, xdot);
+    }
     let (q, qd) = (&x[..n], &x[n..2 * n]);
     // M = Ia·N² + H and C·θ̇ + g, sharing the joint rotations.
     terms_into(d, model, data, q, qd, HOut::M);
@@ -107,7 +114,7 @@ fn derivative_into<D: Dim>(
             m[j + j * n] += ri[j];
         }
     }
-    if options.stops.is_none() && nominal_torques(d, model, data, options, effects, qd, v) {
+    if options.stops.is_none() && nominal_torques(d, model, data, options, effects, qd, v, false) {
         // Nominal arm, no joint in the stick band: θ̈ = M⁻¹τ with τ in `data.qdd`.
         data.chol.as_mut_slice()[..n * n].copy_from_slice(&data.M.as_slice()[..n * n]);
         solve_in_place(d, data)?;
@@ -116,7 +123,7 @@ fn derivative_into<D: Dim>(
         return Ok(());
     }
     let (any_candidate, any_accel_fault) =
-        joint_torques(d, model, data, options, q, qd, v, effects);
+        joint_torques(d, model, data, options, q, qd, v, effects, true);
     if any_accel_fault {
         add_accel_fault(data, effects);
     }
@@ -131,9 +138,58 @@ fn derivative_into<D: Dim>(
     Ok(())
 }
 
-/// The joint torques of the nominal arm (no fault, no stops) at size `d`, with `data.nle` =
-/// C·θ̇ + g: τ = N·Kc·K·sat(v) − N²·Fv·θ̇ − (C·θ̇ + g) + f_coulomb, into `data.qdd`, and the
-/// applied voltage, motor and friction torques into `data`. Returns false (writing nothing)
+/// [`state_derivative`] by the articulated-body algorithm at size `d` (no acceleration fault:
+/// M·K_d·f_d' needs M, and takes the CRBA path). The same torques as the CRBA path, without
+/// C·θ̇ + g (ABA's recursion holds it); a joint inside the stick band or locked is a joint of
+/// prescribed acceleration in the same Karnopp solve ([`stick_slip_aba`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn derivative_aba<D: Dim>(
+    d: D,
+    model: &Model,
+    data: &mut Data,
+    options: &DynamicsOptions,
+    x: &[f64],
+    v: &[f64],
+    effects: &FaultEffects,
+    xdot: &mut [f64],
+) -> Result<()> {
+    let n = d.value();
+    let (q, qd) = (&x[..n], &x[n..2 * n]);
+    kernel::sin_cos_all(q, &mut data.sn[..n], &mut data.cs[..n]);
+    kernel::aba_velocities(d, &model.links, &data.sn, &data.cs, qd, &mut data.ab);
+    let nominal =
+        options.stops.is_none() && nominal_torques(d, model, data, options, effects, qd, v, true);
+    if !nominal {
+        let (any_candidate, _) = joint_torques(d, model, data, options, q, qd, v, effects, false);
+        if any_candidate {
+            stick_slip_aba(d, model, data, qd)?;
+            finish_locks(d, data, effects, qd, xdot);
+            return Ok(());
+        }
+    }
+    kernel::aba_solve(
+        d,
+        &model.links,
+        &data.sn,
+        &data.cs,
+        Some(model.reflected_inertia().as_slice()),
+        model.gravity(),
+        data.rhs2.as_slice(),
+        None,
+        &mut data.ab,
+        data.qdd.as_mut_slice(),
+        data.rhs.as_mut_slice(),
+    )?;
+    xdot[..n].copy_from_slice(qd);
+    xdot[n..2 * n].copy_from_slice(&data.qdd.as_slice()[..n]);
+    Ok(())
+}
+
+/// The joint torques of the nominal arm (no fault, no stops) at size `d`: with `data.nle` =
+/// C·θ̇ + g, τ = N·Kc·K·sat(v) − N²·Fv·θ̇ − (C·θ̇ + g) + f_coulomb into `data.qdd`; for the
+/// articulated-body algorithm (`aba`, which takes C·θ̇ + g in its recursion) the same without
+/// C·θ̇ + g, into `data.rhs2`. The applied voltage, motor and friction torques go into `data`. Returns false (writing nothing)
 /// when a fault acts on the dynamics or Karnopp stick–slip has a joint inside the stick band:
 /// that needs the general path. The band is tested first: near rest it is the cheaper test
 /// that fails.
@@ -146,6 +202,7 @@ fn nominal_torques<D: Dim>(
     effects: &FaultEffects,
     qd: &[f64],
     v: &[f64],
+    aba: bool,
 ) -> bool {
     let n = d.value();
     let qd = &qd[..n];
@@ -163,11 +220,20 @@ fn nominal_torques<D: Dim>(
     let gain = &model.input_gain().as_slice()[..n];
     let visc = &model.viscous_joint().as_slice()[..n];
     let coul = &model.coulomb_joint().as_slice()[..n];
-    let nle = &data.nle.as_slice()[..n];
-    let va = &mut data.applied_voltage.as_mut_slice()[..n];
-    let motor = &mut data.motor_torque.as_mut_slice()[..n];
-    let fric = &mut data.friction_torque.as_mut_slice()[..n];
-    let tau = &mut data.qdd.as_mut_slice()[..n];
+    let Data {
+        nle,
+        applied_voltage,
+        motor_torque,
+        friction_torque,
+        qdd,
+        rhs2,
+        ..
+    } = data;
+    let nle = &nle.as_slice()[..n];
+    let va = &mut applied_voltage.as_mut_slice()[..n];
+    let motor = &mut motor_torque.as_mut_slice()[..n];
+    let fric = &mut friction_torque.as_mut_slice()[..n];
+    let tau = &mut if aba { rhs2 } else { qdd }.as_mut_slice()[..n];
     for i in 0..n {
         va[i] = v[i].clamp(-lim[i], lim[i]);
         motor[i] = gain[i] * va[i];
@@ -178,7 +244,8 @@ fn nominal_torques<D: Dim>(
                 -(coul[i] * (qd[i] / velocity_scale).tanh())
             }
         };
-        tau[i] = motor[i] - visc[i] * qd[i] - nle[i] + fric[i];
+        let b = if aba { 0.0 } else { nle[i] };
+        tau[i] = motor[i] - visc[i] * qd[i] - b + fric[i];
     }
     data.stop_torque.as_mut_slice()[..n].fill(0.0);
     data.lock_torque.as_mut_slice()[..n].fill(0.0);
@@ -207,11 +274,24 @@ fn finish_stick<D: Dim>(
     qd: &[f64],
     xdot: &mut [f64],
 ) -> Result<()> {
-    let n = d.value();
     let mut tau = std::mem::take(&mut data.rhs2);
     let r = stick_slip_solve(d, data, tau.as_mut_slice(), qd);
     data.rhs2 = tau;
     r?;
+    finish_locks(d, data, effects, qd, xdot);
+    Ok(())
+}
+
+/// The locks' reactions (the sticking friction of locked joints) and ẋ = (θ̇, `data.qdd`).
+#[inline(always)]
+fn finish_locks<D: Dim>(
+    d: D,
+    data: &mut Data,
+    effects: &FaultEffects,
+    qd: &[f64],
+    xdot: &mut [f64],
+) {
+    let n = d.value();
     let locked = &effects.locked[..n];
     for i in 0..n {
         if locked[i] {
@@ -220,11 +300,11 @@ fn finish_stick<D: Dim>(
     }
     xdot[..n].copy_from_slice(&qd[..n]);
     xdot[n..2 * n].copy_from_slice(&data.qdd.as_slice()[..n]);
-    Ok(())
 }
 
-/// Every joint torque but the sticking friction, into `data.rhs2` (with `data.nle` = C·θ̇ + g
-/// already computed); marks the stick candidates. Returns (any candidate, any acceleration
+/// Every joint torque but the sticking friction, into `data.rhs2`, minus `data.nle` = C·θ̇ + g
+/// (already computed) when `with_nle` (the articulated-body algorithm takes C·θ̇ + g in its
+/// recursion); marks the stick candidates. Returns (any candidate, any acceleration
 /// fault). Generic over the size, as the recursions: near rest it runs on every step.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -237,6 +317,7 @@ fn joint_torques<D: Dim>(
     qd: &[f64],
     v: &[f64],
     effects: &FaultEffects,
+    with_nle: bool,
 ) -> (bool, bool) {
     let n = d.value();
     let (q, qd) = (&q[..n], &qd[..n]);
@@ -289,8 +370,8 @@ fn joint_torques<D: Dim>(
         });
         stop_torque[i] = stop;
         let coulomb_level = coulomb_scale[i] * coul[i];
-        let mut tau =
-            motor - viscous_scale[i] * visc[i] * qd[i] - nle[i] + stop + additive_torque[i];
+        let b = if with_nle { nle[i] } else { 0.0 };
+        let mut tau = motor - viscous_scale[i] * visc[i] * qd[i] - b + stop + additive_torque[i];
         stuck[i] = false;
         lock_torque[i] = 0.0;
         if locked[i] {

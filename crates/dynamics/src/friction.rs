@@ -19,8 +19,8 @@
 //! level N·Fs + brake capacity; with the default infinite capacity it never slips.
 
 use crate::error::{DynamicsError, Result};
-use crate::kernel::{ldlt_in_place, ldlt_solve};
-use crate::model::Data;
+use crate::kernel::{self, ldlt_in_place, ldlt_solve};
+use crate::model::{Data, Model};
 use nalgebra::Dim;
 use serde::{Deserialize, Serialize};
 
@@ -286,6 +286,87 @@ pub(crate) fn stick_slip_solve<D: Dim>(
             for j in 0..n {
                 f += m[s + j * n] * qdd[j];
             }
+            fric[s] = f;
+            let lv = level[s];
+            let ratio = if lv.is_infinite() {
+                0.0
+            } else {
+                f.abs() / lv.max(f64::MIN_POSITIVE)
+            };
+            if ratio > 1.0 && worst.is_none_or(|(_, r)| ratio > r) {
+                worst = Some((s, ratio));
+            }
+        }
+        let Some((s, _)) = worst else {
+            return Ok(());
+        };
+        stuck[s] = false;
+        let lv = level[s];
+        let f = if qd[s] != 0.0 {
+            -lv * qd[s].signum()
+        } else {
+            lv * fric[s].signum()
+        };
+        fric[s] = f;
+        tau[s] += f;
+    }
+}
+
+/// [`stick_slip_solve`]'s Karnopp solve by the articulated-body algorithm: the same candidates,
+/// the same order of slipping (the worst ratio |f|/level first), the same sliding friction,
+/// with each reduced system M_FF·θ̈_F = τ_F − M_FS·a_S solved as hybrid dynamics (Featherstone
+/// 2008 §9.2: the candidates are joints of prescribed acceleration `data.target`, and the
+/// recursion returns the torque each must carry, (M·θ̈ + C·θ̇ + g)_s, so that the sticking
+/// friction is f_s = that − τ_s). `data.rhs2` holds every torque but the sticking friction and
+/// C·θ̇ + g, `data.ab` the first ABA pass at (θ, θ̇). O(n) per try, where the reduced LDLᵀ is
+/// O(k³). Allocates nothing.
+#[inline(always)]
+pub(crate) fn stick_slip_aba<D: Dim>(
+    d: D,
+    model: &Model,
+    data: &mut Data,
+    qd: &[f64],
+) -> Result<()> {
+    let n = d.value();
+    let Data {
+        sn,
+        cs,
+        ab,
+        rhs,
+        rhs2,
+        qdd,
+        stuck,
+        level,
+        target,
+        friction_torque,
+        ..
+    } = data;
+    let armature = Some(model.reflected_inertia().as_slice());
+    let tau = &mut rhs2.as_mut_slice()[..n];
+    let level = &level.as_slice()[..n];
+    let fric = &mut friction_torque.as_mut_slice()[..n];
+    let qd = &qd[..n];
+    loop {
+        kernel::aba_solve(
+            d,
+            &model.links,
+            sn,
+            cs,
+            armature,
+            model.gravity(),
+            tau,
+            Some((&stuck[..n], target.as_slice())),
+            ab,
+            qdd.as_mut_slice(),
+            rhs.as_mut_slice(),
+        )?;
+        let carried = &rhs.as_slice()[..n];
+        let mut worst: Option<(usize, f64)> = None;
+        for s in 0..n {
+            if !stuck[s] {
+                continue;
+            }
+            let f = carried[s] - tau[s];
             fric[s] = f;
             let lv = level[s];
             let ratio = if lv.is_infinite() {

@@ -487,6 +487,271 @@ pub(crate) fn crba_pass<D: Dim>(d: D, links: &[Link], w: &mut Work<'_>, hm: &mut
     }
 }
 
+/// Per-link scratch of the articulated-body algorithm ([`aba_velocities`], [`aba_solve`]):
+/// spatial quantities in the link's canonical frame at its origin, motion vectors as
+/// (angular, linear) and force vectors as (moment, force) (Featherstone 2008, ch. 2).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AbLink {
+    /// Spatial velocity v_j = (ω, v_O).
+    w: Vector3<f64>,
+    v: Vector3<f64>,
+    /// Velocity-product acceleration c_j = v_j × S·θ̇_j (motion cross product).
+    cw: Vector3<f64>,
+    cv: Vector3<f64>,
+    /// The link's own bias force v_j ×* I_j·v_j.
+    bn: Vector3<f64>,
+    bf: Vector3<f64>,
+    /// Articulated-body inertia I^A_j = [[a, b], [bᵀ, c]] (a, c symmetric).
+    a: Matrix3<f64>,
+    b: Matrix3<f64>,
+    c: Matrix3<f64>,
+    /// Articulated-body bias force p^A_j.
+    pn: Vector3<f64>,
+    pf: Vector3<f64>,
+    /// 1/D_j, D_j = Sᵀ·I^A_j·S + armature_j (0 for a joint of prescribed acceleration).
+    dinv: f64,
+    /// u_j = τ_j − Sᵀ·p^A_j.
+    u: f64,
+}
+
+impl AbLink {
+    /// All zeros (the scratch before the first call).
+    pub(crate) const ZERO: Self = {
+        let z = Vector3::new(0.0, 0.0, 0.0);
+        let m = Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        Self {
+            w: z,
+            v: z,
+            cw: z,
+            cv: z,
+            bn: z,
+            bf: z,
+            a: m,
+            b: m,
+            c: m,
+            pn: z,
+            pf: z,
+            dinv: 0.0,
+            u: 0.0,
+        }
+    };
+}
+
+/// [h×]: the skew matrix with [h×]·x = h × x.
+#[inline(always)]
+fn skew(h: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -h.z, h.y, h.z, 0.0, -h.x, -h.y, h.x, 0.0)
+}
+
+/// First pass of the articulated-body algorithm (Featherstone 2008, Table 7.1, pass 1), with
+/// the sines and cosines already in `sn`, `cs`: the link velocities, the velocity-product
+/// accelerations and each link's bias force, into `ab`. They depend on (θ, θ̇) only, so that
+/// the later passes can run several times on them (the stick–slip solve).
+#[inline(always)]
+pub(crate) fn aba_velocities<D: Dim>(
+    d: D,
+    links: &[Link],
+    sn: &[f64],
+    cs: &[f64],
+    qd: &[f64],
+    ab: &mut [AbLink],
+) {
+    let n = d.value();
+    let (links, sn, cs, qd, ab) = (&links[..n], &sn[..n], &cs[..n], &qd[..n], &mut ab[..n]);
+    let mut w_prev = Vector3::zeros();
+    let mut v_prev = Vector3::zeros();
+    for j in 0..n {
+        let l = &links[j];
+        let r = JointRot::at(l, cs[j], sn[j]);
+        let mut w = r.tr_mul(&w_prev);
+        let v = r.tr_mul(&(v_prev + w_prev.cross(&l.trans)));
+        w.z += qd[j];
+        let s = &mut ab[j];
+        // c = (ω × ẑθ̇, v × ẑθ̇).
+        s.cw = Vector3::new(w.y * qd[j], -w.x * qd[j], 0.0);
+        s.cv = Vector3::new(v.y * qd[j], -v.x * qd[j], 0.0);
+        // I·v = (J_O·ω + h × v, m·v + ω × h); v ×* (n, f) = (ω × n + v × f, ω × f).
+        let h = &l.h;
+        let inn = l.j_o * w + h.cross(&v);
+        let inf = v * l.mass + w.cross(h);
+        s.bn = w.cross(&inn) + v.cross(&inf);
+        s.bf = w.cross(&inf);
+        s.w = w;
+        s.v = v;
+        w_prev = w;
+        v_prev = v;
+    }
+}
+
+/// Second and third passes of the articulated-body algorithm (Featherstone 2008, Table 7.1;
+/// hybrid dynamics §9.2 for the joints of prescribed acceleration), after [`aba_velocities`]:
+/// θ̈ into `qdd` for joint torques `tau` [N·m], with `armature` [kg·m²] (if any) on each joint's
+/// diagonal (the reflected rotor inertia Ia·N²: D_j = Sᵀ·I^A_j·S + Ia_j·N_j², exactly
+/// M = Ia·N² + H) and `gravity` entering as the base acceleration −g.
+///
+/// Joints with `prescribed = Some((held, acc))` and `held[j]` have θ̈_j = `acc[j]` given: they
+/// pass their whole articulated inertia to the parent, and `force[j]` receives the torque
+/// Sᵀ·(I^A_j·a_j + p^A_j) + Ia_j·θ̈_j that the joint must carry for it, which is (M·θ̈ + C·θ̇ +
+/// g)_j; `tau[j]` is not read for them. Error: [`DynamicsError::NotPositiveDefinite`] at the
+/// first free joint (from the tip) whose articulated inertia D_j is not positive.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn aba_solve<D: Dim>(
+    d: D,
+    links: &[Link],
+    sn: &[f64],
+    cs: &[f64],
+    armature: Option<&[f64]>,
+    gravity: Vector3<f64>,
+    tau: &[f64],
+    prescribed: Option<(&[bool], &[f64])>,
+    ab: &mut [AbLink],
+    qdd: &mut [f64],
+    force: &mut [f64],
+) -> Result<()> {
+    let n = d.value();
+    if n == 0 {
+        return Ok(());
+    }
+    let (links, sn, cs, ab) = (&links[..n], &sn[..n], &cs[..n], &mut ab[..n]);
+    let (tau, qdd) = (&tau[..n], &mut qdd[..n]);
+    let armature = armature.map(|a| &a[..n]);
+    let arm = |j: usize| armature.map_or(0.0, |a| a[j]);
+    let held = |j: usize| prescribed.is_some_and(|(h, _)| h[..n][j]);
+    let given = |j: usize| prescribed.map_or(0.0, |(_, a)| a[..n][j]);
+    aba_inertias(d, links, sn, cs, &arm, tau, &held, &given, ab)?;
+    // Pass 3, base to tip: a_j = X_j·a_{j−1} + c_j + S·θ̈_j.
+    let mut aw = Vector3::zeros();
+    let mut av = -gravity;
+    for j in 0..n {
+        let l = &links[j];
+        let r = JointRot::at(l, cs[j], sn[j]);
+        let s = &ab[j];
+        let av_j = r.tr_mul(&(av + aw.cross(&l.trans))) + s.cv;
+        let mut aw_j = r.tr_mul(&aw) + s.cw;
+        // U = I^A·S = (a·ẑ, bᵀ·ẑ): column 2 of a, row 2 of b.
+        let ua = s.a.column(2).dot(&aw_j) + s.b.row(2).transpose().dot(&av_j);
+        let acc = if held(j) {
+            given(j)
+        } else {
+            (s.u - ua) * s.dinv
+        };
+        qdd[j] = acc;
+        aw_j.z += acc;
+        if held(j) {
+            // Sᵀ(I^A·a + p^A) + armature·θ̈ (the joint's row of M·θ̈ + C·θ̇ + g).
+            force[..n][j] = ua + s.a[(2, 2)] * acc + s.pn.z + arm(j) * acc;
+        }
+        aw = aw_j;
+        av = av_j;
+    }
+    Ok(())
+}
+
+/// Pass 2 of [`aba_solve`], tip to base: the articulated-body inertias and bias forces
+/// I^A_j, p^A_j; a free joint is articulated (I^a = I^A − U·Uᵀ/D, p^a = p^A + I^a·c + U·u/D),
+/// a held one passes I^A and p^A + I^A·(c + S·θ̈_j) on; both are carried into the parent's
+/// frame by X_jᵀ (·) X_j and added to its link's own terms.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn aba_inertias<D: Dim>(
+    d: D,
+    links: &[Link],
+    sn: &[f64],
+    cs: &[f64],
+    armature: &impl Fn(usize) -> f64,
+    tau: &[f64],
+    held: &impl Fn(usize) -> bool,
+    given: &impl Fn(usize) -> f64,
+    ab: &mut [AbLink],
+) -> Result<()> {
+    let n = d.value();
+    let (links, sn, cs, tau, ab) = (&links[..n], &sn[..n], &cs[..n], &tau[..n], &mut ab[..n]);
+    // The tip body's terms; every other entry is written by its child below.
+    {
+        let (l, s) = (&links[n - 1], &mut ab[n - 1]);
+        s.a = l.j_o;
+        s.b = skew(&l.h);
+        s.c = Matrix3::from_diagonal_element(l.mass);
+        s.pn = s.bn;
+        s.pf = s.bf;
+    }
+    for j in (0..n).rev() {
+        let s = &mut ab[j];
+        let (ua, ub) = (s.a.column(2).into_owned(), s.b.row(2).transpose());
+        s.u = tau[j] - s.pn.z;
+        let (mut ia, mut ib, mut ic) = (s.a, s.b, s.c);
+        let (pn, pf);
+        if held(j) {
+            s.dinv = 0.0;
+            let mut cw = s.cw;
+            cw.z += given(j);
+            // p + I^A·(c + S·θ̈)
+            pn = s.pn + s.a * cw + s.b * s.cv;
+            pf = s.pf + s.b.tr_mul(&cw) + s.c * s.cv;
+        } else {
+            let dd = s.a[(2, 2)] + armature(j);
+            if dd.is_nan() || dd <= 0.0 || !dd.is_finite() {
+                return Err(DynamicsError::NotPositiveDefinite {
+                    pivot: j,
+                    value: dd,
+                });
+            }
+            let dinv = 1.0 / dd;
+            s.dinv = dinv;
+            ia -= ua * ua.transpose() * dinv;
+            ib -= ua * ub.transpose() * dinv;
+            ic -= ub * ub.transpose() * dinv;
+            let k = s.u * dinv;
+            pn = s.pn + ia * s.cw + ib * s.cv + ua * k;
+            pf = s.pf + ib.tr_mul(&s.cw) + ic * s.cv + ub * k;
+        }
+        if j == 0 {
+            break;
+        }
+        // Into frame j−1: rotate by R, then move the origin by p (P = [p×]):
+        // a' = RaRᵀ + P·b'ᵀ − b'·P − P·c'·P, b' ← RbRᵀ + P·c', n' = Rn + p × Rf, f' = Rf.
+        let l = &links[j];
+        let r = JointRot::at(l, cs[j], sn[j]);
+        let p = &l.trans;
+        let ra = r.conj(&ia);
+        let rc = r.conj(&ic);
+        let rb = rot_general(&r, &ib);
+        let pm = skew(p);
+        let pc = pm * rc;
+        let bp = rb * pm;
+        let a_par = ra - bp - bp.transpose() - pc * pm;
+        let b_par = rb + pc;
+        let rf = r.mul(&pf);
+        let n_par = r.mul(&pn) + p.cross(&rf);
+        let (lp, sp) = (&links[j - 1], &mut ab[j - 1]);
+        sp.a = lp.j_o + a_par;
+        sp.b = skew(&lp.h) + b_par;
+        sp.c = rc + Matrix3::from_diagonal_element(lp.mass);
+        sp.pn = sp.bn + n_par;
+        sp.pf = sp.bf + rf;
+    }
+    Ok(())
+}
+
+/// R·B·Rᵀ for a general (not symmetric) B, as six products by R.
+#[inline(always)]
+fn rot_general(r: &JointRot<'_>, b: &Matrix3<f64>) -> Matrix3<f64> {
+    // R·B column by column, then (R·(R·B)ᵀ)ᵀ.
+    let rb = Matrix3::from_columns(&[
+        r.mul(&b.column(0).into_owned()),
+        r.mul(&b.column(1).into_owned()),
+        r.mul(&b.column(2).into_owned()),
+    ]);
+    let t = rb.transpose();
+    Matrix3::from_columns(&[
+        r.mul(&t.column(0).into_owned()),
+        r.mul(&t.column(1).into_owned()),
+        r.mul(&t.column(2).into_owned()),
+    ])
+    .transpose()
+}
+
 /// The rotation R_{j−1,j}(θ) of canonical frame j in canonical frame j−1, as a matrix (for the
 /// world-frame quantities of [`crate::coriolis`] and [`crate::energy`]).
 pub(crate) fn joint_matrix(l: &Link, q: f64) -> Matrix3<f64> {

@@ -57,6 +57,7 @@
 
 #![allow(non_snake_case)]
 
+pub mod aba;
 pub mod actuated;
 pub mod coriolis;
 pub mod crba;
@@ -75,6 +76,7 @@ pub mod rnea;
 pub mod scenario;
 pub mod sim;
 
+pub use aba::aba;
 pub use actuated::{
     StateSpace, actuated_forward_dynamics, actuated_terms, coulomb_sign_torque,
     equilibrium_voltage, input_matrix, mass_matrix_actuated, output, output_matrix,
@@ -91,6 +93,6 @@ pub use forward::forward_dynamics;
 pub use friction::{CoulombFriction, DynamicsOptions, StickSlipOptions, StopOptions};
 pub use gravity::gravity;
 pub use integrate::{DormandPrince, DormandPrinceOptions, Integrator, Rk4, StepStats};
-pub use model::{Data, FIXED_SIZES, Model};
+pub use model::{ABA_MIN_DOF, Data, FIXED_SIZES, ForwardAlgorithm, Model};
 pub use rnea::{coriolis_torque, nonlinear_effects, rnea};
 pub use sim::{RK4_STABILITY_LIMIT, Sample, SimOptions, SimulatedArm, TimeSeries, simulate};

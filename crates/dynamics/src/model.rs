@@ -16,7 +16,7 @@
 
 use crate::error::{DynamicsError, Result};
 use crate::fixed::FixedModel;
-use crate::kernel::{Link, canonical_links};
+use crate::kernel::{AbLink, Link, canonical_links};
 use ftarm_kinematics::{Actuator, Limits, Robot};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -74,6 +74,31 @@ pub struct Model {
     pub(crate) instance: Instance,
     /// The [`FixedModel<5>`] wrapper (5 joints about z), for callers that hold `SVector`s.
     fixed5: Option<FixedModel<5>>,
+    /// The forward-dynamics algorithm asked for.
+    algorithm: ForwardAlgorithm,
+    /// Whether [`crate::state_derivative`] runs the articulated-body algorithm (from
+    /// `algorithm` and n).
+    pub(crate) aba: bool,
+}
+
+/// The smallest number of joints from which [`ForwardAlgorithm::Auto`] runs the
+/// articulated-body algorithm in [`crate::state_derivative`]; below it, CRBA + RNEA + LDLᵀ.
+/// Chosen from instruction counts (callgrind) of both on the scaling bench's random chains
+/// (docs/dynamics.md, "ABA or CRBA").
+pub const ABA_MIN_DOF: usize = 9;
+
+/// Which forward dynamics [`crate::state_derivative`] solves M(θ)·θ̈ = τ − C·θ̇ − g with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ForwardAlgorithm {
+    /// By size: the articulated-body algorithm from [`ABA_MIN_DOF`] joints, CRBA below.
+    #[default]
+    Auto,
+    /// CRBA + RNEA and a dense LDLᵀ of M (Featherstone 2008 §6.1, "method 1"): O(n³), the
+    /// cheaper one for few joints.
+    Crba,
+    /// Featherstone's articulated-body algorithm with the reflected rotor inertia as joint
+    /// armature (Featherstone 2008 ch. 7, hybrid dynamics §9.2 for sticking joints): O(n).
+    Aba,
 }
 
 /// The sizes that get a fixed-size instance of the recursions in [`Model::new`] (the joint
@@ -123,7 +148,7 @@ impl Model {
             _ => Instance::Dyn,
         };
         m.fixed5 = FixedModel::<5>::from_model(&m).ok();
-        Ok(m)
+        Ok(m.with_forward_algorithm(ForwardAlgorithm::Auto))
     }
 
     /// Builds the model of `robot` running the `Dyn` instance of the recursions whatever n.
@@ -183,7 +208,32 @@ impl Model {
             links,
             instance: Instance::Dyn,
             fixed5: None,
+            algorithm: ForwardAlgorithm::Auto,
+            aba: n >= ABA_MIN_DOF,
         })
+    }
+
+    /// The same model with [`crate::state_derivative`] on the given algorithm (the numbers
+    /// agree to rounding: tests/aba.rs; the choice is a matter of speed).
+    pub fn with_forward_algorithm(mut self, algorithm: ForwardAlgorithm) -> Self {
+        self.algorithm = algorithm;
+        self.aba = match algorithm {
+            ForwardAlgorithm::Auto => self.dof() >= ABA_MIN_DOF,
+            ForwardAlgorithm::Crba => false,
+            ForwardAlgorithm::Aba => true,
+        };
+        self
+    }
+
+    /// The algorithm asked for ([`Model::with_forward_algorithm`]; `Auto` by default).
+    pub fn forward_algorithm(&self) -> ForwardAlgorithm {
+        self.algorithm
+    }
+
+    /// Which forward dynamics [`crate::state_derivative`] runs for this model: `"aba"` or
+    /// `"crba"`.
+    pub fn forward_algorithm_name(&self) -> &'static str {
+        if self.aba { "aba" } else { "crba" }
     }
 
     /// The robot's name.
@@ -358,6 +408,7 @@ pub struct Data {
     pub(crate) level: DVector<f64>,
     pub(crate) target: DVector<f64>,
     pub(crate) idx: Vec<usize>,
+    pub(crate) ab: Vec<AbLink>,
 }
 
 impl Data {
@@ -395,6 +446,7 @@ impl Data {
             level: DVector::zeros(n),
             target: DVector::zeros(n),
             idx: Vec::with_capacity(n),
+            ab: vec![AbLink::ZERO; n],
         }
     }
 }
