@@ -699,9 +699,10 @@ fn aba_inertias<D: Dim>(
             }
             let dinv = 1.0 / dd;
             s.dinv = dinv;
-            ia -= ua * ua.transpose() * dinv;
-            ib -= ua * ub.transpose() * dinv;
-            ic -= ub * ub.transpose() * dinv;
+            let (uad, ubd) = (ua * dinv, ub * dinv);
+            ia -= outer(&ua, &uad);
+            ib -= outer(&ua, &ubd);
+            ic -= outer(&ub, &ubd);
             let k = s.u * dinv;
             pn = s.pn + ia * s.cw + ib * s.cv + ua * k;
             pf = s.pf + ib.tr_mul(&s.cw) + ic * s.cv + ub * k;
@@ -714,13 +715,21 @@ fn aba_inertias<D: Dim>(
         let l = &links[j];
         let r = JointRot::at(l, cs[j], sn[j]);
         let p = &l.trans;
-        let ra = r.conj(&ia);
-        let rc = r.conj(&ic);
-        let rb = rot_general(&r, &ib);
-        let pm = skew(p);
-        let pc = pm * rc;
-        let bp = rb * pm;
-        let a_par = ra - bp - bp.transpose() - pc * pm;
+        let (ra, rb, rc) = match l.place {
+            // A dense placement: R = P·Rz(θ) once, then plain 3×3 products.
+            Place::Dense(_) => {
+                let rm = r.matrix();
+                (
+                    congruence(&rm, &ia),
+                    congruence(&rm, &ib),
+                    congruence(&rm, &ic),
+                )
+            }
+            _ => (r.conj(&ia), rot_general(&r, &ib), r.conj(&ic)),
+        };
+        let pc = skew_mul(p, &rc);
+        let bp = mul_skew(&rb, p);
+        let a_par = ra - bp - bp.transpose() - mul_skew(&pc, p);
         let b_par = rb + pc;
         let rf = r.mul(&pf);
         let n_par = r.mul(&pn) + p.cross(&rf);
@@ -732,6 +741,53 @@ fn aba_inertias<D: Dim>(
         sp.pf = sp.bf + rf;
     }
     Ok(())
+}
+
+/// u·wᵀ.
+#[inline(always)]
+fn outer(u: &Vector3<f64>, w: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(
+        u.x * w.x,
+        u.x * w.y,
+        u.x * w.z,
+        u.y * w.x,
+        u.y * w.y,
+        u.y * w.z,
+        u.z * w.x,
+        u.z * w.y,
+        u.z * w.z,
+    )
+}
+
+/// [p×]·M, column by column: p × m_j (three cross products where a dense product takes 27
+/// multiplications).
+#[inline(always)]
+fn skew_mul(p: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    let c = |j: usize| p.cross(&Vector3::new(m[(0, j)], m[(1, j)], m[(2, j)]));
+    Matrix3::from_columns(&[c(0), c(1), c(2)])
+}
+
+/// M·[p×], row by row: row_i × p.
+#[inline(always)]
+fn mul_skew(m: &Matrix3<f64>, p: &Vector3<f64>) -> Matrix3<f64> {
+    let r = |i: usize| Vector3::new(m[(i, 0)], m[(i, 1)], m[(i, 2)]).cross(p);
+    let (r0, r1, r2) = (r(0), r(1), r(2));
+    Matrix3::new(r0.x, r0.y, r0.z, r1.x, r1.y, r1.z, r2.x, r2.y, r2.z)
+}
+
+/// A·B for 3×3 matrices, written out (inlined, where nalgebra's product is a call).
+#[inline(always)]
+fn mul3(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)])
+}
+
+/// R·B·Rᵀ.
+#[inline(always)]
+fn congruence(r: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+    let rb = mul3(r, b);
+    Matrix3::from_fn(|i, j| {
+        rb[(i, 0)] * r[(j, 0)] + rb[(i, 1)] * r[(j, 1)] + rb[(i, 2)] * r[(j, 2)]
+    })
 }
 
 /// R·B·Rᵀ for a general (not symmetric) B, as six products by R.

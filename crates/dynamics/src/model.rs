@@ -85,7 +85,7 @@ pub struct Model {
 /// articulated-body algorithm in [`crate::state_derivative`]; below it, CRBA + RNEA + LDLᵀ.
 /// Chosen from instruction counts (callgrind) of both on the scaling bench's random chains
 /// (docs/dynamics.md, "ABA or CRBA").
-pub const ABA_MIN_DOF: usize = 9;
+pub const ABA_MIN_DOF: usize = 8;
 
 /// Which forward dynamics [`crate::state_derivative`] solves M(θ)·θ̈ = τ − C·θ̇ − g with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
