@@ -91,6 +91,42 @@ fn solve_mass_into<D: Dim>(d: D, data: &mut Data, b: &mut [f64]) -> Result<()> {
     Ok(())
 }
 
+/// Factorises the actuated mass matrix `data.M` (as [`actuated_terms`] or
+/// [`mass_matrix_actuated`] left it) by LDLᵀ into the workspace, for several
+/// [`solve_factored_mass_matrix`] with the same M (a model-based observer's prediction that
+/// holds M over one sample). The factor lasts until the next call on `data` that solves with
+/// the workspace ([`crate::state_derivative`], [`solve_mass_matrix`], forward dynamics).
+///
+/// Errors: [`crate::DynamicsError::NotPositiveDefinite`] for a degenerate mass matrix.
+pub fn factor_mass_matrix(model: &Model, data: &mut Data) -> Result<()> {
+    dispatch!(model, factor_mass_into(data))
+}
+
+#[inline(always)]
+fn factor_mass_into<D: Dim>(d: D, data: &mut Data) -> Result<()> {
+    let n = d.value();
+    let chol = &mut data.chol.as_mut_slice()[..n * n];
+    chol.copy_from_slice(&data.M.as_slice()[..n * n]);
+    ldlt_in_place(chol, n, n)
+}
+
+/// Solves M·x = b in place (`b` becomes x) with the factor of the last
+/// [`factor_mass_matrix`] on `data`. Panics (API misuse) if `b.len()` ≠ n.
+#[track_caller]
+pub fn solve_factored_mass_matrix(model: &Model, data: &Data, b: &mut [f64]) {
+    assert!(
+        b.len() == model.dof(),
+        "solve_factored_mass_matrix: wrong vector length"
+    );
+    dispatch!(model, solve_factored_into(data, b));
+}
+
+#[inline(always)]
+fn solve_factored_into<D: Dim>(d: D, data: &Data, b: &mut [f64]) {
+    let n = d.value();
+    ldlt_solve(&data.chol.as_slice()[..n * n], n, n, &mut b[..n]);
+}
+
 /// The input matrix N·Kc·K (diagonal) [N·m/V].
 pub fn input_matrix(model: &Model) -> DMatrix<f64> {
     DMatrix::from_diagonal(model.input_gain())

@@ -79,8 +79,9 @@ pub mod sim;
 pub use aba::aba;
 pub use actuated::{
     StateSpace, actuated_forward_dynamics, actuated_terms, coulomb_sign_torque,
-    equilibrium_voltage, input_matrix, mass_matrix_actuated, output, output_matrix,
-    solve_mass_matrix, state_space, viscous_matrix, voltage_to_torque,
+    equilibrium_voltage, factor_mass_matrix, input_matrix, mass_matrix_actuated, output,
+    output_matrix, solve_factored_mass_matrix, solve_mass_matrix, state_space, viscous_matrix,
+    voltage_to_torque,
 };
 pub use coriolis::{coriolis_matrix, inertia_derivatives};
 pub use crba::crba;

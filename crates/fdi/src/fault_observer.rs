@@ -26,7 +26,12 @@
 //! 2. *fault torque* τ̂_f = M(θ̂)·d̂ [N·m];
 //! 3. *prediction* to k + 1: the model above integrated over T by one RK4 step with the
 //!    commanded voltage held (zero-order hold, saturated at the amplifier's range as the real
-//!    amplifier does) and d̂ constant.
+//!    amplifier does), d̂ constant and M held at M(θ̂_k) over the step (C·θ̇ + g and the
+//!    friction at each stage): the same assumption the torque estimate τ̂_f = M·d̂ makes, that M
+//!    changes slowly against ω. Over T = 1 ms M(θ) moves by ∂M/∂θ·θ̇·T, a relative 10⁻³ at
+//!    1 rad/s, so the prediction moves by about 10⁻³ of its acceleration term, T²/2·Δθ̈ ≈ 10⁻⁸ rad,
+//!    three orders below an encoder count (docs/fdi.md, "Campaign throughput": the reference
+//!    campaign's verdicts are unchanged); one CRBA and one LDLᵀ per sample instead of four.
 //!
 //! Linearised about the estimate, the estimation error of each joint is the discrete triple
 //! integrator (θ, θ̇, d) with Φ = [[1, T, T²/2], [0, 1, T], [0, 0, 1]] observed through
@@ -45,7 +50,9 @@
 //! measurement is not a torque — see [`crate::isolation`].
 
 use crate::error::{FdiError, Result, invalid, positive};
-use ftarm_dynamics::{Data, Model, actuated_terms, solve_mass_matrix};
+use ftarm_dynamics::{
+    Data, Model, actuated_terms, factor_mass_matrix, nonlinear_effects, solve_factored_mass_matrix,
+};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -276,12 +283,13 @@ impl FaultObserver {
         self.out.q.copy_from(&self.q);
         self.out.qd.copy_from(&self.qd);
         self.out.m.mul_to(&self.d, &mut self.out.tau_f);
-        // Prediction: RK4 over one period, command held, d̂ constant; (θ, θ̂̇) of the start stay
-        // in self.q, self.qd until the end. The weighted sums are accumulated in the order
-        // v₀ + 2v₁ + 2v₂ + v₃.
+        // Prediction: RK4 over one period, command held, d̂ constant, M(θ̂) factored once and
+        // held; (θ, θ̂̇) of the start stay in self.q, self.qd until the end. The weighted sums
+        // are accumulated in the order v₀ + 2v₁ + 2v₂ + v₃.
         let h = self.dt;
+        factor_mass_matrix(&self.model, &mut self.data)?;
         self.vs.copy_from(&self.qd);
-        self.accel_at_data()?; // k1 at (θ̂, θ̂̇)
+        self.accel_at_data(); // k1 at (θ̂, θ̂̇)
         self.acc_q.copy_from(&self.qd);
         self.acc_v.copy_from(&self.k);
         for (frac, w) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)] {
@@ -291,13 +299,13 @@ impl FaultObserver {
                 self.vs[j] = self.qd[j] + self.k[j] * (frac * h);
             }
             self.acc_q.axpy(w, &self.vs, 1.0);
-            actuated_terms(
+            nonlinear_effects(
                 &self.model,
                 &mut self.data,
                 self.qs.as_slice(),
                 self.vs.as_slice(),
             );
-            self.accel_at_data()?;
+            self.accel_at_data();
             self.acc_v.axpy(w, &self.k, 1.0);
         }
         for j in 0..n {
@@ -308,8 +316,8 @@ impl FaultObserver {
     }
 
     /// `self.k` = θ̈ = M⁻¹·(τ_in − N²·Fv·θ̇ − b − N·Fs·tanh(θ̇/σ)) + d̂ at the stage velocity
-    /// `self.vs`, with M in `data.M` and b = C·θ̇ + g in `data.nle`.
-    fn accel_at_data(&mut self) -> Result<()> {
+    /// `self.vs`, with M(θ̂) factored in `data` and b = C·θ̇ + g in `data.nle`.
+    fn accel_at_data(&mut self) {
         let n = self.n;
         for j in 0..n {
             let qd = self.vs[j];
@@ -319,9 +327,8 @@ impl FaultObserver {
             }
             self.k[j] = r;
         }
-        solve_mass_matrix(&self.model, &mut self.data, self.k.as_mut_slice())?;
+        solve_factored_mass_matrix(&self.model, &self.data, self.k.as_mut_slice());
         self.k += &self.d;
-        Ok(())
     }
 }
 
