@@ -3,8 +3,8 @@
 #
 #   bench/pinocchio/run.sh [VENV] [ROUNDS]
 #
-# VENV: a Python venv with `pip install pin cmeel-eigen` (default: $PIN_VENV, else ./venv,
-# else /work/venv). Builds pin_bench.cpp header-only against the venv's cmeel prefix with
+# VENV: a Python venv with `pip install pin cmeel-eigen` (the argument, else $PIN_VENV; no
+# default path). Builds pin_bench.cpp header-only against the venv's cmeel prefix with
 # -O3 -march=native, exports ftarm's models (cargo example export_chains), runs the program on
 # each and prints a JSON array of per-call medians (aba_ns, rnea_ns, crba_ns) on stdout.
 # Build products go to target/pinocchio/. Timings mean something only on an idle machine.
@@ -13,12 +13,9 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 venv="${1:-${PIN_VENV:-}}"
-if [[ -z "$venv" ]]; then
-  for v in "$root/venv" /work/venv; do [[ -x "$v/bin/python" ]] && venv="$v" && break; done
-fi
 rounds="${2:-2000}"
 py="$venv/bin/python"
-[[ -x "$py" ]] || { echo "error: no Python venv (give one: run.sh VENV; it needs pip install pin cmeel-eigen)" >&2; exit 2; }
+[[ -n "$venv" && -x "$py" ]] || { echo "error: no Python venv (give one: run.sh VENV, or set PIN_VENV; it needs pip install pin cmeel-eigen)" >&2; exit 2; }
 
 # cmeel installs C++ packages under site-packages/cmeel.prefix.
 prefix="$("$py" -c 'import cmeel, os; print(os.path.join(os.path.dirname(os.path.dirname(cmeel.__file__)), "cmeel.prefix"))' 2>/dev/null || true)"

@@ -21,7 +21,7 @@ use crate::cli_util;
 use anyhow::{Context, Result};
 use ftarm_control::{Arm, ClosedLoop, Design, DesignOptions, LoopOptions, design, operating_point};
 use ftarm_dynamics::{
-    Data, DynamicsOptions, FaultEffects, Model, crba, forward_dynamics, rnea, state_derivative,
+    Data, DynamicsOptions, FaultEffects, Model, aba, crba, forward_dynamics, rnea, state_derivative,
 };
 use ftarm_fdi::{MonitorOptions, MonitoredLoop, NoiseOptions};
 use rand::{RngExt, SeedableRng};
@@ -69,11 +69,18 @@ struct Report {
     dof: usize,
     /// `fixed-5`, `fixed-6`, `fixed-7` (the fixed-size instance) or `general` (`Dyn`).
     path: &'static str,
+    /// The forward dynamics `state_derivative` runs: `aba` or `crba` (by size,
+    /// `ftarm_dynamics::ABA_MIN_DOF`).
+    forward_algorithm: &'static str,
+    /// Which Rust profile built this binary (`release`, or `debug` for an unoptimised build).
+    profile: &'static str,
     states: usize,
     batches: usize,
     #[serde(skip_serializing_if = "Option::is_none")]
     state_derivative_ns: Option<f64>,
     forward_dynamics_ns: f64,
+    /// The rigid articulated-body algorithm (`ftarm_dynamics::aba`), Pinocchio's `aba`.
+    aba_ns: f64,
     rnea_ns: f64,
     crba_ns: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -185,6 +192,8 @@ fn bench(a: &BenchArgs) -> Result<()> {
         }
         forward_dynamics(&model, &mut data, &st[k].0, &st[k].1, &st[k].3)
             .with_context(|| format!("forward dynamics on seeded state {k}"))?;
+        aba(&model, &mut data, &st[k].0, &st[k].1, &st[k].3)
+            .with_context(|| format!("aba on seeded state {k}"))?;
     }
     if let Err(e) = &actuated {
         notes.push(format!(
@@ -210,6 +219,10 @@ fn bench(a: &BenchArgs) -> Result<()> {
     let forward_dynamics_ns = median_ns(|k| {
         let (q, qd, _, tau) = &st[k];
         black_box(forward_dynamics(&model, &mut data, black_box(q), black_box(qd), tau).is_ok());
+    });
+    let aba_ns = median_ns(|k| {
+        let (q, qd, _, tau) = &st[k];
+        black_box(aba(&model, &mut data, black_box(q), black_box(qd), tau).is_ok());
     });
     let rnea_ns = median_ns(|k| {
         let (q, qd, v, _) = &st[k];
@@ -237,10 +250,17 @@ fn bench(a: &BenchArgs) -> Result<()> {
         robot: name,
         dof: n,
         path: model.instance_name(),
+        forward_algorithm: model.forward_algorithm_name(),
+        profile: if cfg!(debug_assertions) {
+            "debug"
+        } else {
+            "release"
+        },
         states: STATES,
         batches: BATCHES,
         state_derivative_ns,
         forward_dynamics_ns,
+        aba_ns,
         rnea_ns,
         crba_ns,
         closed_loop_tick_ns,
@@ -251,10 +271,13 @@ fn bench(a: &BenchArgs) -> Result<()> {
         return cli_util::print_json(&report);
     }
     outln!(
-        "{} ({} joints, {} path): medians per call over {} batches of {} seeded states",
+        "{} ({} joints, {} path, {} forward dynamics, {} build): medians per call over {} \
+         batches of {} seeded states",
         report.robot,
         report.dof,
         report.path,
+        report.forward_algorithm,
+        report.profile,
         BATCHES,
         STATES
     );
@@ -266,7 +289,11 @@ fn bench(a: &BenchArgs) -> Result<()> {
         "state_derivative (actuated model, eqs. 1-3)",
         report.state_derivative_ns,
     );
-    row("forward dynamics (rigid)", Some(report.forward_dynamics_ns));
+    row(
+        "forward dynamics (rigid, CRBA + LDLT)",
+        Some(report.forward_dynamics_ns),
+    );
+    row("aba (rigid, articulated body)", Some(report.aba_ns));
     row("rnea", Some(report.rnea_ns));
     row("crba", Some(report.crba_ns));
     row(

@@ -11,9 +11,12 @@ fn bench_reports_every_hot_path_of_an_actuated_arm() {
     let v = json_of(&o);
     assert_eq!(v["dof"], 5);
     assert_eq!(v["path"], "fixed-5");
+    assert_eq!(v["forward_algorithm"], "crba"); // below ftarm_dynamics::ABA_MIN_DOF
+    assert!(v["profile"] == "release" || v["profile"] == "debug", "{v}");
     for key in [
         "state_derivative_ns",
         "forward_dynamics_ns",
+        "aba_ns",
         "rnea_ns",
         "crba_ns",
         "closed_loop_tick_ns",
@@ -46,7 +49,7 @@ fn bench_of_a_urdf_without_motor_data_gives_the_rigid_paths_and_says_why_not_the
     let v = json_of(&o);
     assert_eq!(v["dof"], 6);
     assert_eq!(v["path"], "fixed-6"); // the Const<6> instance of the generic recursions
-    for key in ["forward_dynamics_ns", "rnea_ns", "crba_ns"] {
+    for key in ["forward_dynamics_ns", "aba_ns", "rnea_ns", "crba_ns"] {
         let ns = v[key]
             .as_f64()
             .unwrap_or_else(|| panic!("{key} missing: {v}"));

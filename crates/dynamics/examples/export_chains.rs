@@ -4,7 +4,9 @@
 //! with the same tips as fixtures/reference/mint_real_robots.py, fixed joints folded — the chain
 //! exactly as ftarm holds it) and the seeded random revolute chains of the scaling bench
 //! (n = 6, 7, 12, 24, seed 2026 + n). Each file ends with ftarm's RNEA at one state, which the
-//! C++ program checks, so that both sides time the same model.
+//! C++ program checks, so that both sides time the same model. The random chains are also
+//! written as robot files, `OUT_DIR/randomN.json`, for `cargo xtask bench --robot` (the other
+//! three are in fixtures/: sirts.json and robots/{ur5,panda}_assumed_motors.json).
 //!
 //! Run: `cargo run --release -p ftarm-dynamics --example export_chains -- OUT_DIR`
 
@@ -47,13 +49,15 @@ fn run(out: &Path) -> Result<(), Box<dyn std::error::Error>> {
         ("ur5".to_owned(), urdf("ur5_robot.urdf", "tool0")?),
         ("panda".to_owned(), urdf("panda.urdf", "panda_hand_tcp")?),
     ];
-    for n in [6usize, 7, 12, 24] {
-        models.push((
-            format!("random{n}"),
-            chain::random_chain(n, 2026 + n as u64),
-        ));
-    }
     std::fs::create_dir_all(out)?;
+    for n in [6usize, 7, 12, 24] {
+        let seed = 2026 + n as u64;
+        std::fs::write(
+            out.join(format!("random{n}.json")),
+            chain::random_chain_json(n, seed),
+        )?;
+        models.push((format!("random{n}"), chain::random_chain(n, seed)));
+    }
     for (name, robot) in &models {
         let path = out.join(format!("{name}.chain"));
         std::fs::write(&path, chain_file(name, robot)?)?;

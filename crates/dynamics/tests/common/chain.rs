@@ -10,6 +10,11 @@ use rand_chacha::ChaCha8Rng;
 /// 0.5–3 kg, inertias of a box about its centre of mass (so they satisfy the triangle
 /// inequality), axes drawn on the sphere.
 pub fn random_chain(n: usize, seed: u64) -> Robot {
+    Robot::from_json_str(&random_chain_json(n, seed)).expect("a valid random chain")
+}
+
+/// The robot file (JSON) of [`random_chain`], for the command line (`xtask bench --robot`).
+pub fn random_chain_json(n: usize, seed: u64) -> String {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut joints = Vec::with_capacity(n);
     for _ in 0..n {
@@ -33,9 +38,8 @@ pub fn random_chain(n: usize, seed: u64) -> Robot {
             izz = box_i(a, b),
         ));
     }
-    let text = format!(
+    format!(
         r#"{{"name": "random{n}", "gravity": [0, 0, -9.81], "joints": [{}]}}"#,
         joints.join(",\n")
-    );
-    Robot::from_json_str(&text).expect("a valid random chain")
+    )
 }
