@@ -5,7 +5,9 @@
 //! - Rigid body: [`rnea`] (inverse dynamics, Khalil–Dombre / Featherstone 2008 ch. 5),
 //!   [`crba`] (H(θ), Featherstone ch. 6), [`coriolis_matrix`] (C(θ, θ̇) in Christoffel form from
 //!   the analytic ∂H/∂θ, so Ḣ − 2C is skew), [`gravity`] (g(θ)), [`nonlinear_effects`]
-//!   (C·θ̇ + g) and [`forward_dynamics`]. A fixed-size fast path ([`FixedModel`], `SVector<f64,
+//!   (C·θ̇ + g), [`forward_dynamics`] (CRBA + LDLᵀ) and [`aba`] (Featherstone's
+//!   articulated-body algorithm, O(n); [`state_derivative`] runs it from [`ABA_MIN_DOF`] joints,
+//!   [`ForwardAlgorithm`]). A fixed-size fast path ([`FixedModel`], `SVector<f64,
 //!   5>`) is used automatically for 5-joint arms about z.
 //! - Actuated arm, eq. 1 with the Coulomb term (paper-notes #2), joint side:
 //!   N·Kc·K·v = (Ia·N² + H)·θ̈ + (N²·Fv + C)·θ̇ + N·Fs·sgn(θ̇) + g — see [`actuated`]:
