@@ -6,12 +6,15 @@
 //!
 //! `cargo bench -p ftarm-dynamics --bench scaling -- --warm-up-time 1 --measurement-time 3`
 //!
-//! Issue 14's targets compare state_derivative with Pinocchio's `aba` on the same chains:
-//! ≤ 0.5× at n = 6 and 7, ≤ 0.7× at n = 12, ≤ 1.0× at n = 24 (docs/dynamics.md § Speed).
+//! Issue 26's targets compare state_derivative with Pinocchio's `aba` on the same chains, in the
+//! release binary (`bench/pinocchio/compare.sh`): ≤ 0.3× at n = 6 and 7, ≤ 0.5× at n = 12,
+//! ≤ 0.7× at n = 24 (docs/dynamics.md § Speed). `state_derivative` runs ABA from
+//! `ABA_MIN_DOF` = 8 joints; `aba` is the rigid articulated-body algorithm, `forward_dynamics`
+//! the rigid CRBA + LDLᵀ.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use ftarm_dynamics::{
-    Data, DynamicsOptions, FaultEffects, Model, crba, forward_dynamics, rnea, state_derivative,
+    Data, DynamicsOptions, FaultEffects, Model, aba, crba, forward_dynamics, rnea, state_derivative,
 };
 #[path = "../tests/common/chain.rs"]
 mod chain;
@@ -86,6 +89,13 @@ fn benches(c: &mut Criterion) {
                     forward_dynamics(&model, &mut data, black_box(&x[..n]), &x[n..], tau).unwrap()
                         [0],
                 )
+            })
+        });
+        group.bench_function(BenchmarkId::new("aba", &id), |b| {
+            b.iter(|| {
+                let (x, _, tau) = &st[k % st.len()];
+                k += 1;
+                black_box(aba(&model, &mut data, black_box(&x[..n]), &x[n..], tau).unwrap()[0])
             })
         });
         group.bench_function(BenchmarkId::new("rnea", &id), |b| {
