@@ -342,12 +342,23 @@ proptest! {
         let robot = random_chain(n, seed);
         compare_actuated(&format!("random{n} seed {seed}"), &robot, false, 2, seed)
             .map_err(TestCaseError::fail)?;
+        // Rigid (no armature), a long random chain's H can be ill-conditioned (light distal
+        // links carried by heavy proximal ones: κ(H) ~ 10⁴ at n ≈ 48), so that two exact
+        // solvers differ by κ·ε in θ̈ itself: the rigid check is the backward one, ABA's θ̈
+        // satisfies the CRBA path's H·θ̈ = τ − C·θ̇ − g to 1e-12 of its terms.
         let model = Model::new(&robot).unwrap();
         let mut d = Data::new(&model);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (q, qd, _, tau) = state(n, &mut rng);
         let a = aba(&model, &mut d, &q, &qd, &tau).unwrap().clone();
-        let b = forward_dynamics(&model, &mut d, &q, &qd, &tau).unwrap().clone();
-        close("rigid", a.as_slice(), b.as_slice()).map_err(TestCaseError::fail)?;
+        forward_dynamics(&model, &mut d, &q, &qd, &tau).unwrap();
+        let (h, nle) = (d.H.clone(), d.nle.clone());
+        let tau = nalgebra::DVector::from_vec(tau);
+        let residual = &h * &a + &nle - &tau;
+        let scale = h.amax() * a.amax() + nle.amax() + tau.amax();
+        prop_assert!(
+            residual.amax() <= TOL * scale,
+            "rigid n = {n} seed {seed}: residual {:e} of {scale:e}", residual.amax()
+        );
     }
 }
