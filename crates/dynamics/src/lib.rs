@@ -5,7 +5,9 @@
 //! - Rigid body: [`rnea`] (inverse dynamics, Khalil–Dombre / Featherstone 2008 ch. 5),
 //!   [`crba`] (H(θ), Featherstone ch. 6), [`coriolis_matrix`] (C(θ, θ̇) in Christoffel form from
 //!   the analytic ∂H/∂θ, so Ḣ − 2C is skew), [`gravity`] (g(θ)), [`nonlinear_effects`]
-//!   (C·θ̇ + g) and [`forward_dynamics`]. A fixed-size fast path ([`FixedModel`], `SVector<f64,
+//!   (C·θ̇ + g), [`forward_dynamics`] (CRBA + LDLᵀ) and [`aba`] (Featherstone's
+//!   articulated-body algorithm, O(n); [`state_derivative`] runs it from [`ABA_MIN_DOF`] joints,
+//!   [`ForwardAlgorithm`]). A fixed-size fast path ([`FixedModel`], `SVector<f64,
 //!   5>`) is used automatically for 5-joint arms about z.
 //! - Actuated arm, eq. 1 with the Coulomb term (paper-notes #2), joint side:
 //!   N·Kc·K·v = (Ia·N² + H)·θ̈ + (N²·Fv + C)·θ̇ + N·Fs·sgn(θ̇) + g — see [`actuated`]:
@@ -57,6 +59,7 @@
 
 #![allow(non_snake_case)]
 
+pub mod aba;
 pub mod actuated;
 pub mod coriolis;
 pub mod crba;
@@ -75,10 +78,12 @@ pub mod rnea;
 pub mod scenario;
 pub mod sim;
 
+pub use aba::aba;
 pub use actuated::{
     StateSpace, actuated_forward_dynamics, actuated_terms, coulomb_sign_torque,
-    equilibrium_voltage, input_matrix, mass_matrix_actuated, output, output_matrix,
-    solve_mass_matrix, state_space, viscous_matrix, voltage_to_torque,
+    equilibrium_voltage, factor_mass_matrix, input_matrix, mass_matrix_actuated, output,
+    output_matrix, solve_factored_mass_matrix, solve_mass_matrix, state_space, viscous_matrix,
+    voltage_to_torque,
 };
 pub use coriolis::{coriolis_matrix, inertia_derivatives};
 pub use crba::crba;
@@ -91,6 +96,6 @@ pub use forward::forward_dynamics;
 pub use friction::{CoulombFriction, DynamicsOptions, StickSlipOptions, StopOptions};
 pub use gravity::gravity;
 pub use integrate::{DormandPrince, DormandPrinceOptions, Integrator, Rk4, StepStats};
-pub use model::{Data, FIXED_SIZES, Model};
+pub use model::{ABA_MIN_DOF, Data, FIXED_SIZES, ForwardAlgorithm, Model};
 pub use rnea::{coriolis_torque, nonlinear_effects, rnea};
 pub use sim::{RK4_STABILITY_LIMIT, Sample, SimOptions, SimulatedArm, TimeSeries, simulate};
