@@ -1,0 +1,189 @@
+//! From a fault tree to its BDD: the variable order, then the gates bottom-up.
+//!
+//! The order is the depth-first, left-most order of first appearance from the top gate (the
+//! classic heuristic of Fujita et al. 1988 and Rauzy 1993: events that meet in a gate get
+//! neighbouring levels). Gates are built once each, in post-order, and shared.
+
+use crate::FtaError;
+use crate::bdd::{Bdd, ONE, ZERO};
+use crate::model::{Arg, FaultTree, Formula, Op};
+
+/// The variable order: the level of each basic event (None if the top does not reach it)
+/// and the event at each level.
+#[derive(Clone, Debug)]
+pub struct Order {
+    /// `level[e]`: the BDD variable of basic event `e`.
+    pub level: Vec<Option<u32>>,
+    /// `event[v]`: the basic event of BDD variable `v`.
+    pub event: Vec<usize>,
+}
+
+/// Gates reachable from `top` in post-order (arguments before the gate), iteratively.
+pub fn post_order(tree: &FaultTree, top: usize) -> Vec<usize> {
+    let mut seen = vec![false; tree.gates.len()];
+    let mut out = Vec::new();
+    let mut stack: Vec<(usize, Vec<usize>, usize)> = Vec::new();
+    seen[top] = true;
+    stack.push((top, gate_args(&tree.gates[top].formula), 0));
+    while let Some((g, kids, next)) = stack.last_mut() {
+        if let Some(&k) = kids.get(*next) {
+            *next += 1;
+            if !seen[k] {
+                seen[k] = true;
+                let ks = gate_args(&tree.gates[k].formula);
+                stack.push((k, ks, 0));
+            }
+        } else {
+            out.push(*g);
+            stack.pop();
+        }
+    }
+    out
+}
+
+fn gate_args(f: &Formula) -> Vec<usize> {
+    let mut v = Vec::new();
+    fn walk(f: &Formula, v: &mut Vec<usize>) {
+        for a in &f.args {
+            match a {
+                Arg::Gate(g) => v.push(*g),
+                Arg::Formula(s) => walk(s, v),
+                _ => {}
+            }
+        }
+    }
+    walk(f, &mut v);
+    v
+}
+
+/// The depth-first left-most order of the basic events under `top`.
+pub fn dfs_order(tree: &FaultTree, top: usize) -> Order {
+    let mut level = vec![None; tree.basic_events.len()];
+    let mut event = Vec::new();
+    let mut seen = vec![false; tree.gates.len()];
+    // Explicit stack of argument lists, visited left to right.
+    let mut stack: Vec<(Vec<Arg>, usize)> = vec![(tree.gates[top].formula.args.clone(), 0)];
+    seen[top] = true;
+    while let Some((args, next)) = stack.last_mut() {
+        let Some(a) = args.get(*next).cloned() else {
+            stack.pop();
+            continue;
+        };
+        *next += 1;
+        match a {
+            Arg::Basic(e) if level[e].is_none() => {
+                level[e] = Some(event.len() as u32);
+                event.push(e);
+            }
+            Arg::Gate(g) if !seen[g] => {
+                seen[g] = true;
+                stack.push((tree.gates[g].formula.args.clone(), 0));
+            }
+            Arg::Formula(f) => stack.push((f.args, 0)),
+            _ => {}
+        }
+    }
+    Order { level, event }
+}
+
+/// Builds the BDD of gate `top` under `order`; returns its root.
+pub fn build(bdd: &mut Bdd, tree: &FaultTree, top: usize, order: &Order) -> Result<u32, FtaError> {
+    let mut done: Vec<Option<u32>> = vec![None; tree.gates.len()];
+    for g in post_order(tree, top) {
+        let r = formula(bdd, tree, &tree.gates[g].formula, order, &done)?;
+        done[g] = Some(r);
+    }
+    Ok(done[top].unwrap_or(ZERO))
+}
+
+fn arg(
+    bdd: &mut Bdd,
+    tree: &FaultTree,
+    a: &Arg,
+    order: &Order,
+    done: &[Option<u32>],
+) -> Result<u32, FtaError> {
+    Ok(match a {
+        Arg::Basic(e) => match order.level[*e] {
+            Some(v) => bdd.var(v)?,
+            None => ZERO,
+        },
+        Arg::House(h) => {
+            if tree.house_events[*h].state {
+                ONE
+            } else {
+                ZERO
+            }
+        }
+        Arg::Const(c) => {
+            if *c {
+                ONE
+            } else {
+                ZERO
+            }
+        }
+        // Post-order guarantees the gate is built.
+        Arg::Gate(g) => done[*g].unwrap_or(ZERO),
+        Arg::Formula(f) => formula(bdd, tree, f, order, done)?,
+    })
+}
+
+fn formula(
+    bdd: &mut Bdd,
+    tree: &FaultTree,
+    f: &Formula,
+    order: &Order,
+    done: &[Option<u32>],
+) -> Result<u32, FtaError> {
+    let xs = f
+        .args
+        .iter()
+        .map(|a| arg(bdd, tree, a, order, done))
+        .collect::<Result<Vec<_>, _>>()?;
+    let fold = |bdd: &mut Bdd, unit: u32, op: fn(&mut Bdd, u32, u32) -> Result<u32, FtaError>| {
+        xs.iter().try_fold(unit, |acc, &x| op(bdd, acc, x))
+    };
+    match f.op {
+        Op::And => fold(bdd, ONE, Bdd::and),
+        Op::Or => fold(bdd, ZERO, Bdd::or),
+        Op::Xor => fold(bdd, ZERO, Bdd::xor),
+        Op::Nand => {
+            let r = fold(bdd, ONE, Bdd::and)?;
+            bdd.not(r)
+        }
+        Op::Nor => {
+            let r = fold(bdd, ZERO, Bdd::or)?;
+            bdd.not(r)
+        }
+        Op::Not => bdd.not(xs[0]),
+        Op::Null => Ok(xs[0]),
+        Op::Imply => {
+            let na = bdd.not(xs[0])?;
+            bdd.or(na, xs[1])
+        }
+        Op::Iff => {
+            let x = bdd.xor(xs[0], xs[1])?;
+            bdd.not(x)
+        }
+        Op::Atleast(k) => Ok(at_least(bdd, &xs, k as usize + 1)?[k as usize]),
+        Op::Cardinality(lo, hi) => {
+            let t = at_least(bdd, &xs, hi as usize + 2)?;
+            let above = bdd.not(t[hi as usize + 1])?;
+            bdd.and(t[lo as usize], above)
+        }
+    }
+}
+
+/// `t[j]` = "at least j of xs" for j < `m`, by the recurrence
+/// atleast_j(x, rest) = (x ∧ atleast_{j−1}(rest)) ∨ atleast_j(rest), O(n·m) BDD operations.
+fn at_least(bdd: &mut Bdd, xs: &[u32], m: usize) -> Result<Vec<u32>, FtaError> {
+    let mut t = vec![ZERO; m];
+    t[0] = ONE;
+    for &x in xs.iter().rev() {
+        for j in (1..m).rev() {
+            let both = bdd.and(x, t[j - 1])?;
+            t[j] = bdd.or(both, t[j])?;
+        }
+    }
+    Ok(t)
+}

@@ -1,0 +1,309 @@
+//! The BDD engine against brute force on random small trees (every assignment of up to 7
+//! events): exact probability, minimal cut sets as the minimal true points, prime
+//! implicants as the prime cubes, Birnbaum importance as P(top | x) − P(top | ¬x), and the
+//! bounds of the approximations on coherent trees. Plus closed forms of the MTTF and the
+//! Monte Carlo statistics.
+
+use ftarm_fta::{Analysis, Options};
+use proptest::prelude::*;
+use std::collections::BTreeSet;
+
+#[derive(Clone, Debug)]
+struct G {
+    op: &'static str,
+    k: u32,
+    args: Vec<usize>, // < n: event, else gate (index − n)
+}
+
+fn eval(gates: &[G], n: usize, g: usize, x: u32) -> bool {
+    let v: Vec<bool> = gates[g]
+        .args
+        .iter()
+        .map(|&a| {
+            if a < n {
+                x >> a & 1 == 1
+            } else {
+                eval(gates, n, a - n, x)
+            }
+        })
+        .collect();
+    let ones = v.iter().filter(|b| **b).count() as u32;
+    match gates[g].op {
+        "and" => v.iter().all(|b| *b),
+        "or" => v.iter().any(|b| *b),
+        "not" => !v[0],
+        "xor" => ones % 2 == 1,
+        "nand" => !v.iter().all(|b| *b),
+        "nor" => !v.iter().any(|b| *b),
+        "imply" => !v[0] || v[1],
+        "iff" => v[0] == v[1],
+        "atleast" => ones >= gates[g].k,
+        _ => unreachable!(),
+    }
+}
+
+fn json(gates: &[G], n: usize, p: &[f64]) -> String {
+    let name = |a: usize| {
+        if a < n {
+            format!("\"e{a}\"")
+        } else {
+            format!("\"g{}\"", a - n)
+        }
+    };
+    let gs: Vec<String> = gates
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let args: Vec<String> = g.args.iter().map(|&a| name(a)).collect();
+            format!(
+                r#"{{"name": "g{i}", "op": "{}", "k": {}, "args": [{}]}}"#,
+                g.op,
+                g.k,
+                args.join(", ")
+            )
+        })
+        .collect();
+    let es: Vec<String> = (0..n)
+        .map(|i| format!(r#"{{"name": "e{i}", "probability": {}}}"#, p[i]))
+        .collect();
+    format!(
+        r#"{{"gates": [{}], "basic_events": [{}]}}"#,
+        gs.join(", "),
+        es.join(", ")
+    )
+}
+
+/// Random gates; gate i may use events and gates j > i, so gate 0 is the top (and every
+/// other gate is reachable through the last argument chain).
+fn trees(coherent: bool) -> impl Strategy<Value = (usize, Vec<G>, Vec<f64>)> {
+    (3usize..=7, 1usize..=5).prop_flat_map(move |(n, m)| {
+        let ops: Vec<&'static str> = if coherent {
+            vec!["and", "or", "atleast"]
+        } else {
+            vec![
+                "and", "or", "atleast", "not", "xor", "nand", "nor", "imply", "iff",
+            ]
+        };
+        let gate = |i: usize, m: usize, n: usize, ops: Vec<&'static str>| {
+            let pool = n + m; // events and gates
+            (
+                prop::sample::select(ops),
+                prop::collection::vec(0..pool, 1..=4),
+                1u32..=3,
+            )
+                .prop_map(move |(op, raw, k)| {
+                    // Only later gates (no cycle); the next gate always, to reach it.
+                    let mut args: Vec<usize> = raw
+                        .into_iter()
+                        .map(|a| if a < n || a > n + i { a } else { a % n })
+                        .collect();
+                    if i + 1 < m {
+                        args.push(n + i + 1);
+                    }
+                    let arity = match op {
+                        "not" => 1,
+                        "imply" | "iff" => 2,
+                        _ => args.len(),
+                    };
+                    while args.len() < arity {
+                        args.push(0);
+                    }
+                    args.truncate(arity);
+                    let k = k.min(args.len() as u32);
+                    G { op, k, args }
+                })
+        };
+        let gs: Vec<_> = (0..m).map(|i| gate(i, m, n, ops.clone())).collect();
+        (Just(n), gs, prop::collection::vec(0.01f64..0.99, n))
+    })
+}
+
+fn weight(x: u32, p: &[f64]) -> f64 {
+    (0..p.len())
+        .map(|i| if x >> i & 1 == 1 { p[i] } else { 1.0 - p[i] })
+        .product()
+}
+
+fn analysis(n: usize, gates: &[G], p: &[f64]) -> Analysis {
+    let t = ftarm_fta::load_json_str("random", &json(gates, n, p)).expect("valid tree");
+    let o = Options {
+        top: Some("g0".into()),
+        ..Options::default()
+    };
+    Analysis::new(t, o).expect("small BDD")
+}
+
+/// Minimal true points as sets of event indices.
+fn brute_mcs(gates: &[G], n: usize) -> BTreeSet<BTreeSet<usize>> {
+    let truth: Vec<u32> = (0..1u32 << n).filter(|&x| eval(gates, n, 0, x)).collect();
+    truth
+        .iter()
+        .filter(|&&x| !truth.iter().any(|&y| y != x && y & x == y))
+        .map(|&x| (0..n).filter(|i| x >> i & 1 == 1).collect())
+        .collect()
+}
+
+/// Prime implicants as sets of (event, negated), from all 3ⁿ cubes.
+fn brute_pi(gates: &[G], n: usize) -> BTreeSet<BTreeSet<(usize, bool)>> {
+    let implies = |cube: &[Option<bool>]| {
+        (0..1u32 << n).all(|x| {
+            let fits = (0..n).all(|i| cube[i].is_none_or(|v| (x >> i & 1 == 1) == v));
+            !fits || eval(gates, n, 0, x)
+        })
+    };
+    let mut out = BTreeSet::new();
+    for code in 0..3usize.pow(n as u32) {
+        let cube: Vec<Option<bool>> = (0..n)
+            .map(|i| match code / 3usize.pow(i as u32) % 3 {
+                0 => None,
+                1 => Some(true),
+                _ => Some(false),
+            })
+            .collect();
+        if !implies(&cube) {
+            continue;
+        }
+        let prime = (0..n).filter(|&i| cube[i].is_some()).all(|i| {
+            let mut c = cube.clone();
+            c[i] = None;
+            !implies(&c)
+        });
+        if prime {
+            out.insert((0..n).filter_map(|i| cube[i].map(|v| (i, !v))).collect());
+        }
+    }
+    out
+}
+
+/// The index i of event `ei`.
+fn index(name: &str) -> usize {
+    name[1..].parse().unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn probability_products_and_birnbaum_match_brute_force((n, gates, p) in trees(false)) {
+        let mut a = analysis(n, &gates, &p);
+        let exact: f64 = (0..1u32 << n).filter(|&x| eval(&gates, n, 0, x)).map(|x| weight(x, &p)).sum();
+        prop_assert!((a.probability() - exact).abs() < 1e-12, "P {} vs {}", a.probability(), exact);
+
+        let mcs = a.minimal_cut_sets().unwrap();
+        let got: BTreeSet<BTreeSet<usize>> = mcs.enumerate(10_000).unwrap().iter()
+            .map(|s| s.iter().map(|l| index(a.event_name(l.event))).collect()).collect();
+        prop_assert_eq!(&got, &brute_mcs(&gates, n));
+        prop_assert_eq!(mcs.count(), got.len() as u128);
+
+        let pi = a.prime_implicants().unwrap();
+        let got: BTreeSet<BTreeSet<(usize, bool)>> = pi.enumerate(10_000).unwrap().iter()
+            .map(|s| s.iter().map(|l| (index(a.event_name(l.event)), l.negated)).collect()).collect();
+        prop_assert_eq!(got, brute_pi(&gates, n));
+
+        for imp in a.importance(None) {
+            let e = index(&imp.event);
+            let cond = |v: bool| -> f64 {
+                let mut q = p.clone();
+                q[e] = if v { 1.0 } else { 0.0 };
+                (0..1u32 << n).filter(|&x| eval(&gates, n, 0, x)).map(|x| weight(x, &q)).sum()
+            };
+            prop_assert!((imp.birnbaum - (cond(true) - cond(false))).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn approximations_bound_a_coherent_tree((n, gates, p) in trees(true)) {
+        let a = analysis(n, &gates, &p);
+        let mcs = a.minimal_cut_sets().unwrap();
+        let exact = a.probability();
+        let mcub = a.mcub(&mcs).unwrap();
+        let rare = a.rare_event(&mcs);
+        prop_assert!(exact <= mcub + 1e-12 && mcub <= rare + 1e-12, "{exact} {mcub} {rare}");
+        // FV over the cut sets lies in [0, 1]; Birnbaum of a coherent tree is ≥ 0.
+        for i in a.importance(Some(&mcs)) {
+            let fv = i.fussell_vesely.unwrap();
+            prop_assert!((-1e-12..=1.0 + 1e-12).contains(&fv));
+            prop_assert!(i.birnbaum >= -1e-12);
+        }
+    }
+}
+
+fn exp_tree(op: &str, k: u32, n: usize, lambda: f64) -> Analysis {
+    let args: Vec<String> = (0..n).map(|i| format!("\"e{i}\"")).collect();
+    let events: Vec<String> = (0..n)
+        .map(|i| format!(r#"{{"name": "e{i}", "lambda": {lambda}}}"#))
+        .collect();
+    let j = format!(
+        r#"{{"gates": [{{"name": "top", "op": "{op}", "k": {k}, "args": [{}]}}], "basic_events": [{}]}}"#,
+        args.join(", "),
+        events.join(", ")
+    );
+    Analysis::new(
+        ftarm_fta::load_json_str("exp", &j).unwrap(),
+        Options::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn mttf_matches_closed_forms() {
+    let l = 2e-4;
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    // Series of 3: 1/(3λ). Parallel of 2: 3/(2λ). 2-of-3 (TMR): 5/(6λ) (Barlow & Proschan).
+    let series = exp_tree("or", 0, 3, l).mttf().unwrap();
+    assert!(rel(series, 1.0 / (3.0 * l)) < 1e-9, "{series}");
+    let parallel = exp_tree("and", 0, 2, l).mttf().unwrap();
+    assert!(rel(parallel, 1.5 / l) < 1e-9, "{parallel}");
+    let tmr = exp_tree("atleast", 2, 3, l).mttf().unwrap();
+    assert!(rel(tmr, 5.0 / (6.0 * l)) < 1e-9, "{tmr}");
+}
+
+#[test]
+fn mttf_of_constant_probabilities_is_refused() {
+    let j = r#"{"gates": [{"name": "top", "op": "or", "args": ["a"]}], "basic_events": [{"name": "a", "probability": 0.1}]}"#;
+    let a = Analysis::new(
+        ftarm_fta::load_json_str("c", j).unwrap(),
+        Options::default(),
+    )
+    .unwrap();
+    assert_eq!(
+        a.mttf().unwrap_err().to_string(),
+        "MTTF needs every basic event to be exponential(λ > 0, t); `a` is not"
+    );
+}
+
+#[test]
+fn monte_carlo_is_seeded_and_centred() {
+    // Two-train with a lognormal (EF 3) on each event: E[p] = the point value, so E[P(top)]
+    // is the point P(top) for this multilinear function of independent events.
+    let j = r#"{"gates": [
+        {"name": "top", "op": "and", "args": ["t1", "t2"]},
+        {"name": "t1", "op": "or", "args": ["v1", "p1"]},
+        {"name": "t2", "op": "or", "args": ["v2", "p2"]}],
+      "basic_events": [
+        {"name": "v1", "probability": 0.04, "error_factor": 3},
+        {"name": "p1", "probability": 0.06, "error_factor": 3},
+        {"name": "v2", "probability": 0.05, "error_factor": 3},
+        {"name": "p2", "probability": 0.07, "error_factor": 3}]}"#;
+    let a = Analysis::new(
+        ftarm_fta::load_json_str("mc", j).unwrap(),
+        Options::default(),
+    )
+    .unwrap();
+    let u = a.monte_carlo(20_000, 7).unwrap();
+    assert_eq!(
+        u,
+        a.monte_carlo(20_000, 7).unwrap(),
+        "same seed, same result"
+    );
+    let se = u.sigma / (u.trials as f64).sqrt();
+    assert!(
+        (u.mean - a.probability()).abs() < 4.0 * se,
+        "{} vs {}",
+        u.mean,
+        a.probability()
+    );
+    assert!(u.quantiles[0].1 < u.quantiles[2].1 && u.quantiles[2].1 < u.quantiles[4].1);
+    // The median of P(top) lies below its mean (lognormal skew).
+    assert!(u.quantiles[2].1 < u.mean);
+}
