@@ -40,7 +40,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
 fn report(label: &str, tree: ftarm_fta::FaultTree) -> Result<(), Box<dyn std::error::Error>> {
     let start = Instant::now();
-    let analysis = Analysis::new(tree, Options::default())?;
+    let mut options = Options::default();
+    if std::env::var("FTA_ORDER").as_deref() == Ok("events-first") {
+        options.order = ftarm_fta::build::Heuristic::EventsFirst;
+    }
+    let analysis = Analysis::new(tree, options)?;
     let p = analysis.probability();
     let t_bdd = start.elapsed();
     let mcs = analysis.minimal_cut_sets()?;

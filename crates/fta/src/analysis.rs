@@ -43,6 +43,8 @@ pub struct Options {
     pub mission_time: f64,
     /// Resource limits.
     pub budget: Budget,
+    /// The variable-order heuristic.
+    pub order: build::Heuristic,
 }
 
 impl Default for Options {
@@ -51,6 +53,7 @@ impl Default for Options {
             top: None,
             mission_time: 8760.0,
             budget: Budget::default(),
+            order: build::Heuristic::default(),
         }
     }
 }
@@ -118,7 +121,7 @@ impl Analysis {
         }
         tree.validate(options.mission_time)?;
         let top = tree.top_gate(options.top.as_deref())?;
-        let order = build::dfs_order(&tree, top);
+        let order = build::order(&tree, top, options.order);
         let mut bdd = Bdd::new(options.budget.max_bdd_nodes);
         let root = build::build(&mut bdd, &tree, top, &order)?;
         let compiled = Compiled::new(&bdd, root);

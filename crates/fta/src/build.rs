@@ -56,6 +56,70 @@ fn gate_args(f: &Formula) -> Vec<usize> {
     v
 }
 
+/// How the BDD's variable order is chosen from the tree's structure.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Heuristic {
+    /// Depth-first, left-most: events numbered as first met, descending into each gate
+    /// argument in turn.
+    #[default]
+    DepthFirst,
+    /// Depth-first, but at each gate its own basic events are numbered before its sub-gates
+    /// are visited.
+    EventsFirst,
+}
+
+/// The variable order of the basic events under `top` by `heuristic`.
+pub fn order(tree: &FaultTree, top: usize, heuristic: Heuristic) -> Order {
+    match heuristic {
+        Heuristic::DepthFirst => dfs_order(tree, top),
+        Heuristic::EventsFirst => events_first_order(tree, top),
+    }
+}
+
+fn events_first_order(tree: &FaultTree, top: usize) -> Order {
+    let mut level = vec![None; tree.basic_events.len()];
+    let mut event = Vec::new();
+    let mut seen = vec![false; tree.gates.len()];
+    let mut stack: Vec<(Vec<Arg>, usize)> = Vec::new();
+    let enter = |args: Vec<Arg>, level: &mut [Option<u32>], event: &mut Vec<usize>| {
+        for a in &args {
+            if let Arg::Basic(e) = a
+                && level[*e].is_none()
+            {
+                level[*e] = Some(event.len() as u32);
+                event.push(*e);
+            }
+        }
+        (args, 0)
+    };
+    seen[top] = true;
+    stack.push(enter(
+        tree.gates[top].formula.args.clone(),
+        &mut level,
+        &mut event,
+    ));
+    while let Some((args, next)) = stack.last_mut() {
+        let Some(a) = args.get(*next).cloned() else {
+            stack.pop();
+            continue;
+        };
+        *next += 1;
+        match a {
+            Arg::Gate(g) if !seen[g] => {
+                seen[g] = true;
+                let f = enter(tree.gates[g].formula.args.clone(), &mut level, &mut event);
+                stack.push(f);
+            }
+            Arg::Formula(f) => {
+                let f = enter(f.args, &mut level, &mut event);
+                stack.push(f);
+            }
+            _ => {}
+        }
+    }
+    Order { level, event }
+}
+
 /// The depth-first left-most order of the basic events under `top`.
 pub fn dfs_order(tree: &FaultTree, top: usize) -> Order {
     let mut level = vec![None; tree.basic_events.len()];
@@ -94,6 +158,18 @@ pub fn build(bdd: &mut Bdd, tree: &FaultTree, top: usize, order: &Order) -> Resu
         done[g] = Some(r);
     }
     Ok(done[top].unwrap_or(ZERO))
+}
+
+/// Builds one gate's BDD from its arguments' (`done`, indexed by gate, must hold every
+/// sub-gate: build in [`post_order`]).
+pub fn build_gate(
+    bdd: &mut Bdd,
+    tree: &FaultTree,
+    gate: usize,
+    order: &Order,
+    done: &[Option<u32>],
+) -> Result<u32, FtaError> {
+    formula(bdd, tree, &tree.gates[gate].formula, order, done)
 }
 
 fn arg(

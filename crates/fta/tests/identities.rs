@@ -4,6 +4,7 @@
 //! bounds of the approximations on coherent trees. Plus closed forms of the MTTF and the
 //! Monte Carlo statistics.
 
+use ftarm_fta::build::Heuristic;
 use ftarm_fta::{Analysis, Options};
 use proptest::prelude::*;
 use std::collections::BTreeSet;
@@ -188,6 +189,12 @@ proptest! {
         let mut a = analysis(n, &gates, &p);
         let exact: f64 = (0..1u32 << n).filter(|&x| eval(&gates, n, 0, x)).map(|x| weight(x, &p)).sum();
         prop_assert!((a.probability() - exact).abs() < 1e-12, "P {} vs {}", a.probability(), exact);
+        // The other variable order gives the same function.
+        let t = ftarm_fta::load_json_str("random", &json(&gates, n, &p)).unwrap();
+        let o = Options { top: Some("g0".into()), order: Heuristic::EventsFirst, ..Options::default() };
+        let b = Analysis::new(t, o).unwrap();
+        prop_assert!((b.probability() - exact).abs() < 1e-12);
+        prop_assert_eq!(b.minimal_cut_sets().unwrap().count(), brute_mcs(&gates, n).len() as u128);
 
         let mcs = a.minimal_cut_sets().unwrap();
         let got: BTreeSet<BTreeSet<usize>> = mcs.enumerate(10_000).unwrap().iter()
