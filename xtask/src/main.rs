@@ -26,6 +26,7 @@ mod control_cmd;
 mod dyn_cmd;
 mod fdi_cmd;
 mod fmea_cmd;
+mod fta_cmd;
 mod kin_cmd;
 mod scenario_cmd;
 
@@ -51,6 +52,8 @@ enum Command {
     Fdi(fdi_cmd::Cmd),
     #[command(flatten)]
     Fmea(fmea_cmd::Cmd),
+    #[command(flatten)]
+    Fta(fta_cmd::Cmd),
     #[command(flatten)]
     Scenario(scenario_cmd::Cmd),
     #[command(flatten)]
@@ -118,6 +121,7 @@ fn main() {
         Command::Control(c) => control_cmd::run(c),
         Command::Fdi(c) => fdi_cmd::run(c),
         Command::Fmea(c) => fmea_cmd::run(c),
+        Command::Fta(c) => fta_cmd::run(c),
         Command::Scenario(c) => scenario_cmd::run(c),
         Command::Bench(c) => bench_cmd::run(c),
     };

@@ -4,32 +4,32 @@ use std::path::PathBuf;
 
 /// Everything that can go wrong loading or analysing a fault tree. Each variant names the
 /// element (gate, event, parameter, XML element) at fault; I/O, XML and JSON errors keep
-/// their source.
+/// the underlying error (in the message, with its position).
 #[derive(Debug, thiserror::Error)]
 pub enum FtaError {
     /// A file could not be read.
-    #[error("{path}: {source}")]
+    #[error("cannot read {}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The operating system's reason (part of the message, so not also a `source`).
+        error: std::io::Error,
     },
     /// The XML is not well formed.
-    #[error("{file}: malformed XML: {source}")]
+    #[error("{file}: malformed XML: {error}")]
     Xml {
         /// The file (or the name given to a string input).
         file: String,
-        /// The parser's error, with its position.
-        source: roxmltree::Error,
+        /// The parser's error, with its position (part of the message, so not a `source`).
+        error: roxmltree::Error,
     },
     /// The JSON form is not valid.
-    #[error("{file}: {source}")]
+    #[error("{file}: {error}")]
     Json {
         /// The file (or the name given to a string input).
         file: String,
-        /// The parser's error, with its position.
-        source: serde_json::Error,
+        /// The parser's error, with its position (part of the message, so not a `source`).
+        error: serde_json::Error,
     },
     /// An element of the MEF is malformed or outside the supported subset.
     #[error("{file}:{line}: <{element}>{name}: {reason}")]

@@ -82,9 +82,9 @@ struct HouseJ {
 
 /// Parses the JSON form (`file` names the input in messages).
 pub fn parse(file: &str, text: &str) -> Result<FaultTree, FtaError> {
-    let t: Tree = serde_json::from_str(text).map_err(|source| FtaError::Json {
+    let t: Tree = serde_json::from_str(text).map_err(|error| FtaError::Json {
         file: file.to_string(),
-        source,
+        error,
     })?;
     resolve(&t)
 }

@@ -67,9 +67,9 @@ use std::path::Path;
 
 /// Reads a file whole, refusing one larger than `max_bytes` before reading it.
 fn read_limited(path: &Path, max_bytes: u64) -> Result<String, FtaError> {
-    let io = |source| FtaError::Io {
+    let io = |error| FtaError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let len = std::fs::metadata(path).map_err(io)?.len();
     if len > max_bytes {

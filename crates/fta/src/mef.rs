@@ -43,9 +43,9 @@ struct Names<'a, 'i> {
 pub fn parse(inputs: &[(String, String)]) -> Result<FaultTree, FtaError> {
     let mut sources = Vec::with_capacity(inputs.len());
     for (file, text) in inputs {
-        let doc = Document::parse(text).map_err(|source| FtaError::Xml {
+        let doc = Document::parse(text).map_err(|error| FtaError::Xml {
             file: file.clone(),
-            source,
+            error,
         })?;
         sources.push(Source {
             file: file.clone(),
