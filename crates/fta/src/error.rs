@@ -91,6 +91,18 @@ pub enum FtaError {
         /// The allowed range, e.g. `[0, 1]`.
         range: &'static str,
     },
+    /// An FMECA figure (t, λp, α, β) is out of range.
+    #[error("{who}: {what} = {value} is outside {range}")]
+    Fmeca {
+        /// The item or item / mode.
+        who: String,
+        /// The figure.
+        what: String,
+        /// Its value.
+        value: f64,
+        /// The allowed range.
+        range: &'static str,
+    },
     /// A gate's arity does not fit its connective (k > n in k-of-n, a NOT with two args …).
     #[error("gate `{gate}`: {reason}")]
     Arity {

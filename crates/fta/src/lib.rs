@@ -16,6 +16,9 @@
 //! - the **unavailability** Q(t) over a mission and the **MTTF** of the top event;
 //! - seeded **Monte Carlo** on the event probabilities (mean, σ, quantiles).
 //!
+//! [`fmeca`] adds the MIL-STD-1629A criticality analysis (Cm = β·α·λp·t, Cr per severity
+//! class, the criticality matrix as SVG) over FMEA rows extended with rates.
+//!
 //! Resource limits ([`Budget`]) are checked before memory is taken: an input file too
 //! large is not read, a BDD that would exceed its node budget is refused.
 //!
@@ -53,6 +56,7 @@ pub mod analysis;
 pub mod bdd;
 pub mod build;
 mod error;
+pub mod fmeca;
 pub mod json;
 pub mod mef;
 pub mod model;
