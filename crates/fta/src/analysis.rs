@@ -309,6 +309,12 @@ impl Analysis {
     /// from τ/64, τ = 1/Σλ, until 1 − Q(t) < 10⁻¹⁴; an unreliability that does not tend to 1
     /// (the top may never fail) is an error.
     pub fn mttf(&self) -> Result<f64, FtaError> {
+        let tau = self.exponential_scale()?;
+        self.integrate_reliability(tau, |t| 1.0 - self.probability_at(t))
+    }
+
+    /// τ = 1/Σλ when every event under the top is `exponential(λ > 0, t)`.
+    fn exponential_scale(&self) -> Result<f64, FtaError> {
         let mut total_rate = 0.0;
         for &e in &self.order.event {
             let ev = &self.tree.basic_events[e];
@@ -327,8 +333,11 @@ impl Analysis {
                 "MTTF: the top event depends on no basic event".into(),
             ));
         }
-        let tau = 1.0 / total_rate;
-        let r = |t: f64| 1.0 - self.probability_at(t);
+        Ok(1.0 / total_rate)
+    }
+
+    /// ∫₀^∞ r(t) dt by composite Simpson on intervals doubling from τ/64 until r < 10⁻¹⁴.
+    fn integrate_reliability(&self, tau: f64, r: impl Fn(f64) -> f64) -> Result<f64, FtaError> {
         let mut a = 0.0;
         let mut b = tau / 64.0;
         let mut sum = 0.0;
@@ -344,6 +353,55 @@ impl Analysis {
             "MTTF is infinite: the top event's unreliability tends to {:.6} < 1",
             1.0 - r(a)
         )))
+    }
+
+    /// The top event's probability at time t with **imperfect fault coverage**: each basic
+    /// event e fails with probability q_e(t), and a failure is covered (detected, isolated
+    /// and accommodated) with probability c_e; an uncovered failure brings the system down
+    /// by itself. By the separable method of Amari, Dugan & Misra (IEEE Trans. Rel. 48(3),
+    /// 1999), with u_e = (1 − c_e)·q_e the probability of an uncovered failure,
+    ///
+    ///   Q_sys = 1 − Π_e (1 − u_e) + Π_e (1 − u_e) · Q_tree(q̃),  q̃_e = c_e q_e / (1 − u_e),
+    ///
+    /// Q_tree the exact BDD probability of the (coherent) tree. For a duplex of rate λ this
+    /// gives R = e^(−2λt) + 2c·e^(−λt)(1 − e^(−λt)) (Dugan & Trivedi 1989). `coverage` is
+    /// indexed as [`FaultTree::basic_events`].
+    pub fn probability_with_coverage(&self, coverage: &[f64], t: f64) -> Result<f64, FtaError> {
+        if coverage.len() != self.tree.basic_events.len() {
+            return Err(FtaError::Unsupported(format!(
+                "coverage: {} values for {} basic events",
+                coverage.len(),
+                self.tree.basic_events.len()
+            )));
+        }
+        let q = self.tree.probabilities(t);
+        let mut ok = 1.0;
+        let mut q_tilde = q.clone();
+        for &e in &self.order.event {
+            let c = coverage[e];
+            if !(0.0..=1.0).contains(&c) {
+                return Err(FtaError::Value {
+                    event: self.tree.basic_events[e].name.clone(),
+                    what: "coverage c".into(),
+                    value: c,
+                    range: "[0, 1]",
+                });
+            }
+            let u = (1.0 - c) * q[e];
+            ok *= 1.0 - u;
+            q_tilde[e] = if u < 1.0 { c * q[e] / (1.0 - u) } else { 0.0 };
+        }
+        Ok(1.0 - ok + ok * self.probability_with(&q_tilde))
+    }
+
+    /// The MTTF with imperfect coverage, ∫₀^∞ (1 − Q_sys(t)) dt (see
+    /// [`Analysis::probability_with_coverage`]; every event exponential).
+    pub fn mttf_with_coverage(&self, coverage: &[f64]) -> Result<f64, FtaError> {
+        let tau = self.exponential_scale()?;
+        self.probability_with_coverage(coverage, 0.0)?;
+        self.integrate_reliability(tau, |t| {
+            1.0 - self.probability_with_coverage(coverage, t).unwrap_or(1.0)
+        })
     }
 
     /// Seeded Monte Carlo on the basic-event probabilities: each trial draws every deviate

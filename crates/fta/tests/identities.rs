@@ -314,3 +314,46 @@ fn monte_carlo_is_seeded_and_centred() {
     // The median of P(top) lies below its mean (lognormal skew).
     assert!(u.quantiles[2].1 < u.mean);
 }
+
+#[test]
+fn duplex_with_imperfect_coverage_matches_dugan_trivedi() {
+    // R = e^(−2λt) + 2c·e^(−λt)(1 − e^(−λt)); MTTF = 1/(2λ) + c/λ.
+    let l = 1e-3;
+    let a = exp_tree("and", 0, 2, l);
+    for c in [0.0, 0.5, 0.9, 0.99, 1.0] {
+        for t in [0.0, 10.0, 500.0, 3000.0] {
+            let p: f64 = (-l * t).exp();
+            let r = p * p + 2.0 * c * p * (1.0 - p);
+            let q = a.probability_with_coverage(&[c, c], t).unwrap();
+            assert!(
+                ((1.0 - q) - r).abs() < 1e-14,
+                "c {c} t {t}: {} vs {r}",
+                1.0 - q
+            );
+        }
+        let m = a.mttf_with_coverage(&[c, c]).unwrap();
+        let want = 1.0 / (2.0 * l) + c / l;
+        assert!(
+            ((m - want) / want).abs() < 1e-9,
+            "c {c}: MTTF {m} vs {want}"
+        );
+    }
+    // Perfect coverage is the plain tree.
+    let q = a.probability_with_coverage(&[1.0, 1.0], 700.0).unwrap();
+    assert!((q - a.probability_at(700.0)).abs() < 1e-15);
+    assert!(a.probability_with_coverage(&[1.2, 1.0], 1.0).is_err());
+}
+
+#[test]
+fn tmr_with_coverage_matches_the_binomial_form() {
+    // 2-of-3 with per-failure coverage c: R = p³ + 3c·p²q (one covered failure tolerated).
+    let l = 2e-4;
+    let a = exp_tree("atleast", 2, 3, l);
+    let c = 0.95;
+    for t in [100.0, 2000.0, 8000.0] {
+        let p: f64 = (-l * t).exp();
+        let r = p.powi(3) + 3.0 * c * p * p * (1.0 - p);
+        let q = a.probability_with_coverage(&[c; 3], t).unwrap();
+        assert!(((1.0 - q) - r).abs() < 1e-14);
+    }
+}
