@@ -19,16 +19,21 @@ pub struct Budget {
     pub max_zbdd_nodes: usize,
     /// Most products listed one by one (enumeration, MCUB).
     pub max_products: usize,
+    /// Most basic events under the top (the BDD operations recurse once per level, so this
+    /// also bounds their stack depth).
+    pub max_events: usize,
 }
 
 impl Default for Budget {
-    /// 256 MiB of input, 2·10⁷ BDD and ZBDD nodes (about 1 GB each), 10⁷ listed products.
+    /// 256 MiB of input, 2·10⁷ BDD and ZBDD nodes (about 1 GB each), 10⁷ listed products,
+    /// 10⁴ basic events.
     fn default() -> Self {
         Budget {
             max_input_bytes: 256 << 20,
             max_bdd_nodes: 20_000_000,
             max_zbdd_nodes: 20_000_000,
             max_products: 10_000_000,
+            max_events: 10_000,
         }
     }
 }
@@ -122,6 +127,12 @@ impl Analysis {
         tree.validate(options.mission_time)?;
         let top = tree.top_gate(options.top.as_deref())?;
         let order = build::order(&tree, top, options.order);
+        if order.event.len() > options.budget.max_events {
+            return Err(FtaError::Budget {
+                what: "basic events under the top",
+                limit: options.budget.max_events as u64,
+            });
+        }
         let mut bdd = Bdd::new(options.budget.max_bdd_nodes);
         let root = build::build(&mut bdd, &tree, top, &order)?;
         let compiled = Compiled::new(&bdd, root);
@@ -192,21 +203,18 @@ impl Analysis {
     /// True when no negation reaches the top (the tree is coherent: its minimal cut sets
     /// are its prime implicants).
     pub fn is_coherent(&self) -> bool {
-        fn coherent(f: &Formula, tree: &FaultTree, seen: &mut [bool]) -> bool {
-            let op_ok = matches!(f.op, Op::And | Op::Or | Op::Atleast(_) | Op::Null);
-            op_ok
+        // Each reachable gate once (post-order is iterative: a long gate chain cannot
+        // overflow the stack); nested formulas are shallow (the XML parser bounds nesting).
+        fn ops_ok(f: &Formula) -> bool {
+            matches!(f.op, Op::And | Op::Or | Op::Atleast(_) | Op::Null)
                 && f.args.iter().all(|a| match a {
-                    Arg::Gate(g) if !seen[*g] => {
-                        seen[*g] = true;
-                        coherent(&tree.gates[*g].formula, tree, seen)
-                    }
-                    Arg::Formula(s) => coherent(s, tree, seen),
+                    Arg::Formula(s) => ops_ok(s),
                     _ => true,
                 })
         }
-        let mut seen = vec![false; self.tree.gates.len()];
-        seen[self.top] = true;
-        coherent(&self.tree.gates[self.top].formula, &self.tree, &mut seen)
+        build::post_order(&self.tree, self.top)
+            .iter()
+            .all(|&g| ops_ok(&self.tree.gates[g].formula))
     }
 
     /// The minimal cut sets (Rauzy's minimal solutions of the BDD; for a non-coherent tree,

@@ -474,12 +474,21 @@ impl FaultTree {
                 v
             })
             .collect();
-        find_cycle(&edges).map_or(Ok(()), |c| {
-            Err(FtaError::Cycle {
+        if let Some(c) = find_cycle(&edges) {
+            return Err(FtaError::Cycle {
                 kind: "parameter",
                 path: c.iter().map(|&i| self.parameters[i].name.clone()).collect(),
-            })
-        })
+            });
+        }
+        // Expressions are evaluated recursively: bound the depth of parameter chains.
+        let depth = chain_depth(&edges);
+        match depth.iter().position(|&d| d > MAX_PARAMETER_DEPTH) {
+            Some(i) => Err(FtaError::Unsupported(format!(
+                "parameter `{}` is defined through a chain of more than {MAX_PARAMETER_DEPTH} parameters",
+                self.parameters[i].name
+            ))),
+            None => Ok(()),
+        }
     }
 
     fn check_gate_cycles(&self) -> Result<(), FtaError> {
@@ -578,6 +587,36 @@ fn check_arity(gate: &str, f: &Formula) -> Result<(), FtaError> {
         }
     }
     Ok(())
+}
+
+/// The longest chain of parameter references accepted (evaluation recurses along it).
+pub const MAX_PARAMETER_DEPTH: usize = 1000;
+
+/// The length of the longest path from each node of an acyclic graph, iteratively.
+fn chain_depth(edges: &[Vec<usize>]) -> Vec<usize> {
+    let mut depth: Vec<Option<usize>> = vec![None; edges.len()];
+    for root in 0..edges.len() {
+        let mut stack = vec![root];
+        while let Some(&v) = stack.last() {
+            if depth[v].is_some() {
+                stack.pop();
+                continue;
+            }
+            match edges[v].iter().find(|&&w| depth[w].is_none()) {
+                Some(&w) => stack.push(w),
+                None => {
+                    let d = edges[v]
+                        .iter()
+                        .filter_map(|&w| depth[w])
+                        .max()
+                        .map_or(0, |m| m + 1);
+                    depth[v] = Some(d);
+                    stack.pop();
+                }
+            }
+        }
+    }
+    depth.into_iter().map(|d| d.unwrap_or(0)).collect()
 }
 
 /// A cycle in a directed graph given as adjacency lists, as the list of its nodes with the

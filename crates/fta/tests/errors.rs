@@ -209,3 +209,65 @@ fn json_form_errors_name_the_field() {
             .starts_with("t.json: unknown field `basic_event`")
     );
 }
+
+#[test]
+fn long_chains_are_handled_or_refused_without_overflow() {
+    // A 20 000-gate chain: built iteratively (no recursion along gates).
+    let n = 20_000;
+    let mut gates = String::new();
+    for i in 0..n {
+        let next = if i + 1 < n {
+            format!(r#"<gate name="g{}"/>"#, i + 1)
+        } else {
+            r#"<basic-event name="c"/>"#.to_string()
+        };
+        gates.push_str(&format!(
+            r#"<define-gate name="g{i}"><or>{next}<basic-event name="a"/></or></define-gate>"#
+        ));
+    }
+    let a = analyse(&tree(&gates)).unwrap();
+    assert!(a.is_coherent());
+    assert!((a.probability() - (1.0 - 0.9 * 0.7)).abs() < 1e-15);
+    // A 5 000-deep parameter chain is refused before any evaluation.
+    let mut params =
+        String::from(r#"<define-parameter name="p0"><float value="0.1"/></define-parameter>"#);
+    for i in 1..5000 {
+        params.push_str(&format!(
+            r#"<define-parameter name="p{i}"><parameter name="p{}"/></define-parameter>"#,
+            i - 1
+        ));
+    }
+    let body = format!(
+        r#"<define-gate name="top"><or><basic-event name="x"/></or></define-gate>
+<define-basic-event name="x"><parameter name="p4999"/></define-basic-event>{params}"#
+    );
+    let m = message(&tree(&body));
+    assert!(m.contains("chain of more than 1000 parameters"), "{m}");
+}
+
+#[test]
+fn too_many_events_are_refused_before_the_bdd() {
+    let args: String = (0..50)
+        .map(|i| format!(r#"<basic-event name="e{i}"/>"#))
+        .collect();
+    let events: String = (0..50)
+        .map(|i| {
+            format!(r#"<define-basic-event name="e{i}"><float value="0.1"/></define-basic-event>"#)
+        })
+        .collect();
+    let xml = format!(
+        r#"<opsa-mef><define-fault-tree name="w"><define-gate name="top"><and>{args}</and></define-gate>{events}</define-fault-tree></opsa-mef>"#
+    );
+    let t = ftarm_fta::load_mef_str("w.xml", &xml).unwrap();
+    let o = Options {
+        budget: Budget {
+            max_events: 49,
+            ..Budget::default()
+        },
+        ..Options::default()
+    };
+    assert_eq!(
+        Analysis::new(t, o).unwrap_err().to_string(),
+        "budget exceeded: basic events under the top needs more than 49 (raise the budget or simplify the tree)"
+    );
+}
