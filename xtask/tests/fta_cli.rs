@@ -156,3 +156,17 @@ fn mttf_of_constant_probabilities_is_reported_not_fatal() {
     );
     assert_eq!(v["unavailability"].as_array().unwrap().len(), 11);
 }
+
+#[test]
+fn deep_nesting_is_one_line_not_a_crash() {
+    let n = 50_000;
+    let x = tree(&format!(
+        r#"<define-gate name="top">{}<basic-event name="a"/>{}</define-gate>"#,
+        "<or>".repeat(n),
+        "</or>".repeat(n)
+    ));
+    assert_one_line_error(
+        &run_on("deep", &x, &[]),
+        &["deep.xml", "nested deeper than 256"],
+    );
+}

@@ -177,7 +177,7 @@ fn resolve(sources: &[Source], names: &Names, name: String) -> Result<FaultTree,
     for (n, node, si) in &names.params {
         let s = &sources[*si];
         let body = single_child(s, *node)?;
-        let expr = parse_expr(s, body, names, &format!("parameter `{n}`"))?;
+        let expr = parse_expr(s, body, names, &format!("parameter `{n}`"), 0)?;
         tree.parameters.push(Parameter {
             name: n.clone(),
             expr,
@@ -186,7 +186,7 @@ fn resolve(sources: &[Source], names: &Names, name: String) -> Result<FaultTree,
     for (n, node, si) in &names.basic {
         let s = &sources[*si];
         let body = single_child(s, *node)?;
-        let expr = parse_expr(s, body, names, &format!("basic event `{n}`"))?;
+        let expr = parse_expr(s, body, names, &format!("basic event `{n}`"), 0)?;
         tree.basic_events.push(BasicEvent {
             name: n.clone(),
             expr,
@@ -207,13 +207,29 @@ fn resolve(sources: &[Source], names: &Names, name: String) -> Result<FaultTree,
     for (n, node, si) in &names.gates {
         let s = &sources[*si];
         let body = single_child(s, *node)?;
-        let formula = parse_formula(s, body, names, &format!("gate `{n}`"))?;
+        let formula = parse_formula(s, body, names, &format!("gate `{n}`"), 0)?;
         tree.gates.push(Gate {
             name: n.clone(),
             formula,
         });
     }
     Ok(tree)
+}
+
+/// Deepest nesting of formulas or expressions accepted: they are parsed, checked and built
+/// recursively, so the depth is bounded here (gates referring to gates are not nested and
+/// have no such limit).
+pub const MAX_NESTING: usize = 256;
+
+fn check_depth(s: &Source, node: Node, depth: usize) -> Result<(), FtaError> {
+    if depth > MAX_NESTING {
+        return Err(element_error(
+            s,
+            node,
+            format!("formulas or expressions nested deeper than {MAX_NESTING}"),
+        ));
+    }
+    Ok(())
 }
 
 fn single_child<'a, 'i>(s: &Source, node: Node<'a, 'i>) -> Result<Node<'a, 'i>, FtaError> {
@@ -247,7 +263,14 @@ fn parse_u32(s: &Source, node: Node, attr: &str) -> Result<u32, FtaError> {
         .ok_or_else(|| element_error(s, node, format!("`{attr}` must be a non-negative integer")))
 }
 
-fn parse_formula(s: &Source, node: Node, names: &Names, who: &str) -> Result<Formula, FtaError> {
+fn parse_formula(
+    s: &Source,
+    node: Node,
+    names: &Names,
+    who: &str,
+    depth: usize,
+) -> Result<Formula, FtaError> {
+    check_depth(s, node, depth)?;
     let tag = node.tag_name().name();
     let op = match tag {
         "and" => Op::And,
@@ -262,7 +285,7 @@ fn parse_formula(s: &Source, node: Node, names: &Names, who: &str) -> Result<For
         "cardinality" => Op::Cardinality(parse_u32(s, node, "min")?, parse_u32(s, node, "max")?),
         _ => {
             // A gate whose body is one reference or constant.
-            let arg = parse_arg(s, node, names, who)?;
+            let arg = parse_arg(s, node, names, who, depth)?;
             return Ok(Formula {
                 op: Op::Null,
                 args: vec![arg],
@@ -270,12 +293,18 @@ fn parse_formula(s: &Source, node: Node, names: &Names, who: &str) -> Result<For
         }
     };
     let args = children(node)
-        .map(|c| parse_arg(s, c, names, who))
+        .map(|c| parse_arg(s, c, names, who, depth + 1))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Formula { op, args })
 }
 
-fn parse_arg(s: &Source, node: Node, names: &Names, who: &str) -> Result<Arg, FtaError> {
+fn parse_arg(
+    s: &Source,
+    node: Node,
+    names: &Names,
+    who: &str,
+    depth: usize,
+) -> Result<Arg, FtaError> {
     let wanted = match node.tag_name().name() {
         "event" => match node.attribute("type") {
             None => None,
@@ -290,7 +319,9 @@ fn parse_arg(s: &Source, node: Node, names: &Names, who: &str) -> Result<Arg, Ft
         "constant" => return Ok(Arg::Const(parse_bool(s, node)?)),
         "and" | "or" | "not" | "xor" | "nand" | "nor" | "imply" | "iff" | "atleast"
         | "cardinality" => {
-            return Ok(Arg::Formula(Box::new(parse_formula(s, node, names, who)?)));
+            return Ok(Arg::Formula(Box::new(parse_formula(
+                s, node, names, who, depth,
+            )?)));
         }
         other => {
             return Err(element_error(
@@ -329,11 +360,18 @@ fn parse_arg(s: &Source, node: Node, names: &Names, who: &str) -> Result<Arg, Ft
     }
 }
 
-fn parse_expr(s: &Source, node: Node, names: &Names, who: &str) -> Result<Expr, FtaError> {
+fn parse_expr(
+    s: &Source,
+    node: Node,
+    names: &Names,
+    who: &str,
+    depth: usize,
+) -> Result<Expr, FtaError> {
+    check_depth(s, node, depth)?;
     let tag = node.tag_name().name();
     let args = || -> Result<Vec<Expr>, FtaError> {
         children(node)
-            .map(|c| parse_expr(s, c, names, who))
+            .map(|c| parse_expr(s, c, names, who, depth + 1))
             .collect()
     };
     let fixed = |n: usize| -> Result<Vec<Expr>, FtaError> {

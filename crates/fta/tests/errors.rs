@@ -271,3 +271,18 @@ fn too_many_events_are_refused_before_the_bdd() {
         "budget exceeded: basic events under the top needs more than 49 (raise the budget or simplify the tree)"
     );
 }
+
+#[test]
+fn deeply_nested_formulas_are_refused_not_overflowed() {
+    let n = 100_000;
+    let xml = tree(&format!(
+        r#"<define-gate name="top">{}<basic-event name="a"/>{}</define-gate>"#,
+        "<and>".repeat(n),
+        "</and>".repeat(n)
+    ));
+    let m = message(&xml);
+    assert!(
+        m.contains("<and>: formulas or expressions nested deeper than 256"),
+        "{m}"
+    );
+}
