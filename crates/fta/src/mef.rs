@@ -360,6 +360,51 @@ fn parse_arg(
     }
 }
 
+/// `<float value=…/>` or `<int value=…/>`: a finite constant.
+fn parse_number(s: &Source, node: Node) -> Result<Expr, FtaError> {
+    let v: f64 = node
+        .attribute("value")
+        .and_then(|v| v.trim().parse().ok())
+        .filter(|v: &f64| v.is_finite())
+        .ok_or_else(|| element_error(s, node, "`value` must be a finite number"))?;
+    Ok(Expr::Const(v))
+}
+
+/// `<parameter name=…/>` inside an expression: a reference to a defined parameter.
+fn parse_parameter_ref(s: &Source, node: Node, names: &Names, who: &str) -> Result<Expr, FtaError> {
+    let n = name_of(s, node)?;
+    let i = names
+        .param_index
+        .get(n)
+        .ok_or_else(|| FtaError::Undefined {
+            kind: "parameter",
+            name: n.to_string(),
+            referrer: who.to_string(),
+        })?;
+    Ok(Expr::Param(*i))
+}
+
+/// The arguments of an expression that takes exactly `N` of them.
+fn fixed_args<const N: usize>(
+    s: &Source,
+    node: Node,
+    names: &Names,
+    who: &str,
+    depth: usize,
+) -> Result<[Expr; N], FtaError> {
+    let v = children(node)
+        .map(|c| parse_expr(s, c, names, who, depth + 1))
+        .collect::<Result<Vec<Expr>, FtaError>>()?;
+    let got = v.len();
+    v.try_into().map_err(|_| {
+        element_error(
+            s,
+            node,
+            format!("takes {N} arguments, got {got} (in {who})"),
+        )
+    })
+}
+
 fn parse_expr(
     s: &Source,
     node: Node,
@@ -374,54 +419,16 @@ fn parse_expr(
             .map(|c| parse_expr(s, c, names, who, depth + 1))
             .collect()
     };
-    let fixed = |n: usize| -> Result<Vec<Expr>, FtaError> {
-        let v = args()?;
-        if v.len() != n {
-            return Err(element_error(
-                s,
-                node,
-                format!("takes {n} arguments, got {} (in {who})", v.len()),
-            ));
-        }
-        Ok(v)
-    };
-    let b = |e: &Expr| Box::new(e.clone());
     Ok(match tag {
-        "float" | "int" => {
-            let v: f64 = node
-                .attribute("value")
-                .and_then(|v| v.trim().parse().ok())
-                .filter(|v: &f64| v.is_finite())
-                .ok_or_else(|| element_error(s, node, "`value` must be a finite number"))?;
-            Expr::Const(v)
-        }
+        "float" | "int" => parse_number(s, node)?,
         "bool" => Expr::Const(if parse_bool(s, node)? { 1.0 } else { 0.0 }),
         "system-mission-time" => Expr::MissionTime,
-        "parameter" => {
-            let n = name_of(s, node)?;
-            let i = names
-                .param_index
-                .get(n)
-                .ok_or_else(|| FtaError::Undefined {
-                    kind: "parameter",
-                    name: n.to_string(),
-                    referrer: who.to_string(),
-                })?;
-            Expr::Param(*i)
-        }
+        "parameter" => parse_parameter_ref(s, node, names, who)?,
         "exponential" => {
-            let v = fixed(2)?;
-            Expr::Exponential(b(&v[0]), b(&v[1]))
+            let [l, t] = fixed_args(s, node, names, who, depth)?;
+            Expr::Exponential(Box::new(l), Box::new(t))
         }
-        "GLM" => {
-            let v = fixed(4)?;
-            Expr::Glm(Box::new([
-                v[0].clone(),
-                v[1].clone(),
-                v[2].clone(),
-                v[3].clone(),
-            ]))
-        }
+        "GLM" => Expr::Glm(Box::new(fixed_args(s, node, names, who, depth)?)),
         "add" | "sub" | "mul" | "div" => {
             let v = args()?;
             if v.is_empty() {
@@ -439,8 +446,7 @@ fn parse_expr(
             }
         }
         "uniform-deviate" | "normal-deviate" | "beta-deviate" | "gamma-deviate" => {
-            let v = fixed(2)?;
-            let (x, y) = (b(&v[0]), b(&v[1]));
+            let [x, y] = fixed_args(s, node, names, who, depth)?.map(Box::new);
             match tag {
                 "uniform-deviate" => Expr::Uniform(x, y),
                 "normal-deviate" => Expr::Normal(x, y),
@@ -448,10 +454,7 @@ fn parse_expr(
                 _ => Expr::Gamma(x, y),
             }
         }
-        "lognormal-deviate" => {
-            let v = fixed(3)?;
-            Expr::Lognormal(Box::new([v[0].clone(), v[1].clone(), v[2].clone()]))
-        }
+        "lognormal-deviate" => Expr::Lognormal(Box::new(fixed_args(s, node, names, who, depth)?)),
         other => {
             return Err(element_error(
                 s,
