@@ -22,14 +22,14 @@ pub enum IdentError {
         expected: usize,
     },
     /// A NaN or infinite value in the data.
-    #[error("{what}: sample {sample}, joint {joint} is {value}, not finite")]
+    #[error("{what}: sample {sample}{} is {value}, not finite", joint_part(.joint))]
     NonFinite {
         /// Which signal.
         what: String,
-        /// The sample (0-based).
+        /// The sample (0-based; for a stacked regressor, its row).
         sample: usize,
-        /// The joint (1-based).
-        joint: usize,
+        /// The joint (1-based), where the signal has one per joint.
+        joint: Option<usize>,
         /// The value.
         value: f64,
     },
@@ -75,6 +75,10 @@ pub enum IdentError {
         /// The limit.
         limit: usize,
     },
+}
+
+fn joint_part(joint: &Option<usize>) -> String {
+    joint.map(|j| format!(", joint {j}")).unwrap_or_default()
 }
 
 /// `Result` with [`IdentError`].

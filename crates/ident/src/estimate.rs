@@ -57,7 +57,7 @@ pub fn estimate(
         return Err(IdentError::NonFinite {
             what: "torque".to_owned(),
             sample: k / n,
-            joint: k % n + 1,
+            joint: Some(k % n + 1),
             value: tau[k],
         });
     }
@@ -106,7 +106,7 @@ fn solve(
         return Err(IdentError::NonFinite {
             what: format!("regressor column {}", k / rows + 1),
             sample: k % rows,
-            joint: 0,
+            joint: None,
             value: w.as_slice()[k],
         });
     }

@@ -28,6 +28,7 @@ pub mod base;
 pub mod error;
 pub mod estimate;
 pub mod excitation;
+pub mod fit;
 pub mod regressor;
 pub mod signal;
 
