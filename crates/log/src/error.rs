@@ -180,6 +180,28 @@ pub enum LogError {
         #[source]
         source: rusqlite::Error,
     },
+    /// The bag's schema (message definition) of the JointState topic cannot be followed.
+    #[error("{}: topic `{topic}`: schema: {detail}", file.display())]
+    Schema {
+        /// The bag.
+        file: PathBuf,
+        /// The topic.
+        topic: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// The MCAP reader refused the file's records (a bad CRC, an unknown channel, a bad
+    /// record, an unsupported compression).
+    #[error("{}: {at}: mcap: {source}", file.display())]
+    Mcap {
+        /// The bag file.
+        file: PathBuf,
+        /// Where: after which message.
+        at: String,
+        /// The mcap crate's reason.
+        #[source]
+        source: mcap::McapError,
+    },
     /// The bag has no topic of joint states (or not the one asked for).
     #[error("{}: no sensor_msgs/msg/JointState topic{asked}; the bag has: {found}", file.display())]
     NoJointStates {

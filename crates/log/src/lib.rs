@@ -9,7 +9,8 @@
 //! - [`columns`]: any CSV with a column map (time column and unit, a pattern and unit per
 //!   signal).
 //! - [`franka`]: Franka RobotState logs (q, dq, tau_J or tau_J_d), one value per line.
-//! - [`ros2`]: ROS 2 bags (sqlite3) of `sensor_msgs/msg/JointState`, matched by joint name.
+//! - [`ros2`]: ROS 2 bags (sqlite3 or MCAP) of `sensor_msgs/msg/JointState`, matched by joint
+//!   name, decoded by the bag's own schema text where it carries one.
 //!
 //! Every table's time is strictly increasing. An exact repeat of a sample is dropped and
 //! counted ([`Table::repeats_dropped`]); the same stamp with other values, time going back,
@@ -45,9 +46,12 @@
 //! ```
 
 mod align;
+mod cdr;
 pub mod columns;
 mod csvio;
 mod error;
+mod mcap_bag;
+mod msgdef;
 pub mod franka;
 mod names;
 pub mod ros2;

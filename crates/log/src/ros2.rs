@@ -1,24 +1,32 @@
-//! ROS 2 bags in sqlite3 storage (`.db3`, schema versions 3 and 4: the `topics` and
-//! `messages` columns read here are the same in both): a bare `.db3` file, or a bag folder
-//! (with its `metadata.yaml`) whose `.db3` files are read in name order. The folder's file
+//! ROS 2 bags, in sqlite3 storage (`.db3`, schema versions 3 and 4: the `topics` and
+//! `messages` columns read here are the same in both) or MCAP storage (`.mcap`, chunks
+//! uncompressed or zstd-compressed; lz4 chunks are refused naming the compression): a bare
+//! file, or a bag folder (with its `metadata.yaml`) whose `.db3` and `.mcap` files are read in
+//! name order. A file is told to be MCAP by its magic bytes, not its name. The folder's file
 //! list is taken from the folder itself, not from `metadata.yaml`: the shared
 //! `ur10_validation_trajectory/` bag's metadata names `ros2.db3`, which is not there.
 //!
-//! `sensor_msgs/msg/JointState` is decoded from CDR by [`JointState::decode`], a small
-//! hand-written reader: the type is fixed (Header, string[], three float64[]) and the only
-//! crates that decode CDR generically need the message's IDL at build time or a ROS
-//! install. Joints are matched by name in every message, never by index (UR drivers publish
-//! them alphabetically); a [`NameMap`] renames the log's names to the model's first.
-//! Time is the message's `header.stamp` [s], as an f64: on stamps since the Unix epoch
-//! (about 1.7·10⁹ s) that keeps about 0.24 µs, ample at 1 kHz.
+//! `sensor_msgs/msg/JointState` is decoded from CDR following the bag's own schema text where
+//! it carries one (an MCAP schema record; a schema-4 sqlite bag's `message_definitions`): the
+//! fields are walked in the bag's order, those not read skipped by their declared type, and a
+//! read field of an unexpected type refused before any message. A bag without schema text
+//! (schema-3 sqlite) is decoded as the standard layout by [`JointState::decode`] (Header,
+//! string[], three float64[]). Both are small hand-written readers: the crates that decode
+//! CDR generically need the message's IDL at build time or a ROS install. Joints are matched
+//! by name in every message, never by index (UR drivers publish them alphabetically); a
+//! [`NameMap`] renames the log's names to the model's first. Time is the message's
+//! `header.stamp` [s], as an f64: on stamps since the Unix epoch (about 1.7·10⁹ s) that keeps
+//! about 0.24 µs, ample at 1 kHz.
 
 use std::path::{Path, PathBuf};
 
+use crate::cdr::Cdr;
 use crate::error::LogError;
+use crate::msgdef::JointStatePlan;
 use crate::names::NameMap;
 use crate::table::{Budget, Builder, InputKind, Row, Table};
 
-const JOINT_STATE: &str = "sensor_msgs/msg/JointState";
+pub(crate) const JOINT_STATE: &str = "sensor_msgs/msg/JointState";
 
 /// What to read from a bag.
 #[derive(Debug, Clone, Default)]
@@ -51,82 +59,15 @@ pub struct JointState {
     pub effort: Vec<f64>,
 }
 
-/// A CDR reader over one message (OMG XCDR1 as ROS 2 writes it: a 4-byte encapsulation
-/// header, then primitives aligned to their size counted from after it).
-struct Cdr<'a> {
-    b: &'a [u8],
-    o: usize,
-    le: bool,
-}
-
-impl<'a> Cdr<'a> {
-    fn take(&mut self, n: usize, align: usize) -> Result<&'a [u8], String> {
-        self.o += (align - self.o % align) % align;
-        let s = self.b.get(self.o..self.o + n).ok_or("message ends early")?;
-        self.o += n;
-        Ok(s)
-    }
-    fn u32(&mut self) -> Result<u32, String> {
-        let a: [u8; 4] = self.take(4, 4)?.try_into().expect("4 bytes");
-        Ok(if self.le {
-            u32::from_le_bytes(a)
-        } else {
-            u32::from_be_bytes(a)
-        })
-    }
-    /// A sequence length, checked against the bytes left before anything is allocated.
-    fn len(&mut self, elem: usize) -> Result<usize, String> {
-        let n = self.u32()? as usize;
-        if n.saturating_mul(elem) > self.b.len().saturating_sub(self.o) {
-            return Err(format!("sequence of {n} longer than the message"));
-        }
-        Ok(n)
-    }
-    fn string(&mut self) -> Result<String, String> {
-        let n = self.len(1)?;
-        let s = self.take(n, 1)?;
-        let s = s
-            .strip_suffix(&[0])
-            .ok_or("string without its terminating NUL")?;
-        String::from_utf8(s.to_vec()).map_err(|_| "string not UTF-8".to_string())
-    }
-    fn f64s(&mut self) -> Result<Vec<f64>, String> {
-        let n = self.len(8)?;
-        let s = self.take(8 * n, 8)?;
-        Ok(s.chunks_exact(8)
-            .map(|c| {
-                let a: [u8; 8] = c.try_into().expect("8 bytes");
-                if self.le {
-                    f64::from_le_bytes(a)
-                } else {
-                    f64::from_be_bytes(a)
-                }
-            })
-            .collect())
-    }
-}
-
 impl JointState {
-    /// Decodes CDR `bytes`; on failure, the field being read and why.
+    /// Decodes CDR `bytes` as the standard layout (Header, string[], three float64[]); on
+    /// failure, the field being read and why. Used where a bag carries no schema text.
     pub fn decode(bytes: &[u8]) -> Result<JointState, (&'static str, String)> {
-        let le = match bytes.get(..2) {
-            Some([0, 1]) => true,
-            Some([0, 0]) => false,
-            _ => return Err(("encapsulation", "not a CDR header".into())),
-        };
-        let mut c = Cdr {
-            b: &bytes[4.min(bytes.len())..],
-            o: 0,
-            le,
-        };
-        let sec = c.u32().map_err(|e| ("header.stamp.sec", e))? as i32;
+        let mut c = Cdr::new(bytes).map_err(|e| ("encapsulation", e))?;
+        let sec = c.i32().map_err(|e| ("header.stamp.sec", e))?;
         let nsec = c.u32().map_err(|e| ("header.stamp.nanosec", e))?;
         c.string().map_err(|e| ("header.frame_id", e))?;
-        let count = c.len(4).map_err(|e| ("name", e))?;
-        let name = (0..count)
-            .map(|_| c.string())
-            .collect::<Result<_, _>>()
-            .map_err(|e| ("name", e))?;
+        let name = c.strings().map_err(|e| ("name", e))?;
         Ok(JointState {
             stamp: sec as f64 + nsec as f64 * 1e-9,
             name,
@@ -137,7 +78,52 @@ impl JointState {
     }
 }
 
-/// The `.db3` files of a bag: the file itself, or a folder's in name order.
+/// How a bag's JointStates are decoded: by the bag's own schema text where it carries one,
+/// else by the standard layout.
+#[derive(Debug, Clone)]
+pub(crate) enum Decoder {
+    Standard,
+    Schema(JointStatePlan),
+}
+
+impl Decoder {
+    /// The decoder for a schema of `encoding` and `text` (`None`: the bag has none), or the
+    /// reason the schema cannot be read, as [`LogError::Schema`].
+    pub(crate) fn new(
+        file: &Path,
+        topic: &str,
+        schema: Option<(&str, &str)>,
+    ) -> Result<Decoder, LogError> {
+        match schema {
+            None => Ok(Decoder::Standard),
+            Some((_, text)) if text.trim().is_empty() => Ok(Decoder::Standard),
+            Some((encoding, text)) => JointStatePlan::new(encoding, text)
+                .map(Decoder::Schema)
+                .map_err(|detail| LogError::Schema {
+                    file: file.to_path_buf(),
+                    topic: topic.to_string(),
+                    detail,
+                }),
+        }
+    }
+
+    /// Decodes one message, read at `at`, as [`LogError::Cdr`] on failure.
+    pub(crate) fn decode(&self, file: &Path, at: &str, bytes: &[u8]) -> Result<JointState, LogError> {
+        let r = match self {
+            Decoder::Standard => JointState::decode(bytes).map_err(|(f, d)| (f.to_string(), d)),
+            Decoder::Schema(p) => p.decode(bytes),
+        };
+        r.map_err(|(field, detail)| LogError::Cdr {
+            file: file.to_path_buf(),
+            at: at.to_string(),
+            field,
+            detail,
+        })
+    }
+}
+
+/// The storage files of a bag: the file itself, or a folder's `.db3` and `.mcap` files in
+/// name order.
 fn bag_files(path: &Path) -> Result<Vec<PathBuf>, LogError> {
     let io = |source| LogError::Io {
         file: path.to_path_buf(),
@@ -149,7 +135,7 @@ fn bag_files(path: &Path) -> Result<Vec<PathBuf>, LogError> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(path)
         .map_err(io)?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "db3"))
+        .filter(|p| p.extension().is_some_and(|x| x == "db3" || x == "mcap"))
         .collect();
     v.sort();
     if v.is_empty() {
@@ -160,62 +146,133 @@ fn bag_files(path: &Path) -> Result<Vec<PathBuf>, LogError> {
     Ok(v)
 }
 
-/// Reads the joint states of the bag at `path` (a `.db3` file or a bag folder).
+/// True when `file` starts with the MCAP magic (else it is read as sqlite).
+fn is_mcap(file: &Path) -> Result<bool, LogError> {
+    use std::io::Read;
+    let mut head = [0u8; 8];
+    let n = std::fs::File::open(file)
+        .and_then(|f| f.take(8).read(&mut head))
+        .map_err(|source| LogError::Io {
+            file: file.to_path_buf(),
+            source,
+        })?;
+    Ok(head[..n] == *mcap::MAGIC)
+}
+
+/// Reads the joint states of the bag at `path`: a `.db3` or `.mcap` file (told apart by the
+/// MCAP magic), or a bag folder of them. Both storages give the same table for the same
+/// messages.
 pub fn read_ros2(path: &Path, opts: &Ros2Options) -> Result<Table, LogError> {
     let mut reader: Option<Reader> = None;
     for file in bag_files(path)? {
-        let con = open(&file)?;
-        let topic = joint_topic(&file, &con, opts.topic.as_deref())?;
-        let sql = |source| LogError::Sqlite {
-            file: file.clone(),
-            source,
-        };
-        let count: i64 = con
-            .query_row(
-                "SELECT count(*) FROM messages WHERE topic_id = ?1",
-                [topic],
-                |r| r.get(0),
-            )
-            .map_err(sql)?;
-        if count as u64 > opts.budget.max_samples as u64 {
-            return Err(LogError::Budget {
-                file: file.clone(),
-                at: format!("{count} messages"),
-                limit: opts.budget.max_samples,
-            });
-        }
-        let mut stmt = con
-            .prepare("SELECT data FROM messages WHERE topic_id = ?1 ORDER BY timestamp, id")
-            .map_err(sql)?;
-        let mut rows = stmt.query([topic]).map_err(sql)?;
-        let mut k = 0usize;
-        while let Some(r) = rows.next().map_err(sql)? {
-            k += 1;
-            let data: Vec<u8> = r.get(0).map_err(sql)?;
-            let at = format!("message {k}");
-            let js = JointState::decode(&data).map_err(|(field, detail)| LogError::Cdr {
-                file: file.clone(),
-                at: at.clone(),
-                field: field.into(),
-                detail,
-            })?;
-            let rd = match reader.as_mut() {
-                Some(rd) => rd,
-                None => {
-                    let rd = reader.insert(Reader::new(&file, opts, &js));
-                    rd.b.reserve(count as usize);
-                    rd
-                }
-            };
-            rd.push(&file, &at, &js, opts)?;
+        if is_mcap(&file)? {
+            crate::mcap_bag::read_file(&file, opts, &mut reader)?;
+        } else {
+            read_db3(&file, opts, &mut reader)?;
         }
     }
+    finish(reader, path)
+}
+
+/// Reads an MCAP bag held in memory; `name` names it in errors. See [`read_ros2`].
+pub fn read_mcap_from(name: &Path, bytes: &[u8], opts: &Ros2Options) -> Result<Table, LogError> {
+    let mut reader = None;
+    crate::mcap_bag::read_from(name, bytes, bytes.len() as u64, opts, &mut reader)?;
+    finish(reader, name)
+}
+
+fn finish(reader: Option<Reader>, path: &Path) -> Result<Table, LogError> {
     reader
         .ok_or_else(|| LogError::Empty {
             file: path.to_path_buf(),
         })?
         .b
         .finish()
+}
+
+/// Reads one sqlite3 storage file into `reader`.
+fn read_db3(file: &Path, opts: &Ros2Options, reader: &mut Option<Reader>) -> Result<(), LogError> {
+    let con = open(file)?;
+    let (topic, name) = joint_topic(file, &con, opts.topic.as_deref())?;
+    let sql = |source| LogError::Sqlite {
+        file: file.to_path_buf(),
+        source,
+    };
+    let schema = schema_text(&con).map_err(sql)?;
+    let decoder = Decoder::new(
+        file,
+        &name,
+        schema.as_ref().map(|(e, t)| (e.as_str(), t.as_str())),
+    )?;
+    let count: i64 = con
+        .query_row(
+            "SELECT count(*) FROM messages WHERE topic_id = ?1",
+            [topic],
+            |r| r.get(0),
+        )
+        .map_err(sql)?;
+    if count as u64 > opts.budget.max_samples as u64 {
+        return Err(LogError::Budget {
+            file: file.to_path_buf(),
+            at: format!("{count} messages"),
+            limit: opts.budget.max_samples,
+        });
+    }
+    let mut stmt = con
+        .prepare("SELECT data FROM messages WHERE topic_id = ?1 ORDER BY timestamp, id")
+        .map_err(sql)?;
+    let mut rows = stmt.query([topic]).map_err(sql)?;
+    let mut k = 0usize;
+    while let Some(r) = rows.next().map_err(sql)? {
+        k += 1;
+        let data: Vec<u8> = r.get(0).map_err(sql)?;
+        let at = format!("message {k}");
+        let js = decoder.decode(file, &at, &data)?;
+        push(reader, file, &at, &js, opts, count as usize)?;
+    }
+    Ok(())
+}
+
+/// Hands one decoded message to the table being built (made on the first message, whose
+/// names give the joints when none were asked for; `expect` messages are reserved for).
+pub(crate) fn push(
+    reader: &mut Option<Reader>,
+    file: &Path,
+    at: &str,
+    js: &JointState,
+    opts: &Ros2Options,
+    expect: usize,
+) -> Result<(), LogError> {
+    let rd = match reader {
+        Some(rd) => rd,
+        None => {
+            let rd = reader.insert(Reader::new(file, opts, js));
+            rd.b.reserve(expect);
+            rd
+        }
+    };
+    rd.push(file, at, js, opts)
+}
+
+/// The bag's JointState definition (encoding, text) from its `message_definitions` table
+/// (schema 4, rosbag2 Iron on; rosbags writes it too), if it has one.
+fn schema_text(con: &rusqlite::Connection) -> Result<Option<(String, String)>, rusqlite::Error> {
+    let has: i64 = con.query_row(
+        "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'message_definitions'",
+        [],
+        |r| r.get(0),
+    )?;
+    if has == 0 {
+        return Ok(None);
+    }
+    let mut stmt = con.prepare(
+        "SELECT encoding, encoded_message_definition FROM message_definitions WHERE topic_type = ?1",
+    )?;
+    let mut rows = stmt.query([JOINT_STATE])?;
+    match rows.next()? {
+        Some(r) => Ok(Some((r.get(0)?, r.get(1)?))),
+        None => Ok(None),
+    }
 }
 
 fn open(file: &Path) -> Result<rusqlite::Connection, LogError> {
@@ -239,7 +296,7 @@ fn joint_topic(
     file: &Path,
     con: &rusqlite::Connection,
     asked: Option<&str>,
-) -> Result<i64, LogError> {
+) -> Result<(i64, String), LogError> {
     let sql = |source| LogError::Sqlite {
         file: file.to_path_buf(),
         source,
@@ -257,25 +314,40 @@ fn joint_topic(
         .filter(|(_, n, t)| t == JOINT_STATE && asked.is_none_or(|a| a == n))
         .collect();
     match fit.as_slice() {
-        [one] => Ok(one.0),
-        _ => Err(LogError::NoJointStates {
-            file: file.to_path_buf(),
-            asked: match (asked, fit.len()) {
-                (Some(a), _) => format!(" named `{a}`"),
-                (None, 0) => String::new(),
-                (None, _) => " chosen (several: name one)".into(),
-            },
-            found: topics
-                .iter()
-                .map(|(_, n, t)| format!("{n} ({t})"))
-                .collect::<Vec<_>>()
-                .join(", "),
-        }),
+        [one] => Ok((one.0, one.1.clone())),
+        _ => Err(no_joint_states(
+            file,
+            asked,
+            fit.len(),
+            topics.iter().map(|(_, n, t)| (n.as_str(), t.as_str())),
+        )),
+    }
+}
+
+/// The one-line refusal of a bag without the JointState topic asked for (`fit` topics fit):
+/// the topics and types it has.
+pub(crate) fn no_joint_states<'a>(
+    file: &Path,
+    asked: Option<&str>,
+    fit: usize,
+    topics: impl Iterator<Item = (&'a str, &'a str)>,
+) -> LogError {
+    LogError::NoJointStates {
+        file: file.to_path_buf(),
+        asked: match (asked, fit) {
+            (Some(a), _) => format!(" named `{a}`"),
+            (None, 0) => String::new(),
+            (None, _) => " chosen (several: name one)".into(),
+        },
+        found: topics
+            .map(|(n, t)| format!("{n} ({t})"))
+            .collect::<Vec<_>>()
+            .join(", "),
     }
 }
 
 /// Matches each message's names to the table's joints and builds the table.
-struct Reader {
+pub(crate) struct Reader {
     b: Builder,
     joints: Vec<String>,
     row: Row,

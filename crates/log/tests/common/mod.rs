@@ -1,1 +1,3 @@
+#![allow(dead_code)]
+pub mod cdr;
 pub mod mutate;
