@@ -5,11 +5,17 @@ mod common;
 
 use std::path::Path;
 
-use common::mutate::{config, edits, mutate};
+use common::mutate::{config, edits, mutate, mutate_bytes};
 use ftarm_log::columns::{ColumnMap, read_csv_from};
+use ftarm_log::ros2::{Ros2Options, read_mcap_from};
 use ftarm_log::rtde::{RtdeInput, read_rtde_from};
 use ftarm_log::{Budget, Table};
 use proptest::prelude::*;
+
+fn bytes(name: &str) -> Vec<u8> {
+    let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/logs")).join(name);
+    std::fs::read(p).unwrap()
+}
 
 fn fixture(name: &str) -> String {
     let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/logs")).join(name);
@@ -57,6 +63,22 @@ proptest! {
             "time=time_ms[ms]; joints=1..3; q=pos_{j}[deg]; qd=vel_{j}[deg/s]; input=tau_{j}[A]")
             .unwrap();
         if let Ok(t) = read_csv_from(Path::new("m.csv"), text.as_bytes(), &map, Budget::default()) {
+            valid(&t);
+        }
+    }
+
+    #[test]
+    fn mcap_uncompressed(e in edits()) {
+        let b = mutate_bytes(&bytes("mcap/ur10_head/ur10_head.mcap"), &e);
+        if let Ok(t) = read_mcap_from(Path::new("m.mcap"), &b, &Ros2Options::default()) {
+            valid(&t);
+        }
+    }
+
+    #[test]
+    fn mcap_zstd(e in edits()) {
+        let b = mutate_bytes(&bytes("mcap/ur10_head_zstd.mcap"), &e);
+        if let Ok(t) = read_mcap_from(Path::new("m.mcap"), &b, &Ros2Options::default()) {
             valid(&t);
         }
     }

@@ -128,3 +128,49 @@ pub fn config() -> Config {
         ..Config::default()
     }
 }
+
+/// Bytes that break naive binary readers when written over a length, a count or a value: all
+/// ones (a huge length), zero, a NaN, 1e308, the sign bit.
+const HOSTILE_BYTES: &[[u8; 8]] = &[
+    [0xff; 8],
+    [0; 8],
+    [0, 0, 0, 0, 0, 0, 0xf8, 0x7f],
+    [0xb0, 0x6d, 0x9e, 0x4d, 0x1d, 0x91, 0xe1, 0x7f],
+    [0, 0, 0, 0x80, 0, 0, 0, 0x80],
+    [0xff, 0xff, 0xff, 0x7f, 0, 0, 0, 0],
+];
+
+/// `bytes` with `edits` applied in turn, the binary twin of [`mutate`]: `Number(k, h)` writes
+/// 1 to 8 bytes of a hostile pattern at `k mod len`; the others as for text.
+pub fn mutate_bytes(bytes: &[u8], edits: &[Edit]) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    for e in edits {
+        if b.is_empty() {
+            break;
+        }
+        let len = b.len();
+        match *e {
+            Edit::Number(k, h) => {
+                let s = k % len;
+                let p = &HOSTILE_BYTES[h % HOSTILE_BYTES.len()];
+                let w = 1 + (k / len) % 8;
+                for (i, v) in p.iter().take(w).enumerate() {
+                    if let Some(x) = b.get_mut(s + i) {
+                        *x = *v;
+                    }
+                }
+            }
+            Edit::Delete(k, n) => {
+                let s = k % len;
+                b.drain(s..(s + n).min(len));
+            }
+            Edit::Duplicate(k, n) => {
+                let s = k % len;
+                let seg = b[s..(s + n).min(len)].to_vec();
+                b.splice(s..s, seg);
+            }
+            Edit::Truncate(k) => b.truncate(k % len),
+        }
+    }
+    b
+}
