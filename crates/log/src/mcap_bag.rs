@@ -21,7 +21,10 @@ use crate::ros2::{Decoder, JOINT_STATE, Reader, Ros2Options, no_joint_states, pu
 /// zstd's ratios allow, and a corrupted length must not become a huge allocation.
 fn record_limit(file_len: u64) -> usize {
     let cap = 1u64 << 30;
-    file_len.saturating_mul(64).saturating_add(16 << 20).min(cap) as usize
+    file_len
+        .saturating_mul(64)
+        .saturating_add(16 << 20)
+        .min(cap) as usize
 }
 
 /// A channel as its Channel record and its schema name it.
@@ -94,13 +97,17 @@ pub(crate) fn read_from<R: Read>(
                 lin.notify_read(n);
             }
             LinearReadEvent::Record { data, opcode } => {
-                let record = mcap::parse_record(opcode, data).map_err(|e| scan.mcap_error(e, fed))?;
+                let record =
+                    mcap::parse_record(opcode, data).map_err(|e| scan.mcap_error(e, fed))?;
                 scan.record(record, reader)?;
             }
         }
     }
     if scan.chosen.is_none() {
-        let topics = scan.chans.iter().map(|(_, c)| (c.topic.as_str(), c.schema.as_str()));
+        let topics = scan
+            .chans
+            .iter()
+            .map(|(_, c)| (c.topic.as_str(), c.schema.as_str()));
         return Err(no_joint_states(file, opts.topic.as_deref(), 0, topics));
     }
     Ok(())
@@ -186,7 +193,10 @@ impl Scan<'_> {
         match &self.chosen {
             Some((chosen, _)) if *chosen == id => return Ok(true),
             Some(_) => {
-                let topics = self.chans.iter().map(|(_, c)| (c.topic.as_str(), c.schema.as_str()));
+                let topics = self
+                    .chans
+                    .iter()
+                    .map(|(_, c)| (c.topic.as_str(), c.schema.as_str()));
                 return Err(no_joint_states(self.file, None, 2, topics));
             }
             None => {}

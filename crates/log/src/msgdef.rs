@@ -146,9 +146,11 @@ impl Defs {
                     None if base == "wstring" || base.starts_with("wstring<=") => {
                         return Err(format!("field `{n}`: wstring is not read"));
                     }
-                    None => Ty::Msg(*index.get(full_name(base, pkg).as_str()).ok_or_else(
-                        || format!("field `{n}`: type `{base}` is not defined in the schema"),
-                    )?),
+                    None => {
+                        Ty::Msg(*index.get(full_name(base, pkg).as_str()).ok_or_else(|| {
+                            format!("field `{n}`: type `{base}` is not defined in the schema")
+                        })?)
+                    }
                 };
                 fields.push(Field {
                     name: n.to_string(),
@@ -244,7 +246,9 @@ impl JointStatePlan {
     /// why, in a phrase.
     pub(crate) fn new(encoding: &str, text: &str) -> Result<JointStatePlan, String> {
         if encoding != "ros2msg" {
-            return Err(format!("schema encoding `{encoding}` is not read (ros2msg is)"));
+            return Err(format!(
+                "schema encoding `{encoding}` is not read (ros2msg is)"
+            ));
         }
         let defs = Defs::parse("sensor_msgs/msg/JointState", text)?;
         let mut steps = Vec::new();
@@ -288,7 +292,11 @@ impl JointStatePlan {
 
 /// An int32 or uint32 field's value (read as int32 bits) by its declared type.
 fn signed(v: i32, s: &Step) -> i64 {
-    if s.unsigned { v as u32 as i64 } else { v as i64 }
+    if s.unsigned {
+        v as u32 as i64
+    } else {
+        v as i64
+    }
 }
 
 /// Appends the steps of type `i`'s fields under `prefix`, nested single messages inlined.
@@ -360,14 +368,24 @@ mod tests {
 
     #[test]
     fn wrong_or_missing_fields_are_refused_by_name() {
-        let e = JointStatePlan::new("ros2msg", &STANDARD.replace("float64[] position", "float32[] position"))
-            .unwrap_err();
+        let e = JointStatePlan::new(
+            "ros2msg",
+            &STANDARD.replace("float64[] position", "float32[] position"),
+        )
+        .unwrap_err();
         assert_eq!(e, "field `position` is `float32[]`, expected `float64[]`");
-        let e = JointStatePlan::new("ros2msg", &STANDARD.replace("string[] name\n", "")).unwrap_err();
+        let e =
+            JointStatePlan::new("ros2msg", &STANDARD.replace("string[] name\n", "")).unwrap_err();
         assert_eq!(e, "schema has no field `name`");
-        let e = JointStatePlan::new("ros2msg", &STANDARD.replace("MSG: std_msgs/Header", "MSG: x/Y"))
-            .unwrap_err();
-        assert_eq!(e, "field `header`: type `std_msgs/Header` is not defined in the schema");
+        let e = JointStatePlan::new(
+            "ros2msg",
+            &STANDARD.replace("MSG: std_msgs/Header", "MSG: x/Y"),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e,
+            "field `header`: type `std_msgs/Header` is not defined in the schema"
+        );
         let e = JointStatePlan::new("ros2idl", STANDARD).unwrap_err();
         assert!(e.contains("`ros2idl` is not read"), "{e}");
     }

@@ -108,7 +108,12 @@ impl Decoder {
     }
 
     /// Decodes one message, read at `at`, as [`LogError::Cdr`] on failure.
-    pub(crate) fn decode(&self, file: &Path, at: &str, bytes: &[u8]) -> Result<JointState, LogError> {
+    pub(crate) fn decode(
+        &self,
+        file: &Path,
+        at: &str,
+        bytes: &[u8],
+    ) -> Result<JointState, LogError> {
         let r = match self {
             Decoder::Standard => JointState::decode(bytes).map_err(|(f, d)| (f.to_string(), d)),
             Decoder::Schema(p) => p.decode(bytes),

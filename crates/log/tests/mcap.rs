@@ -12,11 +12,19 @@ use ftarm_log::ros2::{Ros2Options, read_mcap_from, read_ros2};
 use ftarm_log::{InputKind, LogError, Table};
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/logs/mcap")).join(name)
+    Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/logs/mcap"
+    ))
+    .join(name)
 }
 
 fn shared(name: &str) -> PathBuf {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/ros2")).join(name)
+    Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/ros2"
+    ))
+    .join(name)
 }
 
 /// The chain order asked for differs from the bag's (alphabetical-ish driver order): values
@@ -40,11 +48,23 @@ fn opts() -> Ros2Options {
 
 /// Sample `k` of `a` and `b` are the same bits: time, q, q̇, input.
 fn same_sample(a: &Table, b: &Table, k: usize) {
-    assert_eq!(a.time()[k].to_bits(), b.time()[k].to_bits(), "time of sample {k}");
+    assert_eq!(
+        a.time()[k].to_bits(),
+        b.time()[k].to_bits(),
+        "time of sample {k}"
+    );
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(a.q(k)), bits(b.q(k)), "q of sample {k}");
-    assert_eq!(bits(a.qd(k).unwrap()), bits(b.qd(k).unwrap()), "qd of sample {k}");
-    assert_eq!(bits(a.input(k).unwrap()), bits(b.input(k).unwrap()), "input of sample {k}");
+    assert_eq!(
+        bits(a.qd(k).unwrap()),
+        bits(b.qd(k).unwrap()),
+        "qd of sample {k}"
+    );
+    assert_eq!(
+        bits(a.input(k).unwrap()),
+        bits(b.input(k).unwrap()),
+        "input of sample {k}"
+    );
 }
 
 #[test]
@@ -69,17 +89,28 @@ fn mcap_bags_agree_with_the_sqlite_bag_sample_for_sample() {
 
 #[test]
 fn mcap_sample_100_equals_the_independent_python_decode() {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/logs/reference/ros2_bags.json");
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/logs/reference/ros2_bags.json"
+    );
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
     let s = &v["ur10_exciting_trajectory.db3"]["samples"]["100"];
     let t = read_ros2(&fixture("ur10_head"), &opts()).unwrap();
     let stamp = s["stamp_sec"].as_f64().unwrap() + s["stamp_nanosec"].as_f64().unwrap() * 1e-9;
     assert_eq!(t.time()[100], stamp);
-    let names: Vec<&str> = s["name"].as_array().unwrap().iter().map(|x| x.as_str().unwrap()).collect();
+    let names: Vec<&str> = s["name"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap())
+        .collect();
     for (j, n) in ORDER.iter().enumerate() {
         let i = names.iter().position(|m| m == n).unwrap();
         let q = s["position"][i].as_f64().unwrap();
-        assert!((t.q(100)[j] - q).abs() <= 2.0 * f64::EPSILON * q.abs(), "joint {n}");
+        assert!(
+            (t.q(100)[j] - q).abs() <= 2.0 * f64::EPSILON * q.abs(),
+            "joint {n}"
+        );
     }
 }
 
@@ -113,8 +144,13 @@ fn a_bag_without_joint_states_names_the_types_it_holds() {
         "{line}"
     );
     assert!(!line.contains('\n'));
-    let o = Ros2Options { topic: Some("/js".into()), ..opts() };
-    let line = read_ros2(&fixture("ur10_head"), &o).unwrap_err().to_string();
+    let o = Ros2Options {
+        topic: Some("/js".into()),
+        ..opts()
+    };
+    let line = read_ros2(&fixture("ur10_head"), &o)
+        .unwrap_err()
+        .to_string();
     assert!(line.ends_with("no sensor_msgs/msg/JointState topic named `/js`; the bag has: /joint_states (sensor_msgs/msg/JointState)"), "{line}");
 }
 
@@ -122,12 +158,27 @@ fn a_bag_without_joint_states_names_the_types_it_holds() {
 fn a_truncated_mcap_names_the_byte_and_the_last_message() {
     for bag in ["ur10_head/ur10_head.mcap", "ur10_head_zstd.mcap"] {
         let data = std::fs::read(fixture(bag)).unwrap();
-        for keep in [data.len() - 1, data.len() - 200, data.len() / 2, 4096, 100, 9] {
+        for keep in [
+            data.len() - 1,
+            data.len() - 200,
+            data.len() / 2,
+            4096,
+            100,
+            9,
+        ] {
             let e = read_mcap_from(Path::new("cut.mcap"), &data[..keep], &opts()).unwrap_err();
             let line = e.to_string();
-            assert!(matches!(e, LogError::Truncated { .. }), "{bag} cut at {keep}: {line}");
+            assert!(
+                matches!(e, LogError::Truncated { .. }),
+                "{bag} cut at {keep}: {line}"
+            );
             assert!(line.starts_with("cut.mcap: "), "{line}");
-            assert!(line.contains(&format!("truncated: the MCAP file ends inside a record at byte {keep}")), "{line}");
+            assert!(
+                line.contains(&format!(
+                    "truncated: the MCAP file ends inside a record at byte {keep}"
+                )),
+                "{line}"
+            );
             assert!(!line.contains('\n'));
         }
     }
@@ -138,7 +189,10 @@ fn a_truncated_mcap_names_the_byte_and_the_last_message() {
     let p = dir.join("cut.mcap");
     std::fs::write(&p, &data[..data.len() / 2]).unwrap();
     let line = read_ros2(&dir, &opts()).unwrap_err().to_string();
-    assert!(line.starts_with(&format!("{}: after message ", p.display())), "{line}");
+    assert!(
+        line.starts_with(&format!("{}: after message ", p.display())),
+        "{line}"
+    );
 }
 
 fn ab() -> Ros2Options {
@@ -152,19 +206,38 @@ fn ab() -> Ros2Options {
 fn bad_cdr_in_an_mcap_names_the_message_and_the_field() {
     let ok = joint_state(1, 0, &["b", "a"], &[2.0, 1.0]);
     let cases = [
-        (ok[..ok.len() - 12].to_vec(), "message 2: field `velocity`: bad CDR: sequence of 2 longer than the message"),
-        (vec![7, 7, 0, 0], "message 2: field `encapsulation`: bad CDR: not a CDR header"),
         (
-            Enc::default().u32(1).u32(5).string("base").u32(1_000_000).bytes(),
+            ok[..ok.len() - 12].to_vec(),
+            "message 2: field `velocity`: bad CDR: sequence of 2 longer than the message",
+        ),
+        (
+            vec![7, 7, 0, 0],
+            "message 2: field `encapsulation`: bad CDR: not a CDR header",
+        ),
+        (
+            Enc::default()
+                .u32(1)
+                .u32(5)
+                .string("base")
+                .u32(1_000_000)
+                .bytes(),
             "message 2: field `name`: bad CDR: sequence of 1000000 longer than the message",
         ),
     ];
     for (bad, want) in cases {
-        let m = mcap_of(&[("/joint_states", "sensor_msgs/msg/JointState", JOINT_STATE_MSG, vec![ok.clone(), bad])]);
+        let m = mcap_of(&[(
+            "/joint_states",
+            "sensor_msgs/msg/JointState",
+            JOINT_STATE_MSG,
+            vec![ok.clone(), bad],
+        )]);
         let e = read_mcap_from(Path::new("bad.mcap"), &m, &ab()).unwrap_err();
         assert!(matches!(e, LogError::Cdr { .. }));
         let line = e.to_string();
-        assert!(line.starts_with("bad.mcap: ") && line.contains(want), "{line:?} lacks {want:?}");
+        assert!(
+            line.starts_with("bad.mcap: ") && line.contains(want),
+            "{line:?} lacks {want:?}"
+        );
     }
 }
 
@@ -192,16 +265,31 @@ fn the_bags_schema_text_is_followed() {
         bytes.extend(&tail[4..]);
         bytes
     };
-    let m = mcap_of(&[("/joint_states", "sensor_msgs/msg/JointState", &text, vec![msg(1, [1.0, 2.0]), msg(2, [3.0, 4.0])])]);
+    let m = mcap_of(&[(
+        "/joint_states",
+        "sensor_msgs/msg/JointState",
+        &text,
+        vec![msg(1, [1.0, 2.0]), msg(2, [3.0, 4.0])],
+    )]);
     let t = read_mcap_from(Path::new("own.mcap"), &m, &ab()).unwrap();
     assert_eq!((t.q(0), t.q(1)), (&[1.0, 2.0][..], &[3.0, 4.0][..]));
     assert_eq!(t.qd(1).unwrap(), [-3.0, -4.0]);
     assert_eq!(t.time(), [1.0, 2.0]);
     // A kept field of another type is refused before any message, naming topic and field.
     let text = JOINT_STATE_MSG.replace("float64[] position", "float32[] position");
-    let m = mcap_of(&[("/js", "sensor_msgs/msg/JointState", &text, vec![joint_state(1, 0, &["a", "b"], &[1.0, 2.0])])]);
-    let line = read_mcap_from(Path::new("f32.mcap"), &m, &ab()).unwrap_err().to_string();
-    assert_eq!(line, "f32.mcap: topic `/js`: schema: field `position` is `float32[]`, expected `float64[]`");
+    let m = mcap_of(&[(
+        "/js",
+        "sensor_msgs/msg/JointState",
+        &text,
+        vec![joint_state(1, 0, &["a", "b"], &[1.0, 2.0])],
+    )]);
+    let line = read_mcap_from(Path::new("f32.mcap"), &m, &ab())
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        line,
+        "f32.mcap: topic `/js`: schema: field `position` is `float32[]`, expected `float64[]`"
+    );
 }
 
 #[test]
@@ -209,13 +297,33 @@ fn other_topics_are_passed_over_and_two_joint_state_topics_need_a_name() {
     let js = |s| joint_state(s, 0, &["a", "b"], &[s as f64, 0.0]);
     let other = Enc::default().u32(3).bytes();
     let m = mcap_of(&[
-        ("/count", "std_msgs/msg/UInt32", "uint32 data\n", vec![other.clone()]),
-        ("/joint_states", "sensor_msgs/msg/JointState", JOINT_STATE_MSG, vec![js(1), js(2)]),
-        ("/joint_states_2", "sensor_msgs/msg/JointState", JOINT_STATE_MSG, vec![js(5)]),
+        (
+            "/count",
+            "std_msgs/msg/UInt32",
+            "uint32 data\n",
+            vec![other.clone()],
+        ),
+        (
+            "/joint_states",
+            "sensor_msgs/msg/JointState",
+            JOINT_STATE_MSG,
+            vec![js(1), js(2)],
+        ),
+        (
+            "/joint_states_2",
+            "sensor_msgs/msg/JointState",
+            JOINT_STATE_MSG,
+            vec![js(5)],
+        ),
     ]);
-    let line = read_mcap_from(Path::new("two.mcap"), &m, &ab()).unwrap_err().to_string();
+    let line = read_mcap_from(Path::new("two.mcap"), &m, &ab())
+        .unwrap_err()
+        .to_string();
     assert!(line.ends_with("no sensor_msgs/msg/JointState topic chosen (several: name one); the bag has: /count (std_msgs/msg/UInt32), /joint_states (sensor_msgs/msg/JointState), /joint_states_2 (sensor_msgs/msg/JointState)"), "{line}");
-    let o = Ros2Options { topic: Some("/joint_states_2".into()), ..ab() };
+    let o = Ros2Options {
+        topic: Some("/joint_states_2".into()),
+        ..ab()
+    };
     let t = read_mcap_from(Path::new("two.mcap"), &m, &o).unwrap();
     assert_eq!((t.len(), t.q(0)), (1, &[5.0, 0.0][..]));
 }

@@ -13,7 +13,11 @@ use ftarm_log::{Budget, InputKind, Table};
 use serde_json::Value;
 
 fn dir() -> PathBuf {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/logs/mujoco")).to_path_buf()
+    Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/logs/mujoco"
+    ))
+    .to_path_buf()
 }
 
 fn meta(robot: &str) -> Value {
@@ -31,15 +35,27 @@ fn read(robot: &str, log: &str, which: &str) -> Table {
 /// The `fault` column, which the table does not carry (read with the csv crate).
 fn fault_column(log: &str) -> Vec<u8> {
     let mut r = csv::Reader::from_path(dir().join(log)).unwrap();
-    let c = r.headers().unwrap().iter().position(|h| h == "fault").unwrap();
-    r.records().map(|x| x.unwrap()[c].parse().unwrap()).collect()
+    let c = r
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == "fault")
+        .unwrap();
+    r.records()
+        .map(|x| x.unwrap()[c].parse().unwrap())
+        .collect()
 }
 
 #[test]
 fn every_minted_log_reads_with_its_column_maps_and_its_truth_holds() {
     for robot in ["ur5", "panda"] {
         let m = meta(robot);
-        let joints: Vec<&str> = m["joints"].as_array().unwrap().iter().map(|j| j.as_str().unwrap()).collect();
+        let joints: Vec<&str> = m["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j.as_str().unwrap())
+            .collect();
         let logs = m["logs"].as_object().unwrap();
         assert_eq!(logs.len(), 9, "{robot}");
         for (log, e) in logs {
@@ -73,14 +89,32 @@ fn every_minted_log_reads_with_its_column_maps_and_its_truth_holds() {
     }
 }
 
+fn fmt(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:.1e}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Per joint RMS and max |τ_cmd − RNEA(q, q̇, q̈)| [N·m] over a log, q̈ by the forward
 /// difference of the logged q̇ and RNEA at the midpoint of each 1 ms step: the torque computed
 /// at t_k is held over [t_k, t_k+1), so this is second-order accurate.
 fn rnea_gap(robot_file: &str, robot: &str, log: &str) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let rf = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/robots")).join(robot_file);
+    let rf = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/robots"
+    ))
+    .join(robot_file);
     let robot_model = Robot::from_file(&rf).unwrap();
-    let names: Vec<&str> = robot_model.chain().joints().iter().map(|j| j.name.as_str()).collect();
-    let t = read(robot, log, "commanded").select(Path::new(log), &Default::default(), &names).unwrap();
+    let names: Vec<&str> = robot_model
+        .chain()
+        .joints()
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect();
+    let t = read(robot, log, "commanded")
+        .select(Path::new(log), &Default::default(), &names)
+        .unwrap();
     let model = Model::new(&robot_model).unwrap();
     let mut data = Data::new(&model);
     let n = t.n();
@@ -110,11 +144,16 @@ fn rnea_gap(robot_file: &str, robot: &str, log: &str) -> (Vec<f64>, Vec<f64>, Ve
 fn fault_free_commanded_torque_matches_ftarm_rnea_on_the_logged_motion() {
     // In the robot-file world the command is what MuJoCo applied, so the gap is MuJoCo's model
     // of the URDF against ftarm's (plus the finite difference and the CSV's rounding).
-    for (file, robot, tol) in [("ur5.json", "ur5", 0.02), ("panda.json", "panda", 0.02)] {
+    for (file, robot, tol) in [("ur5.json", "ur5", 0.006), ("panda.json", "panda", 0.012)] {
         for log in ["nominal_a", "nominal_b"] {
             let log = format!("{robot}_{log}.csv");
             let (rms, max, peak) = rnea_gap(file, robot, &log);
-            eprintln!("{log}: |tau_cmd - rnea| rms {rms:.2e} max {max:.2e} N·m (peak |tau_cmd| {peak:.1e})");
+            eprintln!(
+                "{log}: |tau_cmd - rnea| rms [{}] max [{}] N·m (peak |tau_cmd| [{}])",
+                fmt(&rms),
+                fmt(&max),
+                fmt(&peak)
+            );
             for i in 0..rms.len() {
                 assert!(max[i] < tol, "{log}: joint {i}: max gap {} N·m", max[i]);
             }
@@ -131,9 +170,20 @@ fn the_mismatched_worlds_are_visible_to_rnea() {
         for case in ["friction_a", "payload_a"] {
             let log = format!("{robot}_{case}.csv");
             let (rms, max, _) = rnea_gap(file, robot, &log);
-            eprintln!("{log}: |tau_cmd - rnea| rms {rms:.2e} max {max:.2e} N·m");
-            let worst = rms.iter().zip(&nominal).map(|(a, b)| a / b.max(1e-6)).fold(0.0, f64::max);
-            assert!(worst > 10.0, "{log}: rms gap only {worst}× the nominal world's");
+            eprintln!(
+                "{log}: |tau_cmd - rnea| rms [{}] max [{}] N·m",
+                fmt(&rms),
+                fmt(&max)
+            );
+            let worst = rms
+                .iter()
+                .zip(&nominal)
+                .map(|(a, b)| a / b.max(1e-6))
+                .fold(0.0, f64::max);
+            assert!(
+                worst > 10.0,
+                "{log}: rms gap only {worst}× the nominal world's"
+            );
         }
     }
 }

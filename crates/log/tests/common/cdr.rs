@@ -83,9 +83,7 @@ pub fn mcap_of(channels: &[(&str, &str, &str, Vec<Vec<u8>>)]) -> Vec<u8> {
     let mut seq = 0;
     for (topic, ty, text, msgs) in channels {
         let s = w.add_schema(ty, "ros2msg", text.as_bytes()).unwrap();
-        let c = w
-            .add_channel(s, topic, "cdr", &Default::default())
-            .unwrap();
+        let c = w.add_channel(s, topic, "cdr", &Default::default()).unwrap();
         for m in msgs {
             seq += 1;
             let h = mcap::records::MessageHeader {
