@@ -327,3 +327,17 @@ fn other_topics_are_passed_over_and_two_joint_state_topics_need_a_name() {
     let t = read_mcap_from(Path::new("two.mcap"), &m, &o).unwrap();
     assert_eq!((t.len(), t.q(0)), (1, &[5.0, 0.0][..]));
 }
+
+#[test]
+fn lz4_chunks_are_refused_naming_the_compression() {
+    // Written by the mcap package with lz4 chunks (mint_mcap.py): only zstd is built in.
+    let e = read_ros2(&fixture("lz4.mcap"), &Ros2Options::default()).unwrap_err();
+    let line = e.to_string();
+    assert!(matches!(e, LogError::Mcap { .. }), "{line}");
+    assert!(
+        line.ends_with(
+            "lz4.mcap: before the first message: mcap: Unsupported compression format `lz4`"
+        ),
+        "{line}"
+    );
+}

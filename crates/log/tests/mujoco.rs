@@ -187,3 +187,57 @@ fn the_mismatched_worlds_are_visible_to_rnea() {
         }
     }
 }
+
+#[test]
+fn mujocos_import_of_the_urdf_has_ftarms_masses_and_inertias() {
+    // What MuJoCo's URDF import made of each link (mujoco_<robot>.json, written by the script)
+    // against ftarm's import of the same URDF: mass, centre of mass in the link frame, principal
+    // moments (MuJoCo stores the inertia diagonalized); the Panda's hand and fingers are lumped
+    // into link 7 by both.
+    for (file, robot) in [("ur5.json", "ur5"), ("panda.json", "panda")] {
+        let rf = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/robots"
+        ))
+        .join(file);
+        let r = Robot::from_file(&rf).unwrap();
+        let m = meta(robot);
+        let bodies = m["mujoco_model"]["bodies"].as_array().unwrap();
+        assert_eq!(bodies.len(), r.dof());
+        for (j, b) in bodies.iter().enumerate() {
+            let l = r.link(j).unwrap();
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+            assert!(
+                close(b["mass"].as_f64().unwrap(), l.mass),
+                "{robot} link {j} mass"
+            );
+            for k in 0..3 {
+                assert!(
+                    close(b["com"][k].as_f64().unwrap(), l.com[k]),
+                    "{robot} link {j} com"
+                );
+            }
+            let mut ev: Vec<f64> = l.inertia.symmetric_eigenvalues().iter().copied().collect();
+            let mut mj: Vec<f64> = (0..3)
+                .map(|k| b["principal_inertia"][k].as_f64().unwrap())
+                .collect();
+            ev.sort_by(f64::total_cmp);
+            mj.sort_by(f64::total_cmp);
+            for k in 0..3 {
+                assert!(
+                    (ev[k] - mj[k]).abs() <= 1e-9,
+                    "{robot} link {j} inertia {ev:?} {mj:?}"
+                );
+            }
+        }
+        let mm = &m["mujoco_model"];
+        assert!(
+            mm["dof_armature"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|x| x.as_f64() == Some(0.0))
+        );
+        assert_eq!(mm["gravity"][2].as_f64(), Some(r.gravity()[2]));
+    }
+}
