@@ -7,6 +7,9 @@
 //! cargo run -p ftarm-log --example read_log -- franka ../shared/data/franka-panda-gaz2019
 //! cargo run -p ftarm-log --example read_log -- ros2 ../shared/data/ros2/panda_exciting_trajectory.db3 \
 //!     "fer_joint1=panda_joint1,fer_joint2=panda_joint2"
+//! cargo run -p ftarm-log --example read_log -- ros2 fixtures/logs/mcap/ur10_head_zstd.mcap
+//! cargo run -p ftarm-log --example read_log -- csv fixtures/logs/mujoco/ur5_torque_loss.csv \
+//!     "time=t[s]; joints=shoulder_pan_joint,shoulder_lift_joint,elbow_joint,wrist_1_joint,wrist_2_joint,wrist_3_joint; q=q_{j}[rad]; qd=qd_{j}[rad/s]; input=tau_true_{j}[N·m]"
 //! ```
 //!
 //! Errors print one line and exit 2.
