@@ -341,3 +341,53 @@ fn lz4_chunks_are_refused_naming_the_compression() {
         "{line}"
     );
 }
+
+#[test]
+fn the_schema_path_and_the_standard_layout_agree_on_every_ur10_message() {
+    // The UR10 bag carries its definition (schema 4), so read_ros2 follows it; the standard
+    // decoder on the raw rows must give the same values for all 3441 messages.
+    use ftarm_log::ros2::JointState;
+    let o = Ros2Options {
+        effort: Some(InputKind::Torque),
+        ..Ros2Options::default()
+    };
+    let t = read_ros2(&shared("ur10_exciting_trajectory.db3"), &o).unwrap();
+    let c = rusqlite::Connection::open_with_flags(
+        shared("ur10_exciting_trajectory.db3"),
+        rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY,
+    )
+    .unwrap();
+    let mut stmt = c
+        .prepare("SELECT data FROM messages ORDER BY timestamp, id")
+        .unwrap();
+    let rows: Vec<Vec<u8>> = stmt
+        .query_map([], |r| r.get(0))
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(rows.len(), t.len());
+    for (k, data) in rows.iter().enumerate() {
+        let js = JointState::decode(data).unwrap();
+        assert_eq!(js.stamp, t.time()[k]);
+        assert_eq!(js.name, t.joints());
+        assert_eq!(
+            (&js.position[..], &js.velocity[..], &js.effort[..]),
+            (t.q(k), t.qd(k).unwrap(), t.input(k).unwrap())
+        );
+    }
+}
+
+#[test]
+fn the_budget_is_checked_before_a_sample_is_stored() {
+    let o = Ros2Options {
+        budget: ftarm_log::Budget { max_samples: 100 },
+        ..opts()
+    };
+    let line = read_ros2(&fixture("ur10_head_zstd.mcap"), &o)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        line.contains("message 101: over the budget of 100 samples"),
+        "{line}"
+    );
+}
