@@ -1,0 +1,87 @@
+//! Reproduction: every scenario under `fixtures/scenarios/`, then the report.
+//!
+//! The scenarios run in parallel (rayon); their outputs go to `DIR/<scenario>/`, the report to
+//! `DIR/report.md` and every summary to `DIR/summary.json` (the file the golden test compares
+//! with the committed copy in `docs/reproduction/`). Nothing is written unless every scenario
+//! succeeded, and then everything is written whole.
+
+use crate::error::{Context, Result};
+use crate::output::{Outputs, progress};
+use crate::report;
+use crate::writer::write_set;
+use crate::{RunOptions, load_named, run_scenario, scenario_names};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// What one reproduction produced, by scenario name.
+pub struct Reproduction {
+    /// Outputs by scenario name.
+    pub outputs: BTreeMap<String, Outputs>,
+}
+
+impl Reproduction {
+    /// Every scenario's summary, by name: the content of `summary.json`.
+    pub fn summaries(&self) -> serde_json::Value {
+        serde_json::Value::Object(
+            self.outputs
+                .iter()
+                .map(|(k, o)| (k.clone(), o.summary_json()))
+                .collect(),
+        )
+    }
+}
+
+/// Runs every named scenario.
+pub fn run_all(ro: &RunOptions) -> Result<Reproduction> {
+    let names = scenario_names()?;
+    let scenarios = names
+        .iter()
+        .map(|n| load_named(n))
+        .collect::<Result<Vec<_>>>()?;
+    let pb = progress(scenarios.len() as u64, "scenarios", ro.quiet);
+    let inner = RunOptions { quiet: true, ..*ro };
+    let results: Vec<Result<Outputs>> = scenarios
+        .par_iter()
+        .map(|s| {
+            let r = run_scenario(s, &inner);
+            pb.inc(1);
+            pb.set_message(s.file.name.clone());
+            r
+        })
+        .collect();
+    pb.finish_and_clear();
+    let mut outputs = BTreeMap::new();
+    for (name, r) in names.iter().zip(results) {
+        outputs.insert(name.clone(), r?);
+    }
+    Ok(Reproduction { outputs })
+}
+
+/// Runs everything and writes `dir` (CSV files left out with `no_csv`). Returns the lines for
+/// the terminal: the verdict table and where the report is.
+pub fn reproduce(dir: &Path, ro: &RunOptions, no_csv: bool) -> Result<Vec<String>> {
+    let rep = run_all(ro)?;
+    let rows = report::rows(&rep.summaries());
+    let mut files = Vec::new();
+    for (name, o) in &rep.outputs {
+        for (path, bytes) in o.all_files(name)? {
+            if !(no_csv && path.ends_with(".csv")) {
+                files.push((path, bytes));
+            }
+        }
+    }
+    files.push((
+        "summary.json".to_string(),
+        serde_json::to_vec_pretty(&rep.summaries())?,
+    ));
+    files.push((
+        "report.md".to_string(),
+        report::markdown(&rep, &rows).into_bytes(),
+    ));
+    write_set(dir, &files).with_context(|| format!("writing the report into {}", dir.display()))?;
+    Ok(vec![
+        report::terminal_table(&rows),
+        format!("report: {}", dir.join("report.md").display()),
+    ])
+}
