@@ -867,10 +867,10 @@ fn check_needs(f: &ScenarioFile) -> Result<()> {
     Ok(())
 }
 
-// The seeded mutations shared with xtask/tests/hostile_input.rs (a path relative to this file's
+// The seeded mutations shared with crates/cli/tests/hostile_input.rs (a path relative to this file's
 // folder: the loader lives in the binary, so its property test is a unit test).
 #[cfg(test)]
-#[path = "../../../xtask/tests/common/mutate.rs"]
+#[path = "../../cli/tests/common/mutate.rs"]
 #[allow(dead_code)] // the URDF-only edits are used by hostile_input.rs, not here
 mod mutate;
 

@@ -4,8 +4,6 @@
 // Each test binary uses a different subset.
 #![allow(dead_code)]
 
-pub mod mutate;
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

@@ -69,7 +69,7 @@ fn the_default_operating_point_is_the_paper_arms_only() {
     let dir = scratch("paper_arm_default");
     let copy = dir.join("copy.json");
     std::fs::write(&copy, &text).unwrap();
-    let j = json_of(&xtask(&[
+    let j = json_of(&ftarm(&[
         "linearise",
         "--robot",
         copy.to_str().unwrap(),
@@ -82,14 +82,14 @@ fn the_default_operating_point_is_the_paper_arms_only() {
     v["name"] = "not-the-paper-arm".into();
     let other = dir.join("other.json");
     std::fs::write(&other, serde_json::to_string(&v).unwrap()).unwrap();
-    let o = xtask(&["linearise", "--robot", other.to_str().unwrap(), "--json"]);
+    let o = ftarm(&["linearise", "--robot", other.to_str().unwrap(), "--json"]);
     assert_one_line_error(&o, &["--q"]);
 }
 
 #[test]
 fn linearise_prints_the_model_of_eq_6() {
     let robot = fixture("sirts.json");
-    let j = json_of(&xtask(&["linearise", "--robot", &robot, "--json"]));
+    let j = json_of(&ftarm(&["linearise", "--robot", &robot, "--json"]));
     for (q, want) in floats(&j["q_e"]).iter().zip(paper_q_e()) {
         assert!((q - want).abs() < 1e-12);
     }
@@ -128,7 +128,7 @@ fn linearise_prints_the_model_of_eq_6() {
 #[test]
 fn linearise_at_other_points() {
     let robot = fixture("sirts.json");
-    let j = json_of(&xtask(&[
+    let j = json_of(&ftarm(&[
         "linearise",
         "--robot",
         &robot,
@@ -141,7 +141,7 @@ fn linearise_at_other_points() {
         assert!((q - f64::to_radians(want)).abs() < 1e-12);
     }
     // Non-equilibrium: the drift's position part is θ̇0.
-    let j = json_of(&xtask(&[
+    let j = json_of(&ftarm(&[
         "linearise",
         "--robot",
         &robot,
@@ -158,7 +158,7 @@ fn linearise_at_other_points() {
     }
     assert!(drift[5..].iter().any(|v| v.abs() > 1e-3));
     // A Cartesian target: the paper's, through the IK.
-    let j = json_of(&xtask(&[
+    let j = json_of(&ftarm(&[
         "linearise",
         "--robot",
         &robot,
@@ -178,7 +178,7 @@ fn place_default_poles_on_the_printed_model() {
     // v = v_e − K·(x − x_e): eig(A − B·K) = the documented defaults (docs/control.md);
     // eig(A − L·C) = 4× them.
     let robot = fixture("sirts.json");
-    let lin = json_of(&xtask(&["linearise", "--robot", &robot, "--json"]));
+    let lin = json_of(&ftarm(&["linearise", "--robot", &robot, "--json"]));
     let (a, b, c) = (matrix(&lin["A"]), matrix(&lin["B"]), matrix(&lin["C"]));
     let defaults: Vec<Complex<f64>> = [
         -7.0, -9.0, -14.0, -16.0, -13.0, -15.0, -30.0, -40.0, -30.0, -40.0,
@@ -189,7 +189,7 @@ fn place_default_poles_on_the_printed_model() {
     let four: Vec<Complex<f64>> = defaults.iter().map(|p| p * 4.0).collect();
     let mut ks = Vec::new();
     for method in ["canonical", "robust"] {
-        let j = json_of(&xtask(&[
+        let j = json_of(&ftarm(&[
             "place", "--robot", &robot, "--method", method, "--json",
         ]));
         assert_eq!(j["method"], method);
@@ -230,11 +230,11 @@ fn place_poles_from_a_file() {
         serde_json::json!({"controller": ctrl, "observer": obs}).to_string(),
     )
     .unwrap();
-    let lin = json_of(&xtask(&["linearise", "--robot", &robot, "--json"]));
+    let lin = json_of(&ftarm(&["linearise", "--robot", &robot, "--json"]));
     let (a, b, c) = (matrix(&lin["A"]), matrix(&lin["B"]), matrix(&lin["C"]));
     let f = file.display().to_string();
     for method in ["canonical", "robust"] {
-        let j = json_of(&xtask(&[
+        let j = json_of(&ftarm(&[
             "place", "--robot", &robot, "--poles", &f, "--method", method, "--json",
         ]));
         let want: Vec<Complex<f64>> = ctrl.iter().map(|&[r, i]| Complex::new(r, i)).collect();
@@ -254,22 +254,22 @@ fn bad_input_is_one_line_and_exit_code_2() {
         p.display().to_string()
     };
     assert_one_line_error(
-        &xtask(&["place", "--robot", &robot, "--method", "magic", "--json"]),
+        &ftarm(&["place", "--robot", &robot, "--method", "magic", "--json"]),
         &["method", "magic"],
     );
     let short = write("short.json", r#"{"controller": [[-1, 0], [-2, 0]]}"#);
     assert_one_line_error(
-        &xtask(&["place", "--robot", &robot, "--poles", &short, "--json"]),
+        &ftarm(&["place", "--robot", &robot, "--poles", &short, "--json"]),
         &["10 poles"],
     );
     let garbage = write("garbage.json", "{not json");
     assert_one_line_error(
-        &xtask(&["place", "--robot", &robot, "--poles", &garbage, "--json"]),
+        &ftarm(&["place", "--robot", &robot, "--poles", &garbage, "--json"]),
         &["poles file"],
     );
     let unknown = write("unknown.json", r#"{"controler": []}"#);
     assert_one_line_error(
-        &xtask(&["place", "--robot", &robot, "--poles", &unknown, "--json"]),
+        &ftarm(&["place", "--robot", &robot, "--poles", &unknown, "--json"]),
         &["unknown field"],
     );
     let unpaired = write(
@@ -277,7 +277,7 @@ fn bad_input_is_one_line_and_exit_code_2() {
         r#"{"controller": [[-7, 1], [-9, 0], [-12, 0], [-14, 0], [-12, 0], [-14, 0], [-30, 0], [-40, 0], [-30, 0], [-41, 0]]}"#,
     );
     assert_one_line_error(
-        &xtask(&["place", "--robot", &robot, "--poles", &unpaired, "--json"]),
+        &ftarm(&["place", "--robot", &robot, "--poles", &unpaired, "--json"]),
         &["conjugate"],
     );
     let repeated = write(
@@ -285,17 +285,17 @@ fn bad_input_is_one_line_and_exit_code_2() {
         r#"{"controller": [[-10, 0], [-10, 0], [-10, 0], [-10, 0], [-10, 0], [-10, 0], [-30, 0], [-40, 0], [-31, 0], [-41, 0]]}"#,
     );
     assert_one_line_error(
-        &xtask(&[
+        &ftarm(&[
             "place", "--robot", &robot, "--poles", &repeated, "--method", "robust", "--json",
         ]),
         &["6 times", "rank(B) = 5"],
     );
     assert_one_line_error(
-        &xtask(&["linearise", "--robot", &robot, "--q", "1,2,3,4", "--json"]),
+        &ftarm(&["linearise", "--robot", &robot, "--q", "1,2,3,4", "--json"]),
         &["5"],
     );
     assert_one_line_error(
-        &xtask(&[
+        &ftarm(&[
             "linearise",
             "--robot",
             &robot,
@@ -307,11 +307,11 @@ fn bad_input_is_one_line_and_exit_code_2() {
         &["joint 2"],
     );
     assert_one_line_error(
-        &xtask(&["linearise", "--robot", "/nonexistent/robot.json", "--json"]),
+        &ftarm(&["linearise", "--robot", "/nonexistent/robot.json", "--json"]),
         &["robot file"],
     );
     assert_one_line_error(
-        &xtask(&[
+        &ftarm(&[
             "linearise",
             "--robot",
             &robot,
@@ -337,7 +337,7 @@ fn place_lqr_and_kalman_on_the_printed_model() {
     // "requested" poles (the Hamiltonians' stable eigenvalues), all stable; the sampled K_d
     // places eig(Φ − Γ·K_d) inside the unit circle. (K against scipy: the crate's tests/lqr.rs.)
     let robot = fixture("sirts.json");
-    let j = json_of(&xtask(&[
+    let j = json_of(&ftarm(&[
         "place",
         "--robot",
         &robot,
@@ -357,7 +357,7 @@ fn place_lqr_and_kalman_on_the_printed_model() {
     ]));
     assert_eq!(j["method"], "lqr");
     assert_eq!(j["observer_method"], "kalman");
-    let lin = json_of(&xtask(&["linearise", "--robot", &robot, "--json"]));
+    let lin = json_of(&ftarm(&["linearise", "--robot", &robot, "--json"]));
     let (a, b, c) = (matrix(&lin["A"]), matrix(&lin["B"]), matrix(&lin["C"]));
     let (k, l) = (matrix(&j["K"]), matrix(&j["L"]));
     let want = poles(&j["controller_poles"]);
@@ -373,7 +373,7 @@ fn place_lqr_and_kalman_on_the_printed_model() {
         assert!(z.norm() < 1.0, "{z}");
     }
     // --dt designs the sampled regulator: 1 ms and 0.1 ms differ in K_d, not in K.
-    let j2 = json_of(&xtask(&[
+    let j2 = json_of(&ftarm(&[
         "place", "--robot", &robot, "--method", "lqr", "--q-diag", Q, "--r-diag", R, "--dt",
         "1e-4", "--json",
     ]));
@@ -385,7 +385,7 @@ fn place_lqr_and_kalman_on_the_printed_model() {
 fn bad_weights_are_one_line_and_exit_code_2() {
     let robot = fixture("sirts.json");
     let lqr = |q: &str, r: &str| {
-        xtask(&[
+        ftarm(&[
             "place", "--robot", &robot, "--method", "lqr", "--q-diag", q, "--r-diag", r, "--json",
         ])
     };
@@ -407,15 +407,15 @@ fn bad_weights_are_one_line_and_exit_code_2() {
     assert_one_line_error(&lqr(Q, "1,x,1,1,1"), &["--r-diag", "'x' is not a number"]);
     // Weights without their method, a method without its weights.
     assert_one_line_error(
-        &xtask(&["place", "--robot", &robot, "--q-diag", Q, "--json"]),
+        &ftarm(&["place", "--robot", &robot, "--q-diag", Q, "--json"]),
         &["only used with --method lqr"],
     );
     assert_one_line_error(
-        &xtask(&["place", "--robot", &robot, "--method", "lqr", "--json"]),
+        &ftarm(&["place", "--robot", &robot, "--method", "lqr", "--json"]),
         &["--method lqr needs both --q-diag and --r-diag"],
     );
     let kalman = |w: &str, v: &str| {
-        xtask(&[
+        ftarm(&[
             "place",
             "--robot",
             &robot,
@@ -446,7 +446,7 @@ fn place_on_a_real_arm_from_a_tool_pose_with_derived_poles() {
     // The Panda with assumed motors: the operating point from a tool pose (numeric IK), the
     // controller poles derived per joint (no poles given, none in the robot file).
     let robot = fixture("robots/panda_assumed_motors.json");
-    let j = json_of(&xtask(&[
+    let j = json_of(&ftarm(&[
         "place",
         "--robot",
         &robot,
@@ -457,7 +457,7 @@ fn place_on_a_real_arm_from_a_tool_pose_with_derived_poles() {
         "--deg",
         "--json",
     ]));
-    let lin = json_of(&xtask(&[
+    let lin = json_of(&ftarm(&[
         "linearise",
         "--robot",
         &robot,
@@ -500,6 +500,6 @@ fn place_on_a_real_arm_from_a_tool_pose_with_derived_poles() {
     );
     assert_eq!(j["pole_source"], "derived", "{j}");
     // An orientation is required with a position, and named when missing.
-    let o = xtask(&["place", "--robot", &robot, "--position", "0.45,0.2,0.35"]);
+    let o = ftarm(&["place", "--robot", &robot, "--position", "0.45,0.2,0.35"]);
     assert_one_line_error(&o, &["--rpy", "--quat"]);
 }

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{assert_one_line_error, json_of, scratch, stderr, xtask};
+use common::{assert_one_line_error, ftarm, json_of, scratch, stderr};
 use std::time::{Duration, Instant};
 
 const TWO_TRAIN: &str = "../shared/data/fta/scram/fta/correct_tree_input_with_probs.xml";
@@ -28,7 +28,7 @@ fn run_on(name: &str, text: &str, extra: &[&str]) -> std::process::Output {
     let mut args = vec!["fta", path.as_str()];
     args.extend_from_slice(extra);
     let t = Instant::now();
-    let o = xtask(&args);
+    let o = ftarm(&args);
     assert!(
         t.elapsed() < Duration::from_secs(20),
         "{name}: {:?}",
@@ -39,7 +39,7 @@ fn run_on(name: &str, text: &str, extra: &[&str]) -> std::process::Output {
 
 #[test]
 fn two_train_json_has_scrams_values() {
-    let o = xtask(&["fta", TWO_TRAIN, "--mcs", "--importance", "--json"]);
+    let o = ftarm(&["fta", TWO_TRAIN, "--mcs", "--importance", "--json"]);
     let v = json_of(&o);
     assert!((v["probability"].as_f64().unwrap() - 0.646).abs() < 1e-12);
     assert_eq!(v["products"]["count"], "4");
@@ -52,7 +52,7 @@ fn two_train_json_has_scrams_values() {
 
 #[test]
 fn text_output_lists_the_cut_sets() {
-    let o = xtask(&["fta", TWO_TRAIN, "--mcs"]);
+    let o = ftarm(&["fta", TWO_TRAIN, "--mcs"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = String::from_utf8(o.stdout).unwrap();
     assert!(out.contains("P(top) = 6.460000e-1"), "{out}");
@@ -119,23 +119,23 @@ fn malformed_xml() {
 #[test]
 fn missing_file_and_bad_options() {
     assert_one_line_error(
-        &xtask(&["fta", "/no/such/tree.xml"]),
+        &ftarm(&["fta", "/no/such/tree.xml"]),
         &["cannot read /no/such/tree.xml"],
     );
     assert_one_line_error(
-        &xtask(&["fta", TWO_TRAIN, "--mission-time=-3"]),
+        &ftarm(&["fta", TWO_TRAIN, "--mission-time=-3"]),
         &["--mission-time", "-3"],
     );
     assert_one_line_error(
-        &xtask(&["fta", TWO_TRAIN, "--top", "Nope"]),
+        &ftarm(&["fta", TWO_TRAIN, "--top", "Nope"]),
         &["no gate named `Nope`"],
     );
-    assert_one_line_error(&xtask(&["fta"]), &["FILES"]);
+    assert_one_line_error(&ftarm(&["fta"]), &["FILES"]);
 }
 
 #[test]
 fn bdd_over_budget_is_refused() {
-    let o = xtask(&[
+    let o = ftarm(&[
         "fta",
         "../shared/data/fta/aralia/das9701.xml",
         "--max-bdd-nodes",
@@ -146,7 +146,7 @@ fn bdd_over_budget_is_refused() {
 
 #[test]
 fn mttf_of_constant_probabilities_is_reported_not_fatal() {
-    let o = xtask(&["fta", TWO_TRAIN, "--mission-time", "100", "--json"]);
+    let o = ftarm(&["fta", TWO_TRAIN, "--mission-time", "100", "--json"]);
     let v = json_of(&o);
     assert!(
         v["mttf"]["undefined"]

@@ -4,13 +4,14 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn xtask() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
+fn ftarm() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_ftarm"))
 }
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
+        .ancestors()
+        .nth(2)
         .unwrap()
         .to_path_buf()
 }
@@ -24,7 +25,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn run(args: &[&str]) -> Output {
-    xtask().args(args).current_dir(repo()).output().unwrap()
+    ftarm().args(args).current_dir(repo()).output().unwrap()
 }
 
 /// A valid detection scenario as JSON, to be broken one way per test.

@@ -47,7 +47,7 @@ fn urdf_dynamics_and_fk_agree_with_pinocchio() {
             .collect();
         let file = dir.join(format!("{key}.json"));
         std::fs::write(&file, serde_json::to_string(&states).unwrap()).unwrap();
-        let out = xtask(&[
+        let out = ftarm(&[
             "dynamics",
             "--robot",
             &urdf,
@@ -91,7 +91,7 @@ fn urdf_dynamics_and_fk_agree_with_pinocchio() {
             );
             // Forward kinematics of the same state.
             let q: Vec<String> = floats(&s["q"]).iter().map(|x| format!("{x:e}")).collect();
-            let fk = json_of(&xtask(&[
+            let fk = json_of(&ftarm(&[
                 "fk",
                 "--robot",
                 &urdf,
@@ -110,7 +110,7 @@ fn urdf_dynamics_and_fk_agree_with_pinocchio() {
 #[test]
 fn robot_file_over_the_urdf_sets_the_tip() {
     let q = "0.1,-0.4,0.7,0.2,-1.1,0.5";
-    let a = json_of(&xtask(&[
+    let a = json_of(&ftarm(&[
         "fk",
         "--robot",
         &fixture("robots/ur5.json"),
@@ -118,7 +118,7 @@ fn robot_file_over_the_urdf_sets_the_tip() {
         q,
         "--json",
     ]));
-    let b = json_of(&xtask(&[
+    let b = json_of(&ftarm(&[
         "fk",
         "--robot",
         &fixture("robots/ur5_robot.urdf"),
@@ -133,7 +133,7 @@ fn robot_file_over_the_urdf_sets_the_tip() {
 
 #[test]
 fn ambiguous_tip_lists_the_candidates() {
-    let o = xtask(&[
+    let o = ftarm(&[
         "fk",
         "--robot",
         &fixture("robots/ur5_robot.urdf"),
@@ -145,7 +145,7 @@ fn ambiguous_tip_lists_the_candidates() {
 
 #[test]
 fn tip_that_is_not_a_link_is_one_line() {
-    let o = xtask(&[
+    let o = ftarm(&[
         "dynamics",
         "--robot",
         &fixture("robots/panda.urdf"),
@@ -166,7 +166,7 @@ fn tip_that_is_not_a_link_is_one_line() {
 
 #[test]
 fn tip_not_below_the_base_is_one_line() {
-    let o = xtask(&[
+    let o = ftarm(&[
         "fk",
         "--robot",
         &fixture("robots/ur5_robot.urdf"),
@@ -200,14 +200,14 @@ fn cycle_is_one_line() {
         </robot>"#,
     )
     .unwrap();
-    let o = xtask(&["dynamics", "--robot", path.to_str().unwrap(), "--q", "0,0"]);
+    let o = ftarm(&["dynamics", "--robot", path.to_str().unwrap(), "--q", "0,0"]);
     assert_one_line_error(&o, &["error:", "cycle", "'b'"]);
 }
 
 /// --tip on a robot file that lists its joints has no tree to choose from.
 #[test]
 fn tip_on_a_joint_list_robot_file_is_refused() {
-    let o = xtask(&[
+    let o = ftarm(&[
         "fk",
         "--robot",
         &fixture("sirts.json"),
@@ -222,7 +222,7 @@ fn tip_on_a_joint_list_robot_file_is_refused() {
 /// --v on a robot without actuators names the first joint without one.
 #[test]
 fn voltages_for_a_robot_without_actuators_name_the_joint() {
-    let o = xtask(&[
+    let o = ftarm(&[
         "dynamics",
         "--robot",
         &fixture("robots/ur10.json"),

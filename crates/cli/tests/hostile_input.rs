@@ -2,21 +2,21 @@
 //! and exit 2 (or a correct result), within seconds; a failed run leaves its output folder as
 //! it was. Plus a seeded property test that feeds mutated robot, FMEA (JSON and CSV) and
 //! campaign files to the loaders and asserts a typed error or a valid value, never a panic
-//! (the scenario loader's twin lives in xtask/src/scenario_cmd/spec.rs, as the loader is the
+//! (the scenario loader's twin lives in crates/report/src/spec.rs, as the loader is the
 //! binary's).
 
 mod common;
 
-use common::{assert_one_line_error, fixture, json_of, scratch, stderr, xtask};
+use common::{assert_one_line_error, fixture, ftarm, json_of, scratch, stderr};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-/// Runs the xtask and fails when it takes longer than `limit` (a hang or an allocation spree).
+/// Runs ftarm and fails when it takes longer than `limit` (a hang or an allocation spree).
 fn within(limit: Duration, args: &[&str]) -> Output {
     let t = Instant::now();
-    let o = xtask(args);
+    let o = ftarm(args);
     assert!(
         t.elapsed() < limit,
         "{args:?} took {:?} (limit {limit:?}); stderr: {}",
@@ -148,8 +148,8 @@ fn class1_samples_at_usize_max_is_an_error_not_a_capacity_overflow() {
 
 /// Runs with stdout a pipe whose reader is closed at once: a broken pipe.
 fn with_closed_stdout(args: &[&str]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ftarm"))
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -348,18 +348,18 @@ fn class4_command_line_errors_are_one_line_naming_help() {
         (&[], "no command given"),
     ];
     for (args, needle) in cases {
-        let o = xtask(args);
+        let o = ftarm(args);
         assert_one_line_error(&o, &[needle, "--help"]);
         assert!(stderr(&o).starts_with("error: "), "{}", stderr(&o));
     }
     // The hint names the innermost subcommand given.
-    let o = xtask(&["campaign", "merge", "--bogus"]);
-    assert_one_line_error(&o, &["--bogus", "`cargo xtask campaign merge --help`"]);
+    let o = ftarm(&["campaign", "merge", "--bogus"]);
+    assert_one_line_error(&o, &["--bogus", "`ftarm campaign merge --help`"]);
     // --help and --version are not errors.
-    let o = xtask(&["fk", "--help"]);
+    let o = ftarm(&["fk", "--help"]);
     assert_eq!(o.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&o.stdout).contains("Usage:"));
-    assert_eq!(xtask(&["--version"]).status.code(), Some(0));
+    assert_eq!(ftarm(&["--version"]).status.code(), Some(0));
 }
 
 // ---- 5. Half-written or damaged outputs ------------------------------------------------------
@@ -396,13 +396,13 @@ fn class5_a_refused_rerun_leaves_a_finished_campaign_untouched() {
     let spec = write(&dir, "spec.json", &campaign_spec(serde_json::json!({})));
     let out = dir.join("out");
     let out_s = out.to_str().unwrap();
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign", "--spec", &spec, "--out", out_s, "--quiet", "--json",
     ]);
     json_of(&o);
     let before = snapshot(&out);
     assert!(before.contains_key("calibration.json"));
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign", "--spec", &spec, "--runs", "20", "--seed", "2", "--out", out_s, "--quiet",
     ]);
     assert_one_line_error(&o, &["already holds 4 runs", "--resume"]);
@@ -420,7 +420,7 @@ fn class5_two_locks_on_one_joint_are_refused_before_anything_is_written() {
     let f = write(&dir, "ws.json", &s.to_string());
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
-    let o = xtask(&[
+    let o = ftarm(&[
         "scenario",
         "--file",
         &f,
@@ -443,13 +443,13 @@ fn class5_a_folder_in_the_way_leaves_scenario_and_fmea_check_outputs_as_they_wer
     );
     let out = dir.join("scenario");
     let out_s = out.to_str().unwrap();
-    let o = xtask(&["scenario", "--file", &f, "--out", out_s, "--quiet"]);
+    let o = ftarm(&["scenario", "--file", &f, "--out", out_s, "--quiet"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     std::fs::remove_file(out.join("angles.svg")).unwrap();
     std::fs::create_dir(out.join("angles.svg")).unwrap();
     std::fs::write(out.join("summary.json"), "the user's own").unwrap();
     let before = snapshot(&out);
-    let o = xtask(&["scenario", "--file", &f, "--out", out_s, "--quiet"]);
+    let o = ftarm(&["scenario", "--file", &f, "--out", out_s, "--quiet"]);
     assert_one_line_error(&o, &["angles.svg", "is a folder"]);
     assert_eq!(snapshot(&out), before);
 
@@ -458,7 +458,7 @@ fn class5_a_folder_in_the_way_leaves_scenario_and_fmea_check_outputs_as_they_wer
     std::fs::create_dir_all(fc.join("fmea_check.md")).unwrap();
     std::fs::write(fc.join("keep.txt"), "mine").unwrap();
     let before = snapshot(&fc);
-    let o = xtask(&[
+    let o = ftarm(&[
         "fmea-check",
         "fixtures/fmea/sirts.json",
         "--out",
@@ -478,7 +478,7 @@ fn class5_workspace_leaves_no_stray_temporary_file() {
     let out = dir.join("w");
     std::fs::create_dir_all(out.join("summary.json")).unwrap();
     let before = snapshot(&out);
-    let o = xtask(&[
+    let o = ftarm(&[
         "workspace",
         "--robot",
         "fixtures/sirts.json",
@@ -519,7 +519,7 @@ fn class5_out_naming_a_fifo_a_socket_or_a_folder_is_refused() {
     // A file given as an output folder.
     let file = dir.join("plain");
     std::fs::write(&file, "x").unwrap();
-    let o = xtask(&[
+    let o = ftarm(&[
         "workspace",
         "--robot",
         "fixtures/sirts.json",
@@ -537,7 +537,7 @@ fn class5_out_naming_a_fifo_a_socket_or_a_folder_is_refused() {
 #[test]
 fn class6_non_finite_dynamics_results_name_the_quantity() {
     let big = "1e154,1e154,1e154,1e154,1e154";
-    let o = xtask(&[
+    let o = ftarm(&[
         "dynamics",
         "--robot",
         "fixtures/sirts.json",
@@ -554,7 +554,7 @@ fn class6_non_finite_dynamics_results_name_the_quantity() {
 #[test]
 fn class6_voltage_beyond_the_amplifier_limit_is_saturated_and_reported() {
     let run = |v: &str| {
-        json_of(&xtask(&[
+        json_of(&ftarm(&[
             "dynamics",
             "--robot",
             "fixtures/sirts.json",
@@ -594,7 +594,7 @@ fn class6_free_fall_headline_and_caption_use_the_real_duration() {
         &free_fall_spec(serde_json::json!({"duration_s": 0.4})),
     );
     let out = dir.join("out");
-    let o = xtask(&[
+    let o = ftarm(&[
         "scenario",
         "--file",
         &f,
@@ -794,12 +794,12 @@ fn class7_a_long_fmea_check_shows_progress_on_a_terminal() {
     // `script` gives the program a terminal; its output is copied to `log` as it comes.
     let cmd = format!(
         "{} fmea-check {f} --runs 1 --out {}",
-        env!("CARGO_BIN_EXE_xtask"),
+        env!("CARGO_BIN_EXE_ftarm"),
         out.display()
     );
     let mut child = Command::new("script")
         .args(["-qfec", &cmd, log.to_str().unwrap()])
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -831,7 +831,7 @@ fn class7_a_long_fmea_check_shows_progress_on_a_terminal() {
 fn documented_nulls() -> Vec<String> {
     let doc = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../docs/architecture.md"
+        "/../../docs/architecture.md"
     ))
     .unwrap();
     let start = doc
@@ -1085,7 +1085,7 @@ fn class7_every_json_command_prints_finite_numbers_and_only_documented_nulls() {
     let mut bad = Vec::new();
     for args in &cmds {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let o = xtask(&args);
+        let o = ftarm(&args);
         match o.status.code() {
             Some(0) if args.contains(&"--json") => {
                 let v = json_of(&o);

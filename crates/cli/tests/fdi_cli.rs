@@ -29,7 +29,7 @@ fn tiny_campaign_end_to_end_and_resume() {
     std::fs::write(&spec, tiny_spec("[2, 3]")).unwrap();
     let out = dir.join("out");
     let (spec_s, out_s) = (spec.to_str().unwrap(), out.to_str().unwrap());
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign", "--spec", spec_s, "--out", out_s, "--jobs", "2", "--quiet", "--json",
     ]);
     assert!(o.status.success(), "stderr: {}", stderr(&o));
@@ -66,7 +66,7 @@ fn tiny_campaign_end_to_end_and_resume() {
     let text = std::fs::read_to_string(out.join("runs.jsonl")).unwrap();
     let kept: String = text.lines().take(4).map(|l| format!("{l}\n")).collect();
     std::fs::write(out.join("runs.jsonl"), kept).unwrap();
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign", "--spec", spec_s, "--out", out_s, "--quiet", "--resume", "--json",
     ]);
     assert!(o.status.success(), "stderr: {}", stderr(&o));
@@ -77,26 +77,26 @@ fn tiny_campaign_end_to_end_and_resume() {
     assert_eq!(summary["runs"], 6);
 
     // Without --resume the directory is refused.
-    let o = xtask(&["campaign", "--spec", spec_s, "--out", out_s, "--quiet"]);
+    let o = ftarm(&["campaign", "--spec", spec_s, "--out", out_s, "--quiet"]);
     assert_one_line_error(&o, &["--resume"]);
 
     // Resuming with another seed (another spec) or another robot file is refused before
     // anything is recomputed: the calibration and the runs on record stay as they were.
     let calibration = std::fs::read(out.join("calibration.json")).unwrap();
     let runs = std::fs::read(out.join("runs.jsonl")).unwrap();
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign", "--spec", spec_s, "--out", out_s, "--quiet", "--resume", "--seed", "99",
     ]);
     assert_one_line_error(&o, &["--resume", "another campaign's spec"]);
     let other_robot = dir.join("robot.json");
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../fixtures/sirts.json"
+        "/../../fixtures/sirts.json"
     ))
     .unwrap()
     .replacen("\"name\": \"sirts\"", "\"name\": \"sirts-copy\"", 1);
     std::fs::write(&other_robot, text).unwrap();
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign",
         "--spec",
         spec_s,
@@ -122,7 +122,7 @@ fn bad_specs_exit_2_and_write_nothing() {
     let spec = dir.join("joint6.json");
     std::fs::write(&spec, tiny_spec("[2, 6]")).unwrap();
     let out = dir.join("out6");
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign",
         "--spec",
         spec.to_str().unwrap(),
@@ -135,7 +135,7 @@ fn bad_specs_exit_2_and_write_nothing() {
     // A negative magnitude.
     let spec = dir.join("negative.json");
     std::fs::write(&spec, tiny_spec("[2]").replace("[4.0, 8.0]", "[-1.0, 8.0]")).unwrap();
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign",
         "--spec",
         spec.to_str().unwrap(),
@@ -148,7 +148,7 @@ fn bad_specs_exit_2_and_write_nothing() {
     let spec = dir.join("late.json");
     let text = tiny_spec("[2]").replacen("\"onset_s\": [0.2, 0.3]", "\"onset_s\": [0.2, 0.6]", 1);
     std::fs::write(&spec, text).unwrap();
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign",
         "--spec",
         spec.to_str().unwrap(),
@@ -158,7 +158,7 @@ fn bad_specs_exit_2_and_write_nothing() {
     ]);
     assert_one_line_error(&o, &["onset", "0.6"]);
     // Zero runs from the command line.
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign",
         "--runs",
         "0",
@@ -202,7 +202,7 @@ fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
     .unwrap();
     let spec_s = spec.to_str().unwrap();
     let whole = dir.join("whole");
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign",
         "--spec",
         spec_s,
@@ -221,8 +221,8 @@ fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
         .iter()
         .enumerate()
         .map(|(k, d)| {
-            std::process::Command::new(env!("CARGO_BIN_EXE_xtask"))
-                .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+            std::process::Command::new(env!("CARGO_BIN_EXE_ftarm"))
+                .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
                 .args(["campaign", "--spec", spec_s, "--out"])
                 .arg(d)
                 .args(["--shard", &format!("{}/3", k + 1), "--jobs", "1", "--quiet"])
@@ -249,7 +249,7 @@ fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
     for d in shard_dirs.iter().rev() {
         args.push(d.to_str().unwrap());
     }
-    let o = xtask(&args);
+    let o = ftarm(&args);
     assert!(o.status.success(), "stderr: {}", stderr(&o));
     assert_eq!(
         findings(&merged.join("summary.json")),
@@ -285,9 +285,9 @@ fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
     // Merging again into the now full folder, or with a shard left out, is one line, exit 2,
     // and leaves the folder as it was.
     let before = std::fs::read(merged.join("summary.json")).unwrap();
-    let o = xtask(&args);
+    let o = ftarm(&args);
     assert_one_line_error(&o, &["not empty"]);
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign",
         "merge",
         "--out",
@@ -298,7 +298,7 @@ fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
     assert_one_line_error(&o, &["3 shards"]);
     assert!(!dir.join("m2").exists());
     assert_eq!(std::fs::read(merged.join("summary.json")).unwrap(), before);
-    let o = xtask(&[
+    let o = ftarm(&[
         "campaign",
         "--spec",
         spec_s,

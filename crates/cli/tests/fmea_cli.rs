@@ -5,15 +5,15 @@ use std::process::{Command, Output};
 
 fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../fixtures/fmea")
+        .join("../../fixtures/fmea")
         .join(name)
 }
 
-fn xtask(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
+fn ftarm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ftarm"))
         .args(args)
         .output()
-        .expect("the xtask binary runs")
+        .expect("the ftarm binary runs")
 }
 
 fn stdout(o: &Output) -> String {
@@ -47,7 +47,7 @@ fn assert_one_line_error(o: &Output, needles: &[&str]) {
 
 #[test]
 fn markdown_of_table_1_ranks_as_printed() {
-    let o = xtask(&["fmea", fixture("actuators.json").to_str().unwrap()]);
+    let o = ftarm(&["fmea", fixture("actuators.json").to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let md = stdout(&o);
     // Ranked table lines start "| rank | id |": 12, 8, 6, 6, 4, 4.
@@ -73,7 +73,7 @@ fn markdown_of_table_1_ranks_as_printed() {
 #[test]
 fn json_and_csv_of_the_whole_robot() {
     let file = fixture("sirts.json");
-    let o = xtask(&["fmea", file.to_str().unwrap(), "--format", "json"]);
+    let o = ftarm(&["fmea", file.to_str().unwrap(), "--format", "json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = stdout(&o);
     assert_eq!(text.lines().count(), 1, "one JSON object on one line");
@@ -84,11 +84,11 @@ fn json_and_csv_of_the_whole_robot() {
     assert_eq!(rows[0]["rpn"], 12);
     assert_eq!(v["critical_threshold"], 8);
     // --json is --format json.
-    let o2 = xtask(&["fmea", file.to_str().unwrap(), "--json"]);
+    let o2 = ftarm(&["fmea", file.to_str().unwrap(), "--json"]);
     assert_eq!(stdout(&o2), text);
 
     // --threshold 11 keeps only the RPN-12 rows critical.
-    let o = xtask(&[
+    let o = ftarm(&[
         "fmea",
         file.to_str().unwrap(),
         "--format",
@@ -119,7 +119,7 @@ fn json_and_csv_of_the_whole_robot() {
 
 #[test]
 fn csv_input() {
-    let o = xtask(&[
+    let o = ftarm(&[
         "fmea",
         fixture("actuators.csv").to_str().unwrap(),
         "--format",
@@ -137,7 +137,7 @@ fn index_off_the_scale_is_one_line_and_exit_2() {
         .unwrap()
         .replacen("\"occurrence\": 2", "\"occurrence\": 5", 1);
     let bad = scratch("off_scale.json", &text);
-    let o = xtask(&["fmea", bad.to_str().unwrap()]);
+    let o = ftarm(&["fmea", bad.to_str().unwrap()]);
     assert_one_line_error(
         &o,
         &[
@@ -159,7 +159,7 @@ fn other_bad_inputs_are_one_line_and_exit_2() {
          a,controller,Computer,Computes,Loss of function,1,two,2\n",
     );
     assert_one_line_error(
-        &xtask(&["fmea", csv.to_str().unwrap()]),
+        &ftarm(&["fmea", csv.to_str().unwrap()]),
         &["row 1", "severity", "two"],
     );
 
@@ -171,13 +171,13 @@ fn other_bad_inputs_are_one_line_and_exit_2() {
              "fault": {"kind": "torque_loss", "joint": 0}}]}"#,
     );
     assert_one_line_error(
-        &xtask(&["fmea", json.to_str().unwrap()]),
+        &ftarm(&["fmea", json.to_str().unwrap()]),
         &["row 1", "fault", "joint 0"],
     );
 
     // A threshold that cannot be exceeded on 1–4.
     assert_one_line_error(
-        &xtask(&[
+        &ftarm(&[
             "fmea",
             fixture("actuators.json").to_str().unwrap(),
             "--threshold",
@@ -186,7 +186,7 @@ fn other_bad_inputs_are_one_line_and_exit_2() {
         &["threshold 100"],
     );
     // A missing file.
-    let o = xtask(&["fmea", "no/such/file.json"]);
+    let o = ftarm(&["fmea", "no/such/file.json"]);
     assert_one_line_error(&o, &["cannot read no/such/file.json"]);
     assert_eq!(
         stderr(&o).matches("no/such/file.json").count(),
@@ -195,5 +195,5 @@ fn other_bad_inputs_are_one_line_and_exit_2() {
     );
     // Not an FMEA file type.
     let txt = scratch("analysis.txt", "hello");
-    assert_one_line_error(&xtask(&["fmea", txt.to_str().unwrap()]), &[".json or .csv"]);
+    assert_one_line_error(&ftarm(&["fmea", txt.to_str().unwrap()]), &[".json or .csv"]);
 }

@@ -9,7 +9,7 @@ use common::*;
 fn fk_prints_the_operating_point() {
     // robot.md: FK(60°, −4°, 45°, −31°, 0°) → P = (0.30030, 0.52014, 0.79965) m.
     let robot = fixture("sirts.json");
-    let v = json_of(&xtask(&[
+    let v = json_of(&ftarm(&[
         "fk",
         "--robot",
         &robot,
@@ -41,7 +41,7 @@ fn fk_prints_the_operating_point() {
 fn ik_returns_theta_e_and_fk_of_every_solution_is_the_target() {
     let robot = fixture("sirts.json");
     let target = [0.3003, 0.5201, 0.7997];
-    let v = json_of(&xtask(&[
+    let v = json_of(&ftarm(&[
         "ik",
         "--robot",
         &robot,
@@ -67,7 +67,7 @@ fn ik_returns_theta_e_and_fk_of_every_solution_is_the_target() {
     for s in sols {
         // FK of each printed solution (run through `fk`) is the target position.
         let q: Vec<String> = floats(&s["q"]).iter().map(|x| x.to_string()).collect();
-        let fk = json_of(&xtask(&[
+        let fk = json_of(&ftarm(&[
             "fk",
             "--robot",
             &robot,
@@ -86,7 +86,7 @@ fn ik_returns_theta_e_and_fk_of_every_solution_is_the_target() {
 
 #[test]
 fn ik_paper_choice_only_and_from_urdf() {
-    let v = json_of(&xtask(&[
+    let v = json_of(&ftarm(&[
         "ik",
         "--robot",
         &fixture("sirts.urdf"),
@@ -112,7 +112,7 @@ fn ik_with_a_locked_joint_under_each_priority() {
     let robot = fixture("sirts.json");
     let target = "0.3003,0.52014,0.79965";
     let run = |priority: &str| {
-        xtask(&[
+        ftarm(&[
             "ik",
             "--robot",
             &robot,
@@ -154,7 +154,7 @@ fn ik_with_a_locked_joint_under_each_priority() {
             );
         }
         let qs: Vec<String> = q.iter().map(|x| format!("{x}")).collect();
-        let fk = json_of(&xtask(&[
+        let fk = json_of(&ftarm(&[
             "fk",
             "--robot",
             &robot,
@@ -200,7 +200,7 @@ fn ik_with_a_locked_joint_under_each_priority() {
 fn workspace_writes_points_and_summary() {
     let dir = scratch("ws");
     let out = dir.display().to_string();
-    let o = xtask(&[
+    let o = ftarm(&[
         "workspace",
         "--robot",
         &fixture("sirts.json"),
@@ -229,7 +229,7 @@ fn workspace_writes_points_and_summary() {
     // The same seed gives the same points.
     let again = scratch("ws2");
     let a2 = again.display().to_string();
-    json_of(&xtask(&[
+    json_of(&ftarm(&[
         "workspace",
         "--robot",
         &fixture("sirts.json"),
@@ -252,14 +252,14 @@ fn workspace_writes_points_and_summary() {
 
 #[test]
 fn urdf_converts_both_ways() {
-    let o = xtask(&["urdf", "--robot", &fixture("sirts.json")]);
+    let o = ftarm(&["urdf", "--robot", &fixture("sirts.json")]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let urdf = String::from_utf8(o.stdout).unwrap();
     assert_eq!(
         urdf,
         std::fs::read_to_string(fixture("sirts.urdf")).unwrap()
     );
-    let o = xtask(&["urdf", "--robot", &fixture("sirts.urdf")]);
+    let o = ftarm(&["urdf", "--robot", &fixture("sirts.urdf")]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let r = ftarm_kinematics::Robot::from_json_str(&String::from_utf8(o.stdout).unwrap()).unwrap();
     assert_eq!(r.dof(), 5);
@@ -352,6 +352,6 @@ fn bad_input_is_one_line_and_exit_2() {
         ),
     ];
     for (args, needles) in cases {
-        assert_one_line_error(&xtask(&args), &needles);
+        assert_one_line_error(&ftarm(&args), &needles);
     }
 }
