@@ -190,6 +190,11 @@ impl ScenarioSeries {
         self.t.len()
     }
 
+    /// No samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
     /// CSV with a header: `t_s, phase, theta1…, theta_ref1…, theta_dot1…, v_cmd1…, v_applied1…,
     /// position_error_m, orientation_error_{unit}, alarm`; angles in degrees when `degrees`.
     pub fn to_csv(&self, degrees: bool) -> String {
