@@ -705,7 +705,7 @@ fn resumed_at(series: &ScenarioSeries, q_alt: &[f64], t_move: f64, band: f64) ->
 }
 
 /// Degrees of each angle [rad].
-fn deg(v: &[f64]) -> Vec<f64> {
+fn to_deg(v: &[f64]) -> Vec<f64> {
     v.iter().map(|a| a.to_degrees()).collect()
 }
 
@@ -737,7 +737,7 @@ fn alternative_summary(
     let (alt_pitch, _) = pitch_yaw_of(&x_alt.rotation, sol.q[0]);
     Ok(AlternativeSummary {
         priority,
-        q_deg: deg(&sol.q),
+        q_deg: to_deg(&sol.q),
         position_error_m: sol.position_error,
         orientation_error_rad: sol.orientation_error,
         pitch_deg: alt_pitch.to_degrees(),
@@ -807,8 +807,8 @@ fn report(
     let (target_pitch, _) = pitch_yaw_of(&x_e.rotation, q_e[0]);
     let (paper_alt, paper_err) = paper_alternative(chain, target)?;
     Ok(ScenarioReport {
-        q0_deg: deg(&rig.q0),
-        q_e_deg: deg(q_e),
+        q0_deg: to_deg(&rig.q0),
+        q_e_deg: to_deg(q_e),
         target_position_m: [x_e.translation.x, x_e.translation.y, x_e.translation.z],
         target_pitch_deg: target_pitch.to_degrees(),
         fault: opts.fault.kind.to_string(),
@@ -829,12 +829,12 @@ fn report(
         lock_mode: opts.lock_mode,
         lock_angle_deg: ev.lock.angle.to_degrees(),
         alternative: alternative_summary(chain, plan, opts.priority)?,
-        paper_alternative_deg: deg(&paper_alt),
+        paper_alternative_deg: to_deg(&paper_alt),
         paper_alternative_position_error_m: paper_err,
         profile: opts.profile,
         trajectory_start_s: plan.start,
         trajectory_duration_s: traj.duration,
-        trajectory_peak_velocity_deg_s: deg(&traj.peak_velocity()),
+        trajectory_peak_velocity_deg_s: to_deg(&traj.peak_velocity()),
         reduced_poles: plan.reduced_poles.clone(),
         reduced_states: plan.reduced_states,
         integral_source: rig.integral_source,
@@ -844,7 +844,7 @@ fn report(
             .zip(q_alt)
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
             .to_degrees(),
-        final_q_deg: deg(q_final),
+        final_q_deg: to_deg(q_final),
         final_position_error_m: target.position_error(&x_final),
         final_orientation_error_rad: target.orientation_error(&x_final),
         final_pitch_deg: final_pitch.to_degrees(),

@@ -8,7 +8,7 @@
 //! The static analysis locks the faulty joint at its initial angle, the paper's assumption that
 //! the arm is brought back there during the maintenance stop.
 //!
-//! The end-to-end run ([`end_to_end`], on the accommodation crate's fault-tolerant supervisor)
+//! The end-to-end run ([`crate::end_to_end`], on the accommodation crate's fault-tolerant supervisor)
 //! then simulates
 //! what the paper only draws: the move to θe, the fault, its detection by the fdi monitor, the
 //! power cut that engages the failed joint's brake, the lock (where braked, or brought back
