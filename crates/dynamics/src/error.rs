@@ -103,6 +103,18 @@ pub enum DynamicsError {
         /// What is wrong.
         reason: String,
     },
+    /// A torque model (friction, armature, drive gain) that cannot be read or used. The
+    /// parser's or the operating system's reason is kept as text: this enum is `Clone` and
+    /// `PartialEq`, which their error types are not.
+    #[error("{file}: {field}: {reason}")]
+    TorqueModel {
+        /// The source: a file, or what the values came from.
+        file: String,
+        /// The field, e.g. `joints.panda_joint3.sigmoid`.
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// An option outside its valid range.
     #[error("invalid option '{field}': {reason}")]
     InvalidOption {

@@ -15,6 +15,11 @@
 //!   [`Model::input_gain`], [`voltage_to_torque`], [`actuated_forward_dynamics`] (eq. 2),
 //!   [`state_space`] (eq. 3's A, B, G; eq. 4's K_d·f_d and y = C·x + K_m·f_m).
 //! - Coulomb treatments (smooth tanh, Karnopp stick–slip) and mechanical stops: [`friction`].
+//! - Momentum form ([`momentum`]): p = M·θ̇, Cᵀ·θ̇ = ∂T/∂θ and g in one O(n) pass
+//!   ([`momentum_terms`]), for ṗ = τ + Cᵀθ̇ − g (the momentum observer of ftarm-fdi).
+//! - The torque-level arm ([`torque_model`]): joint-side friction (viscous, Coulomb, offset,
+//!   Gaz et al.'s sigmoid) and armature, from the actuators, a URDF's `<dynamics>` or a
+//!   torque-model file, with the drive gains of a current input ([`TorqueModel`]).
 //! - Faults as values with onset and end times: [`fault`].
 //! - The hot path ẋ = f(x, v): [`state_derivative`]`(model, data, options: &DynamicsOptions,
 //!   x: &[f64] (θ then θ̇, 2n), v: &[f64] (commanded volts), effects: &FaultEffects, xdot: &mut
@@ -74,9 +79,11 @@ pub mod gravity;
 pub mod integrate;
 pub mod kernel;
 pub mod model;
+pub mod momentum;
 pub mod rnea;
 pub mod scenario;
 pub mod sim;
+pub mod torque_model;
 
 pub use aba::aba;
 pub use actuated::{
@@ -96,6 +103,8 @@ pub use forward::forward_dynamics;
 pub use friction::{CoulombFriction, DynamicsOptions, StickSlipOptions, StopOptions};
 pub use gravity::gravity;
 pub use integrate::{DormandPrince, DormandPrinceOptions, Integrator, Rk4, StepStats};
+pub use momentum::{MomentumTerms, momentum_terms};
+pub use torque_model::{JointFriction, JointTorqueFile, TorqueModel, TorqueModelFile};
 pub use model::{ABA_MIN_DOF, Data, FIXED_SIZES, ForwardAlgorithm, Model};
 pub use rnea::{coriolis_torque, nonlinear_effects, rnea};
 pub use sim::{RK4_STABILITY_LIMIT, Sample, SimOptions, SimulatedArm, TimeSeries, simulate};

@@ -1,0 +1,157 @@
+//! The terms of the generalized-momentum dynamics, in one O(n) pass and without the mass
+//! matrix: p = H(θ)·θ̇ (+ armature), Cᵀ(θ, θ̇)·θ̇ and g(θ).
+//!
+//! The generalized momentum p = M(θ)·θ̇ obeys ṗ = τ + Cᵀ(θ, θ̇)·θ̇ − g(θ) (De Luca & Mattone
+//! 2003, from Ṁ = C + Cᵀ, the skew symmetry of Ṁ − 2C): no acceleration appears, which is
+//! what the momentum observer of ftarm-fdi builds on. Cᵀ·θ̇ is ∂T/∂θ at fixed θ̇ (T the kinetic
+//! energy; Lagrange: d/dt ∂T/∂θ̇ − ∂T/∂θ + g = τ and ∂T/∂θ̇ = p), and both p and ∂T/∂θ have a
+//! recursive form in spatial vectors (Featherstone 2008, ch. 2; base-frame Plücker coordinates
+//! at the base origin, as in [`crate::coriolis`]):
+//!
+//! - joint motion S_i = (z_i, p_i × z_i), body velocity V_i = V_{i−1} + S_i·θ̇_i;
+//! - body momentum h_b = I_b·V_b, subtree momentum Σ_i = Σ_{b ≥ i} h_b;
+//! - p_i = ∂T/∂θ̇_i = S_i · Σ_i (each later body's velocity holds S_i·θ̇_i);
+//! - (Cᵀθ̇)_i = ∂T/∂θ_i = (V_{i−1} × S_i) · Σ_i. Derivation: a change of θ_i moves the bodies
+//!   b ≥ i rigidly, ∂I_b/∂θ_i = S_i×*·I_b − I_b·S_i× and ∂V_b/∂θ_i = S_i × (V_b − V_i); in
+//!   ½·Σ_b V_bᵀ·I_b·V_b the terms in V_b cancel (Vᵀ·S×*·I·V = −(S×V)ᵀ·I·V), leaving
+//!   −(S_i × V_i)·Σ_i, and S_i × V_i = S_i × V_{i−1};
+//! - g_i = −S_i · Σ_{b ≥ i} (c_b × m_b·g⃗, m_b·g⃗), the torque that holds the subtree.
+//!
+//! A constant joint armature (reflected rotor inertia) adds a_i·θ̇_i to p_i and nothing to
+//! Cᵀθ̇. Checked against CRBA·θ̇, [`crate::coriolis_matrix`]ᵀ·θ̇, finite differences of the
+//! kinetic energy and [`crate::gravity`] in tests/momentum.rs.
+
+use crate::kernel::joint_matrix;
+use crate::model::Model;
+use nalgebra::{DVector, Matrix3, Vector3};
+
+/// A spatial motion (angular, linear at the base origin) or force (moment about the base
+/// origin, force) vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Spatial {
+    a: Vector3<f64>,
+    l: Vector3<f64>,
+}
+
+impl Spatial {
+    const ZERO: Spatial = Spatial {
+        a: Vector3::new(0.0, 0.0, 0.0),
+        l: Vector3::new(0.0, 0.0, 0.0),
+    };
+    /// Motion cross product self × o.
+    fn cross(&self, o: &Spatial) -> Spatial {
+        Spatial {
+            a: self.a.cross(&o.a),
+            l: self.a.cross(&o.l) + self.l.cross(&o.a),
+        }
+    }
+    /// Pairing of a motion (self) with a force.
+    fn dot(&self, f: &Spatial) -> f64 {
+        self.a.dot(&f.a) + self.l.dot(&f.l)
+    }
+}
+
+/// p, Cᵀθ̇ and g of one state, and the scratch that computes them (sized once by
+/// [`MomentumTerms::new`]; [`momentum_terms`] allocates nothing).
+#[derive(Debug, Clone)]
+pub struct MomentumTerms {
+    /// Generalized momentum p = (H(θ) + diag(armature))·θ̇ [N·m·s].
+    pub p: DVector<f64>,
+    /// Cᵀ(θ, θ̇)·θ̇ = ∂T/∂θ [N·m].
+    pub coriolis_transpose_qd: DVector<f64>,
+    /// Gravity torques g(θ) [N·m].
+    pub g: DVector<f64>,
+    s: Vec<Spatial>,
+    ds: Vec<Spatial>,
+    sum: Vec<Spatial>,
+    grav: Vec<Spatial>,
+}
+
+impl MomentumTerms {
+    /// Zeroed terms and scratch for `model`.
+    pub fn new(model: &Model) -> Self {
+        let n = model.dof();
+        Self {
+            p: DVector::zeros(n),
+            coriolis_transpose_qd: DVector::zeros(n),
+            g: DVector::zeros(n),
+            s: vec![Spatial::ZERO; n],
+            ds: vec![Spatial::ZERO; n],
+            sum: vec![Spatial::ZERO; n],
+            grav: vec![Spatial::ZERO; n],
+        }
+    }
+}
+
+/// Computes p = (H(θ) + diag(`armature`))·θ̇, Cᵀ(θ, θ̇)·θ̇ and g(θ) into `terms` (module docs).
+/// `q` [rad], `qd` [rad/s], `armature` [kg·m²] (zeros for the rigid body alone). Panics on a
+/// wrong length.
+#[track_caller]
+pub fn momentum_terms<'a>(
+    model: &Model,
+    terms: &'a mut MomentumTerms,
+    q: &[f64],
+    qd: &[f64],
+    armature: &[f64],
+) -> &'a MomentumTerms {
+    let n = model.dof();
+    assert!(
+        q.len() == n && qd.len() == n && armature.len() == n && terms.s.len() == n,
+        "momentum_terms: wrong vector length"
+    );
+    forward_pass(model, terms, q, qd);
+    backward_pass(terms, qd, armature);
+    terms
+}
+
+/// Base to tip: joint motions S_i, the derivative terms V_{i−1} × S_i, each body's momentum
+/// (into `sum`) and gravity wrench (into `grav`).
+fn forward_pass(model: &Model, t: &mut MomentumTerms, q: &[f64], qd: &[f64]) {
+    let gvec = model.gravity();
+    let mut r0 = Matrix3::identity();
+    let mut p0 = Vector3::zeros();
+    let mut v = Spatial::ZERO;
+    for (j, b) in model.links.iter().enumerate() {
+        p0 += r0 * b.trans;
+        r0 *= joint_matrix(b, q[j]);
+        let z: Vector3<f64> = r0.column(2).into();
+        let s = Spatial {
+            a: z,
+            l: p0.cross(&z),
+        };
+        t.ds[j] = v.cross(&s);
+        v = Spatial {
+            a: v.a + s.a * qd[j],
+            l: v.l + s.l * qd[j],
+        };
+        t.s[j] = s;
+        // The body's spatial inertia about the base origin applied to V (as crate::coriolis).
+        let c = p0 + r0 * b.com;
+        let h = b.mass * c;
+        let i_o = r0 * b.inertia_com * r0.transpose()
+            + b.mass * (Matrix3::identity() * c.norm_squared() - c * c.transpose());
+        t.sum[j] = Spatial {
+            a: i_o * v.a + h.cross(&v.l),
+            l: b.mass * v.l - h.cross(&v.a),
+        };
+        let f = b.mass * gvec;
+        t.grav[j] = Spatial { a: c.cross(&f), l: f };
+    }
+}
+
+/// Tip to base: subtree sums, then p_i, (Cᵀθ̇)_i and g_i.
+fn backward_pass(t: &mut MomentumTerms, qd: &[f64], armature: &[f64]) {
+    let n = t.s.len();
+    for i in (0..n).rev() {
+        if i + 1 < n {
+            let (m, w) = (t.sum[i + 1], t.grav[i + 1]);
+            t.sum[i].a += m.a;
+            t.sum[i].l += m.l;
+            t.grav[i].a += w.a;
+            t.grav[i].l += w.l;
+        }
+        t.p[i] = t.s[i].dot(&t.sum[i]) + armature[i] * qd[i];
+        t.coriolis_transpose_qd[i] = t.ds[i].dot(&t.sum[i]);
+        t.g[i] = -t.s[i].dot(&t.grav[i]);
+    }
+}
