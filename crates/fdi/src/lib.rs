@@ -14,6 +14,11 @@
 //!   onset × magnitude with typed validation errors, a parallel resumable runner writing one
 //!   JSON line per run, and the statistics (detection rate, false alarms per hour, missed
 //!   detections within a deadline, delay median and 95th percentile, confusion matrix).
+//! - **the momentum observer** ([`momentum`]): the generalized-momentum residual of De Luca &
+//!   Mattone (2003) on measured q, q̇ and a torque, current or voltage input, with an
+//!   encoder-consistency channel, and [`MomentumMonitor`] (one allocation-free call per sample);
+//!   [`replay`] of a recorded ftarm-log table and thresholds from fault-free logs
+//!   ([`thresholds`], [`calibrate_on_tables`]);
 //! - **the detection scenario** ([`scenario`]): one monitored closed-loop run of any arm from
 //!   the caller's start to its target with the caller's fault, and the paper's residual r
 //!   measured beside the detection stage (Fig. 7 is the paper's case, given by its scenario
@@ -50,14 +55,17 @@ pub mod decision;
 pub mod error;
 pub mod fault_observer;
 pub mod isolation;
+pub mod momentum;
 pub mod monitor;
 pub mod monitored_loop;
 mod one_based;
 pub mod record;
+pub mod replay;
 pub mod runner;
 pub mod scenario;
 pub mod shard;
 pub mod stats;
+pub mod thresholds;
 
 pub use alarm::{AlarmBank, AlarmEvent, Channel, ChannelOutput, PersistentAlarm};
 pub use calibrate::{Calibration, CalibrationOptions, calibrate};
@@ -72,6 +80,15 @@ pub use decision::{
 pub use error::{FdiError, Result};
 pub use fault_observer::{FaultObserver, ObserverOptions, ObserverOutput};
 pub use isolation::{Diagnosis, IsolationOptions, Isolator};
+pub use momentum::{
+    InputLevel, MomentumAlarm, MomentumChannel, MomentumDecision, MomentumMonitor,
+    MomentumObserver, MomentumOptions,
+};
+pub use replay::{ReplaySample, ReplaySummary, calibrate_on_tables, replay};
+pub use thresholds::{
+    ChannelFit, FitReport, JointFit, MomentumThresholds, ThresholdCalibrator, ThresholdMethod,
+    ThresholdOptions,
+};
 pub use monitor::{Monitor, MonitorOptions, MonitorSample, ScaleOptions, Scales};
 pub use monitored_loop::{LoopOptions, LoopTick, MonitoredLoop};
 pub use record::{Component, FaultKind, FaultLocation, InjectedFault, RunRecord};

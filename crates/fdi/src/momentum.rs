@@ -1,0 +1,474 @@
+//! The generalized-momentum observer: a residual that works on measured q, q̇ and τ, and the
+//! monitor a real-time loop calls once per sample.
+//!
+//! # The residual (De Luca & Mattone 2003)
+//! With p = M(θ)·θ̇ the generalized momentum, ṗ = τ + Cᵀ(θ, θ̇)·θ̇ − g(θ) − τ_f(θ̇) + τ_ext
+//! (ftarm_dynamics::momentum). The observer
+//!
+//! ```text
+//! r(t) = K·( p(t) − p(0) − ∫₀ᵗ (β + r) ds ),   β = τ − τ_f(θ̇) + Cᵀ(θ, θ̇)·θ̇ − g(θ)
+//! ```
+//!
+//! (A. De Luca, R. Mattone, "Actuator failure detection and isolation using generalized
+//! momenta", ICRA 2003; S. Haddadin, A. De Luca, A. Albu-Schäffer, "Robot collisions: a survey
+//! on detection, isolation, and identification", IEEE T-RO 33(6), 2017, §IV) obeys
+//! ṙ = K·(τ_ext − r): with K = diag(K_j) each r_j is a first-order low-pass of the external or
+//! fault torque on joint j alone, time constant 1/K_j, and no acceleration is needed.
+//!
+//! **Discrete form** (what [`MomentumObserver::step`] runs). Between samples k−1 and k,
+//! dt = t_k − t_{k−1}, the filter ṙ = K(ṗ − β − r) is integrated exactly with ṗ − β held at its
+//! mean over the step — p's increment over dt and β by the trapezoid rule:
+//!
+//! ```text
+//! r_k = a·r_{k−1} + (1 − a)·( (p_k − p_{k−1})/dt − (β_k + β_{k−1})/2 ),   a = e^(−K·dt)
+//! ```
+//!
+//! For a constant τ_ext this gives r_k = τ_ext·(1 − e^(−K·t_k)) up to the trapezoid error of β,
+//! for any dt (no stability bound K·dt < 2 as the forward-Euler form r_k = r_{k−1} +
+//! K·dt·(…) of the literature has, whose first-order expansion it is). (1 − a)/dt ≤ K: the
+//! momentum increment is weighted by at most K, never by 1/dt, so no differentiation noise.
+//!
+//! **Isolation.** r_j estimates the fault torque on joint j only (K diagonal, no coupling in
+//! the steady state), so the channel that rises isolates the joint, as the fault-torque
+//! observer's channels do for the voltage-level arm ([`crate::fault_observer`]). An external
+//! force on a link instead shows on every joint up to that link (τ_ext = Jᵀ·F): the most
+//! distal joint whose channel is up is the link touched (Haddadin et al. 2017, §V).
+//!
+//! **The encoder channel.** A wrong encoder is not a torque: the residual may see it only
+//! through the model. The second channel checks the logged q against the logged q̇:
+//! e_k = λ·e_{k−1} + (q_k − q_{k−1} − dt·(q̇_k + q̇_{k−1})/2), λ = e^(−dt/τ_e), the discrepancy
+//! of q from the trapezoid integral of q̇ accumulated over the last τ_e. A step offset of the
+//! encoder shows at once at its full size and fades with τ_e; a drift of rate d settles at
+//! d·τ_e. (A driver that computes q̇ by differencing the same encoder hides an offset from
+//! this channel except for one sample's spike of q̇: docs/fdi.md.)
+//!
+//! # The input levels
+//! [`InputLevel::Torque`] (a joint torque, e.g. Franka's τ_J or a UR's target moment),
+//! [`InputLevel::Current`] (a motor current: τ = k·i with the drive gain k of each joint from the
+//! torque model), [`InputLevel::Voltage`] (today's amplifier voltage: τ = N·Kc·K·v after the
+//! amplifier's saturation, the actuated robot files).
+
+use crate::alarm::{AlarmBank, ChannelOutput};
+use crate::decision::RuleSpec;
+use crate::error::{FdiError, Result, invalid, positive};
+use ftarm_dynamics::{Model, MomentumTerms, TorqueModel, momentum_terms};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// What the monitor's input is (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InputLevel {
+    /// Joint torque [N·m].
+    Torque,
+    /// Motor current [A], τ = k·i with the torque model's drive gains.
+    Current,
+    /// Amplifier input voltage [V], τ = N·Kc·K·sat(v) (an actuated robot file).
+    Voltage,
+}
+
+/// Tunables of [`MomentumObserver`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MomentumOptions {
+    /// Observer gain K_j per joint [1/s] (time constant 1/K_j), each finite and > 0.
+    pub gain_per_s: Vec<f64>,
+    /// Horizon τ_e of the encoder-consistency channel [s], > 0.
+    pub encoder_horizon_s: f64,
+}
+
+/// Default observer gain [1/s]: a 20 ms time constant, fast against a fault's effect on the
+/// motion, slow against a 1 kHz log's sample noise.
+pub const DEFAULT_GAIN_PER_S: f64 = 50.0;
+/// Default horizon of the encoder-consistency channel [s].
+pub const DEFAULT_ENCODER_HORIZON_S: f64 = 0.02;
+
+impl MomentumOptions {
+    /// The same gain K [1/s] on all n joints, and the default encoder horizon.
+    pub fn uniform(n: usize, gain_per_s: f64) -> Self {
+        Self {
+            gain_per_s: vec![gain_per_s; n],
+            encoder_horizon_s: DEFAULT_ENCODER_HORIZON_S,
+        }
+    }
+}
+
+/// The generalized-momentum observer and the encoder-consistency channel (module docs). Sized
+/// at construction; [`MomentumObserver::step`] allocates nothing.
+#[derive(Debug, Clone)]
+pub struct MomentumObserver {
+    model: Arc<Model>,
+    torque: TorqueModel,
+    level: InputLevel,
+    input_gain: Vec<f64>,
+    input_limit: Vec<f64>,
+    gain: Vec<f64>,
+    horizon: f64,
+    terms: MomentumTerms,
+    fric: Vec<f64>,
+    beta: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    r: Vec<f64>,
+    e: Vec<f64>,
+    t: Option<f64>,
+}
+
+/// The input's gain to joint torque and its saturation, per joint.
+fn input_conversion(
+    model: &Model,
+    torque: &TorqueModel,
+    level: InputLevel,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let n = model.dof();
+    match level {
+        InputLevel::Torque => Ok((vec![1.0; n], vec![f64::INFINITY; n])),
+        InputLevel::Current => {
+            let mut k = Vec::with_capacity(n);
+            for j in 0..n {
+                k.push(torque.drive_gain(j).ok_or_else(|| {
+                    invalid(
+                        "drive_gain",
+                        format!(
+                            "joint {} ({}) has no drive gain k [N·m/A] for a current input: \
+                             give it in the torque model",
+                            j + 1,
+                            model.joint_names()[j]
+                        ),
+                    )
+                })?);
+            }
+            Ok((k, vec![f64::INFINITY; n]))
+        }
+        InputLevel::Voltage => {
+            model.check_actuated()?;
+            Ok((
+                model.input_gain().iter().copied().collect(),
+                model.voltage_limit().iter().copied().collect(),
+            ))
+        }
+    }
+}
+
+impl MomentumObserver {
+    /// An observer of `model` with the joint side `torque` (friction, armature, drive gains),
+    /// fed `level` inputs. Errors: mismatched sizes, a gain or horizon not > 0, a current input
+    /// without drive gains, a voltage input on a robot without actuators.
+    pub fn new(
+        model: Arc<Model>,
+        torque: TorqueModel,
+        level: InputLevel,
+        opts: &MomentumOptions,
+    ) -> Result<Self> {
+        let n = model.dof();
+        if torque.dof() != n || opts.gain_per_s.len() != n {
+            return Err(invalid(
+                "gain_per_s",
+                format!(
+                    "{} gains and a torque model of {} joints for an arm of {n}",
+                    opts.gain_per_s.len(),
+                    torque.dof()
+                ),
+            ));
+        }
+        for (j, &k) in opts.gain_per_s.iter().enumerate() {
+            positive(&format!("gain_per_s[{j}]"), k)?;
+        }
+        positive("encoder_horizon_s", opts.encoder_horizon_s)?;
+        let (input_gain, input_limit) = input_conversion(&model, &torque, level)?;
+        let terms = MomentumTerms::new(&model);
+        let z = vec![0.0; n];
+        Ok(Self {
+            model,
+            torque,
+            level,
+            input_gain,
+            input_limit,
+            gain: opts.gain_per_s.clone(),
+            horizon: opts.encoder_horizon_s,
+            terms,
+            fric: z.clone(),
+            beta: z.clone(),
+            p: z.clone(),
+            q: z.clone(),
+            qd: z.clone(),
+            r: z.clone(),
+            e: z,
+            t: None,
+        })
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.gain.len()
+    }
+    /// The options it was built with.
+    pub fn options(&self) -> MomentumOptions {
+        MomentumOptions {
+            gain_per_s: self.gain.clone(),
+            encoder_horizon_s: self.horizon,
+        }
+    }
+    /// The input level.
+    pub fn level(&self) -> InputLevel {
+        self.level
+    }
+    /// The model.
+    pub fn model(&self) -> &Arc<Model> {
+        &self.model
+    }
+    /// The torque-level model (friction, armature, drive gains).
+    pub fn torque_model(&self) -> &TorqueModel {
+        &self.torque
+    }
+    /// The momentum residual r [N·m] of the last sample.
+    pub fn residual(&self) -> &[f64] {
+        &self.r
+    }
+    /// The encoder-consistency channel e [rad] of the last sample.
+    pub fn encoder(&self) -> &[f64] {
+        &self.e
+    }
+    /// The input of the last sample as joint torque [N·m] (after gain and saturation).
+    pub fn input_torque(&self, j: usize) -> f64 {
+        self.beta[j] - self.terms.coriolis_transpose_qd[j] + self.terms.g[j] + self.fric[j]
+    }
+
+    /// Forgets the past: the next sample starts the observer again (r = 0, p(0) taken there).
+    pub fn reset(&mut self) {
+        self.t = None;
+        self.r.fill(0.0);
+        self.e.fill(0.0);
+    }
+
+    /// Feeds the sample at time `t` [s]: positions `q` [rad], velocities `qd` [rad/s] and the
+    /// input `u` in the unit of the level. The first sample (and the first after
+    /// [`MomentumObserver::reset`]) starts the observer: r = 0 there. Errors, leaving the
+    /// state as it was: wrong lengths, a value that is not finite, time not after the last
+    /// sample's.
+    pub fn step(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64]) -> Result<()> {
+        self.check(t, q, qd, u)?;
+        let n = self.dof();
+        let prev_t = self.t;
+        // β_{k−1} and p_{k−1} are kept in `beta` / `p` until the update below has used them.
+        momentum_terms(
+            &self.model,
+            &mut self.terms,
+            q,
+            qd,
+            self.torque.armature().as_slice(),
+        );
+        self.torque.friction_torque(qd, &mut self.fric);
+        for j in 0..n {
+            let lim = self.input_limit[j];
+            let tau = self.input_gain[j] * u[j].clamp(-lim, lim);
+            let beta =
+                tau - self.fric[j] + self.terms.coriolis_transpose_qd[j] - self.terms.g[j];
+            let p = self.terms.p[j];
+            if let Some(t0) = prev_t {
+                let dt = t - t0;
+                let a = (-self.gain[j] * dt).exp();
+                let drive = (p - self.p[j]) / dt - 0.5 * (beta + self.beta[j]);
+                self.r[j] = a * self.r[j] + (1.0 - a) * drive;
+                let lam = (-dt / self.horizon).exp();
+                let dq = q[j] - self.q[j] - 0.5 * dt * (qd[j] + self.qd[j]);
+                self.e[j] = lam * self.e[j] + dq;
+            } else {
+                self.r[j] = 0.0;
+                self.e[j] = 0.0;
+            }
+            self.beta[j] = beta;
+            self.p[j] = p;
+        }
+        self.q.copy_from_slice(q);
+        self.qd.copy_from_slice(qd);
+        self.t = Some(t);
+        Ok(())
+    }
+
+    fn check(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64]) -> Result<()> {
+        let n = self.dof();
+        if q.len() != n || qd.len() != n || u.len() != n {
+            return Err(invalid(
+                "sample",
+                format!(
+                    "q, q̇ and input need {n} values each, got {}, {}, {}",
+                    q.len(),
+                    qd.len(),
+                    u.len()
+                ),
+            ));
+        }
+        if !t.is_finite() {
+            return Err(not_finite("time", 0, t));
+        }
+        for (what, v) in [("q", q), ("qd", qd), ("input", u)] {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(not_finite(what, i, v[i]));
+            }
+        }
+        if let Some(t0) = self.t
+            && t <= t0
+        {
+            return Err(invalid(
+                "time",
+                format!("{t} s is not after the previous sample's {t0} s"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn not_finite(what: &str, index: usize, value: f64) -> FdiError {
+    FdiError::NotFinite {
+        what: what.to_owned(),
+        index,
+        value,
+    }
+}
+
+/// Which residual channel raised an alarm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MomentumChannel {
+    /// The momentum residual r_j: a torque on joint j the model does not explain (an actuator
+    /// fault, a collision, a model error).
+    Torque,
+    /// The encoder-consistency channel e_j: q and q̇ of joint j disagree (an encoder fault).
+    Encoder,
+}
+
+/// One alarm of the [`MomentumMonitor`]: when, which joint and which channel.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MomentumAlarm {
+    /// Time the alarm was raised (the persistence-th exceeding sample) [s].
+    pub time: f64,
+    /// Time of the first sample of that run of exceedances [s].
+    pub first_exceeded: f64,
+    /// The joint, from 0.
+    pub joint: usize,
+    /// The channel, which is the isolated kind: a joint-torque fault or an encoder fault.
+    pub channel: MomentumChannel,
+    /// |residual| / threshold at `time`.
+    pub ratio: f64,
+}
+
+/// What the monitor says about one sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MomentumDecision {
+    /// Whether any channel's alarm is up.
+    pub alarm_up: bool,
+    /// The alarm raised at this sample, if any (when several channels rise at one sample, the
+    /// one furthest above its threshold).
+    pub raised: Option<MomentumAlarm>,
+    /// Channels whose alarm rose at this sample.
+    pub raised_count: usize,
+}
+
+/// The momentum observer followed by one fixed-threshold channel per joint and residual kind
+/// (torque channels of joints 1…n, then encoder channels) with persistence: the library
+/// monitor a real-time loop calls once per sample ([`MomentumMonitor::step`], no allocation).
+#[derive(Debug, Clone)]
+pub struct MomentumMonitor {
+    observer: MomentumObserver,
+    bank: AlarmBank,
+    thresholds: Vec<f64>,
+    x: Vec<f64>,
+    out: Vec<ChannelOutput>,
+}
+
+impl MomentumMonitor {
+    /// `thresholds`: torque thresholds [N·m] for joints 1…n then encoder thresholds [rad]
+    /// (2n values, each > 0; see [`crate::thresholds`]); `persistence`: consecutive exceeding
+    /// samples before an alarm (≥ 1).
+    pub fn new(observer: MomentumObserver, thresholds: &[f64], persistence: usize) -> Result<Self> {
+        let n = observer.dof();
+        if thresholds.len() != 2 * n {
+            return Err(invalid(
+                "thresholds",
+                format!("{} values for 2 × {n} channels", thresholds.len()),
+            ));
+        }
+        let rules: Vec<RuleSpec> = thresholds
+            .iter()
+            .map(|&threshold| RuleSpec::Fixed { threshold })
+            .collect();
+        let bank = AlarmBank::new(&rules, persistence)?;
+        // AlarmBank::new validated each threshold (finite, > 0).
+        Ok(Self {
+            observer,
+            bank,
+            thresholds: thresholds.to_vec(),
+            x: vec![0.0; 2 * n],
+            out: vec![ChannelOutput::default(); 2 * n],
+        })
+    }
+
+    /// The observer (its residuals of the last sample).
+    pub fn observer(&self) -> &MomentumObserver {
+        &self.observer
+    }
+    /// The thresholds (torque channels then encoder channels).
+    pub fn thresholds(&self) -> &[f64] {
+        &self.thresholds
+    }
+    /// The channels' outputs of the last sample (torque channels then encoder channels).
+    pub fn channel_outputs(&self) -> &[ChannelOutput] {
+        &self.out
+    }
+    /// The first alarm over all channels.
+    pub fn first_alarm(&self) -> Option<MomentumAlarm> {
+        self.bank
+            .first()
+            .map(|(c, e)| self.alarm_of(c, e.time, e.first_exceeded))
+    }
+
+    fn alarm_of(&self, c: usize, time: f64, first_exceeded: f64) -> MomentumAlarm {
+        let n = self.observer.dof();
+        let (joint, channel) = if c < n {
+            (c, MomentumChannel::Torque)
+        } else {
+            (c - n, MomentumChannel::Encoder)
+        };
+        MomentumAlarm {
+            time,
+            first_exceeded,
+            joint,
+            channel,
+            ratio: self.x[c].abs() / self.thresholds[c],
+        }
+    }
+
+    /// One sample (see [`MomentumObserver::step`]); returns the decision. Allocates nothing.
+    pub fn step(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64]) -> Result<MomentumDecision> {
+        self.observer.step(t, q, qd, u)?;
+        let n = self.observer.dof();
+        self.x[..n].copy_from_slice(&self.observer.r);
+        self.x[n..].copy_from_slice(&self.observer.e);
+        let alarm_up = self.bank.step(t, &self.x, 0.0, &mut self.out);
+        let mut best: Option<MomentumAlarm> = None;
+        let mut raised_count = 0;
+        for c in 0..2 * n {
+            if let Some(e) = self.out[c].raised {
+                raised_count += 1;
+                let a = self.alarm_of(c, e.time, e.first_exceeded);
+                if best.is_none_or(|b| a.ratio > b.ratio) {
+                    best = Some(a);
+                }
+            }
+        }
+        Ok(MomentumDecision {
+            alarm_up,
+            raised: best,
+            raised_count,
+        })
+    }
+
+    /// Forgets the past of the observer and the alarms.
+    pub fn reset(&mut self) {
+        self.observer.reset();
+        self.bank.reset();
+        self.out.fill(ChannelOutput::default());
+    }
+}
