@@ -135,7 +135,10 @@ fn forward_pass(model: &Model, t: &mut MomentumTerms, q: &[f64], qd: &[f64]) {
             l: b.mass * v.l - h.cross(&v.a),
         };
         let f = b.mass * gvec;
-        t.grav[j] = Spatial { a: c.cross(&f), l: f };
+        t.grav[j] = Spatial {
+            a: c.cross(&f),
+            l: f,
+        };
     }
 }
 

@@ -157,7 +157,9 @@ impl TorqueModel {
         let n = model.dof();
         let mut m = Self::rigid(n);
         for j in 0..n {
-            let a = model.actuator(j).expect("checked: every joint has an actuator");
+            let a = model
+                .actuator(j)
+                .expect("checked: every joint has an actuator");
             m.friction[j].viscous = model.viscous_joint()[j];
             m.friction[j].coulomb = model.coulomb_joint()[j];
             m.armature[j] = model.reflected_inertia()[j];

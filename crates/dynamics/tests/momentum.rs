@@ -45,7 +45,11 @@ fn check_state(model: &Model, q: &[f64], qd: &[f64]) {
         p[j] += arm[j] * qd[j];
     }
     let scale = 1.0 + p.amax();
-    assert!((&terms.p - &p).amax() < 1e-11 * scale, "p: {}", (&terms.p - &p).amax());
+    assert!(
+        (&terms.p - &p).amax() < 1e-11 * scale,
+        "p: {}",
+        (&terms.p - &p).amax()
+    );
     // Cᵀθ̇ from the Christoffel matrix.
     let ctqd = coriolis_matrix(model, &mut data, q, qd).transpose() * &v;
     let s = 1.0 + ctqd.amax();
@@ -57,7 +61,8 @@ fn check_state(model: &Model, q: &[f64], qd: &[f64]) {
         let (mut a, mut b) = (q.to_vec(), q.to_vec());
         a[i] += h;
         b[i] -= h;
-        let fd = (rigid_t(model, &mut data, &a, qd) - rigid_t(model, &mut data, &b, qd)) / (2.0 * h);
+        let fd =
+            (rigid_t(model, &mut data, &a, qd) - rigid_t(model, &mut data, &b, qd)) / (2.0 * h);
         let got = terms.coriolis_transpose_qd[i];
         assert!((fd - got).abs() < 1e-6 * s, "∂T/∂θ_{i}: fd {fd} vs {got}");
     }
@@ -90,10 +95,14 @@ fn momentum_rate_is_tau_plus_ct_qd_minus_g() {
         let q: Vec<f64> = (0..n).map(|j| 0.3 - 0.17 * j as f64).collect();
         let qd: Vec<f64> = (0..n).map(|j| 0.8 - 0.31 * j as f64).collect();
         let tau: Vec<f64> = (0..n).map(|j| 2.0 - 0.5 * j as f64).collect();
-        let qdd = forward_dynamics(&model, &mut data, &q, &qd, &tau).unwrap().clone();
+        let qdd = forward_dynamics(&model, &mut data, &q, &qd, &tau)
+            .unwrap()
+            .clone();
         let h = 1e-5;
         let at = |s: f64, terms: &mut MomentumTerms| {
-            let qs: Vec<f64> = (0..n).map(|j| q[j] + qd[j] * s + 0.5 * qdd[j] * s * s).collect();
+            let qs: Vec<f64> = (0..n)
+                .map(|j| q[j] + qd[j] * s + 0.5 * qdd[j] * s * s)
+                .collect();
             let vs: Vec<f64> = (0..n).map(|j| qd[j] + qdd[j] * s).collect();
             momentum_terms(&model, terms, &qs, &vs, &zero).p.clone()
         };
@@ -101,7 +110,11 @@ fn momentum_rate_is_tau_plus_ct_qd_minus_g() {
         let t = momentum_terms(&model, &mut terms, &q, &qd, &zero);
         let rhs = nalgebra::DVector::from_column_slice(&tau) + &t.coriolis_transpose_qd - &t.g;
         let d = (&pdot - &rhs).amax();
-        assert!(d < 1e-5 * (1.0 + rhs.amax()), "{}: ṗ − (τ + Cᵀθ̇ − g) = {d}", model.name());
+        assert!(
+            d < 1e-5 * (1.0 + rhs.amax()),
+            "{}: ṗ − (τ + Cᵀθ̇ − g) = {d}",
+            model.name()
+        );
     }
 }
 
@@ -148,7 +161,11 @@ fn torque_model_from_urdf_dynamics_from_actuators_and_from_a_file() {
     let panda = Model::new(&Robot::from_file(fixture("robots/panda.json")).unwrap()).unwrap();
     let text = std::fs::read_to_string(fixture("robots/panda.urdf")).unwrap();
     let tm = TorqueModel::from_urdf_str(&panda, "panda.urdf", &text).unwrap();
-    assert!(tm.friction().iter().all(|f| f.viscous == 0.003 && f.coulomb == 0.0));
+    assert!(
+        tm.friction()
+            .iter()
+            .all(|f| f.viscous == 0.003 && f.coulomb == 0.0)
+    );
     assert!(tm.armature().iter().all(|&a| a == 0.0));
 
     let paper = model();
@@ -166,7 +183,9 @@ fn torque_model_from_urdf_dynamics_from_actuators_and_from_a_file() {
         if j > 0 {
             json += ",";
         }
-        json += &format!(r#""{n}": {{"armature": 0.1, "sigmoid": [0.5, 5.0, 0.04], "drive_gain": 2.5}}"#);
+        json += &format!(
+            r#""{n}": {{"armature": 0.1, "sigmoid": [0.5, 5.0, 0.04], "drive_gain": 2.5}}"#
+        );
     }
     json += "}}";
     let tm = TorqueModel::from_json_str(&panda, "t.json", &json).unwrap();
@@ -175,13 +194,23 @@ fn torque_model_from_urdf_dynamics_from_actuators_and_from_a_file() {
 
     // Errors name the file and the field.
     let missing = json.replacen(&format!(r#""{}": "#, names[2]), r#""elbow": "#, 1);
-    let e = TorqueModel::from_json_str(&panda, "t.json", &missing).unwrap_err().to_string();
+    let e = TorqueModel::from_json_str(&panda, "t.json", &missing)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("t.json") && e.contains("joints.elbow"), "{e}");
     let neg = json.replacen("\"armature\": 0.1", "\"armature\": -1", 1);
-    let e = TorqueModel::from_json_str(&panda, "t.json", &neg).unwrap_err().to_string();
+    let e = TorqueModel::from_json_str(&panda, "t.json", &neg)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains(&format!("joints.{}.armature", names[0])), "{e}");
-    let bad = json.replacen("\"sigmoid\": [0.5, 5.0, 0.04]", "\"sigmoid\": [0.5, 0.0, 0.04]", 1);
-    let e = TorqueModel::from_json_str(&panda, "t.json", &bad).unwrap_err().to_string();
+    let bad = json.replacen(
+        "\"sigmoid\": [0.5, 5.0, 0.04]",
+        "\"sigmoid\": [0.5, 0.0, 0.04]",
+        1,
+    );
+    let e = TorqueModel::from_json_str(&panda, "t.json", &bad)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("sigmoid"), "{e}");
     let unknown = json.replacen("\"armature\"", "\"armatur\"", 1);
     assert!(TorqueModel::from_json_str(&panda, "t.json", &unknown).is_err());

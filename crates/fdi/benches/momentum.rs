@@ -15,7 +15,10 @@ use std::sync::Arc;
 type Sample = (Vec<f64>, Vec<f64>, Vec<f64>);
 
 fn setup(file: &str) -> (Arc<Model>, MomentumMonitor, Vec<Sample>) {
-    let path = format!("{}/../../fixtures/robots/{file}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../../fixtures/robots/{file}",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let model = Arc::new(Model::new(&Robot::from_file(path).unwrap()).unwrap());
     let n = model.dof();
     let mut side = TorqueModel::rigid(n).with_armature(&vec![0.05; n]);

@@ -84,17 +84,17 @@ pub use momentum::{
     InputLevel, MomentumAlarm, MomentumChannel, MomentumDecision, MomentumMonitor,
     MomentumObserver, MomentumOptions,
 };
-pub use replay::{ReplaySample, ReplaySummary, calibrate_on_tables, replay};
-pub use thresholds::{
-    ChannelFit, FitReport, JointFit, MomentumThresholds, ThresholdCalibrator, ThresholdMethod,
-    ThresholdOptions,
-};
 pub use monitor::{Monitor, MonitorOptions, MonitorSample, ScaleOptions, Scales};
 pub use monitored_loop::{LoopOptions, LoopTick, MonitoredLoop};
 pub use record::{Component, FaultKind, FaultLocation, InjectedFault, RunRecord};
+pub use replay::{ReplaySample, ReplaySummary, calibrate_on_tables, replay};
 pub use runner::{CampaignOutcome, MAX_JOBS, RunnerOptions, run_campaign};
 pub use scenario::{
     DetectionOptions, DetectionReport, DetectionRun, DetectionSeries, detection_scenario,
 };
 pub use shard::{MergedCampaign, Shard, merge_shards};
 pub use stats::{CampaignStats, summarise};
+pub use thresholds::{
+    ChannelFit, FitReport, JointFit, MomentumThresholds, ThresholdCalibrator, ThresholdMethod,
+    ThresholdOptions,
+};

@@ -263,8 +263,7 @@ impl MomentumObserver {
         for j in 0..n {
             let lim = self.input_limit[j];
             let tau = self.input_gain[j] * u[j].clamp(-lim, lim);
-            let beta =
-                tau - self.fric[j] + self.terms.coriolis_transpose_qd[j] - self.terms.g[j];
+            let beta = tau - self.fric[j] + self.terms.coriolis_transpose_qd[j] - self.terms.g[j];
             let p = self.terms.p[j];
             if let Some(t0) = prev_t {
                 let dt = t - t0;

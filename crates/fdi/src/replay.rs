@@ -78,7 +78,10 @@ pub fn check_table(table: &Table, observer: &MomentumObserver) -> Result<()> {
         ));
     }
     match table.input_kind() {
-        None => Err(invalid("log input", "the log has no input (torque, current or voltage)")),
+        None => Err(invalid(
+            "log input",
+            "the log has no input (torque, current or voltage)",
+        )),
         Some(k) if level_of(k) != observer.level() => Err(invalid(
             "log input",
             format!(
@@ -130,7 +133,11 @@ pub fn replay(
                 } else {
                     (c - n, crate::momentum::MomentumChannel::Encoder)
                 };
-                let x = if c < n { obs.residual()[joint] } else { obs.encoder()[joint] };
+                let x = if c < n {
+                    obs.residual()[joint]
+                } else {
+                    obs.encoder()[joint]
+                };
                 summary.alarms.push(MomentumAlarm {
                     time: e.time,
                     first_exceeded: e.first_exceeded,
@@ -164,7 +171,8 @@ pub fn calibrate_on_tables(
     let mut cal = ThresholdCalibrator::new(&names, topts)?;
     let mut tau = vec![0.0; n];
     for (i, table) in tables.iter().enumerate() {
-        check_table(table, observer).map_err(|e| invalid(format!("log {}", i + 1), e.to_string()))?;
+        check_table(table, observer)
+            .map_err(|e| invalid(format!("log {}", i + 1), e.to_string()))?;
         observer.reset();
         for k in 0..table.len() {
             let t = table.time()[k];

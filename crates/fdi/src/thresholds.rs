@@ -374,7 +374,11 @@ impl ThresholdCalibrator {
 
     /// The thresholds and the fit report. Errors: [`FdiError::NotEnoughData`] when a channel
     /// has fewer than `min_blocks` complete blocks.
-    pub fn finish(mut self, input: InputLevel, observer: &MomentumOptions) -> Result<MomentumThresholds> {
+    pub fn finish(
+        mut self,
+        input: InputLevel,
+        observer: &MomentumOptions,
+    ) -> Result<MomentumThresholds> {
         self.end_log();
         let n = self.joints.len();
         let mut fits = Vec::with_capacity(2 * n);

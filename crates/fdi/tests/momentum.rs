@@ -110,7 +110,12 @@ impl World {
         let h = dt_log / sub as f64;
         let (mut q, mut qd) = (q0.to_vec(), vec![0.0; n]);
         let steps = (seconds / dt_log).round() as usize;
-        let mut log = Log { t: vec![], q: vec![], qd: vec![], tau: vec![] };
+        let mut log = Log {
+            t: vec![],
+            q: vec![],
+            qd: vec![],
+            tau: vec![],
+        };
         for k in 0..=steps {
             let t = k as f64 * dt_log;
             log.t.push(t);
@@ -127,13 +132,23 @@ impl World {
         }
         log
     }
-    fn rk4(&mut self, t: f64, h: f64, q: &mut Vec<f64>, qd: &mut Vec<f64>, q0: &[f64], ext: &dyn Fn(f64) -> Vec<f64>) {
+    fn rk4(
+        &mut self,
+        t: f64,
+        h: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+        q0: &[f64],
+        ext: &dyn Fn(f64) -> Vec<f64>,
+    ) {
         let n = q.len();
         let mut f = |t: f64, q: &[f64], v: &[f64]| {
             let tau = self.control(t, q, v, q0);
             (v.to_vec(), self.accel(q, v, &tau, &ext(t)))
         };
-        let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> { (0..n).map(|j| a[j] + s * b[j]).collect() };
+        let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> {
+            (0..n).map(|j| a[j] + s * b[j]).collect()
+        };
         let (k1q, k1v) = f(t, q, qd);
         let (k2q, k2v) = f(t + h / 2.0, &add(q, &k1q, h / 2.0), &add(qd, &k1v, h / 2.0));
         let (k3q, k3v) = f(t + h / 2.0, &add(q, &k2q, h / 2.0), &add(qd, &k2v, h / 2.0));
@@ -159,7 +174,8 @@ fn residuals(obs: &mut MomentumObserver, log: &Log) -> Vec<Vec<f64>> {
     obs.reset();
     (0..log.t.len())
         .map(|k| {
-            obs.step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k]).unwrap();
+            obs.step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k])
+                .unwrap();
             obs.residual().to_vec()
         })
         .collect()
@@ -177,11 +193,22 @@ fn without_external_torque_the_residual_stays_at_the_integration_error() {
         let log = w.run(&start(n), 1.0, 1e-3, &no_ext(n));
         let mut obs = observer(&model, world_joint_side(n), 50.0);
         let r = residuals(&mut obs, &log);
-        let tau_max = log.tau.iter().flatten().fold(0.0f64, |a, &b| a.max(b.abs()));
+        let tau_max = log
+            .tau
+            .iter()
+            .flatten()
+            .fold(0.0f64, |a, &b| a.max(b.abs()));
         let r_max = r.iter().flatten().fold(0.0f64, |a, &b| a.max(b.abs()));
-        eprintln!("{}: fault-free max |r| {r_max:.3e} N·m, max |τ| {tau_max:.3} N·m", model.name());
+        eprintln!(
+            "{}: fault-free max |r| {r_max:.3e} N·m, max |τ| {tau_max:.3} N·m",
+            model.name()
+        );
         // The trapezoid rule on β over 1 ms with τ varying at a few Hz: seen 4e-6 to 7e-6 of τ.
-        assert!(r_max < 2e-5 * tau_max, "{}: max |r| {r_max} for max |τ| {tau_max}", model.name());
+        assert!(
+            r_max < 2e-5 * tau_max,
+            "{}: max |r| {r_max} for max |τ| {tau_max}",
+            model.name()
+        );
     }
 }
 
@@ -201,7 +228,11 @@ fn check_step_response(model: &Arc<Model>, j: usize, tau_e: f64, k: f64, dt: f64
     let mut obs = observer(model, world_joint_side(n), k);
     let r = residuals(&mut obs, &log);
     for (i, t) in log.t.iter().enumerate() {
-        let want = if *t < t0 - 1e-9 { 0.0 } else { tau_e * (1.0 - (-k * (t - t0)).exp()) };
+        let want = if *t < t0 - 1e-9 {
+            0.0
+        } else {
+            tau_e * (1.0 - (-k * (t - t0)).exp())
+        };
         for c in 0..n {
             let expect = if c == j { want } else { 0.0 };
             let err = (r[i][c] - expect).abs();
@@ -262,7 +293,9 @@ fn the_monitor_isolates_the_joint_at_the_analytic_time() {
         let mut mon = monitor(&model, h, 1e-4, 3);
         let mut first = None;
         for k in 0..log.t.len() {
-            let d = mon.step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k]).unwrap();
+            let d = mon
+                .step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k])
+                .unwrap();
             if let (None, Some(a)) = (first, d.raised) {
                 first = Some(a);
             }
@@ -272,7 +305,11 @@ fn the_monitor_isolates_the_joint_at_the_analytic_time() {
         // |r| > h first at t₀ − ln(1 − h/τ_e)/K, then 2 more samples of persistence.
         let cross = t0 - (1.0 - h / tau_e).ln() / 50.0;
         let expect = (cross / 1e-3).ceil() * 1e-3 + 2e-3;
-        assert!((a.time - expect).abs() < 1.5e-3, "joint {j}: alarm at {} vs {expect}", a.time);
+        assert!(
+            (a.time - expect).abs() < 1.5e-3,
+            "joint {j}: alarm at {} vs {expect}",
+            a.time
+        );
         assert_eq!(mon.first_alarm().unwrap().joint, j);
     }
 }
@@ -291,7 +328,9 @@ fn an_encoder_offset_raises_the_encoder_channel_of_its_joint() {
     let mut mon = monitor(&model, 5.0, 5e-4, 1);
     let mut first = None;
     for k in 0..log.t.len() {
-        let d = mon.step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k]).unwrap();
+        let d = mon
+            .step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k])
+            .unwrap();
         first = first.or(d.raised);
         if log.t[k] < t1 {
             assert!(!d.alarm_up, "alarm before the offset at {}", log.t[k]);
@@ -318,15 +357,22 @@ fn current_and_voltage_inputs_give_the_torque_residual() {
     for k in 0..log.t.len() {
         let i: Vec<f64> = (0..n).map(|j| log.tau[k][j] / gains[j]).collect();
         by_i.step(log.t[k], &log.q[k], &log.qd[k], &i).unwrap();
-        by_tau.step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k]).unwrap();
+        by_tau
+            .step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k])
+            .unwrap();
         for j in 0..n {
             assert!((by_i.residual()[j] - by_tau.residual()[j]).abs() < 1e-9);
         }
     }
     // A current input without drive gains is refused, naming the joint.
-    let e = MomentumObserver::new(model.clone(), world_joint_side(n), InputLevel::Current, &opts)
-        .unwrap_err()
-        .to_string();
+    let e = MomentumObserver::new(
+        model.clone(),
+        world_joint_side(n),
+        InputLevel::Current,
+        &opts,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("joint 1") && e.contains("drive gain"), "{e}");
     // Voltage: τ = N·Kc·K·v (the paper's actuated arm), within the amplifier's range.
     let paper = arm("sirts.json");
@@ -334,15 +380,23 @@ fn current_and_voltage_inputs_give_the_torque_residual() {
     let side = TorqueModel::from_actuators(&paper).unwrap();
     let log = World::new(&paper, side.clone()).run(&start(n), 0.2, 1e-3, &no_ext(n));
     let o5 = MomentumOptions::uniform(n, 50.0);
-    let mut by_v = MomentumObserver::new(paper.clone(), side.clone(), InputLevel::Voltage, &o5).unwrap();
+    let mut by_v =
+        MomentumObserver::new(paper.clone(), side.clone(), InputLevel::Voltage, &o5).unwrap();
     let mut by_tau = MomentumObserver::new(paper.clone(), side, InputLevel::Torque, &o5).unwrap();
     for k in 0..log.t.len() {
-        let v: Vec<f64> = (0..n).map(|j| log.tau[k][j] / paper.input_gain()[j]).collect();
-        if v.iter().zip(paper.voltage_limit().iter()).any(|(v, l)| v.abs() > *l) {
+        let v: Vec<f64> = (0..n)
+            .map(|j| log.tau[k][j] / paper.input_gain()[j])
+            .collect();
+        if v.iter()
+            .zip(paper.voltage_limit().iter())
+            .any(|(v, l)| v.abs() > *l)
+        {
             continue;
         }
         by_v.step(log.t[k], &log.q[k], &log.qd[k], &v).unwrap();
-        by_tau.step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k]).unwrap();
+        by_tau
+            .step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k])
+            .unwrap();
         for j in 0..n {
             assert!((by_v.residual()[j] - by_tau.residual()[j]).abs() < 1e-9);
         }
@@ -377,7 +431,14 @@ fn bad_samples_are_refused_and_lose_nothing() {
 fn table(model: &Model, log: &Log, noise_seed: Option<u64>) -> Table {
     let n = model.dof();
     let names: Vec<String> = model.joint_names().to_vec();
-    let mut b = Builder::new(Path::new("sim"), "t", names, true, Some(InputKind::Torque), Budget::default());
+    let mut b = Builder::new(
+        Path::new("sim"),
+        "t",
+        names,
+        true,
+        Some(InputKind::Torque),
+        Budget::default(),
+    );
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(noise_seed.unwrap_or(0));
     let amp = if noise_seed.is_some() { 1.0 } else { 0.0 };
     for k in 0..log.t.len() {
@@ -398,7 +459,11 @@ fn calibrated_thresholds_hold_on_another_log_and_name_a_joint_the_model_misses()
     let model = arm("robots/ur5.json");
     let n = model.dof();
     // Joint 3 of this world has a large sigmoid friction (15 N·m), that a wrong model lacks.
-    let strong = JointFriction { viscous: 0.2, sigmoid: Some([15.0, 5.0, 0.04]), ..Default::default() };
+    let strong = JointFriction {
+        viscous: 0.2,
+        sigmoid: Some([15.0, 5.0, 0.04]),
+        ..Default::default()
+    };
     let world = world_joint_side(n).with_friction(2, strong);
     let mut w = World::new(&model, world.clone());
     let a = table(&model, &w.run(&start(n), 4.0, 1e-3, &no_ext(n)), Some(1));
@@ -418,7 +483,10 @@ fn calibrated_thresholds_hold_on_another_log_and_name_a_joint_the_model_misses()
     // The quantile method: 1 alarm/h in 0.1 s blocks is the 1 − 2.8e-5 quantile, beyond 78
     // blocks (39 complete per 4 s log): capped at the largest maximum, times 1 + margin; the Gumbel threshold is never
     // below that.
-    let q = ThresholdOptions { method: ThresholdMethod::Quantile, ..topts.clone() };
+    let q = ThresholdOptions {
+        method: ThresholdMethod::Quantile,
+        ..topts.clone()
+    };
     let thq = calibrate_on_tables(&[&a, &b], &mut obs, &q).unwrap();
     let rq = thq.report.as_ref().unwrap();
     for j in 0..n {
@@ -426,7 +494,12 @@ fn calibrated_thresholds_hold_on_another_log_and_name_a_joint_the_model_misses()
         assert!(f.quantile_capped && f.blocks == 78, "{f:?}");
         assert!((thq.torque[j] - 1.1 * f.max_block).abs() < 1e-12 * thq.torque[j]);
         assert!(th.torque[j] >= thq.torque[j]);
-        eprintln!("joint {}: Gumbel {:.4} N·m, quantile {:.4} N·m", j + 1, th.torque[j], thq.torque[j]);
+        eprintln!(
+            "joint {}: Gumbel {:.4} N·m, quantile {:.4} N·m",
+            j + 1,
+            th.torque[j],
+            thq.torque[j]
+        );
     }
     // A model without joint 3's friction: joint 3 is named, with its share of the torque.
     let side = world.with_friction(2, JointFriction::default());
@@ -435,7 +508,11 @@ fn calibrated_thresholds_hold_on_another_log_and_name_a_joint_the_model_misses()
     let r2 = th2.report.as_ref().unwrap();
     eprintln!("{:?}", r2.lines());
     assert_eq!(r2.bad_joints, vec![2], "{:?}", r2.lines());
-    assert!(r2.lines()[0].starts_with("joint 3 (elbow_joint) fits badly"), "{}", r2.lines()[0]);
+    assert!(
+        r2.lines()[0].starts_with("joint 3 (elbow_joint) fits badly"),
+        "{}",
+        r2.lines()[0]
+    );
     assert!(th2.torque[2] > 5.0 * th.torque[2]);
     // The thresholds file round-trips.
     let dir = std::env::temp_dir().join(format!("ftarm-thresholds-{}", std::process::id()));
@@ -473,14 +550,18 @@ fn replay_gives_the_alarms_of_stepping_and_refuses_a_mismatched_table() {
     assert_eq!(s.alarms[0].joint, 1);
     let mut direct = monitor(&model, 1.0, 1e-4, 3);
     for k in 0..log.t.len() {
-        direct.step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k]).unwrap();
+        direct
+            .step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k])
+            .unwrap();
     }
     assert_eq!(direct.first_alarm().unwrap().time, s.alarms[0].time);
     assert!(s.peak_torque_ratio[1] > 2.5);
     // Joints in another order than the model's are refused, naming both lists.
     let other = arm("sirts.json");
     let mut mon5 = monitor(&other, 1.0, 1e-4, 3);
-    let e = replay(&tab, &mut mon5, &mut |_| {}).unwrap_err().to_string();
+    let e = replay(&tab, &mut mon5, &mut |_| {})
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("shoulder_pan_joint"), "{e}");
 }
 
@@ -499,7 +580,13 @@ fn an_encoder_offset_in_a_seeded_noisy_log_still_isolates() {
     let mut mon = monitor(&model, 5.0, 3e-4, 1);
     let mut first = None;
     for k in 0..log.t.len() {
-        first = first.or(mon.step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k]).unwrap().raised);
+        first = first.or(mon
+            .step(log.t[k], &log.q[k], &log.qd[k], &log.tau[k])
+            .unwrap()
+            .raised);
     }
-    assert_eq!(first.map(|a| (a.joint, a.channel)), Some((j, MomentumChannel::Encoder)));
+    assert_eq!(
+        first.map(|a| (a.joint, a.channel)),
+        Some((j, MomentumChannel::Encoder))
+    );
 }

@@ -13,7 +13,10 @@ use std::sync::Arc;
 static ALLOC: dhat::Alloc = dhat::Alloc;
 
 fn main() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/robots/panda.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/robots/panda.json"
+    );
     let model = Arc::new(Model::new(&Robot::from_file(path).unwrap()).unwrap());
     let n = model.dof();
     let mut side = TorqueModel::rigid(n).with_armature(&vec![0.05; n]);

@@ -10,7 +10,9 @@
 //! inertial parameters fit badly (docs/fdi.md gives the figures).
 
 use ftarm_dynamics::{Model, TorqueModel};
-use ftarm_fdi::{InputLevel, MomentumObserver, MomentumOptions, ThresholdOptions, calibrate_on_tables};
+use ftarm_fdi::{
+    InputLevel, MomentumObserver, MomentumOptions, ThresholdOptions, calibrate_on_tables,
+};
 use ftarm_kinematics::Robot;
 use ftarm_log::Budget;
 use ftarm_log::franka::{FrankaFiles, read_franka};
@@ -22,7 +24,8 @@ fn rms_residuals(obs: &mut MomentumObserver, table: &ftarm_log::Table) -> (Vec<f
     let (mut r2, mut t2) = (vec![0.0; n], vec![0.0; n]);
     for k in 0..table.len() {
         let tau = table.input(k).unwrap();
-        obs.step(table.time()[k], table.q(k), table.qd(k).unwrap(), tau).unwrap();
+        obs.step(table.time()[k], table.q(k), table.qd(k).unwrap(), tau)
+            .unwrap();
         for j in 0..n {
             r2[j] += obs.residual()[j].powi(2);
             t2[j] += tau[j].powi(2);
@@ -40,15 +43,26 @@ fn fault_free_residual_on_gaz_et_al_panda_log() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let dir = root.join("../shared/data/franka-panda-gaz2019");
     let table = read_franka(&FrankaFiles::gaz(&dir, "exciting_traj"), Budget::default()).unwrap();
-    let model = Arc::new(Model::new(&Robot::from_file(root.join("fixtures/robots/panda.json")).unwrap()).unwrap());
+    let model = Arc::new(
+        Model::new(&Robot::from_file(root.join("fixtures/robots/panda.json")).unwrap()).unwrap(),
+    );
     let names: Vec<&str> = model.joint_names().iter().map(String::as_str).collect();
     assert_eq!(table.joints(), names.as_slice());
     let n = model.dof();
     let opts = MomentumOptions::uniform(n, 50.0);
-    let gaz = TorqueModel::from_file(&model, root.join("fixtures/robots/panda_gaz2019_friction.json")).unwrap();
+    let gaz = TorqueModel::from_file(
+        &model,
+        root.join("fixtures/robots/panda_gaz2019_friction.json"),
+    )
+    .unwrap();
     let mut with = MomentumObserver::new(model.clone(), gaz, InputLevel::Torque, &opts).unwrap();
-    let mut without =
-        MomentumObserver::new(model.clone(), TorqueModel::rigid(n), InputLevel::Torque, &opts).unwrap();
+    let mut without = MomentumObserver::new(
+        model.clone(),
+        TorqueModel::rigid(n),
+        InputLevel::Torque,
+        &opts,
+    )
+    .unwrap();
     let (r_f, tau_rms) = rms_residuals(&mut with, &table);
     let (r_0, _) = rms_residuals(&mut without, &table);
     for j in 0..n {
@@ -68,8 +82,15 @@ fn fault_free_residual_on_gaz_et_al_panda_log() {
     // Worst first, each above the stated fraction of its torque RMS, and the thresholds at
     // least the residual's RMS (a threshold under the fault-free RMS would alarm all along).
     let rep = th.report.as_ref().unwrap();
-    let rel: Vec<f64> = rep.bad_joints.iter().map(|&j| rep.joints[j].relative_residual.unwrap()).collect();
-    assert!(rel.windows(2).all(|w| w[0] >= w[1]) && rel.iter().all(|&r| r > 0.1), "{rel:?}");
+    let rel: Vec<f64> = rep
+        .bad_joints
+        .iter()
+        .map(|&j| rep.joints[j].relative_residual.unwrap())
+        .collect();
+    assert!(
+        rel.windows(2).all(|w| w[0] >= w[1]) && rel.iter().all(|&r| r > 0.1),
+        "{rel:?}"
+    );
     for j in 0..n {
         assert!(th.torque[j] > r_f[j]);
     }
