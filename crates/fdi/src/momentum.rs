@@ -47,6 +47,42 @@
 //! [`InputLevel::Current`] (a motor current: τ = k·i with the drive gain k of each joint from the
 //! torque model), [`InputLevel::Voltage`] (today's amplifier voltage: τ = N·Kc·K·v after the
 //! amplifier's saturation, the actuated robot files).
+//!
+//! ```
+//! use ftarm_dynamics::{Data, Model, TorqueModel, gravity};
+//! use ftarm_fdi::{InputLevel, MomentumMonitor, MomentumObserver, MomentumOptions};
+//! use ftarm_kinematics::Robot;
+//! use std::sync::Arc;
+//!
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/robots/ur5.json");
+//! let model = Arc::new(Model::new(&Robot::from_file(path)?)?);
+//! let q = [0.0, -1.2, 1.0, -0.5, 0.3, 0.0];
+//! let g: Vec<f64> = gravity(&model, &mut Data::new(&model), &q).iter().copied().collect();
+//! let opts = MomentumOptions::uniform(6, 50.0); // K = 50 /s: time constant 20 ms
+//! let obs = MomentumObserver::new(model, TorqueModel::rigid(6), InputLevel::Torque, &opts)?;
+//! // Torque channels at 0.5 N·m, encoder channels at 1 mrad, alarm after 3 samples.
+//! let mut mon = MomentumMonitor::new(obs, &[0.5, 0.5, 0.5, 0.5, 0.5, 0.5,
+//!                                          1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3], 3)?;
+//! // The arm held at rest: the logged torque is g(q) until the joint 2 torque sensor reads
+//! // 1 N·m that the arm (held by an external fixture) does not feel: an unexplained torque.
+//! let mut first = None;
+//! for k in 0..200 {
+//!     let mut tau = g.clone();
+//!     if k >= 100 { tau[1] -= 1.0; }
+//!     let d = mon.step(k as f64 * 1e-3, &q, &[0.0; 6], &tau)?;
+//!     first = first.or(d.raised);
+//! }
+//! let alarm = first.expect("an alarm");
+//! assert_eq!(alarm.joint, 1);
+//! // The trapezoid rule reads the step between samples 99 and 100 as a ramp, so m samples
+//! // after it r₂ = 1 − aᵐ⁻¹·(1 + a)/2, a = e^(−K·dt): above 0.5 from m = 15 (t = 0.114 s),
+//! // raised two samples later.
+//! assert!((alarm.time - 0.116).abs() < 1e-9);
+//! let a = (-50.0f64 * 1e-3).exp();
+//! let r2 = 1.0 - a.powi(99) * (1.0 + a) / 2.0;
+//! assert!((mon.observer().residual()[1] - r2).abs() < 1e-9);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use crate::alarm::{AlarmBank, ChannelOutput};
 use crate::decision::RuleSpec;
