@@ -125,13 +125,14 @@ fn forward_pass(model: &Model, t: &mut MomentumTerms, q: &[f64], qd: &[f64]) {
             l: v.l + s.l * qd[j],
         };
         t.s[j] = s;
-        // The body's spatial inertia about the base origin applied to V (as crate::coriolis).
+        // The body's spatial inertia about the base origin applied to V (as crate::coriolis),
+        // I_O·ω = R·I_c·Rᵀ·ω + m·(|c|²·ω − c·(c·ω)) as matrix-vector products: no 3×3 product.
         let c = p0 + r0 * b.com;
         let h = b.mass * c;
-        let i_o = r0 * b.inertia_com * r0.transpose()
-            + b.mass * (Matrix3::identity() * c.norm_squared() - c * c.transpose());
+        let i_w = r0 * (b.inertia_com * r0.tr_mul(&v.a))
+            + b.mass * (v.a * c.norm_squared() - c * c.dot(&v.a));
         t.sum[j] = Spatial {
-            a: i_o * v.a + h.cross(&v.l),
+            a: i_w + h.cross(&v.l),
             l: b.mass * v.l - h.cross(&v.a),
         };
         let f = b.mass * gvec;
