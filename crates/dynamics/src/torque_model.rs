@@ -56,6 +56,18 @@ pub struct JointFriction {
 impl JointFriction {
     /// The friction torque τ_f(θ̇) [N·m] that the joint's drive must overcome (module docs).
     pub fn torque(&self, qd: f64) -> f64 {
+        self.torque_with_rest(qd, self.sigmoid_at_rest())
+    }
+
+    /// The sigmoid's value at rest, φ1/(1 + e^(−φ2·φ3)) (0 without a sigmoid): the constant
+    /// that [`JointFriction::torque`] subtracts.
+    pub fn sigmoid_at_rest(&self) -> f64 {
+        self.sigmoid
+            .map_or(0.0, |[p1, p2, p3]| p1 / (1.0 + (-p2 * p3).exp()))
+    }
+
+    /// τ_f(θ̇) with the sigmoid's rest value given (precomputed by [`TorqueModel`]).
+    fn torque_with_rest(&self, qd: f64, rest: f64) -> f64 {
         let sign = if self.coulomb_velocity > 0.0 {
             (qd / self.coulomb_velocity).tanh()
         } else if qd > 0.0 {
@@ -67,7 +79,7 @@ impl JointFriction {
         };
         let mut t = self.viscous * qd + self.coulomb * sign + self.offset;
         if let Some([p1, p2, p3]) = self.sigmoid {
-            t += p1 / (1.0 + (-p2 * (qd + p3)).exp()) - p1 / (1.0 + (-p2 * p3).exp());
+            t += p1 / (1.0 + (-p2 * (qd + p3)).exp()) - rest;
         }
         t
     }
@@ -128,6 +140,8 @@ pub struct TorqueModelFile {
 #[derive(Debug, Clone, PartialEq)]
 pub struct TorqueModel {
     friction: Vec<JointFriction>,
+    /// Each joint's [`JointFriction::sigmoid_at_rest`], kept in step with `friction`.
+    rest: Vec<f64>,
     armature: DVector<f64>,
     drive_gain: Vec<Option<f64>>,
 }
@@ -145,6 +159,7 @@ impl TorqueModel {
     pub fn rigid(n: usize) -> Self {
         Self {
             friction: vec![JointFriction::default(); n],
+            rest: vec![0.0; n],
             armature: DVector::zeros(n),
             drive_gain: vec![None; n],
         }
@@ -231,6 +246,7 @@ impl TorqueModel {
                 .get(name)
                 .ok_or_else(|| err(file, format!("joints.{name}"), "missing"))?;
             m.friction[j] = e.friction;
+            m.rest[j] = e.friction.sigmoid_at_rest();
             m.armature[j] = e.armature;
             m.drive_gain[j] = e.drive_gain;
         }
@@ -303,6 +319,7 @@ impl TorqueModel {
     #[track_caller]
     pub fn with_friction(mut self, j: usize, friction: JointFriction) -> Self {
         self.friction[j] = friction;
+        self.rest[j] = friction.sigmoid_at_rest();
         self
     }
     /// The same model with the given armature [kg·m²].
@@ -318,8 +335,8 @@ impl TorqueModel {
             qd.len() == self.dof() && out.len() == self.dof(),
             "friction_torque: wrong vector length"
         );
-        for ((o, f), &v) in out.iter_mut().zip(&self.friction).zip(qd) {
-            *o = f.torque(v);
+        for (((o, f), &r), &v) in out.iter_mut().zip(&self.friction).zip(&self.rest).zip(qd) {
+            *o = f.torque_with_rest(v, r);
         }
     }
 }

@@ -149,6 +149,10 @@ pub struct MomentumObserver {
     r: Vec<f64>,
     e: Vec<f64>,
     t: Option<f64>,
+    /// The dt of `decay` and `lambda`: regular sampling pays for the exponentials once.
+    decay_dt: f64,
+    decay: Vec<f64>,
+    lambda: f64,
 }
 
 /// The input's gain to joint torque and its saturation, per joint.
@@ -230,8 +234,11 @@ impl MomentumObserver {
             q: z.clone(),
             qd: z.clone(),
             r: z.clone(),
-            e: z,
+            e: z.clone(),
             t: None,
+            decay_dt: f64::NAN,
+            decay: z,
+            lambda: 0.0,
         })
     }
 
@@ -296,6 +303,9 @@ impl MomentumObserver {
             self.torque.armature().as_slice(),
         );
         self.torque.friction_torque(qd, &mut self.fric);
+        if let Some(t0) = prev_t {
+            self.update_decay(t - t0);
+        }
         for j in 0..n {
             let lim = self.input_limit[j];
             let tau = self.input_gain[j] * u[j].clamp(-lim, lim);
@@ -303,12 +313,11 @@ impl MomentumObserver {
             let p = self.terms.p[j];
             if let Some(t0) = prev_t {
                 let dt = t - t0;
-                let a = (-self.gain[j] * dt).exp();
+                let a = self.decay[j];
                 let drive = (p - self.p[j]) / dt - 0.5 * (beta + self.beta[j]);
                 self.r[j] = a * self.r[j] + (1.0 - a) * drive;
-                let lam = (-dt / self.horizon).exp();
                 let dq = q[j] - self.q[j] - 0.5 * dt * (qd[j] + self.qd[j]);
-                self.e[j] = lam * self.e[j] + dq;
+                self.e[j] = self.lambda * self.e[j] + dq;
             } else {
                 self.r[j] = 0.0;
                 self.e[j] = 0.0;
@@ -320,6 +329,19 @@ impl MomentumObserver {
         self.qd.copy_from_slice(qd);
         self.t = Some(t);
         Ok(())
+    }
+
+    /// a_j = e^(−K_j·dt) and λ = e^(−dt/τ_e), recomputed only when dt changes by more than
+    /// 1e-9 of itself (stamps such as k·1e-3 differ in their last bits from step to step; the
+    /// exponentials' relative error from that tolerance is below K·dt·1e-9).
+    fn update_decay(&mut self, dt: f64) {
+        if (dt - self.decay_dt).abs() > 1e-9 * dt || self.decay_dt.is_nan() {
+            for (a, k) in self.decay.iter_mut().zip(&self.gain) {
+                *a = (-k * dt).exp();
+            }
+            self.lambda = (-dt / self.horizon).exp();
+            self.decay_dt = dt;
+        }
     }
 
     fn check(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64]) -> Result<()> {
