@@ -12,7 +12,10 @@ use std::sync::Arc;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let steps: usize = std::env::args().nth(1).map_or(Ok(10_000), |s| s.parse())?;
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/robots/panda.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/robots/panda.json"
+    );
     let model = Arc::new(Model::new(&Robot::from_file(path)?)?);
     let n = model.dof();
     let mut side = TorqueModel::rigid(n).with_armature(&vec![0.05; n]);
@@ -41,6 +44,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         alarms += mon.step(t, &q, &qd, &tau)?.raised_count;
     }
-    println!("{steps} samples, {alarms} alarms, r = {:.4?}", mon.observer().residual());
+    println!(
+        "{steps} samples, {alarms} alarms, r = {:.4?}",
+        mon.observer().residual()
+    );
     Ok(())
 }
