@@ -1,7 +1,7 @@
 //! The momentum observer on a real arm's log: Gaz et al.'s Panda excitation log (RA-L 2019;
 //! ../shared/data/franka-panda-gaz2019/, read in place, never copied: q, q̇ and the measured
 //! joint torque τ_J at ≈ 1 kHz, 20.5 s), with the URDF's rigid body (fixtures/robots/panda.json)
-//! and Gaz et al.'s published friction (fixtures/robots/panda_gaz2019_friction.json). No fault
+//! and Gaz et al.'s published friction (fixtures/torque/panda_gaz2019_friction.json). No fault
 //! was injected in that run, so the residual is the model's error on it, per joint; the test
 //! prints it and checks what must hold whatever the rigid model's quality: the residual is
 //! finite and below the torque it is computed from, and the published friction (an independent
@@ -52,7 +52,7 @@ fn fault_free_residual_on_gaz_et_al_panda_log() {
     let opts = MomentumOptions::uniform(n, 50.0);
     let gaz = TorqueModel::from_file(
         &model,
-        root.join("fixtures/robots/panda_gaz2019_friction.json"),
+        root.join("fixtures/torque/panda_gaz2019_friction.json"),
     )
     .unwrap();
     let mut with = MomentumObserver::new(model.clone(), gaz, InputLevel::Torque, &opts).unwrap();
