@@ -95,3 +95,41 @@ fn fault_free_residual_on_gaz_et_al_panda_log() {
         assert!(th.torque[j] > r_f[j]);
     }
 }
+
+/// With Gaz et al.'s own rigid-body parameters (fixtures/robots/panda_gaz2019.json, in Franka's
+/// DH frames) beside their friction, the fault-free residual shrinks against the URDF's
+/// inertias on every joint that carries gravity and inertia (1–6) and overall: the published
+/// identification fits the arm that made the log better than the URDF's CAD figures do.
+#[test]
+fn gaz_et_al_inertias_shrink_the_residual_against_the_urdfs() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = root.join("../shared/data/franka-panda-gaz2019");
+    let table = read_franka(&FrankaFiles::gaz(&dir, "exciting_traj"), Budget::default()).unwrap();
+    let residual = |robot: &str| {
+        let model =
+            Arc::new(Model::new(&Robot::from_file(root.join(robot)).unwrap()).unwrap());
+        let n = model.dof();
+        let gaz = TorqueModel::from_file(
+            &model,
+            root.join("fixtures/torque/panda_gaz2019_friction.json"),
+        )
+        .unwrap();
+        let opts = MomentumOptions::uniform(n, 50.0);
+        let mut obs = MomentumObserver::new(model, gaz, InputLevel::Torque, &opts).unwrap();
+        rms_residuals(&mut obs, &table).0
+    };
+    let urdf = residual("fixtures/robots/panda.json");
+    let theirs = residual("fixtures/robots/panda_gaz2019.json");
+    for j in 0..7 {
+        eprintln!(
+            "joint {}: residual RMS {:.3} N·m with their inertias, {:.3} N·m with the URDF's",
+            j + 1,
+            theirs[j],
+            urdf[j]
+        );
+    }
+    for j in 0..6 {
+        assert!(theirs[j] < urdf[j], "joint {}: {} vs {}", j + 1, theirs[j], urdf[j]);
+    }
+    assert!(theirs.iter().sum::<f64>() < 0.5 * urdf.iter().sum::<f64>());
+}
