@@ -1,0 +1,329 @@
+//! The rigid and actuated dynamics of ftarm-dynamics, with the names Pinocchio and the
+//! Robotics Toolbox use. Every function takes one state ((n,) arrays) or a stack of T states
+//! ((T, n) arrays, e.g. a whole log), looped in Rust with the GIL released.
+
+use crate::arrays::{In, Rows, out_mats, out_rows, push_row_major, rows, same_rows};
+use crate::errors::{IntoPy, OrRaise};
+use crate::robot::Robot;
+use ftarm_dynamics::{
+    Data, DynamicsError, DynamicsOptions, FaultEffects, FaultSet, Model, SimOptions,
+    SimulatedArm, aba as rs_aba, coriolis_matrix, crba as rs_crba, forward_dynamics as rs_fd,
+    gravity as rs_gravity, nonlinear_effects, rnea as rs_rnea, state_derivative as rs_sd,
+};
+use nalgebra::DVector;
+use numpy::IntoPyArray;
+use numpy::ndarray::Array2;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Runs `f` on every row of `inputs` (same row counts), appending its output row to one
+/// buffer, with the GIL released.
+fn each_row<E: IntoPy + Send>(
+    py: Python<'_>,
+    robot: &Robot,
+    inputs: &[&Rows<'_>],
+    f: impl Fn(&Model, &mut Data, &[&[f64]], &mut Vec<f64>) -> Result<(), E> + Send + Sync,
+) -> PyResult<Vec<f64>> {
+    let t = inputs[0].rows;
+    let r = py.detach(|| {
+        robot.with_data(|model, data| {
+            let mut out = Vec::new();
+            let mut args: Vec<&[f64]> = Vec::with_capacity(inputs.len());
+            for k in 0..t {
+                args.clear();
+                args.extend(inputs.iter().map(|r| r.row(k)));
+                f(model, data, &args, &mut out)?;
+            }
+            Ok::<_, E>(out)
+        })
+    })?;
+    r.or_raise()
+}
+
+fn vec_out(
+    py: Python<'_>,
+    robot: &Robot,
+    named: &[(&str, &In<'_>)],
+    f: impl Fn(&Model, &mut Data, &[&[f64]]) -> Result<DVector<f64>, DynamicsError> + Send + Sync,
+) -> PyResult<Py<PyAny>> {
+    let n = robot.dof();
+    let rs: Vec<Rows<'_>> = named
+        .iter()
+        .map(|(name, a)| rows(name, a, n))
+        .collect::<PyResult<_>>()?;
+    same_rows(&named.iter().map(|(nm, _)| *nm).zip(rs.iter()).collect::<Vec<_>>())?;
+    let refs: Vec<&Rows<'_>> = rs.iter().collect();
+    let out = each_row(py, robot, &refs, |m, d, a, out| {
+        out.extend_from_slice(f(m, d, a)?.as_slice());
+        Ok::<_, DynamicsError>(())
+    })?;
+    out_rows(py, out, rs[0].rows, rs[0].stacked)
+}
+
+fn mat_out(
+    py: Python<'_>,
+    robot: &Robot,
+    named: &[(&str, &In<'_>)],
+    f: impl Fn(&Model, &mut Data, &[&[f64]]) -> nalgebra::DMatrix<f64> + Send + Sync,
+) -> PyResult<Py<PyAny>> {
+    let n = robot.dof();
+    let rs: Vec<Rows<'_>> = named
+        .iter()
+        .map(|(name, a)| rows(name, a, n))
+        .collect::<PyResult<_>>()?;
+    same_rows(&named.iter().map(|(nm, _)| *nm).zip(rs.iter()).collect::<Vec<_>>())?;
+    let refs: Vec<&Rows<'_>> = rs.iter().collect();
+    let out = each_row(py, robot, &refs, |m, d, a, out| {
+        push_row_major(out, &f(m, d, a));
+        Ok::<_, DynamicsError>(())
+    })?;
+    out_mats(py, out, rs[0].rows, n, n, rs[0].stacked)
+}
+
+fn finite(what: &str, v: &[f64]) -> Result<(), DynamicsError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(DynamicsError::NonFiniteInput {
+            what: what.into(),
+            index: i,
+            value: v[i],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Inverse dynamics τ = H(q)·q̈ + C(q, q̇)·q̇ + g(q) [N·m], recursive Newton–Euler
+/// (Featherstone 2008, §5.3).
+///
+/// Pinocchio: `pin.rnea(model, data, q, v, a)`; RTB: `robot.rne(q, qd, qdd)`.
+/// q, qd, qdd: (n,) or stacked (T, n).
+#[pyfunction]
+pub fn rnea(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>, qdd: In<'_>) -> PyResult<Py<PyAny>> {
+    vec_out(py, robot, &[("q", &q), ("qd", &qd), ("qdd", &qdd)], |m, d, a| {
+        finite("q", a[0])?;
+        finite("qd", a[1])?;
+        finite("qdd", a[2])?;
+        Ok(rs_rnea(m, d, a[0], a[1], a[2]).clone())
+    })
+}
+
+/// Nonlinear effects C(q, q̇)·q̇ + g(q) [N·m] (RNEA with q̈ = 0).
+///
+/// Pinocchio: `pin.nonLinearEffects(model, data, q, v)`; RTB: `robot.rne(q, qd, 0)`.
+#[pyfunction]
+pub fn nle(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<PyAny>> {
+    vec_out(py, robot, &[("q", &q), ("qd", &qd)], |m, d, a| {
+        finite("q", a[0])?;
+        finite("qd", a[1])?;
+        Ok(nonlinear_effects(m, d, a[0], a[1]).clone())
+    })
+}
+
+/// Generalised gravity g(q) [N·m].
+///
+/// Pinocchio: `pin.computeGeneralizedGravity(model, data, q)`; RTB: `robot.gravload(q)`.
+#[pyfunction]
+pub fn gravity(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
+    vec_out(py, robot, &[("q", &q)], |m, d, a| {
+        finite("q", a[0])?;
+        Ok(rs_gravity(m, d, a[0]).clone())
+    })
+}
+
+/// Joint-space inertia H(q) [kg·m²], (n, n) or (T, n, n), both triangles filled, by the
+/// composite-rigid-body algorithm (Featherstone 2008, §6.2). No rotor inertia (see
+/// `inertia(..., actuated=True)`).
+///
+/// Pinocchio: `pin.crba(model, data, q)` (which fills the upper triangle only);
+/// RTB: `robot.inertia(q)` with Jm = 0.
+#[pyfunction]
+pub fn crba(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
+    mat_out(py, robot, &[("q", &q)], |m, d, a| rs_crba(m, d, a[0]).clone())
+}
+
+/// H(q) as `crba`; `actuated=True` adds the reflected rotor inertia Ia·N² on the diagonal
+/// (RTB's `inertia` with the motors' Jm·G²).
+#[pyfunction]
+#[pyo3(signature = (robot, q, actuated=false))]
+pub fn inertia(py: Python<'_>, robot: &Robot, q: In<'_>, actuated: bool) -> PyResult<Py<PyAny>> {
+    mat_out(py, robot, &[("q", &q)], move |m, d, a| {
+        let mut h = rs_crba(m, d, a[0]).clone();
+        if actuated {
+            for j in 0..m.dof() {
+                h[(j, j)] += m.reflected_inertia()[j];
+            }
+        }
+        h
+    })
+}
+
+/// Coriolis matrix C(q, q̇) with Ḣ − 2C skew-symmetric [N·m·s], (n, n) or (T, n, n).
+///
+/// Pinocchio: `pin.computeCoriolisMatrix(model, data, q, v)`; RTB: `robot.coriolis(q, qd)`.
+#[pyfunction]
+pub fn coriolis(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<PyAny>> {
+    mat_out(py, robot, &[("q", &q), ("qd", &qd)], |m, d, a| {
+        coriolis_matrix(m, d, a[0], a[1]).clone()
+    })
+}
+
+/// Forward dynamics q̈ [rad/s²] of the rigid arm under joint torques τ, by the
+/// articulated-body algorithm (Featherstone 2008, §7.3).
+///
+/// Pinocchio: `pin.aba(model, data, q, v, tau)`; RTB: `robot.accel(q, qd, tau)`.
+#[pyfunction]
+pub fn aba(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>, tau: In<'_>) -> PyResult<Py<PyAny>> {
+    vec_out(py, robot, &[("q", &q), ("qd", &qd), ("tau", &tau)], |m, d, a| {
+        Ok(rs_aba(m, d, a[0], a[1], a[2])?.clone())
+    })
+}
+
+/// Forward dynamics q̈ = H⁻¹(τ − C·q̇ − g) [rad/s²] by CRBA and an LDLᵀ solve (the same
+/// numbers as `aba` to rounding).
+///
+/// Pinocchio: `pin.forwardDynamics` without constraints / `pin.aba`; RTB: `robot.accel`.
+#[pyfunction]
+pub fn forward_dynamics(
+    py: Python<'_>,
+    robot: &Robot,
+    q: In<'_>,
+    qd: In<'_>,
+    tau: In<'_>,
+) -> PyResult<Py<PyAny>> {
+    vec_out(py, robot, &[("q", &q), ("qd", &qd), ("tau", &tau)], |m, d, a| {
+        Ok(rs_fd(m, d, a[0], a[1], a[2])?.clone())
+    })
+}
+
+/// A fault list (dicts as in the scenario files, e.g. `{"type": "locked", "joint": 2,
+/// "onset": 0.5}`; joints 1-based) as a FaultSet.
+pub fn faults_of(py: Python<'_>, faults: Option<&Bound<'_, PyAny>>) -> PyResult<FaultSet> {
+    let Some(f) = faults else {
+        return Ok(FaultSet::new());
+    };
+    let text: String = py.import("json")?.call_method1("dumps", (f,))?.extract()?;
+    serde_json::from_str(&text).map_err(|e| {
+        crate::errors::DynamicsError::new_err(format!("invalid fault: {e}"))
+    })
+}
+
+/// The actuated state derivative ẋ = f(x, v) for x = (q, q̇) (2n,) and amplifier voltages v
+/// (n,) [V]: motors, gears, friction (Karnopp stick–slip), with `faults` active at time `t`
+/// (paper eqs. 1–4). Stacked: x (T, 2n), v (T, n) → (T, 2n).
+///
+/// No Pinocchio/RTB equivalent (they have no motor model); the rigid part is `aba`.
+#[pyfunction]
+#[pyo3(signature = (robot, x, v, faults=None, t=0.0))]
+pub fn state_derivative(
+    py: Python<'_>,
+    robot: &Robot,
+    x: In<'_>,
+    v: In<'_>,
+    faults: Option<&Bound<'_, PyAny>>,
+    t: f64,
+) -> PyResult<Py<PyAny>> {
+    let n = robot.dof();
+    let set = faults_of(py, faults)?;
+    set.validate(n).or_raise()?;
+    let xs = rows("x", &x, 2 * n)?;
+    let vs = rows("v", &v, n)?;
+    same_rows(&[("x", &xs), ("v", &vs)])?;
+    let mut effects = FaultEffects::nominal(n);
+    set.effects_at(t, &mut effects);
+    let opts = DynamicsOptions::default();
+    let out = each_row(py, robot, &[&xs, &vs], |m, d, a, out| {
+        let start = out.len();
+        out.resize(start + 2 * n, 0.0);
+        rs_sd(m, d, &opts, a[0], a[1], &effects, &mut out[start..])
+    })?;
+    out_rows(py, out, xs.rows, xs.stacked)
+}
+
+enum Voltage {
+    Constant(Vec<f64>),
+    Callback(Py<PyAny>),
+}
+
+/// Simulates the actuated arm from (q0, qd0) for `duration` [s], sampled every `dt` [s]
+/// (RK4, substeps ≤ 0.5 ms), with `faults`. `voltage` is the amplifier command [V]: None
+/// (zero), a constant (n,), or a callable `voltage(t, q_measured) -> (n,)` held between
+/// samples. Returns a dict of t (T,), q, qd, v, tau (T, n) and faults (list of labels).
+///
+/// RTB: `robot.fdyn(T, q0, torque_fn)` (rigid, torque-driven); Pinocchio has no simulator.
+#[pyfunction]
+#[pyo3(signature = (robot, q0, qd0, duration, dt, voltage=None, faults=None))]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    robot: &Robot,
+    q0: In<'_>,
+    qd0: In<'_>,
+    duration: f64,
+    dt: f64,
+    voltage: Option<&Bound<'_, PyAny>>,
+    faults: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let n = robot.dof();
+    let model = robot.model()?.clone();
+    let q0 = crate::arrays::vector("q0", &q0, n)?;
+    let qd0 = crate::arrays::vector("qd0", &qd0, n)?;
+    let set = faults_of(py, faults)?;
+    let cmd = match voltage {
+        None => Voltage::Constant(vec![0.0; n]),
+        Some(v) if v.is_callable() => Voltage::Callback(v.clone().unbind()),
+        Some(v) => {
+            let a: In<'_> = v.extract()?;
+            Voltage::Constant(crate::arrays::vector("voltage", &a, n)?)
+        }
+    };
+    let mut arm = SimulatedArm::new(model, &q0, &qd0, set, SimOptions::default()).or_raise()?;
+    let series = match cmd {
+        Voltage::Constant(c) => py
+            .detach(|| ftarm_dynamics::simulate(&mut arm, duration, dt, |_, _| c.clone()))
+            .or_raise()?,
+        Voltage::Callback(f) => {
+            let mut failure: Option<PyErr> = None;
+            let s = ftarm_dynamics::simulate(&mut arm, duration, dt, |t, y| {
+                let r = f
+                    .call1(py, (t, y.to_vec().into_pyarray(py)))
+                    .and_then(|o| {
+                        let a: In<'_> = o.extract(py)?;
+                        crate::arrays::vector("voltage(t, q)", &a, n)
+                    });
+                match r {
+                    Ok(v) => v,
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        vec![0.0; n]
+                    }
+                }
+            });
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            s.or_raise()?
+        }
+    };
+    series_dict(py, &series, n)
+}
+
+fn series_dict<'py>(
+    py: Python<'py>,
+    s: &ftarm_dynamics::TimeSeries,
+    n: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let t: Vec<f64> = s.samples.iter().map(|x| x.t).collect();
+    let len = t.len();
+    d.set_item("t", t.into_pyarray(py))?;
+    let field = |g: &dyn Fn(&ftarm_dynamics::Sample) -> &Vec<f64>| -> PyResult<_> {
+        let v: Vec<f64> = s.samples.iter().flat_map(|x| g(x).iter().copied()).collect();
+        Array2::from_shape_vec((len, n), v)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    };
+    d.set_item("q", field(&|x| &x.q)?.into_pyarray(py))?;
+    d.set_item("qd", field(&|x| &x.qd)?.into_pyarray(py))?;
+    d.set_item("v", field(&|x| &x.v)?.into_pyarray(py))?;
+    d.set_item("tau", field(&|x| &x.tau)?.into_pyarray(py))?;
+    let labels: Vec<String> = s.samples.iter().map(|x| x.faults.join("; ")).collect();
+    d.set_item("faults", labels)?;
+    Ok(d)
+}

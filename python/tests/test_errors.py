@@ -1,0 +1,114 @@
+"""Errors: one exception class per crate under ftarm.FtarmError with the crate's one-line
+message (the one the CLI prints after 'error: '), and shape errors that name the argument and
+the shape expected."""
+
+import json
+
+import numpy as np
+import pytest
+
+import ftarm
+from conftest import ROBOTS
+
+CRATE_ERRORS = [
+    "KinematicsError",
+    "DynamicsError",
+    "ControlError",
+    "FdiError",
+    "FmeaError",
+    "AccommodationError",
+    "LogError",
+]
+
+
+@pytest.mark.parametrize("name", CRATE_ERRORS)
+def test_every_crate_error_is_an_ftarm_error(name):
+    cls = getattr(ftarm, name)
+    assert issubclass(cls, ftarm.FtarmError) and issubclass(cls, Exception)
+    assert cls.__module__ == "ftarm"
+
+
+def test_shape_error_is_a_value_error():
+    assert issubclass(ftarm.ShapeError, ValueError)
+
+
+def test_missing_robot_file(tmp_path):
+    path = tmp_path / "nope.json"
+    with pytest.raises(ftarm.KinematicsError) as e:
+        ftarm.Robot.from_file(path)
+    assert str(e.value).startswith(f"cannot read {path}: ")
+    assert "\n" not in str(e.value)
+
+
+def test_unknown_field_names_the_field(tmp_path):
+    good = json.loads((ROBOTS / "puma560.json").read_text())
+    good["joints"][0]["lenght"] = 1.0
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(good))
+    with pytest.raises(ftarm.KinematicsError, match=r"^malformed robot description: unknown field `lenght`"):
+        ftarm.Robot.from_file(path)
+
+
+def test_invalid_value_names_joint_and_field(tmp_path):
+    good = json.loads((ROBOTS / "puma560.json").read_text())
+    good["joints"][2]["link"]["mass"] = -1.0
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(good))
+    with pytest.raises(ftarm.KinematicsError, match=r"^joint 3: field 'link.mass'"):
+        ftarm.Robot.from_file(path)
+
+
+def test_bad_urdf_tip_lists_the_links():
+    with pytest.raises(ftarm.KinematicsError, match=r"^tip 'hand' is not a link of the URDF \(its links: "):
+        ftarm.Robot.from_urdf(ROBOTS / "ur5_robot.urdf", tip="hand")
+
+
+def test_dynamics_without_link_data_is_a_dynamics_error():
+    robot = ftarm.Robot.from_dh([0.3, 0.0], [0.0, 0.4], [np.pi / 2, 0.0])
+    with pytest.raises(ftarm.DynamicsError, match=r"^joint 1: the robot file gives no link inertial parameters$"):
+        ftarm.gravity(robot, [0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return ftarm.Robot.from_file(ROBOTS / "ur5.json")
+
+
+def test_wrong_length_names_argument_and_shape(ur5):
+    with pytest.raises(ftarm.ShapeError, match=r"^qd: expected shape \(6,\) or \(T, 6\), got \(5,\)$"):
+        ftarm.rnea(ur5, np.zeros(6), np.zeros(5), np.zeros(6))
+
+
+def test_wrong_rank_names_argument_and_shape(ur5):
+    with pytest.raises(ftarm.ShapeError, match=r"^q: expected shape \(6,\) or \(T, 6\), got \(2, 3, 6\)$"):
+        ftarm.gravity(ur5, np.zeros((2, 3, 6)))
+
+
+def test_mismatched_stacks_name_the_argument(ur5):
+    with pytest.raises(ftarm.ShapeError, match=r"^qdd: expected shape \(4, 6\) like q, got \(3, 6\)$"):
+        ftarm.rnea(ur5, np.zeros((4, 6)), np.zeros((4, 6)), np.zeros((3, 6)))
+    with pytest.raises(ftarm.ShapeError, match=r"^tau: expected shape \(6,\) like q, got \(1, 6\)$"):
+        ftarm.aba(ur5, np.zeros(6), np.zeros(6), np.zeros((1, 6)))
+
+
+def test_target_shape(ur5):
+    with pytest.raises(ftarm.ShapeError, match=r"^target: expected shape \(4, 4\), got \(3, 4\)$"):
+        ur5.ik(np.zeros((3, 4)))
+
+
+def test_non_finite_input_is_the_crate_error(ur5):
+    q = np.zeros(6)
+    q[2] = np.nan
+    with pytest.raises(ftarm.DynamicsError, match=r"^q\[2\] = NaN is not finite$"):
+        ftarm.rnea(ur5, q, np.zeros(6), np.zeros(6))
+    with pytest.raises(ftarm.KinematicsError, match=r"^joint 3: value NaN is not finite$"):
+        ur5.fk(q)
+
+
+def test_bad_fmea_names_the_row(tmp_path):
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps({"system": "x", "scale": "1-4", "rows": [
+        {"id": "a", "subsystem": "arm/actuators", "component": "Motor", "function": "f",
+         "failure_mode": "m", "occurrence": 9, "severity": 1, "detection": 1}]}))
+    with pytest.raises(ftarm.FmeaError, match="occurrence"):
+        ftarm.Fmea.load(path)
