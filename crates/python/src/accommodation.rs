@@ -4,9 +4,9 @@
 
 use crate::arrays::{In, matrix, vector};
 use crate::convert::{from_py, to_py};
-use crate::errors::{AccommodationError as PyAccError, OrRaise};
+use crate::errors::OrRaise;
 use crate::robot::Robot;
-use ftarm_accommodation::locked_ik::{LockedIk, LockedIkOptions, LockedIkRequest};
+use ftarm_accommodation::{LockedIk, LockedIkOptions, LockedIkRequest};
 use ftarm_accommodation::supervisor::{ControlLoop, Supervisor as RsSupervisor, SupervisorOptions};
 use ftarm_accommodation::{LockMode, Lock, Priority, Target};
 use ftarm_control::{Arm, ClosedLoop, DesignOptions, Implementation, LoopOptions, design, operating_point};
@@ -56,8 +56,8 @@ fn lock_of(lock: (usize, f64)) -> PyResult<Lock> {
 /// …).
 #[pyfunction]
 #[pyo3(signature = (robot, target, lock, priority="pose", *, approach_only=false, tolerance=None, start=None))]
-pub fn locked_ik(
-    py: Python<'_>,
+pub fn locked_ik<'py>(
+    py: Python<'py>,
     robot: &Robot,
     target: In<'_>,
     lock: (usize, f64),
@@ -65,7 +65,7 @@ pub fn locked_ik(
     approach_only: bool,
     tolerance: Option<f64>,
     start: Option<In<'_>>,
-) -> PyResult<Py<PyAny>> {
+) -> PyResult<Bound<'py, PyDict>> {
     let pose = target_of(&target)?;
     let mut tgt = Target::from_pose(&pose);
     if approach_only {
@@ -82,8 +82,32 @@ pub fn locked_ik(
     let sol = py
         .detach(|| LockedIk::new(chain, LockedIkOptions::default())?.solve(&req))
         .or_raise()?;
-    let d = to_py(py, &sol)?;
-    d.bind(py).set_item("q", sol.q.clone().into_pyarray(py))?;
+    solution_dict(py, &sol)
+}
+
+/// The solution as a dict, joints numbered from 1 as everywhere in the Python API.
+fn solution_dict<'py>(
+    py: Python<'py>,
+    sol: &ftarm_accommodation::LockedIkSolution,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("q", sol.q.clone().into_pyarray(py))?;
+    d.set_item("position_error", sol.position_error)?;
+    d.set_item("orientation_error", sol.orientation_error)?;
+    d.set_item("position_met", sol.position_met)?;
+    d.set_item("orientation_met", sol.orientation_met)?;
+    d.set_item("met", to_py(py, &sol.met)?)?;
+    let limits: Vec<(usize, Py<PyAny>, f64)> = sol
+        .active_limits
+        .iter()
+        .map(|l| Ok((l.joint + 1, to_py(py, &l.side)?, l.value)))
+        .collect::<PyResult<_>>()?;
+    d.set_item("active_limits", limits)?;
+    d.set_item("iterations", sol.iterations)?;
+    d.set_item("start", to_py(py, &sol.start)?)?;
+    d.set_item("starts", sol.starts)?;
+    d.set_item("priority", sol.priority.name())?;
+    d.set_item("lock", (sol.lock.joint + 1, sol.lock.angle))?;
     Ok(d)
 }
 
@@ -161,8 +185,8 @@ impl Supervisor {
             design: dopts,
             ..SupervisorOptions::default()
         };
-        let sup = RsSupervisor::new(&robot.robot, Target::from_pose(&pose), dt, monitor, opts)
-            .map_err(|e| PyAccError::new_err(e.to_string()))?;
+        let sup =
+            RsSupervisor::new(&robot.robot, Target::from_pose(&pose), dt, monitor, opts).or_raise()?;
         Ok(Self { sup, user, dt })
     }
 

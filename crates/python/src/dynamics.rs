@@ -25,7 +25,7 @@ fn each_row<E: IntoPy + Send>(
     f: impl Fn(&Model, &mut Data, &[&[f64]], &mut Vec<f64>) -> Result<(), E> + Send + Sync,
 ) -> PyResult<Vec<f64>> {
     let t = inputs[0].rows;
-    let r = py.detach(|| {
+    let work = || {
         robot.with_data(|model, data| {
             let mut out = Vec::new();
             let mut args: Vec<&[f64]> = Vec::with_capacity(inputs.len());
@@ -36,7 +36,10 @@ fn each_row<E: IntoPy + Send>(
             }
             Ok::<_, E>(out)
         })
-    })?;
+    };
+    // One state is over in well under a microsecond: releasing and retaking the GIL would
+    // cost more than the work.
+    let r = if t > 1 { py.detach(work) } else { work() }?;
     r.or_raise()
 }
 
@@ -285,7 +288,8 @@ pub fn simulate<'py>(
                 let r = f
                     .call1(py, (t, y.to_vec().into_pyarray(py)))
                     .and_then(|o| {
-                        let a: In<'_> = o.extract(py)?;
+                        let o = o.into_bound(py);
+                        let a: In<'_> = o.extract()?;
                         crate::arrays::vector("voltage(t, q)", &a, n)
                     });
                 match r {
@@ -314,15 +318,18 @@ fn series_dict<'py>(
     let t: Vec<f64> = s.samples.iter().map(|x| x.t).collect();
     let len = t.len();
     d.set_item("t", t.into_pyarray(py))?;
-    let field = |g: &dyn Fn(&ftarm_dynamics::Sample) -> &Vec<f64>| -> PyResult<_> {
-        let v: Vec<f64> = s.samples.iter().flat_map(|x| g(x).iter().copied()).collect();
+    let field = |which: usize| -> PyResult<_> {
+        let v: Vec<f64> = s
+            .samples
+            .iter()
+            .flat_map(|x| [&x.q, &x.qd, &x.v, &x.tau][which].iter().copied())
+            .collect();
         Array2::from_shape_vec((len, n), v)
             .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
     };
-    d.set_item("q", field(&|x| &x.q)?.into_pyarray(py))?;
-    d.set_item("qd", field(&|x| &x.qd)?.into_pyarray(py))?;
-    d.set_item("v", field(&|x| &x.v)?.into_pyarray(py))?;
-    d.set_item("tau", field(&|x| &x.tau)?.into_pyarray(py))?;
+    for (which, name) in ["q", "qd", "v", "tau"].iter().enumerate() {
+        d.set_item(*name, field(which)?.into_pyarray(py))?;
+    }
     let labels: Vec<String> = s.samples.iter().map(|x| x.faults.join("; ")).collect();
     d.set_item("faults", labels)?;
     Ok(d)

@@ -3,7 +3,7 @@
 
 use crate::arrays::{In, vector};
 use crate::convert::{from_py, to_py};
-use crate::errors::{FdiError as PyFdiError, LogError as PyLogError, OrRaise};
+use crate::errors::{FdiError as PyFdiError, OrRaise};
 use crate::robot::Robot;
 use ftarm_control::Arm;
 use ftarm_dynamics::Model;
@@ -215,7 +215,7 @@ impl Log {
         d.set_item("t", t.time().to_vec().into_pyarray(py))?;
         for (j, name) in t.joints().iter().enumerate() {
             let col = |f: &dyn Fn(usize) -> Option<f64>| -> Option<Vec<f64>> { (0..t.len()).map(f).collect() };
-            d.set_item(format!("q_{name}"), col(&|k| Some(t.q(k)[j])).into_pyarray(py))?;
+            d.set_item(format!("q_{name}"), col(&|k| Some(t.q(k)[j])).unwrap_or_default().into_pyarray(py))?;
             if let Some(c) = col(&|k| t.qd(k).map(|r| r[j])) {
                 d.set_item(format!("qd_{name}"), c.into_pyarray(py))?;
             }
@@ -485,9 +485,7 @@ pub fn campaign<'py>(
     ftarm_fdi::runner::check_jobs(jobs).or_raise()?;
     let outcome = py
         .detach(|| -> Result<_, FdiError> {
-            let pool = jobs
-                .map(|j| rayon_pool(j))
-                .transpose()?;
+            let pool = jobs.map(rayon_pool).transpose()?;
             let run = || -> Result<_, FdiError> {
                 let mut setup = CampaignSetup::new(&arm, &spec, None)?;
                 if spec.calibration.runs > 0 {

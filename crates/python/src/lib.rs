@@ -59,7 +59,7 @@ fn _ftarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     .map(String::from)
     .to_vec();
     for f in functions {
-        names.push(f.name()?.extract()?);
+        names.push(f.getattr("__name__")?.extract()?);
         m.add_function(f)?;
     }
     m.add("__all__", names)?;

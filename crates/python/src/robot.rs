@@ -244,7 +244,7 @@ impl Robot {
 
     /// Joint limits, (n, 2) [rad] (±inf for a continuous joint); RTB `robot.qlim.T`.
     #[getter]
-    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Py<PyAny>> {
+    fn limits(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let v: Vec<f64> = self
             .robot
             .chain()
@@ -357,18 +357,15 @@ impl Robot {
         let m = arrays::matrix("target", &target, Some(4), Some(4))?;
         let pose = pose_of("target", &Matrix4::from_iterator(m.iter().copied()))?;
         let n = self.dof();
-        let closed = match method {
-            "auto" | "closed" => Sirts5r::from_robot(&self.robot),
-            "numeric" => Err(ftarm_kinematics::KinematicsError::InvalidTarget { reason: String::new() }),
-            _ => {
-                return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                    "method: expected 'auto', 'closed' or 'numeric', got '{method}'"
-                )));
-            }
-        };
-        let q = match (closed, method) {
-            (Ok(arm), _) => pick_closed(&arm.ik_pose(&pose).or_raise()?)?,
-            (Err(e), "closed") => return Err(crate::errors::IntoPy::py_err(e)),
+        if !matches!(method, "auto" | "closed" | "numeric") {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "method: expected 'auto', 'closed' or 'numeric', got '{method}'"
+            )));
+        }
+        let closed = (method != "numeric").then(|| Sirts5r::from_robot(&self.robot));
+        let q = match closed {
+            Some(Ok(arm)) => pick_closed(&arm.ik_pose(&pose).or_raise()?)?,
+            Some(Err(e)) if method == "closed" => return Err(crate::errors::IntoPy::py_err(e)),
             _ => {
                 let seed_q = match &q0 {
                     Some(a) => arrays::vector("q0", a, n)?,
