@@ -6,10 +6,12 @@ use crate::arrays::{In, matrix, vector};
 use crate::convert::{from_py, to_py};
 use crate::errors::OrRaise;
 use crate::robot::Robot;
-use ftarm_accommodation::{LockedIk, LockedIkOptions, LockedIkRequest};
 use ftarm_accommodation::supervisor::{ControlLoop, Supervisor as RsSupervisor, SupervisorOptions};
-use ftarm_accommodation::{LockMode, Lock, Priority, Target};
-use ftarm_control::{Arm, ClosedLoop, DesignOptions, Implementation, LoopOptions, design, operating_point};
+use ftarm_accommodation::{Lock, LockMode, Priority, Target};
+use ftarm_accommodation::{LockedIk, LockedIkOptions, LockedIkRequest};
+use ftarm_control::{
+    Arm, ClosedLoop, DesignOptions, Implementation, LoopOptions, design, operating_point,
+};
 use ftarm_dynamics::SimOptions;
 use ftarm_fdi::{Monitor, MonitorOptions, NoiseOptions};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
@@ -44,7 +46,10 @@ fn lock_of(lock: (usize, f64)) -> PyResult<Lock> {
         (0, _) => Err(pyo3::exceptions::PyValueError::new_err(
             "lock: joints are numbered from 1",
         )),
-        (j, angle) => Ok(Lock { joint: j - 1, angle }),
+        (j, angle) => Ok(Lock {
+            joint: j - 1,
+            angle,
+        }),
     }
 }
 
@@ -69,14 +74,19 @@ pub fn locked_ik<'py>(
     let pose = target_of(&target)?;
     let mut tgt = Target::from_pose(&pose);
     if approach_only {
-        tgt = Target::approach(pose.translation.vector, nalgebra::Unit::new_normalize(pose.rotation * nalgebra::Vector3::z()));
+        tgt = Target::approach(
+            pose.translation.vector,
+            nalgebra::Unit::new_normalize(pose.rotation * nalgebra::Vector3::z()),
+        );
     }
     let req = LockedIkRequest {
         target: tgt,
         lock: lock_of(lock)?,
         priority: priority_of(priority)?,
         tolerance,
-        start: start.map(|s| vector("start", &s, robot.dof())).transpose()?,
+        start: start
+            .map(|s| vector("start", &s, robot.dof()))
+            .transpose()?,
     };
     let chain = robot.robot.chain();
     let sol = py
@@ -153,7 +163,9 @@ impl Supervisor {
         }
         let d = design(&arm, &op, &dopts).or_raise()?;
         let noise: NoiseOptions = match noise {
-            Some(x) => from_py(py, x, |e| crate::errors::FdiError::new_err(format!("invalid noise options: {e}")))?,
+            Some(x) => from_py(py, x, |e| {
+                crate::errors::FdiError::new_err(format!("invalid noise options: {e}"))
+            })?,
             None => NoiseOptions::default(),
         };
         let loop_opts = LoopOptions {
@@ -169,7 +181,9 @@ impl Supervisor {
         let user = ControlLoop::new(cl, &q_e);
         let model = arm.model().clone();
         let mopts: MonitorOptions = match monitor_options {
-            Some(x) => from_py(py, x, |e| crate::errors::FdiError::new_err(format!("invalid monitor options: {e}")))?,
+            Some(x) => from_py(py, x, |e| {
+                crate::errors::FdiError::new_err(format!("invalid monitor options: {e}"))
+            })?,
             None => MonitorOptions::for_model(&model, &noise).or_raise()?,
         };
         let mut monitor = Monitor::new(&model, dt, &noise, &mopts).or_raise()?;
@@ -179,14 +193,15 @@ impl Supervisor {
             None => robot.robot.chain().forward(&q_e).or_raise()?,
         };
         let opts = SupervisorOptions {
-            lock_mode: lock_mode.map_or(LockMode::WhereBraked, |angle| LockMode::Original { angle }),
+            lock_mode: lock_mode
+                .map_or(LockMode::WhereBraked, |angle| LockMode::Original { angle }),
             priority: priority_of(priority)?,
             fallback: priority_of(fallback)?,
             design: dopts,
             ..SupervisorOptions::default()
         };
-        let sup =
-            RsSupervisor::new(&robot.robot, Target::from_pose(&pose), dt, monitor, opts).or_raise()?;
+        let sup = RsSupervisor::new(&robot.robot, Target::from_pose(&pose), dt, monitor, opts)
+            .or_raise()?;
         Ok(Self { sup, user, dt })
     }
 
@@ -250,7 +265,10 @@ impl Supervisor {
         d.set_item("pose_reached", p.accommodated.pose_reached)?;
         d.set_item("priority", p.accommodated.priority.name())?;
         d.set_item("position_error", p.accommodated.solution.position_error)?;
-        d.set_item("orientation_error", p.accommodated.solution.orientation_error)?;
+        d.set_item(
+            "orientation_error",
+            p.accommodated.solution.orientation_error,
+        )?;
         d.set_item("start", p.start)?;
         d.set_item("reduced_poles", p.reduced_poles.clone())?;
         Ok(Some(d))

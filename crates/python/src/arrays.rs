@@ -152,7 +152,8 @@ pub fn out_mats(
     c: usize,
     stacked: bool,
 ) -> PyResult<Py<PyAny>> {
-    let err = |e: numpy::ndarray::ShapeError| pyo3::exceptions::PyRuntimeError::new_err(e.to_string());
+    let err =
+        |e: numpy::ndarray::ShapeError| pyo3::exceptions::PyRuntimeError::new_err(e.to_string());
     if stacked {
         let a = Array3::from_shape_vec((t, r, c), data).map_err(err)?;
         Ok(a.into_pyarray(py).into_any().unbind())

@@ -116,8 +116,14 @@ pub fn place<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let a = square("A", &A)?;
     let b = matrix("B", &B, Some(a.nrows()), None)?;
-    let p = ftarm_control::place(&a, &b, &poles_of(&poles), method_of(method)?, &PlaceOptions::default())
-        .or_raise()?;
+    let p = ftarm_control::place(
+        &a,
+        &b,
+        &poles_of(&poles),
+        method_of(method)?,
+        &PlaceOptions::default(),
+    )
+    .or_raise()?;
     placement_dict(py, &p, "K")
 }
 
@@ -135,8 +141,14 @@ pub fn place_observer<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let a = square("A", &A)?;
     let c = matrix("C", &C, None, Some(a.nrows()))?;
-    let p = ftarm_control::place_observer(&a, &c, &poles_of(&poles), method_of(method)?, &PlaceOptions::default())
-        .or_raise()?;
+    let p = ftarm_control::place_observer(
+        &a,
+        &c,
+        &poles_of(&poles),
+        method_of(method)?,
+        &PlaceOptions::default(),
+    )
+    .or_raise()?;
     placement_dict(py, &p, "L")
 }
 
@@ -146,7 +158,13 @@ pub fn place_observer<'py>(
 /// python-control: `lqr(A, B, Q, R)` (K, X, E); scipy: `linalg.solve_continuous_are`.
 #[pyfunction]
 #[allow(non_snake_case)]
-pub fn lqr<'py>(py: Python<'py>, A: In<'_>, B: In<'_>, Q: In<'_>, R: In<'_>) -> PyResult<Bound<'py, PyDict>> {
+pub fn lqr<'py>(
+    py: Python<'py>,
+    A: In<'_>,
+    B: In<'_>,
+    Q: In<'_>,
+    R: In<'_>,
+) -> PyResult<Bound<'py, PyDict>> {
     let a = square("A", &A)?;
     let n = a.nrows();
     let b = matrix("B", &B, Some(n), None)?;
@@ -167,7 +185,13 @@ pub fn lqr<'py>(py: Python<'py>, A: In<'_>, B: In<'_>, Q: In<'_>, R: In<'_>) -> 
 /// achieved poles of A − L·C and the residual. python-control: `lqe(A, G, C, QN, RN)`.
 #[pyfunction]
 #[allow(non_snake_case)]
-pub fn kalman<'py>(py: Python<'py>, A: In<'_>, C: In<'_>, W: In<'_>, V: In<'_>) -> PyResult<Bound<'py, PyDict>> {
+pub fn kalman<'py>(
+    py: Python<'py>,
+    A: In<'_>,
+    C: In<'_>,
+    W: In<'_>,
+    V: In<'_>,
+) -> PyResult<Bound<'py, PyDict>> {
     let a = square("A", &A)?;
     let n = a.nrows();
     let c = matrix("C", &C, None, Some(n))?;

@@ -21,7 +21,10 @@ pub fn from_py<T: DeserializeOwned>(
 ) -> PyResult<T> {
     let text: String = match obj.extract::<String>() {
         Ok(s) => s,
-        Err(_) => py.import("json")?.call_method1("dumps", (obj,))?.extract()?,
+        Err(_) => py
+            .import("json")?
+            .call_method1("dumps", (obj,))?
+            .extract()?,
     };
     serde_json::from_str(&text).map_err(|e| err(e.to_string()))
 }

@@ -6,8 +6,8 @@ use crate::arrays::{In, Rows, out_mats, out_rows, push_row_major, rows, same_row
 use crate::errors::{IntoPy, OrRaise};
 use crate::robot::Robot;
 use ftarm_dynamics::{
-    Data, DynamicsError, DynamicsOptions, FaultEffects, FaultSet, Model, SimOptions,
-    SimulatedArm, aba as rs_aba, coriolis_matrix, crba as rs_crba, forward_dynamics as rs_fd,
+    Data, DynamicsError, DynamicsOptions, FaultEffects, FaultSet, Model, SimOptions, SimulatedArm,
+    aba as rs_aba, coriolis_matrix, crba as rs_crba, forward_dynamics as rs_fd,
     gravity as rs_gravity, nonlinear_effects, rnea as rs_rnea, state_derivative as rs_sd,
 };
 use nalgebra::DVector;
@@ -54,7 +54,13 @@ fn vec_out(
         .iter()
         .map(|(name, a)| rows(name, a, n))
         .collect::<PyResult<_>>()?;
-    same_rows(&named.iter().map(|(nm, _)| *nm).zip(rs.iter()).collect::<Vec<_>>())?;
+    same_rows(
+        &named
+            .iter()
+            .map(|(nm, _)| *nm)
+            .zip(rs.iter())
+            .collect::<Vec<_>>(),
+    )?;
     let refs: Vec<&Rows<'_>> = rs.iter().collect();
     let out = each_row(py, robot, &refs, |m, d, a, out| {
         out.extend_from_slice(f(m, d, a)?.as_slice());
@@ -74,7 +80,13 @@ fn mat_out(
         .iter()
         .map(|(name, a)| rows(name, a, n))
         .collect::<PyResult<_>>()?;
-    same_rows(&named.iter().map(|(nm, _)| *nm).zip(rs.iter()).collect::<Vec<_>>())?;
+    same_rows(
+        &named
+            .iter()
+            .map(|(nm, _)| *nm)
+            .zip(rs.iter())
+            .collect::<Vec<_>>(),
+    )?;
     let refs: Vec<&Rows<'_>> = rs.iter().collect();
     let out = each_row(py, robot, &refs, |m, d, a, out| {
         push_row_major(out, &f(m, d, a));
@@ -100,13 +112,24 @@ fn finite(what: &str, v: &[f64]) -> Result<(), DynamicsError> {
 /// Pinocchio: `pin.rnea(model, data, q, v, a)`; RTB: `robot.rne(q, qd, qdd)`.
 /// q, qd, qdd: (n,) or stacked (T, n).
 #[pyfunction]
-pub fn rnea(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>, qdd: In<'_>) -> PyResult<Py<PyAny>> {
-    vec_out(py, robot, &[("q", &q), ("qd", &qd), ("qdd", &qdd)], |m, d, a| {
-        finite("q", a[0])?;
-        finite("qd", a[1])?;
-        finite("qdd", a[2])?;
-        Ok(rs_rnea(m, d, a[0], a[1], a[2]).clone())
-    })
+pub fn rnea(
+    py: Python<'_>,
+    robot: &Robot,
+    q: In<'_>,
+    qd: In<'_>,
+    qdd: In<'_>,
+) -> PyResult<Py<PyAny>> {
+    vec_out(
+        py,
+        robot,
+        &[("q", &q), ("qd", &qd), ("qdd", &qdd)],
+        |m, d, a| {
+            finite("q", a[0])?;
+            finite("qd", a[1])?;
+            finite("qdd", a[2])?;
+            Ok(rs_rnea(m, d, a[0], a[1], a[2]).clone())
+        },
+    )
 }
 
 /// Nonlinear effects C(q, q̇)·q̇ + g(q) [N·m] (RNEA with q̈ = 0).
@@ -140,7 +163,9 @@ pub fn gravity(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> 
 /// RTB: `robot.inertia(q)` with Jm = 0.
 #[pyfunction]
 pub fn crba(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
-    mat_out(py, robot, &[("q", &q)], |m, d, a| rs_crba(m, d, a[0]).clone())
+    mat_out(py, robot, &[("q", &q)], |m, d, a| {
+        rs_crba(m, d, a[0]).clone()
+    })
 }
 
 /// H(q) as `crba`; `actuated=True` adds the reflected rotor inertia Ia·N² on the diagonal
@@ -174,10 +199,19 @@ pub fn coriolis(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResul
 ///
 /// Pinocchio: `pin.aba(model, data, q, v, tau)`; RTB: `robot.accel(q, qd, tau)`.
 #[pyfunction]
-pub fn aba(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>, tau: In<'_>) -> PyResult<Py<PyAny>> {
-    vec_out(py, robot, &[("q", &q), ("qd", &qd), ("tau", &tau)], |m, d, a| {
-        Ok(rs_aba(m, d, a[0], a[1], a[2])?.clone())
-    })
+pub fn aba(
+    py: Python<'_>,
+    robot: &Robot,
+    q: In<'_>,
+    qd: In<'_>,
+    tau: In<'_>,
+) -> PyResult<Py<PyAny>> {
+    vec_out(
+        py,
+        robot,
+        &[("q", &q), ("qd", &qd), ("tau", &tau)],
+        |m, d, a| Ok(rs_aba(m, d, a[0], a[1], a[2])?.clone()),
+    )
 }
 
 /// Forward dynamics q̈ = H⁻¹(τ − C·q̇ − g) [rad/s²] by CRBA and an LDLᵀ solve (the same
@@ -192,9 +226,12 @@ pub fn forward_dynamics(
     qd: In<'_>,
     tau: In<'_>,
 ) -> PyResult<Py<PyAny>> {
-    vec_out(py, robot, &[("q", &q), ("qd", &qd), ("tau", &tau)], |m, d, a| {
-        Ok(rs_fd(m, d, a[0], a[1], a[2])?.clone())
-    })
+    vec_out(
+        py,
+        robot,
+        &[("q", &q), ("qd", &qd), ("tau", &tau)],
+        |m, d, a| Ok(rs_fd(m, d, a[0], a[1], a[2])?.clone()),
+    )
 }
 
 /// A fault list (dicts as in the scenario files, e.g. `{"type": "locked", "joint": 2,
@@ -204,9 +241,8 @@ pub fn faults_of(py: Python<'_>, faults: Option<&Bound<'_, PyAny>>) -> PyResult<
         return Ok(FaultSet::new());
     };
     let text: String = py.import("json")?.call_method1("dumps", (f,))?.extract()?;
-    serde_json::from_str(&text).map_err(|e| {
-        crate::errors::DynamicsError::new_err(format!("invalid fault: {e}"))
-    })
+    serde_json::from_str(&text)
+        .map_err(|e| crate::errors::DynamicsError::new_err(format!("invalid fault: {e}")))
 }
 
 /// The actuated state derivative ẋ = f(x, v) for x = (q, q̇) (2n,) and amplifier voltages v
@@ -285,13 +321,11 @@ pub fn simulate<'py>(
         Voltage::Callback(f) => {
             let mut failure: Option<PyErr> = None;
             let s = ftarm_dynamics::simulate(&mut arm, duration, dt, |t, y| {
-                let r = f
-                    .call1(py, (t, y.to_vec().into_pyarray(py)))
-                    .and_then(|o| {
-                        let o = o.into_bound(py);
-                        let a: In<'_> = o.extract()?;
-                        crate::arrays::vector("voltage(t, q)", &a, n)
-                    });
+                let r = f.call1(py, (t, y.to_vec().into_pyarray(py))).and_then(|o| {
+                    let o = o.into_bound(py);
+                    let a: In<'_> = o.extract()?;
+                    crate::arrays::vector("voltage(t, q)", &a, n)
+                });
                 match r {
                     Ok(v) => v,
                     Err(e) => {

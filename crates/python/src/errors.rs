@@ -5,10 +5,30 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 
-create_exception!(ftarm, FtarmError, PyException, "Base class of every ftarm error.");
-create_exception!(ftarm, KinematicsError, FtarmError, "ftarm_kinematics::KinematicsError.");
-create_exception!(ftarm, DynamicsError, FtarmError, "ftarm_dynamics::DynamicsError.");
-create_exception!(ftarm, ControlError, FtarmError, "ftarm_control::ControlError.");
+create_exception!(
+    ftarm,
+    FtarmError,
+    PyException,
+    "Base class of every ftarm error."
+);
+create_exception!(
+    ftarm,
+    KinematicsError,
+    FtarmError,
+    "ftarm_kinematics::KinematicsError."
+);
+create_exception!(
+    ftarm,
+    DynamicsError,
+    FtarmError,
+    "ftarm_dynamics::DynamicsError."
+);
+create_exception!(
+    ftarm,
+    ControlError,
+    FtarmError,
+    "ftarm_control::ControlError."
+);
 create_exception!(ftarm, FdiError, FtarmError, "ftarm_fdi::FdiError.");
 create_exception!(ftarm, FmeaError, FtarmError, "ftarm_fmea::FmeaError.");
 create_exception!(

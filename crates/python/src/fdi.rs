@@ -88,7 +88,14 @@ impl Monitor {
     /// Returns a dict: tau_f, innovation, q_hat, torque_alarm, innovation_alarm, thresholds,
     /// alarm, raised ((channel, time) or None), diagnosis (dict or None).
     #[pyo3(signature = (t, y, v, s=0.0))]
-    fn step<'py>(&mut self, py: Python<'py>, t: f64, y: In<'_>, v: In<'_>, s: f64) -> PyResult<Bound<'py, PyDict>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: f64,
+        y: In<'_>,
+        v: In<'_>,
+        s: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let y = vector("y", &y, self.n)?;
         let v = vector("v", &v, self.n)?;
         let out = self.inner.step(t, &y, &v, s).or_raise()?.clone();
@@ -126,9 +133,15 @@ fn sample_dict<'py>(py: Python<'py>, s: &MonitorSample) -> PyResult<Bound<'py, P
     d.set_item("innovation", v(&s.innovation).into_pyarray(py))?;
     d.set_item("q_hat", v(&s.q_hat).into_pyarray(py))?;
     d.set_item("torque_alarm", s.torque_alarm.clone().into_pyarray(py))?;
-    d.set_item("innovation_alarm", s.innovation_alarm.clone().into_pyarray(py))?;
+    d.set_item(
+        "innovation_alarm",
+        s.innovation_alarm.clone().into_pyarray(py),
+    )?;
     d.set_item("torque_threshold", v(&s.torque_threshold).into_pyarray(py))?;
-    d.set_item("innovation_threshold", v(&s.innovation_threshold).into_pyarray(py))?;
+    d.set_item(
+        "innovation_threshold",
+        v(&s.innovation_threshold).into_pyarray(py),
+    )?;
     d.set_item("alarm", s.alarm)?;
     d.set_item("raised", s.raised.map(|(c, e)| (c, e.time)))?;
     d.set_item("diagnosis", s.diagnosis.map(|x| to_py(py, &x)).transpose()?)?;
@@ -214,8 +227,15 @@ impl Log {
         let t = &self.table;
         d.set_item("t", t.time().to_vec().into_pyarray(py))?;
         for (j, name) in t.joints().iter().enumerate() {
-            let col = |f: &dyn Fn(usize) -> Option<f64>| -> Option<Vec<f64>> { (0..t.len()).map(f).collect() };
-            d.set_item(format!("q_{name}"), col(&|k| Some(t.q(k)[j])).unwrap_or_default().into_pyarray(py))?;
+            let col = |f: &dyn Fn(usize) -> Option<f64>| -> Option<Vec<f64>> {
+                (0..t.len()).map(f).collect()
+            };
+            d.set_item(
+                format!("q_{name}"),
+                col(&|k| Some(t.q(k)[j]))
+                    .unwrap_or_default()
+                    .into_pyarray(py),
+            )?;
             if let Some(c) = col(&|k| t.qd(k).map(|r| r[j])) {
                 d.set_item(format!("qd_{name}"), c.into_pyarray(py))?;
             }
@@ -227,10 +247,10 @@ impl Log {
     }
     fn __repr__(&self) -> String {
         format!(
-            "Log({} samples, joints {:?}, input {:?})",
+            "Log({} samples, joints {}, input {})",
             self.table.len(),
-            self.table.joints(),
-            self.input_kind()
+            self.table.joints().join(", "),
+            self.input_kind().unwrap_or("none")
         )
     }
 }
@@ -263,7 +283,12 @@ fn budget(max_samples: Option<usize>) -> Budget {
 /// [N·m].
 #[pyfunction]
 #[pyo3(signature = (path, input=None, max_samples=None))]
-pub fn read_rtde(py: Python<'_>, path: PathBuf, input: Option<&str>, max_samples: Option<usize>) -> PyResult<Log> {
+pub fn read_rtde(
+    py: Python<'_>,
+    path: PathBuf,
+    input: Option<&str>,
+    max_samples: Option<usize>,
+) -> PyResult<Log> {
     use ftarm_log::rtde::RtdeInput;
     let input = match input {
         None => RtdeInput::None,
@@ -287,8 +312,14 @@ pub fn read_rtde(py: Python<'_>, path: PathBuf, input: Option<&str>, max_samples
 /// pattern and unit per signal).
 #[pyfunction]
 #[pyo3(signature = (path, column_map, max_samples=None))]
-pub fn read_csv(py: Python<'_>, path: PathBuf, column_map: &str, max_samples: Option<usize>) -> PyResult<Log> {
-    let map = ftarm_log::columns::ColumnMap::parse(std::path::Path::new("column map"), column_map).or_raise()?;
+pub fn read_csv(
+    py: Python<'_>,
+    path: PathBuf,
+    column_map: &str,
+    max_samples: Option<usize>,
+) -> PyResult<Log> {
+    let map = ftarm_log::columns::ColumnMap::parse(std::path::Path::new("column map"), column_map)
+        .or_raise()?;
     let table = py
         .detach(|| ftarm_log::columns::read_csv(&path, &map, budget(max_samples)))
         .or_raise()?;
@@ -299,7 +330,12 @@ pub fn read_csv(py: Python<'_>, path: PathBuf, column_map: &str, max_samples: Op
 /// `_positions`, `_velocity`, `_torques` (tau_J).
 #[pyfunction]
 #[pyo3(signature = (dir, prefix, max_samples=None))]
-pub fn read_franka(py: Python<'_>, dir: PathBuf, prefix: &str, max_samples: Option<usize>) -> PyResult<Log> {
+pub fn read_franka(
+    py: Python<'_>,
+    dir: PathBuf,
+    prefix: &str,
+    max_samples: Option<usize>,
+) -> PyResult<Log> {
     let files = ftarm_log::franka::FrankaFiles::gaz(&dir, prefix);
     let table = py
         .detach(|| ftarm_log::franka::read_franka(&files, budget(max_samples)))
@@ -327,7 +363,9 @@ pub fn read_ros2(
         effort: effort.map(kind_of).transpose()?,
         budget: budget(max_samples),
     };
-    let table = py.detach(|| ftarm_log::ros2::read_ros2(&path, &opts)).or_raise()?;
+    let table = py
+        .detach(|| ftarm_log::ros2::read_ros2(&path, &opts))
+        .or_raise()?;
     Ok(Log { table })
 }
 
@@ -336,7 +374,9 @@ fn voltage_of(model: &Model, kind: InputKind, input: &[f64], out: &mut [f64]) {
     for j in 0..input.len() {
         out[j] = match kind {
             InputKind::Voltage => input[j],
-            InputKind::Current => input[j] / model.actuator(j).map_or(f64::NAN, |a| a.amplifier_gain),
+            InputKind::Current => {
+                input[j] / model.actuator(j).map_or(f64::NAN, |a| a.amplifier_gain)
+            }
             InputKind::Torque => input[j] / model.input_gain()[j],
         };
     }
@@ -354,7 +394,10 @@ fn period_of(t: &[f64]) -> Result<f64, FdiError> {
     }
     d.sort_by(f64::total_cmp);
     let dt = d[d.len() / 2];
-    if let Some(k) = t.windows(2).position(|w| ((w[1] - w[0]) - dt).abs() > 0.5 * dt) {
+    if let Some(k) = t
+        .windows(2)
+        .position(|w| ((w[1] - w[0]) - dt).abs() > 0.5 * dt)
+    {
         return Err(FdiError::Invalid {
             field: "log".into(),
             reason: format!(
@@ -378,11 +421,17 @@ struct Replayed {
     alarm: Vec<bool>,
 }
 
-fn run_replay(model: &Model, table: &Table, noise: &NoiseOptions, opts: &MonitorOptions) -> Result<Replayed, FdiError> {
+fn run_replay(
+    model: &Model,
+    table: &Table,
+    noise: &NoiseOptions,
+    opts: &MonitorOptions,
+) -> Result<Replayed, FdiError> {
     let n = model.dof();
     let kind = table.input_kind().ok_or_else(|| FdiError::Invalid {
         field: "log".into(),
-        reason: "has no input column (torque, current or voltage): the monitor needs the input".into(),
+        reason: "has no input column (torque, current or voltage): the monitor needs the input"
+            .into(),
     })?;
     let dt = period_of(table.time())?;
     let mut mon = ftarm_fdi::Monitor::new(model, dt, noise, opts)?;
@@ -408,8 +457,10 @@ fn run_replay(model: &Model, table: &Table, noise: &NoiseOptions, opts: &Monitor
         r.innovation.extend_from_slice(s.innovation.as_slice());
         r.torque_alarm.extend_from_slice(&s.torque_alarm);
         r.innovation_alarm.extend_from_slice(&s.innovation_alarm);
-        r.torque_threshold.extend_from_slice(s.torque_threshold.as_slice());
-        r.innovation_threshold.extend_from_slice(s.innovation_threshold.as_slice());
+        r.torque_threshold
+            .extend_from_slice(s.torque_threshold.as_slice());
+        r.innovation_threshold
+            .extend_from_slice(s.innovation_threshold.as_slice());
         r.alarm.push(s.alarm);
     }
     Ok(r)
@@ -441,7 +492,9 @@ pub fn replay<'py>(
     }
     let noise = noise_of(py, noise)?;
     let opts = options_of(py, model, options, &noise)?;
-    let r = py.detach(|| run_replay(model, table, &noise, &opts)).or_raise()?;
+    let r = py
+        .detach(|| run_replay(model, table, &noise, &opts))
+        .or_raise()?;
     let (t, n) = (table.len(), model.dof());
     let d = PyDict::new(py);
     d.set_item("t", table.time().to_vec().into_pyarray(py))?;
@@ -456,7 +509,10 @@ pub fn replay<'py>(
     d.set_item("torque_alarm", bools(r.torque_alarm)?)?;
     d.set_item("innovation_alarm", bools(r.innovation_alarm)?)?;
     d.set_item("torque_threshold", rows_py(py, r.torque_threshold, t, n)?)?;
-    d.set_item("innovation_threshold", rows_py(py, r.innovation_threshold, t, n)?)?;
+    d.set_item(
+        "innovation_threshold",
+        rows_py(py, r.innovation_threshold, t, n)?,
+    )?;
     d.set_item("alarm", r.alarm.into_pyarray(py))?;
     Ok(d)
 }
@@ -492,9 +548,13 @@ pub fn campaign<'py>(
                     let (_, monitor) = setup.calibrate(&spec.calibration)?;
                     setup = setup.with_monitor(monitor);
                 }
-                let opts = RunnerOptions { jobs, resume, shard: None };
+                let opts = RunnerOptions {
+                    jobs,
+                    resume,
+                    shard: None,
+                };
                 let report = |done: usize, total: usize| {
-                    if progress && (done == total || done % 50 == 0) {
+                    if progress && done > 0 && (done == total || done.is_multiple_of(50)) {
                         eprint!("\rcampaign: {done}/{total}");
                         if done == total {
                             eprintln!();
@@ -533,11 +593,16 @@ fn spec_of(py: Python<'_>, spec: &Bound<'_, PyAny>) -> PyResult<CampaignSpec> {
     let json_text = spec
         .extract::<String>()
         .is_ok_and(|s| s.trim_start().starts_with('{'));
-    let path = if json_text { None } else { spec.extract::<PathBuf>().ok() };
+    let path = if json_text {
+        None
+    } else {
+        spec.extract::<PathBuf>().ok()
+    };
     let Some(path) = path else {
         return from_py(py, spec, |e| fdi_err(format!("campaign spec: {e}")));
     };
     let text = std::fs::read_to_string(&path)
         .map_err(|e| fdi_err(format!("cannot read {}: {e}", path.display())))?;
-    serde_json::from_str(&text).map_err(|e| fdi_err(format!("campaign spec {}: {e}", path.display())))
+    serde_json::from_str(&text)
+        .map_err(|e| fdi_err(format!("campaign spec {}: {e}", path.display())))
 }

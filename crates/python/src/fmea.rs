@@ -59,20 +59,33 @@ impl Fmea {
     /// as dicts with rank, rpn, critical (RPN > threshold) and action_priority (1–10 scales).
     #[pyo3(signature = (threshold=None))]
     fn rank(&self, py: Python<'_>, threshold: Option<u32>) -> PyResult<Py<PyAny>> {
-        let report = self.analysis.report(&ReportOptions { threshold }).or_raise()?;
+        let report = self
+            .analysis
+            .report(&ReportOptions { threshold })
+            .or_raise()?;
         to_py(py, &report.rows)
     }
 
     /// The summary of the ranked analysis: system, threshold, and the critical rows' ids.
     #[pyo3(signature = (threshold=None))]
-    fn summary<'py>(&self, py: Python<'py>, threshold: Option<u32>) -> PyResult<Bound<'py, PyDict>> {
-        let report = self.analysis.report(&ReportOptions { threshold }).or_raise()?;
+    fn summary<'py>(
+        &self,
+        py: Python<'py>,
+        threshold: Option<u32>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let report = self
+            .analysis
+            .report(&ReportOptions { threshold })
+            .or_raise()?;
         let d = PyDict::new(py);
         d.set_item("system", &report.system)?;
         d.set_item("threshold", report.threshold)?;
         d.set_item(
             "critical",
-            report.critical_rows().map(|r| r.row.id.clone()).collect::<Vec<_>>(),
+            report
+                .critical_rows()
+                .map(|r| r.row.id.clone())
+                .collect::<Vec<_>>(),
         )?;
         d.set_item("rows", report.rows.len())?;
         Ok(d)

@@ -52,9 +52,20 @@ fn _ftarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(accommodation::locked_ik, m)?,
     ];
     let mut names: Vec<String> = [
-        "Robot", "Monitor", "Log", "Fmea", "Supervisor", "FtarmError", "KinematicsError",
-        "DynamicsError", "ControlError", "FdiError", "FmeaError", "AccommodationError",
-        "LogError", "ShapeError",
+        "Robot",
+        "Monitor",
+        "Log",
+        "Fmea",
+        "Supervisor",
+        "FtarmError",
+        "KinematicsError",
+        "DynamicsError",
+        "ControlError",
+        "FdiError",
+        "FmeaError",
+        "AccommodationError",
+        "LogError",
+        "ShapeError",
     ]
     .map(String::from)
     .to_vec();

@@ -6,7 +6,9 @@ use crate::errors::{DynamicsError, KinematicsError as PyKinematicsError, OrRaise
 use ftarm_dynamics::{Data, Model};
 use ftarm_kinematics::numeric_ik::{self, IkData};
 use ftarm_kinematics::workspace::{self, Lock, Sampling, WorkspaceOptions};
-use ftarm_kinematics::{ChainSelection, ClosedIkSolutions, IkOptions, ImportSummary, Sirts5r, TaskAxes};
+use ftarm_kinematics::{
+    ChainSelection, ClosedIkSolutions, IkOptions, ImportSummary, Sirts5r, TaskAxes,
+};
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion, Vector3};
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
@@ -142,7 +144,11 @@ impl Robot {
     /// Pinocchio: `buildModelFromUrdf` + `buildReducedModel`; RTB: `ERobot.URDF`.
     #[staticmethod]
     #[pyo3(signature = (path, tip=None, base=None))]
-    fn from_urdf(path: std::path::PathBuf, tip: Option<String>, base: Option<String>) -> PyResult<Self> {
+    fn from_urdf(
+        path: std::path::PathBuf,
+        tip: Option<String>,
+        base: Option<String>,
+    ) -> PyResult<Self> {
         load(&path.to_string_lossy(), tip, base)
     }
 
@@ -239,7 +245,12 @@ impl Robot {
     /// Joint names, base to tip.
     #[getter]
     fn names(&self) -> Vec<String> {
-        self.robot.chain().joints().iter().map(|j| j.name.clone()).collect()
+        self.robot
+            .chain()
+            .joints()
+            .iter()
+            .map(|j| j.name.clone())
+            .collect()
     }
 
     /// Joint limits, (n, 2) [rad] (±inf for a continuous joint); RTB `robot.qlim.T`.
@@ -369,7 +380,13 @@ impl Robot {
             _ => {
                 let seed_q = match &q0 {
                     Some(a) => arrays::vector("q0", a, n)?,
-                    None => self.robot.chain().joints().iter().map(|j| j.limits.mid()).collect(),
+                    None => self
+                        .robot
+                        .chain()
+                        .joints()
+                        .iter()
+                        .map(|j| j.limits.mid())
+                        .collect(),
                 };
                 let opts = IkOptions {
                     task: task_of(task)?,
@@ -380,7 +397,9 @@ impl Robot {
                     ..IkOptions::default()
                 };
                 let chain = self.robot.chain();
-                py.detach(|| numeric_ik::solve(chain, &pose, &seed_q, &opts)).or_raise()?.q
+                py.detach(|| numeric_ik::solve(chain, &pose, &seed_q, &opts))
+                    .or_raise()?
+                    .q
             }
         };
         Ok(q.into_pyarray(py).into_any().unbind())
@@ -404,7 +423,13 @@ impl Robot {
         let n = self.dof();
         let seed_q = match &q0 {
             Some(a) => arrays::vector("q0", a, n)?,
-            None => self.robot.chain().joints().iter().map(|j| j.limits.mid()).collect(),
+            None => self
+                .robot
+                .chain()
+                .joints()
+                .iter()
+                .map(|j| j.limits.mid())
+                .collect(),
         };
         let opts = IkOptions {
             task: task_of(task)?,
@@ -444,7 +469,10 @@ impl Robot {
             let d = PyDict::new(py);
             d.set_item("q", s.q.to_vec().into_pyarray(py))?;
             d.set_item("within_limits", s.within_limits)?;
-            d.set_item("violations", s.violations.iter().map(|j| j + 1).collect::<Vec<_>>())?;
+            d.set_item(
+                "violations",
+                s.violations.iter().map(|j| j + 1).collect::<Vec<_>>(),
+            )?;
             d.set_item("base", format!("{:?}", s.base).to_lowercase())?;
             d.set_item("elbow", format!("{:?}", s.elbow).to_lowercase())?;
             d.set_item("paper_choice", s.paper_choice)?;
@@ -476,11 +504,16 @@ impl Robot {
                     "lock: joints are numbered from 1",
                 ));
             }
-            Some((j, angle)) => Some(Lock { joint: j - 1, angle }),
+            Some((j, angle)) => Some(Lock {
+                joint: j - 1,
+                angle,
+            }),
             None => None,
         };
         let chain = self.robot.chain();
-        let w = py.detach(|| workspace::sample(chain, &opts, lock)).or_raise()?;
+        let w = py
+            .detach(|| workspace::sample(chain, &opts, lock))
+            .or_raise()?;
         let pts: Vec<f64> = w.points.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
         let d = PyDict::new(py);
         let a = Array2::from_shape_vec((w.points.len(), 3), pts)
