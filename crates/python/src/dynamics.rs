@@ -1,8 +1,9 @@
 //! The rigid and actuated dynamics of ftarm-dynamics, with the names Pinocchio and the
 //! Robotics Toolbox use. Every function takes one state ((n,) arrays) or a stack of T states
-//! ((T, n) arrays, e.g. a whole log), looped in Rust with the GIL released.
+//! ((T, n) arrays, e.g. a whole log), looped in Rust with the GIL released (split over
+//! rayon's threads from `PARALLEL_MIN` states).
 
-use crate::arrays::{In, Rows, out_mats, out_rows, push_row_major, rows, same_rows};
+use crate::arrays::{In, Rows, out_mats, out_rows, rows, same_rows};
 use crate::errors::{IntoPy, OrRaise};
 use crate::robot::Robot;
 use ftarm_dynamics::{
@@ -10,62 +11,99 @@ use ftarm_dynamics::{
     aba as rs_aba, coriolis_matrix, crba as rs_crba, forward_dynamics as rs_fd,
     gravity as rs_gravity, nonlinear_effects, rnea as rs_rnea, state_derivative as rs_sd,
 };
-use nalgebra::DVector;
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// Runs `f` on every row of `inputs` (same row counts), appending its output row to one
-/// buffer, with the GIL released.
+/// Stacks of at least this many states are split over rayon's threads (`RAYON_NUM_THREADS`),
+/// in chunks of `CHUNK` states with one scratch each; smaller ones run on the calling thread.
+const PARALLEL_MIN: usize = 1024;
+/// States per parallel chunk (one `Data` scratch per chunk).
+const CHUNK: usize = 256;
+
+/// The per-state work: model, scratch, the input rows, the output row to fill.
+type RowFn<'f, E> =
+    dyn Fn(&Model, &mut Data, &[&[f64]], &mut [f64]) -> Result<(), E> + Send + Sync + 'f;
+
+/// Runs `f` on states `first..` of `inputs`, one output row of `width` each into `out`.
+fn run_rows<E>(
+    model: &Model,
+    data: &mut Data,
+    inputs: &[&Rows<'_>],
+    first: usize,
+    width: usize,
+    out: &mut [f64],
+    f: &RowFn<'_, E>,
+) -> Result<(), E> {
+    let mut args: Vec<&[f64]> = Vec::with_capacity(inputs.len());
+    for (i, o) in out.chunks_exact_mut(width).enumerate() {
+        args.clear();
+        args.extend(inputs.iter().map(|r| r.row(first + i)));
+        f(model, data, &args, o)?;
+    }
+    Ok(())
+}
+
+/// Runs `f` on every state of `inputs` (same row counts), each writing `width` outputs, with
+/// the GIL released for a stack. An error is that of the first failing state.
 fn each_row<E: IntoPy + Send>(
     py: Python<'_>,
     robot: &Robot,
     inputs: &[&Rows<'_>],
-    f: impl Fn(&Model, &mut Data, &[&[f64]], &mut Vec<f64>) -> Result<(), E> + Send + Sync,
+    width: usize,
+    f: &RowFn<'_, E>,
 ) -> PyResult<Vec<f64>> {
+    use rayon::prelude::*;
     let t = inputs[0].rows;
-    let work = || {
-        robot.with_data(|model, data| {
-            let mut out = Vec::new();
-            let mut args: Vec<&[f64]> = Vec::with_capacity(inputs.len());
-            for k in 0..t {
-                args.clear();
-                args.extend(inputs.iter().map(|r| r.row(k)));
-                f(model, data, &args, &mut out)?;
-            }
-            Ok::<_, E>(out)
-        })
+    let model = robot.model()?;
+    let mut out = vec![0.0; t * width];
+    let work = |out: &mut [f64]| -> PyResult<Result<(), E>> {
+        if t < PARALLEL_MIN {
+            return robot.with_data(|m, d| run_rows(m, d, inputs, 0, width, out, f));
+        }
+        let results: Vec<Result<(), E>> = out
+            .par_chunks_mut(CHUNK * width)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let mut data = Data::new(model);
+                run_rows(model, &mut data, inputs, c * CHUNK, width, chunk, f)
+            })
+            .collect();
+        Ok(results.into_iter().collect())
     };
     // One state is over in well under a microsecond: releasing and retaking the GIL would
     // cost more than the work.
-    let r = if t > 1 { py.detach(work) } else { work() }?;
-    r.or_raise()
+    let r = if t > 1 {
+        py.detach(|| work(&mut out))
+    } else {
+        work(&mut out)
+    }?;
+    r.or_raise()?;
+    Ok(out)
+}
+
+/// The (n,) / (T, n) arguments `named`, checked for shape and for one row count.
+fn inputs<'a>(named: &'a [(&str, &In<'_>)], n: usize) -> PyResult<Vec<Rows<'a>>> {
+    let rs: Vec<Rows<'a>> = named
+        .iter()
+        .map(|(name, a)| rows(name, a, n))
+        .collect::<PyResult<_>>()?;
+    let pairs: Vec<(&str, &Rows<'_>)> = named.iter().map(|(nm, _)| *nm).zip(rs.iter()).collect();
+    same_rows(&pairs)?;
+    Ok(rs)
 }
 
 fn vec_out(
     py: Python<'_>,
     robot: &Robot,
     named: &[(&str, &In<'_>)],
-    f: impl Fn(&Model, &mut Data, &[&[f64]]) -> Result<DVector<f64>, DynamicsError> + Send + Sync,
+    f: &RowFn<'_, DynamicsError>,
 ) -> PyResult<Py<PyAny>> {
     let n = robot.dof();
-    let rs: Vec<Rows<'_>> = named
-        .iter()
-        .map(|(name, a)| rows(name, a, n))
-        .collect::<PyResult<_>>()?;
-    same_rows(
-        &named
-            .iter()
-            .map(|(nm, _)| *nm)
-            .zip(rs.iter())
-            .collect::<Vec<_>>(),
-    )?;
+    let rs = inputs(named, n)?;
     let refs: Vec<&Rows<'_>> = rs.iter().collect();
-    let out = each_row(py, robot, &refs, |m, d, a, out| {
-        out.extend_from_slice(f(m, d, a)?.as_slice());
-        Ok::<_, DynamicsError>(())
-    })?;
+    let out = each_row(py, robot, &refs, n, f)?;
     out_rows(py, out, rs[0].rows, rs[0].stacked)
 }
 
@@ -73,26 +111,23 @@ fn mat_out(
     py: Python<'_>,
     robot: &Robot,
     named: &[(&str, &In<'_>)],
-    f: impl Fn(&Model, &mut Data, &[&[f64]]) -> nalgebra::DMatrix<f64> + Send + Sync,
+    f: &RowFn<'_, DynamicsError>,
 ) -> PyResult<Py<PyAny>> {
     let n = robot.dof();
-    let rs: Vec<Rows<'_>> = named
-        .iter()
-        .map(|(name, a)| rows(name, a, n))
-        .collect::<PyResult<_>>()?;
-    same_rows(
-        &named
-            .iter()
-            .map(|(nm, _)| *nm)
-            .zip(rs.iter())
-            .collect::<Vec<_>>(),
-    )?;
+    let rs = inputs(named, n)?;
     let refs: Vec<&Rows<'_>> = rs.iter().collect();
-    let out = each_row(py, robot, &refs, |m, d, a, out| {
-        push_row_major(out, &f(m, d, a));
-        Ok::<_, DynamicsError>(())
-    })?;
+    let out = each_row(py, robot, &refs, n * n, f)?;
     out_mats(py, out, rs[0].rows, n, n, rs[0].stacked)
+}
+
+/// `m` into `o` in row-major order (numpy's), from nalgebra's column-major.
+fn write_row_major(o: &mut [f64], m: &nalgebra::DMatrix<f64>) {
+    let c = m.ncols();
+    for i in 0..m.nrows() {
+        for j in 0..c {
+            o[i * c + j] = m[(i, j)];
+        }
+    }
 }
 
 fn finite(what: &str, v: &[f64]) -> Result<(), DynamicsError> {
@@ -123,11 +158,12 @@ pub fn rnea(
         py,
         robot,
         &[("q", &q), ("qd", &qd), ("qdd", &qdd)],
-        |m, d, a| {
+        &|m, d, a, o| {
             finite("q", a[0])?;
             finite("qd", a[1])?;
             finite("qdd", a[2])?;
-            Ok(rs_rnea(m, d, a[0], a[1], a[2]).clone())
+            o.copy_from_slice(rs_rnea(m, d, a[0], a[1], a[2]).as_slice());
+            Ok(())
         },
     )
 }
@@ -137,10 +173,11 @@ pub fn rnea(
 /// Pinocchio: `pin.nonLinearEffects(model, data, q, v)`; RTB: `robot.rne(q, qd, 0)`.
 #[pyfunction]
 pub fn nle(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<PyAny>> {
-    vec_out(py, robot, &[("q", &q), ("qd", &qd)], |m, d, a| {
+    vec_out(py, robot, &[("q", &q), ("qd", &qd)], &|m, d, a, o| {
         finite("q", a[0])?;
         finite("qd", a[1])?;
-        Ok(nonlinear_effects(m, d, a[0], a[1]).clone())
+        o.copy_from_slice(nonlinear_effects(m, d, a[0], a[1]).as_slice());
+        Ok(())
     })
 }
 
@@ -149,9 +186,10 @@ pub fn nle(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<
 /// Pinocchio: `pin.computeGeneralizedGravity(model, data, q)`; RTB: `robot.gravload(q)`.
 #[pyfunction]
 pub fn gravity(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
-    vec_out(py, robot, &[("q", &q)], |m, d, a| {
+    vec_out(py, robot, &[("q", &q)], &|m, d, a, o| {
         finite("q", a[0])?;
-        Ok(rs_gravity(m, d, a[0]).clone())
+        o.copy_from_slice(rs_gravity(m, d, a[0]).as_slice());
+        Ok(())
     })
 }
 
@@ -163,8 +201,10 @@ pub fn gravity(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> 
 /// RTB: `robot.inertia(q)` with Jm = 0.
 #[pyfunction]
 pub fn crba(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
-    mat_out(py, robot, &[("q", &q)], |m, d, a| {
-        rs_crba(m, d, a[0]).clone()
+    mat_out(py, robot, &[("q", &q)], &|m, d, a, o| {
+        finite("q", a[0])?;
+        write_row_major(o, rs_crba(m, d, a[0]));
+        Ok(())
     })
 }
 
@@ -173,14 +213,16 @@ pub fn crba(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
 #[pyfunction]
 #[pyo3(signature = (robot, q, actuated=false))]
 pub fn inertia(py: Python<'_>, robot: &Robot, q: In<'_>, actuated: bool) -> PyResult<Py<PyAny>> {
-    mat_out(py, robot, &[("q", &q)], move |m, d, a| {
-        let mut h = rs_crba(m, d, a[0]).clone();
+    mat_out(py, robot, &[("q", &q)], &move |m, d, a, o| {
+        finite("q", a[0])?;
+        write_row_major(o, rs_crba(m, d, a[0]));
         if actuated {
-            for j in 0..m.dof() {
-                h[(j, j)] += m.reflected_inertia()[j];
+            let n = m.dof();
+            for j in 0..n {
+                o[j * n + j] += m.reflected_inertia()[j];
             }
         }
-        h
+        Ok(())
     })
 }
 
@@ -189,8 +231,11 @@ pub fn inertia(py: Python<'_>, robot: &Robot, q: In<'_>, actuated: bool) -> PyRe
 /// Pinocchio: `pin.computeCoriolisMatrix(model, data, q, v)`; RTB: `robot.coriolis(q, qd)`.
 #[pyfunction]
 pub fn coriolis(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<PyAny>> {
-    mat_out(py, robot, &[("q", &q), ("qd", &qd)], |m, d, a| {
-        coriolis_matrix(m, d, a[0], a[1]).clone()
+    mat_out(py, robot, &[("q", &q), ("qd", &qd)], &|m, d, a, o| {
+        finite("q", a[0])?;
+        finite("qd", a[1])?;
+        write_row_major(o, coriolis_matrix(m, d, a[0], a[1]));
+        Ok(())
     })
 }
 
@@ -210,7 +255,10 @@ pub fn aba(
         py,
         robot,
         &[("q", &q), ("qd", &qd), ("tau", &tau)],
-        |m, d, a| Ok(rs_aba(m, d, a[0], a[1], a[2])?.clone()),
+        &|m, d, a, o| {
+            o.copy_from_slice(rs_aba(m, d, a[0], a[1], a[2])?.as_slice());
+            Ok(())
+        },
     )
 }
 
@@ -230,7 +278,10 @@ pub fn forward_dynamics(
         py,
         robot,
         &[("q", &q), ("qd", &qd), ("tau", &tau)],
-        |m, d, a| Ok(rs_fd(m, d, a[0], a[1], a[2])?.clone()),
+        &|m, d, a, o| {
+            o.copy_from_slice(rs_fd(m, d, a[0], a[1], a[2])?.as_slice());
+            Ok(())
+        },
     )
 }
 
@@ -269,10 +320,8 @@ pub fn state_derivative(
     let mut effects = FaultEffects::nominal(n);
     set.effects_at(t, &mut effects);
     let opts = DynamicsOptions::default();
-    let out = each_row(py, robot, &[&xs, &vs], |m, d, a, out| {
-        let start = out.len();
-        out.resize(start + 2 * n, 0.0);
-        rs_sd(m, d, &opts, a[0], a[1], &effects, &mut out[start..])
+    let out = each_row(py, robot, &[&xs, &vs], 2 * n, &|m, d, a, o| {
+        rs_sd(m, d, &opts, a[0], a[1], &effects, o)
     })?;
     out_rows(py, out, xs.rows, xs.stacked)
 }
