@@ -91,5 +91,14 @@ def test_short_campaign(paper_arm, tmp_path):
     }
     out = ftarm.campaign(paper_arm, spec, tmp_path / "c", jobs=1, progress=False)
     assert out["executed"] == 4 and len(out["records"]) == 4
-    assert (tmp_path / "c" / "runs.jsonl").exists()
-    assert "detection" in out["stats"] or out["stats"]
+    lines = (tmp_path / "c" / "runs.jsonl").read_text().splitlines()
+    assert len(lines) == 4
+    stats = out["stats"]
+    assert stats["runs"] == 4 and stats["failed_runs"] == 0
+    assert stats["faulty_runs"] + stats["fault_free_runs"] == 4
+    assert 0 <= stats["detected"] <= stats["faulty_runs"]
+    # A second call on the same folder without resume is refused, naming the folder.
+    with pytest.raises(ftarm.FdiError):
+        ftarm.campaign(paper_arm, spec, tmp_path / "c", jobs=1, progress=False)
+    again = ftarm.campaign(paper_arm, spec, tmp_path / "c", jobs=1, resume=True, progress=False)
+    assert again["executed"] == 0 and again["skipped"] == 4

@@ -128,3 +128,31 @@ def test_workspace_points_lie_within_reach():
     assert w["points"].shape == (2000, 3)
     assert w["volume"] > 0
     assert np.all(np.linalg.norm(w["points"], axis=1) < 1.2)
+
+
+def test_state_derivative_vanishes_at_the_equilibrium():
+    """At θe with the holding voltages of the linearisation, ẋ = 0 (paper §4.2); a stack gives
+    the single calls' rows."""
+    arm = ftarm.Robot.from_file(FIXTURES / "sirts.json")
+    q_e = np.radians([60.0, -4.0, 45.0, -31.0, 0.0])
+    v_e = ftarm.linearise(arm, q_e)["v0"]
+    x_e = np.concatenate([q_e, np.zeros(5)])
+    close("xdot at the equilibrium", ftarm.state_derivative(arm, x_e, v_e), np.zeros(10), tol=1e-9)
+    X = np.tile(x_e, (3, 1)) + RNG.normal(scale=0.01, size=(3, 10))
+    V = np.tile(v_e, (3, 1))
+    stacked = ftarm.state_derivative(arm, X, V)
+    for k in range(3):
+        np.testing.assert_array_equal(stacked[k], ftarm.state_derivative(arm, X[k], V[k]))
+
+
+def test_parallel_stack_equals_the_sequential_one():
+    """Stacks of ≥ 1024 states are split over threads: the same numbers as one by one."""
+    robot = ftarm.Robot.from_file(ROBOTS / "ur5.json")
+    q, qd, tau = random_q(robot, 3000), RNG.normal(size=(3000, 6)), RNG.normal(size=(3000, 6))
+    whole = ftarm.aba(robot, q, qd, tau)
+    parts = np.concatenate([ftarm.aba(robot, q[i:i + 500], qd[i:i + 500], tau[i:i + 500])
+                            for i in range(0, 3000, 500)])
+    np.testing.assert_array_equal(whole, parts)
+    H = ftarm.crba(robot, q)
+    assert H.shape == (3000, 6, 6)
+    np.testing.assert_array_equal(H[1234], ftarm.crba(robot, q[1234]))

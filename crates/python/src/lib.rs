@@ -51,29 +51,10 @@ fn _ftarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(fdi::campaign, m)?,
         wrap_pyfunction!(accommodation::locked_ik, m)?,
     ];
-    let mut names: Vec<String> = [
-        "Robot",
-        "Monitor",
-        "Log",
-        "Fmea",
-        "Supervisor",
-        "FtarmError",
-        "KinematicsError",
-        "DynamicsError",
-        "ControlError",
-        "FdiError",
-        "FmeaError",
-        "AccommodationError",
-        "LogError",
-        "ShapeError",
-    ]
-    .map(String::from)
-    .to_vec();
+    // `add_class`, `add_function` and `add` list each name in the module's `__all__`.
     for f in functions {
-        names.push(f.getattr("__name__")?.extract()?);
         m.add_function(f)?;
     }
-    m.add("__all__", names)?;
-    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.setattr("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
