@@ -1,0 +1,419 @@
+//! The rigid and actuated dynamics of ftarm-dynamics, with the names Pinocchio and the
+//! Robotics Toolbox use. Every function takes one state ((n,) arrays) or a stack of T states
+//! ((T, n) arrays, e.g. a whole log), looped in Rust with the GIL released (split over
+//! rayon's threads from `PARALLEL_MIN` states).
+
+use crate::arrays::{In, Rows, out_mats, out_rows, rows, same_rows};
+use crate::errors::{IntoPy, OrRaise};
+use crate::robot::Robot;
+use ftarm_dynamics::{
+    Data, DynamicsError, DynamicsOptions, FaultEffects, FaultSet, Model, SimOptions, SimulatedArm,
+    aba as rs_aba, coriolis_matrix, crba as rs_crba, forward_dynamics as rs_fd,
+    gravity as rs_gravity, nonlinear_effects, rnea as rs_rnea, state_derivative as rs_sd,
+};
+use numpy::IntoPyArray;
+use numpy::ndarray::Array2;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Stacks of at least this many states are split over rayon's threads (`RAYON_NUM_THREADS`),
+/// in chunks of `CHUNK` states with one scratch each; smaller ones run on the calling thread.
+const PARALLEL_MIN: usize = 1024;
+/// States per parallel chunk (one `Data` scratch per chunk).
+const CHUNK: usize = 256;
+
+/// The per-state work: model, scratch, the input rows, the output row to fill.
+type RowFn<'f, E> =
+    dyn Fn(&Model, &mut Data, &[&[f64]], &mut [f64]) -> Result<(), E> + Send + Sync + 'f;
+
+/// Runs `f` on states `first..` of `inputs`, one output row of `width` each into `out`.
+fn run_rows<E>(
+    model: &Model,
+    data: &mut Data,
+    inputs: &[&Rows<'_>],
+    first: usize,
+    width: usize,
+    out: &mut [f64],
+    f: &RowFn<'_, E>,
+) -> Result<(), E> {
+    let mut args: Vec<&[f64]> = Vec::with_capacity(inputs.len());
+    for (i, o) in out.chunks_exact_mut(width).enumerate() {
+        args.clear();
+        args.extend(inputs.iter().map(|r| r.row(first + i)));
+        f(model, data, &args, o)?;
+    }
+    Ok(())
+}
+
+/// Runs `f` on every state of `inputs` (same row counts), each writing `width` outputs, with
+/// the GIL released for a stack. An error is that of the first failing state.
+fn each_row<E: IntoPy + Send>(
+    py: Python<'_>,
+    robot: &Robot,
+    inputs: &[&Rows<'_>],
+    width: usize,
+    f: &RowFn<'_, E>,
+) -> PyResult<Vec<f64>> {
+    use rayon::prelude::*;
+    let t = inputs[0].rows;
+    let model = robot.model()?;
+    let mut out = vec![0.0; t * width];
+    let work = |out: &mut [f64]| -> PyResult<Result<(), E>> {
+        if t < PARALLEL_MIN {
+            return robot.with_data(|m, d| run_rows(m, d, inputs, 0, width, out, f));
+        }
+        let results: Vec<Result<(), E>> = out
+            .par_chunks_mut(CHUNK * width)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let mut data = Data::new(model);
+                run_rows(model, &mut data, inputs, c * CHUNK, width, chunk, f)
+            })
+            .collect();
+        Ok(results.into_iter().collect())
+    };
+    // One state is over in well under a microsecond: releasing and retaking the GIL would
+    // cost more than the work.
+    let r = if t > 1 {
+        py.detach(|| work(&mut out))
+    } else {
+        work(&mut out)
+    }?;
+    r.or_raise()?;
+    Ok(out)
+}
+
+/// The (n,) / (T, n) arguments `named`, checked for shape and for one row count.
+fn inputs<'a>(named: &'a [(&str, &In<'_>)], n: usize) -> PyResult<Vec<Rows<'a>>> {
+    let rs: Vec<Rows<'a>> = named
+        .iter()
+        .map(|(name, a)| rows(name, a, n))
+        .collect::<PyResult<_>>()?;
+    let pairs: Vec<(&str, &Rows<'_>)> = named.iter().map(|(nm, _)| *nm).zip(rs.iter()).collect();
+    same_rows(&pairs)?;
+    Ok(rs)
+}
+
+fn vec_out(
+    py: Python<'_>,
+    robot: &Robot,
+    named: &[(&str, &In<'_>)],
+    f: &RowFn<'_, DynamicsError>,
+) -> PyResult<Py<PyAny>> {
+    let n = robot.dof();
+    let rs = inputs(named, n)?;
+    let refs: Vec<&Rows<'_>> = rs.iter().collect();
+    let out = each_row(py, robot, &refs, n, f)?;
+    out_rows(py, out, rs[0].rows, rs[0].stacked)
+}
+
+fn mat_out(
+    py: Python<'_>,
+    robot: &Robot,
+    named: &[(&str, &In<'_>)],
+    f: &RowFn<'_, DynamicsError>,
+) -> PyResult<Py<PyAny>> {
+    let n = robot.dof();
+    let rs = inputs(named, n)?;
+    let refs: Vec<&Rows<'_>> = rs.iter().collect();
+    let out = each_row(py, robot, &refs, n * n, f)?;
+    out_mats(py, out, rs[0].rows, n, n, rs[0].stacked)
+}
+
+/// `m` into `o` in row-major order (numpy's), from nalgebra's column-major.
+fn write_row_major(o: &mut [f64], m: &nalgebra::DMatrix<f64>) {
+    let c = m.ncols();
+    for i in 0..m.nrows() {
+        for j in 0..c {
+            o[i * c + j] = m[(i, j)];
+        }
+    }
+}
+
+fn finite(what: &str, v: &[f64]) -> Result<(), DynamicsError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(DynamicsError::NonFiniteInput {
+            what: what.into(),
+            index: i,
+            value: v[i],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Inverse dynamics τ = H(q)·q̈ + C(q, q̇)·q̇ + g(q) [N·m], recursive Newton–Euler
+/// (Featherstone 2008, §5.3).
+///
+/// Pinocchio: `pin.rnea(model, data, q, v, a)`; RTB: `robot.rne(q, qd, qdd)`.
+/// q, qd, qdd: (n,) or stacked (T, n).
+#[pyfunction]
+pub fn rnea(
+    py: Python<'_>,
+    robot: &Robot,
+    q: In<'_>,
+    qd: In<'_>,
+    qdd: In<'_>,
+) -> PyResult<Py<PyAny>> {
+    vec_out(
+        py,
+        robot,
+        &[("q", &q), ("qd", &qd), ("qdd", &qdd)],
+        &|m, d, a, o| {
+            finite("q", a[0])?;
+            finite("qd", a[1])?;
+            finite("qdd", a[2])?;
+            o.copy_from_slice(rs_rnea(m, d, a[0], a[1], a[2]).as_slice());
+            Ok(())
+        },
+    )
+}
+
+/// Nonlinear effects C(q, q̇)·q̇ + g(q) [N·m] (RNEA with q̈ = 0).
+///
+/// Pinocchio: `pin.nonLinearEffects(model, data, q, v)`; RTB: `robot.rne(q, qd, 0)`.
+#[pyfunction]
+pub fn nle(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<PyAny>> {
+    vec_out(py, robot, &[("q", &q), ("qd", &qd)], &|m, d, a, o| {
+        finite("q", a[0])?;
+        finite("qd", a[1])?;
+        o.copy_from_slice(nonlinear_effects(m, d, a[0], a[1]).as_slice());
+        Ok(())
+    })
+}
+
+/// Generalised gravity g(q) [N·m].
+///
+/// Pinocchio: `pin.computeGeneralizedGravity(model, data, q)`; RTB: `robot.gravload(q)`.
+#[pyfunction]
+pub fn gravity(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
+    vec_out(py, robot, &[("q", &q)], &|m, d, a, o| {
+        finite("q", a[0])?;
+        o.copy_from_slice(rs_gravity(m, d, a[0]).as_slice());
+        Ok(())
+    })
+}
+
+/// Joint-space inertia H(q) [kg·m²], (n, n) or (T, n, n), both triangles filled, by the
+/// composite-rigid-body algorithm (Featherstone 2008, §6.2). No rotor inertia (see
+/// `inertia(..., actuated=True)`).
+///
+/// Pinocchio: `pin.crba(model, data, q)` (which fills the upper triangle only);
+/// RTB: `robot.inertia(q)` with Jm = 0.
+#[pyfunction]
+pub fn crba(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
+    mat_out(py, robot, &[("q", &q)], &|m, d, a, o| {
+        finite("q", a[0])?;
+        write_row_major(o, rs_crba(m, d, a[0]));
+        Ok(())
+    })
+}
+
+/// H(q) as `crba`; `actuated=True` adds the reflected rotor inertia Ia·N² on the diagonal
+/// (RTB's `inertia` with the motors' Jm·G²).
+#[pyfunction]
+#[pyo3(signature = (robot, q, actuated=false))]
+pub fn inertia(py: Python<'_>, robot: &Robot, q: In<'_>, actuated: bool) -> PyResult<Py<PyAny>> {
+    mat_out(py, robot, &[("q", &q)], &move |m, d, a, o| {
+        finite("q", a[0])?;
+        write_row_major(o, rs_crba(m, d, a[0]));
+        if actuated {
+            let n = m.dof();
+            for j in 0..n {
+                o[j * n + j] += m.reflected_inertia()[j];
+            }
+        }
+        Ok(())
+    })
+}
+
+/// Coriolis matrix C(q, q̇) with Ḣ − 2C skew-symmetric [N·m·s], (n, n) or (T, n, n).
+///
+/// Pinocchio: `pin.computeCoriolisMatrix(model, data, q, v)`; RTB: `robot.coriolis(q, qd)`.
+#[pyfunction]
+pub fn coriolis(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<PyAny>> {
+    mat_out(py, robot, &[("q", &q), ("qd", &qd)], &|m, d, a, o| {
+        finite("q", a[0])?;
+        finite("qd", a[1])?;
+        write_row_major(o, coriolis_matrix(m, d, a[0], a[1]));
+        Ok(())
+    })
+}
+
+/// Forward dynamics q̈ [rad/s²] of the rigid arm under joint torques τ, by the
+/// articulated-body algorithm (Featherstone 2008, §7.3).
+///
+/// Pinocchio: `pin.aba(model, data, q, v, tau)`; RTB: `robot.accel(q, qd, tau)`.
+#[pyfunction]
+pub fn aba(
+    py: Python<'_>,
+    robot: &Robot,
+    q: In<'_>,
+    qd: In<'_>,
+    tau: In<'_>,
+) -> PyResult<Py<PyAny>> {
+    vec_out(
+        py,
+        robot,
+        &[("q", &q), ("qd", &qd), ("tau", &tau)],
+        &|m, d, a, o| {
+            o.copy_from_slice(rs_aba(m, d, a[0], a[1], a[2])?.as_slice());
+            Ok(())
+        },
+    )
+}
+
+/// Forward dynamics q̈ = H⁻¹(τ − C·q̇ − g) [rad/s²] by CRBA and an LDLᵀ solve (the same
+/// numbers as `aba` to rounding).
+///
+/// Pinocchio: `pin.forwardDynamics` without constraints / `pin.aba`; RTB: `robot.accel`.
+#[pyfunction]
+pub fn forward_dynamics(
+    py: Python<'_>,
+    robot: &Robot,
+    q: In<'_>,
+    qd: In<'_>,
+    tau: In<'_>,
+) -> PyResult<Py<PyAny>> {
+    vec_out(
+        py,
+        robot,
+        &[("q", &q), ("qd", &qd), ("tau", &tau)],
+        &|m, d, a, o| {
+            o.copy_from_slice(rs_fd(m, d, a[0], a[1], a[2])?.as_slice());
+            Ok(())
+        },
+    )
+}
+
+/// A fault list (dicts as in the scenario files, e.g. `{"type": "locked", "joint": 2,
+/// "onset": 0.5}`; joints 1-based) as a FaultSet.
+pub fn faults_of(py: Python<'_>, faults: Option<&Bound<'_, PyAny>>) -> PyResult<FaultSet> {
+    let Some(f) = faults else {
+        return Ok(FaultSet::new());
+    };
+    let text: String = py.import("json")?.call_method1("dumps", (f,))?.extract()?;
+    serde_json::from_str(&text)
+        .map_err(|e| crate::errors::DynamicsError::new_err(format!("invalid fault: {e}")))
+}
+
+/// The actuated state derivative ẋ = f(x, v) for x = (q, q̇) (2n,) and amplifier voltages v
+/// (n,) [V]: motors, gears, friction (Karnopp stick–slip), with `faults` active at time `t`
+/// (paper eqs. 1–4). Stacked: x (T, 2n), v (T, n) → (T, 2n).
+///
+/// No Pinocchio/RTB equivalent (they have no motor model); the rigid part is `aba`.
+#[pyfunction]
+#[pyo3(signature = (robot, x, v, faults=None, t=0.0))]
+pub fn state_derivative(
+    py: Python<'_>,
+    robot: &Robot,
+    x: In<'_>,
+    v: In<'_>,
+    faults: Option<&Bound<'_, PyAny>>,
+    t: f64,
+) -> PyResult<Py<PyAny>> {
+    let n = robot.dof();
+    let set = faults_of(py, faults)?;
+    set.validate(n).or_raise()?;
+    let xs = rows("x", &x, 2 * n)?;
+    let vs = rows("v", &v, n)?;
+    same_rows(&[("x", &xs), ("v", &vs)])?;
+    let mut effects = FaultEffects::nominal(n);
+    set.effects_at(t, &mut effects);
+    let opts = DynamicsOptions::default();
+    let out = each_row(py, robot, &[&xs, &vs], 2 * n, &|m, d, a, o| {
+        rs_sd(m, d, &opts, a[0], a[1], &effects, o)
+    })?;
+    out_rows(py, out, xs.rows, xs.stacked)
+}
+
+enum Voltage {
+    Constant(Vec<f64>),
+    Callback(Py<PyAny>),
+}
+
+/// Simulates the actuated arm from (q0, qd0) for `duration` [s], sampled every `dt` [s]
+/// (RK4, substeps ≤ 0.5 ms), with `faults`. `voltage` is the amplifier command [V]: None
+/// (zero), a constant (n,), or a callable `voltage(t, q_measured) -> (n,)` held between
+/// samples. Returns a dict of t (T,), q, qd, v, tau (T, n) and faults (list of labels).
+///
+/// RTB: `robot.fdyn(T, q0, torque_fn)` (rigid, torque-driven); Pinocchio has no simulator.
+#[pyfunction]
+#[pyo3(signature = (robot, q0, qd0, duration, dt, voltage=None, faults=None))]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    robot: &Robot,
+    q0: In<'_>,
+    qd0: In<'_>,
+    duration: f64,
+    dt: f64,
+    voltage: Option<&Bound<'_, PyAny>>,
+    faults: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let n = robot.dof();
+    let model = robot.model()?.clone();
+    let q0 = crate::arrays::vector("q0", &q0, n)?;
+    let qd0 = crate::arrays::vector("qd0", &qd0, n)?;
+    let set = faults_of(py, faults)?;
+    let cmd = match voltage {
+        None => Voltage::Constant(vec![0.0; n]),
+        Some(v) if v.is_callable() => Voltage::Callback(v.clone().unbind()),
+        Some(v) => {
+            let a: In<'_> = v.extract()?;
+            Voltage::Constant(crate::arrays::vector("voltage", &a, n)?)
+        }
+    };
+    let mut arm = SimulatedArm::new(model, &q0, &qd0, set, SimOptions::default()).or_raise()?;
+    let series = match cmd {
+        Voltage::Constant(c) => py
+            .detach(|| ftarm_dynamics::simulate(&mut arm, duration, dt, |_, _| c.clone()))
+            .or_raise()?,
+        Voltage::Callback(f) => {
+            let mut failure: Option<PyErr> = None;
+            let s = ftarm_dynamics::simulate(&mut arm, duration, dt, |t, y| {
+                let r = f.call1(py, (t, y.to_vec().into_pyarray(py))).and_then(|o| {
+                    let o = o.into_bound(py);
+                    let a: In<'_> = o.extract()?;
+                    crate::arrays::vector("voltage(t, q)", &a, n)
+                });
+                match r {
+                    Ok(v) => v,
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        vec![0.0; n]
+                    }
+                }
+            });
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            s.or_raise()?
+        }
+    };
+    series_dict(py, &series, n)
+}
+
+fn series_dict<'py>(
+    py: Python<'py>,
+    s: &ftarm_dynamics::TimeSeries,
+    n: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let t: Vec<f64> = s.samples.iter().map(|x| x.t).collect();
+    let len = t.len();
+    d.set_item("t", t.into_pyarray(py))?;
+    let field = |which: usize| -> PyResult<_> {
+        let v: Vec<f64> = s
+            .samples
+            .iter()
+            .flat_map(|x| [&x.q, &x.qd, &x.v, &x.tau][which].iter().copied())
+            .collect();
+        Array2::from_shape_vec((len, n), v)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    };
+    for (which, name) in ["q", "qd", "v", "tau"].iter().enumerate() {
+        d.set_item(*name, field(which)?.into_pyarray(py))?;
+    }
+    let labels: Vec<String> = s.samples.iter().map(|x| x.faults.join("; ")).collect();
+    d.set_item("faults", labels)?;
+    Ok(d)
+}
