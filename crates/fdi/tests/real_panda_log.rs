@@ -106,8 +106,7 @@ fn gaz_et_al_inertias_shrink_the_residual_against_the_urdfs() {
     let dir = root.join("../shared/data/franka-panda-gaz2019");
     let table = read_franka(&FrankaFiles::gaz(&dir, "exciting_traj"), Budget::default()).unwrap();
     let residual = |robot: &str| {
-        let model =
-            Arc::new(Model::new(&Robot::from_file(root.join(robot)).unwrap()).unwrap());
+        let model = Arc::new(Model::new(&Robot::from_file(root.join(robot)).unwrap()).unwrap());
         let n = model.dof();
         let gaz = TorqueModel::from_file(
             &model,
@@ -129,7 +128,13 @@ fn gaz_et_al_inertias_shrink_the_residual_against_the_urdfs() {
         );
     }
     for j in 0..6 {
-        assert!(theirs[j] < urdf[j], "joint {}: {} vs {}", j + 1, theirs[j], urdf[j]);
+        assert!(
+            theirs[j] < urdf[j],
+            "joint {}: {} vs {}",
+            j + 1,
+            theirs[j],
+            urdf[j]
+        );
     }
     assert!(theirs.iter().sum::<f64>() < 0.5 * urdf.iter().sum::<f64>());
 }
