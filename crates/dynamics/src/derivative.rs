@@ -320,19 +320,15 @@ fn joint_torques<D: Dim>(
     with_nle: bool,
 ) -> (bool, bool) {
     let n = d.value();
-    let (q, qd) = (&q[..n], &qd[..n]);
-    applied_voltage(model, v, effects, data.applied_voltage.as_mut_slice());
-    let gain = &model.input_gain().as_slice()[..n];
+    drive_and_stop_torques(d, model, data, options, q, qd, v, effects);
+    let qd = &qd[..n];
     let visc = &model.viscous_joint().as_slice()[..n];
     let coul = &model.coulomb_joint().as_slice()[..n];
-    let limits = &model.limits()[..n];
     let e = effects;
-    let (torque_lost, gain_scale) = (&e.torque_lost[..n], &e.gain_scale[..n]);
     let (coulomb_scale, viscous_scale) = (&e.coulomb_scale[..n], &e.viscous_scale[..n]);
     let (additive_torque, additive_acc) = (&e.additive_torque[..n], &e.additive_acceleration[..n]);
     let (locked, brake_capacity) = (&e.locked[..n], &e.brake_capacity[..n]);
     let Data {
-        applied_voltage: va,
         motor_torque,
         stop_torque,
         stuck,
@@ -344,9 +340,7 @@ fn joint_torques<D: Dim>(
         nle,
         ..
     } = data;
-    let va = &va.as_slice()[..n];
-    let motor_torque = &mut motor_torque.as_mut_slice()[..n];
-    let stop_torque = &mut stop_torque.as_mut_slice()[..n];
+    let (motor_torque, stop_torque) = (&motor_torque.as_slice()[..n], &stop_torque.as_slice()[..n]);
     let stuck = &mut stuck[..n];
     let lock_torque = &mut lock_torque.as_mut_slice()[..n];
     let level = &mut level.as_mut_slice()[..n];
@@ -356,22 +350,12 @@ fn joint_torques<D: Dim>(
     let nle = &nle.as_slice()[..n];
     let band = options.stick.velocity_band;
     let mut any_candidate = false;
-    let mut any_accel_fault = false;
     for i in 0..n {
-        let motor = if torque_lost[i] {
-            0.0
-        } else {
-            gain_scale[i] * gain[i] * va[i]
-        };
-        motor_torque[i] = motor;
-        let stop = options.stops.map_or(0.0, |s| {
-            let l = limits[i];
-            s.torque(q[i], qd[i], l.min, l.max)
-        });
-        stop_torque[i] = stop;
         let coulomb_level = coulomb_scale[i] * coul[i];
         let b = if with_nle { nle[i] } else { 0.0 };
-        let mut tau = motor - viscous_scale[i] * visc[i] * qd[i] - b + stop + additive_torque[i];
+        let mut tau = motor_torque[i] - viscous_scale[i] * visc[i] * qd[i] - b
+            + stop_torque[i]
+            + additive_torque[i];
         stuck[i] = false;
         lock_torque[i] = 0.0;
         if locked[i] {
@@ -389,33 +373,71 @@ fn joint_torques<D: Dim>(
                 tau += f;
             }
         } else {
-            let f = match options.coulomb {
-                CoulombFriction::Off => 0.0,
-                CoulombFriction::Sign => -coulomb_level * sign0(qd[i]),
-                CoulombFriction::Smooth { velocity_scale } => {
-                    -coulomb_level * (qd[i] / velocity_scale).tanh()
-                }
-                CoulombFriction::StickSlip => {
-                    if qd[i].abs() < band {
-                        stuck[i] = true;
-                        level[i] = coulomb_level;
-                        any_candidate = true;
-                        0.0
-                    } else {
-                        -coulomb_level * sign0(qd[i])
-                    }
-                }
-            };
+            let (f, candidate) = free_joint_friction(options.coulomb, band, coulomb_level, qd[i]);
+            if candidate {
+                stuck[i] = true;
+                level[i] = coulomb_level;
+                any_candidate = true;
+            }
             friction_torque[i] = f;
             tau += f;
-        }
-        if additive_acc[i] != 0.0 {
-            any_accel_fault = true;
         }
         rhs2[i] = tau;
         target[i] = -qd[i] / options.stick.relaxation_time;
     }
-    (any_candidate, any_accel_fault)
+    (any_candidate, additive_acc.iter().any(|&a| a != 0.0))
+}
+
+/// What the drives and the end stops apply at each joint: the motor torque (0 if lost, the
+/// amplifier's gain fault applied) into `data.motor_torque`, and the stop torque into
+/// `data.stop_torque` (0 without stops).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn drive_and_stop_torques<D: Dim>(
+    d: D,
+    model: &Model,
+    data: &mut Data,
+    options: &DynamicsOptions,
+    q: &[f64],
+    qd: &[f64],
+    v: &[f64],
+    effects: &FaultEffects,
+) {
+    let n = d.value();
+    let (q, qd) = (&q[..n], &qd[..n]);
+    applied_voltage(model, v, effects, data.applied_voltage.as_mut_slice());
+    let gain = &model.input_gain().as_slice()[..n];
+    let limits = &model.limits()[..n];
+    let (torque_lost, gain_scale) = (&effects.torque_lost[..n], &effects.gain_scale[..n]);
+    let va = &data.applied_voltage.as_slice()[..n];
+    let motor_torque = &mut data.motor_torque.as_mut_slice()[..n];
+    let stop_torque = &mut data.stop_torque.as_mut_slice()[..n];
+    for i in 0..n {
+        motor_torque[i] = if torque_lost[i] {
+            0.0
+        } else {
+            gain_scale[i] * gain[i] * va[i]
+        };
+        stop_torque[i] = options.stops.map_or(0.0, |s| {
+            let l = limits[i];
+            s.torque(q[i], qd[i], l.min, l.max)
+        });
+    }
+}
+
+/// The friction torque at a joint that is not locked, and whether the joint is a stick
+/// candidate (Karnopp's band, [`CoulombFriction::StickSlip`]: its friction is then solved for).
+#[inline(always)]
+fn free_joint_friction(coulomb: CoulombFriction, band: f64, level: f64, qd: f64) -> (f64, bool) {
+    match coulomb {
+        CoulombFriction::Off => (0.0, false),
+        CoulombFriction::Sign => (-level * sign0(qd), false),
+        CoulombFriction::Smooth { velocity_scale } => {
+            (-level * (qd / velocity_scale).tanh(), false)
+        }
+        CoulombFriction::StickSlip if qd.abs() < band => (0.0, true),
+        CoulombFriction::StickSlip => (-level * sign0(qd), false),
+    }
 }
 
 /// [`state_derivative`] returning a new vector (allocates; for finite differences and tests).

@@ -251,19 +251,7 @@ pub(crate) fn stick_slip_solve<D: Dim>(
             }
         }
         let k = idx.len();
-        // Reduced system M_FF·θ̈_F = τ_F − M_FS·a_S.
-        for (r, &i) in idx.iter().enumerate() {
-            let mut s = tau[i];
-            for j in 0..n {
-                if stuck[j] {
-                    s -= m[i + j * n] * target[j];
-                }
-            }
-            rhs[r] = s;
-            for (c, &j) in idx.iter().enumerate() {
-                chol[r + c * n] = m[i + j * n];
-            }
-        }
+        reduced_system(n, m, stuck, idx, tau, target, rhs, chol);
         if k > 0 {
             ldlt_in_place(chol, k, n)?;
             ldlt_solve(chol, k, n, &mut rhs[..k]);
@@ -287,29 +275,78 @@ pub(crate) fn stick_slip_solve<D: Dim>(
                 f += m[s + j * n] * qdd[j];
             }
             fric[s] = f;
-            let lv = level[s];
-            let ratio = if lv.is_infinite() {
-                0.0
-            } else {
-                f.abs() / lv.max(f64::MIN_POSITIVE)
-            };
-            if ratio > 1.0 && worst.is_none_or(|(_, r)| ratio > r) {
-                worst = Some((s, ratio));
-            }
+            overload(s, f, level[s], &mut worst);
         }
         let Some((s, _)) = worst else {
             return Ok(());
         };
-        stuck[s] = false;
-        let lv = level[s];
-        let f = if qd[s] != 0.0 {
-            -lv * qd[s].signum()
-        } else {
-            lv * fric[s].signum()
-        };
-        fric[s] = f;
-        tau[s] += f;
+        slip(s, stuck, level, qd, fric, tau);
     }
+}
+
+/// The reduced system M_FF·θ̈_F = τ_F − M_FS·a_S over the free joints `idx`: its matrix into
+/// `chol` (leading dimension n) and its right-hand side into `rhs`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn reduced_system(
+    n: usize,
+    m: &[f64],
+    stuck: &[bool],
+    idx: &[usize],
+    tau: &[f64],
+    target: &[f64],
+    rhs: &mut [f64],
+    chol: &mut [f64],
+) {
+    for (r, &i) in idx.iter().enumerate() {
+        let mut s = tau[i];
+        for j in 0..n {
+            if stuck[j] {
+                s -= m[i + j * n] * target[j];
+            }
+        }
+        rhs[r] = s;
+        for (c, &j) in idx.iter().enumerate() {
+            chol[r + c * n] = m[i + j * n];
+        }
+    }
+}
+
+/// Records candidate `s` in `worst` if its sticking friction `f` exceeds its `level` by a
+/// larger ratio |f|/level than the worst so far (Karnopp: that one slips first). An infinite
+/// level (a rigid lock) always holds.
+#[inline(always)]
+fn overload(s: usize, f: f64, level: f64, worst: &mut Option<(usize, f64)>) {
+    let ratio = if level.is_infinite() {
+        0.0
+    } else {
+        f.abs() / level.max(f64::MIN_POSITIVE)
+    };
+    if ratio > 1.0 && worst.is_none_or(|(_, r)| ratio > r) {
+        *worst = Some((s, ratio));
+    }
+}
+
+/// Candidate `s` slips: it leaves the stuck set with the sliding friction −level·sign(θ̇) (at
+/// θ̇ = 0, against the torque it could not hold), recorded in `fric` and added to `tau`.
+#[inline(always)]
+fn slip(
+    s: usize,
+    stuck: &mut [bool],
+    level: &[f64],
+    qd: &[f64],
+    fric: &mut [f64],
+    tau: &mut [f64],
+) {
+    stuck[s] = false;
+    let lv = level[s];
+    let f = if qd[s] != 0.0 {
+        -lv * qd[s].signum()
+    } else {
+        lv * fric[s].signum()
+    };
+    fric[s] = f;
+    tau[s] += f;
 }
 
 /// [`stick_slip_solve`]'s Karnopp solve by the articulated-body algorithm: the same candidates,
@@ -368,27 +405,11 @@ pub(crate) fn stick_slip_aba<D: Dim>(
             }
             let f = carried[s] - tau[s];
             fric[s] = f;
-            let lv = level[s];
-            let ratio = if lv.is_infinite() {
-                0.0
-            } else {
-                f.abs() / lv.max(f64::MIN_POSITIVE)
-            };
-            if ratio > 1.0 && worst.is_none_or(|(_, r)| ratio > r) {
-                worst = Some((s, ratio));
-            }
+            overload(s, f, level[s], &mut worst);
         }
         let Some((s, _)) = worst else {
             return Ok(());
         };
-        stuck[s] = false;
-        let lv = level[s];
-        let f = if qd[s] != 0.0 {
-            -lv * qd[s].signum()
-        } else {
-            lv * fric[s].signum()
-        };
-        fric[s] = f;
-        tau[s] += f;
+        slip(s, &mut stuck[..n], level, qd, fric, tau);
     }
 }

@@ -251,7 +251,6 @@ impl DormandPrince {
         t1: f64,
         x: &mut [f64],
     ) -> Result<StepStats> {
-        let n = x.len();
         let o = self.options;
         let mut stats = StepStats::default();
         let mut t = t0;
@@ -263,46 +262,11 @@ impl DormandPrince {
             if last {
                 h = t1 - t;
             }
-            // Stages 2…7.
-            let mut finite = true;
-            for s in 1..7 {
-                for i in 0..n {
-                    let mut acc = 0.0;
-                    for (r, a) in A[s].iter().enumerate().take(s) {
-                        acc += a * self.k[r][i];
-                    }
-                    self.tmp[i] = x[i] + h * acc;
-                }
-                let (before, after) = self.k.split_at_mut(s);
-                let _ = before;
-                match f(t + C[s] * h, &self.tmp, &mut after[0]) {
-                    Ok(()) => {}
-                    Err(DynamicsError::NonFiniteInput { what, .. }) if what == "x" => {
-                        finite = false;
-                        break;
-                    }
-                    Err(e) => return Err(e),
-                }
-            }
-            let mut err = f64::INFINITY;
-            if finite {
-                // x_new is the stage-7 argument (b = row 7 of A, FSAL).
-                self.x_new.copy_from_slice(&self.tmp);
-                let mut sum = 0.0;
-                for i in 0..n {
-                    let mut e = 0.0;
-                    for (r, c) in E.iter().enumerate() {
-                        e += c * self.k[r][i];
-                    }
-                    let sc = o.atol + o.rtol * x[i].abs().max(self.x_new[i].abs());
-                    let r = h * e / sc;
-                    sum += r * r;
-                }
-                err = (sum / n.max(1) as f64).sqrt();
-                if !err.is_finite() {
-                    err = f64::INFINITY;
-                }
-            }
+            let err = if self.stages(f, t, h, x)? {
+                self.error_norm(h, x)
+            } else {
+                f64::INFINITY
+            };
             if err <= 1.0 {
                 t = if last { t1 } else { t + h };
                 x.copy_from_slice(&self.x_new);
@@ -343,6 +307,54 @@ impl DormandPrince {
         self.stats.accepted += stats.accepted;
         self.stats.rejected += stats.rejected;
         Ok(stats)
+    }
+
+    /// Stages 2…7 of a step of size `h` from (t, x), into `self.k[1..]`, the last stage's
+    /// argument (the 5th-order solution, FSAL) left in `self.tmp`. False if a stage's state
+    /// was not finite (the step is then rejected, not the run).
+    fn stages(&mut self, f: &mut Rhs<'_>, t: f64, h: f64, x: &[f64]) -> Result<bool> {
+        let n = x.len();
+        for s in 1..7 {
+            for i in 0..n {
+                let mut acc = 0.0;
+                for (r, a) in A[s].iter().enumerate().take(s) {
+                    acc += a * self.k[r][i];
+                }
+                self.tmp[i] = x[i] + h * acc;
+            }
+            let (before, after) = self.k.split_at_mut(s);
+            let _ = before;
+            match f(t + C[s] * h, &self.tmp, &mut after[0]) {
+                Ok(()) => {}
+                Err(DynamicsError::NonFiniteInput { what, .. }) if what == "x" => {
+                    return Ok(false);
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(true)
+    }
+
+    /// The step's error estimate, the RMS of h·Σ e_r·k_r scaled by atol + rtol·max(|x|,
+    /// |x_new|) (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4), with `self.x_new` set to
+    /// the 5th-order solution; ∞ if not finite.
+    fn error_norm(&mut self, h: f64, x: &[f64]) -> f64 {
+        let n = x.len();
+        let o = self.options;
+        // x_new is the stage-7 argument (b = row 7 of A, FSAL).
+        self.x_new.copy_from_slice(&self.tmp);
+        let mut sum = 0.0;
+        for i in 0..n {
+            let mut e = 0.0;
+            for (r, c) in E.iter().enumerate() {
+                e += c * self.k[r][i];
+            }
+            let sc = o.atol + o.rtol * x[i].abs().max(self.x_new[i].abs());
+            let r = h * e / sc;
+            sum += r * r;
+        }
+        let err = (sum / n.max(1) as f64).sqrt();
+        if err.is_finite() { err } else { f64::INFINITY }
     }
 }
 

@@ -710,37 +710,56 @@ fn aba_inertias<D: Dim>(
         if j == 0 {
             break;
         }
-        // Into frame j−1: rotate by R, then move the origin by p (P = [p×]):
-        // a' = RaRᵀ + P·b'ᵀ − b'·P − P·c'·P, b' ← RbRᵀ + P·c', n' = Rn + p × Rf, f' = Rf.
         let l = &links[j];
         let r = JointRot::at(l, cs[j], sn[j]);
-        let p = &l.trans;
-        let (ra, rb, rc) = match l.place {
-            // A dense placement: R = P·Rz(θ) once, then plain 3×3 products.
-            Place::Dense(_) => {
-                let rm = r.matrix();
-                (
-                    congruence(&rm, &ia),
-                    congruence(&rm, &ib),
-                    congruence(&rm, &ic),
-                )
-            }
-            _ => (r.conj(&ia), rot_general(&r, &ib), r.conj(&ic)),
-        };
-        let pc = skew_mul(p, &rc);
-        let bp = mul_skew(&rb, p);
-        let a_par = ra - bp - bp.transpose() - mul_skew(&pc, p);
-        let b_par = rb + pc;
-        let rf = r.mul(&pf);
-        let n_par = r.mul(&pn) + p.cross(&rf);
+        let (a_par, b_par, c_par, n_par, f_par) = to_parent(l, &r, (&ia, &ib, &ic), (&pn, &pf));
         let (lp, sp) = (&links[j - 1], &mut ab[j - 1]);
         sp.a = lp.j_o + a_par;
         sp.b = skew(&lp.h) + b_par;
-        sp.c = rc + Matrix3::from_diagonal_element(lp.mass);
+        sp.c = c_par + Matrix3::from_diagonal_element(lp.mass);
         sp.pn = sp.bn + n_par;
-        sp.pf = sp.bf + rf;
+        sp.pf = sp.bf + f_par;
     }
     Ok(())
+}
+
+/// An articulated inertia (a, b, c blocks) and bias force (n, f) of link `l`'s body, carried
+/// into its parent's frame: rotate by R, then move the origin by p (P = [p×]):
+/// a' = RaRᵀ + P·b'ᵀ − b'·P − P·c'·P, b' ← RbRᵀ + P·c', c' = RcRᵀ, n' = Rn + p × Rf, f' = Rf.
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn to_parent(
+    l: &Link,
+    r: &JointRot<'_>,
+    (ia, ib, ic): (&Matrix3<f64>, &Matrix3<f64>, &Matrix3<f64>),
+    (pn, pf): (&Vector3<f64>, &Vector3<f64>),
+) -> (
+    Matrix3<f64>,
+    Matrix3<f64>,
+    Matrix3<f64>,
+    Vector3<f64>,
+    Vector3<f64>,
+) {
+    let p = &l.trans;
+    let (ra, rb, rc) = match l.place {
+        // A dense placement: R = P·Rz(θ) once, then plain 3×3 products.
+        Place::Dense(_) => {
+            let rm = r.matrix();
+            (
+                congruence(&rm, ia),
+                congruence(&rm, ib),
+                congruence(&rm, ic),
+            )
+        }
+        _ => (r.conj(ia), rot_general(r, ib), r.conj(ic)),
+    };
+    let pc = skew_mul(p, &rc);
+    let bp = mul_skew(&rb, p);
+    let a_par = ra - bp - bp.transpose() - mul_skew(&pc, p);
+    let b_par = rb + pc;
+    let rf = r.mul(pf);
+    let n_par = r.mul(pn) + p.cross(&rf);
+    (a_par, b_par, rc, n_par, rf)
 }
 
 /// u·wᵀ.
