@@ -250,32 +250,14 @@ impl Sirts5r {
             // The paper's sin θ2 and cos θ2 (both over B1² + B2², which atan2 does not need).
             let t2 = (z1 * b1 - z2 * b2).atan2(z1 * b2 + z2 * b1);
             let t4 = pitch - t2 - t3;
-            let raw = [t1, t2, t3, t4, yaw];
-            let mut q = [0.0; SIRTS_DOF];
-            for (i, (v, lim)) in raw.iter().zip(self.limits()).enumerate() {
-                q[i] = lim.wrap_into(*v).unwrap_or_else(|| wrap_pi(*v));
-            }
-            let violations: Vec<usize> = q
-                .iter()
-                .zip(self.limits())
-                .enumerate()
-                .filter(|(_, (v, lim))| !lim.contains(**v))
-                .map(|(i, _)| i)
-                .collect();
+            let (q, violations) = self.within_limits([t1, t2, t3, t4, yaw]);
             let reached = self.forward(&q);
             let position_error = (reached.p - p).norm();
             let orientation_error = rotation_angle(&(reached.rotation_matrix().transpose() * r));
-            // Which side of the shoulder–wrist line the elbow is on, in world terms: the
-            // cross product of (wrist − shoulder) and (elbow − shoulder) in the arm plane is
-            // −D3·D4·sin θ3; the arm plane's radial axis points along ±(cos θ1, sin θ1).
-            let wrist_radial = l.d3 * t2.cos() + l.d4 * (t2 + t3).cos();
-            let side = s3 * wrist_radial.signum();
             let elbow = if branches.len() == 1 || s3 == 0.0 {
                 Elbow::Straight
-            } else if side > 0.0 {
-                Elbow::Down
             } else {
-                Elbow::Up
+                elbow_side(l.d3, l.d4, t2, t3)
             };
             let theta3_positive = t3 >= 0.0;
             out.push(ClosedIkSolution {
@@ -292,6 +274,32 @@ impl Sirts5r {
         }
         Ok(())
     }
+
+    /// Raw joint angles wrapped into each joint's limits where a turn brings them in (else to
+    /// (−π, π]), with the joints still outside.
+    fn within_limits(&self, raw: [f64; SIRTS_DOF]) -> ([f64; SIRTS_DOF], Vec<usize>) {
+        let mut q = [0.0; SIRTS_DOF];
+        for (i, (v, lim)) in raw.iter().zip(self.limits()).enumerate() {
+            q[i] = lim.wrap_into(*v).unwrap_or_else(|| wrap_pi(*v));
+        }
+        let violations: Vec<usize> = q
+            .iter()
+            .zip(self.limits())
+            .enumerate()
+            .filter(|(_, (v, lim))| !lim.contains(**v))
+            .map(|(i, _)| i)
+            .collect();
+        (q, violations)
+    }
+}
+
+/// Which side of the shoulder–wrist line a bent elbow is on, in world terms: the cross product
+/// of (wrist − shoulder) and (elbow − shoulder) in the arm plane is −D3·D4·sin θ3; the arm
+/// plane's radial axis points along ±(cos θ1, sin θ1).
+fn elbow_side(d3: f64, d4: f64, t2: f64, t3: f64) -> Elbow {
+    let wrist_radial = d3 * t2.cos() + d4 * (t2 + t3).cos();
+    let side = t3.sin() * wrist_radial.signum();
+    if side > 0.0 { Elbow::Down } else { Elbow::Up }
 }
 
 fn pose(p: &Vector3<f64>, r: &Matrix3<f64>) -> Isometry3<f64> {

@@ -274,38 +274,8 @@ impl Robot {
         for (i, jf) in file.joints.iter().enumerate() {
             let j = i + 1;
             let (pre, post, axis) = placement_parts(j, &jf.placement)?;
+            check_kind_and_limits(j, jf)?;
             let [lo, hi] = jf.limits_deg;
-            match jf.kind {
-                JointKind::Prismatic => {
-                    return Err(field_err(
-                        j,
-                        "kind",
-                        "only revolute (and continuous) joints are supported",
-                    ));
-                }
-                JointKind::Continuous if !is_unbounded(&jf.limits_deg) => {
-                    return Err(field_err(
-                        j,
-                        "limits_deg",
-                        "a continuous joint has no limits: drop limits_deg, or make it revolute",
-                    ));
-                }
-                JointKind::Revolute if is_unbounded(&jf.limits_deg) => {
-                    return Err(field_err(
-                        j,
-                        "limits_deg",
-                        "missing: a revolute joint needs limits (a joint without limits is \
-                         kind \"continuous\")",
-                    ));
-                }
-                JointKind::Revolute if !lo.is_finite() || !hi.is_finite() => {
-                    return Err(field_err(j, "limits_deg", "limits must be finite"));
-                }
-                _ => {}
-            }
-            if lo > hi {
-                return Err(field_err(j, "limits_deg", &format!("min {lo} > max {hi}")));
-            }
             joints.push(Joint {
                 name: jf.name.clone().unwrap_or_else(|| format!("joint{j}")),
                 placement: carry * pre,
@@ -327,33 +297,9 @@ impl Robot {
                 validate_actuator(j, a)?;
             }
             actuators.push(jf.actuator);
-            if let Some(p) = jf.servo_poles_rad_s
-                && let Some(x) = p.iter().find(|x| !(x.is_finite() && **x < 0.0))
-            {
-                return Err(field_err(
-                    j,
-                    "servo_poles_rad_s",
-                    &format!("{x} is not a negative number (a stable real pole)"),
-                ));
-            }
+            check_servo_poles(j, jf)?;
         }
-        let with_poles = file
-            .joints
-            .iter()
-            .filter(|jf| jf.servo_poles_rad_s.is_some())
-            .count();
-        if with_poles != 0 && with_poles != file.joints.len() {
-            let j = file
-                .joints
-                .iter()
-                .position(|jf| jf.servo_poles_rad_s.is_none())
-                .map_or(1, |i| i + 1);
-            return Err(field_err(
-                j,
-                "servo_poles_rad_s",
-                "missing: give every joint's servo pole pair, or none (the design then derives them)",
-            ));
-        }
+        check_poles_all_or_none(&file)?;
         let tool = match &file.tool {
             Some(t) => {
                 let (x, _) = general_placement(t).map_err(|r| robot_err("tool", &r))?;
@@ -808,4 +754,78 @@ pub fn from_json_in(text: &str, dir: &Path, selection: &ChainSelection) -> Resul
         robot: Robot::new(file)?,
         import: Some(import.summary),
     })
+}
+
+/// A joint's kind against its limits: revolute joints need finite limits, continuous ones
+/// none, and min ≤ max (robot-file joint `j`, 1-based).
+fn check_kind_and_limits(j: usize, jf: &JointFile) -> Result<()> {
+    let [lo, hi] = jf.limits_deg;
+    match jf.kind {
+        JointKind::Prismatic => {
+            return Err(field_err(
+                j,
+                "kind",
+                "only revolute (and continuous) joints are supported",
+            ));
+        }
+        JointKind::Continuous if !is_unbounded(&jf.limits_deg) => {
+            return Err(field_err(
+                j,
+                "limits_deg",
+                "a continuous joint has no limits: drop limits_deg, or make it revolute",
+            ));
+        }
+        JointKind::Revolute if is_unbounded(&jf.limits_deg) => {
+            return Err(field_err(
+                j,
+                "limits_deg",
+                "missing: a revolute joint needs limits (a joint without limits is \
+                 kind \"continuous\")",
+            ));
+        }
+        JointKind::Revolute if !lo.is_finite() || !hi.is_finite() => {
+            return Err(field_err(j, "limits_deg", "limits must be finite"));
+        }
+        _ => {}
+    }
+    if lo > hi {
+        return Err(field_err(j, "limits_deg", &format!("min {lo} > max {hi}")));
+    }
+    Ok(())
+}
+
+/// A joint's servo poles, if given, are negative reals (stable).
+fn check_servo_poles(j: usize, jf: &JointFile) -> Result<()> {
+    if let Some(p) = jf.servo_poles_rad_s
+        && let Some(x) = p.iter().find(|x| !(x.is_finite() && **x < 0.0))
+    {
+        return Err(field_err(
+            j,
+            "servo_poles_rad_s",
+            &format!("{x} is not a negative number (a stable real pole)"),
+        ));
+    }
+    Ok(())
+}
+
+/// Servo poles are given for every joint or for none.
+fn check_poles_all_or_none(file: &RobotFile) -> Result<()> {
+    let with_poles = file
+        .joints
+        .iter()
+        .filter(|jf| jf.servo_poles_rad_s.is_some())
+        .count();
+    if with_poles != 0 && with_poles != file.joints.len() {
+        let j = file
+            .joints
+            .iter()
+            .position(|jf| jf.servo_poles_rad_s.is_none())
+            .map_or(1, |i| i + 1);
+        return Err(field_err(
+            j,
+            "servo_poles_rad_s",
+            "missing: give every joint's servo pole pair, or none (the design then derives them)",
+        ));
+    }
+    Ok(())
 }

@@ -43,9 +43,11 @@
 //! # Ok::<(), ftarm_kinematics::KinematicsError>(())
 //! ```
 
-use crate::chain::Chain;
+use crate::chain::{Chain, Joint};
 use crate::error::{KinematicsError, Result};
-use crate::robot::{GeneralPlacement, JointFile, JointKind, LinkFile, Placement, Robot, RobotFile};
+use crate::robot::{
+    GeneralPlacement, JointFile, JointKind, LinkFile, LinkInertia, Placement, Robot, RobotFile,
+};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -513,39 +515,16 @@ fn joint_motion(j: &urdf_rs::Joint, value: f64) -> Isometry3<f64> {
     }
 }
 
+/// The URDF's chain from `selection`'s base to its tip as a robot file: the chain's revolute
+/// and continuous joints, fixed joints folded in, the bodies below each chain joint lumped into
+/// its link, joints off the chain welded at their zero (or mimic) value, and what was done
+/// recorded in the summary.
 fn convert_full(
     u: &urdf_rs::Robot,
     selection: &ChainSelection,
 ) -> Result<(RobotFile, ImportSummary)> {
     let tree = Tree::new(u)?;
-    let roots: Vec<&str> = u
-        .links
-        .iter()
-        .map(|l| l.name.as_str())
-        .filter(|l| !tree.parent.contains_key(l))
-        .collect();
-    let base: &str = match &selection.base {
-        Some(b) => {
-            tree.check_link("base", b, u)?;
-            tree.links
-                .get_key_value(b.as_str())
-                .map(|(k, _)| *k)
-                .unwrap_or_default()
-        }
-        None => match roots.as_slice() {
-            [r] => r,
-            [] => return Err(not_serial("", "no root link".to_owned())),
-            many => {
-                return Err(not_serial(
-                    many[1],
-                    format!(
-                        "several root links: {} (choose the base with --base)",
-                        many.join(", ")
-                    ),
-                ));
-            }
-        },
-    };
+    let base = select_base(&tree, u, selection)?;
     let root = *tree.ancestors(base)?.last().unwrap_or(&base);
     let tip: &str = match &selection.tip {
         Some(t) => {
@@ -557,7 +536,70 @@ fn convert_full(
         }
         None => tree.default_tip(base)?,
     };
-    // The path base → tip, as joints.
+    let mut summary = ImportSummary {
+        root: root.to_owned(),
+        base: base.to_owned(),
+        tip: tip.to_owned(),
+        ..Default::default()
+    };
+    let path = chain_path(&tree, base, tip)?;
+    let chain = chain_joints(&path, base, tip, &mut summary)?;
+    let walk = walk_subtree(&tree, &path, &chain, base, tip, &mut summary)?;
+    let joints = joint_files(&path, &chain, &walk, &mut summary);
+    let note = format!(
+        "Imported from URDF: {}; gravity assumed (0, 0, -9.81) m/s^2; no actuator data.",
+        summary.line()
+    );
+    let name = if u.name.trim().is_empty() {
+        "urdf".to_owned()
+    } else {
+        u.name.clone()
+    };
+    let file = RobotFile {
+        name,
+        note: Some(note),
+        gravity: URDF_GRAVITY,
+        joints,
+        tool: (walk.tool != Isometry3::identity()).then(|| general(&walk.tool, [0.0, 0.0, 1.0])),
+    };
+    Ok((file, summary))
+}
+
+/// The base link: the one chosen, or else the tree's only root.
+fn select_base<'a>(
+    tree: &Tree<'a>,
+    u: &'a urdf_rs::Robot,
+    selection: &ChainSelection,
+) -> Result<&'a str> {
+    if let Some(b) = &selection.base {
+        tree.check_link("base", b, u)?;
+        return Ok(tree
+            .links
+            .get_key_value(b.as_str())
+            .map(|(k, _)| *k)
+            .unwrap_or_default());
+    }
+    let roots: Vec<&str> = u
+        .links
+        .iter()
+        .map(|l| l.name.as_str())
+        .filter(|l| !tree.parent.contains_key(l))
+        .collect();
+    match roots.as_slice() {
+        [r] => Ok(r),
+        [] => Err(not_serial("", "no root link".to_owned())),
+        many => Err(not_serial(
+            many[1],
+            format!(
+                "several root links: {} (choose the base with --base)",
+                many.join(", ")
+            ),
+        )),
+    }
+}
+
+/// The joints on the path base → tip, in that order.
+fn chain_path<'a>(tree: &Tree<'a>, base: &str, tip: &'a str) -> Result<Vec<&'a urdf_rs::Joint>> {
     let up = tree.ancestors(tip)?;
     let Some(k) = up.iter().position(|l| *l == base) else {
         return Err(KinematicsError::UrdfTipNotBelowBase {
@@ -566,15 +608,19 @@ fn convert_full(
             above: up[1..].join(", "),
         });
     };
-    let path: Vec<&urdf_rs::Joint> = up[..k].iter().rev().map(|l| tree.parent[l]).collect();
-    let mut summary = ImportSummary {
-        root: root.to_owned(),
-        base: base.to_owned(),
-        tip: tip.to_owned(),
-        ..Default::default()
-    };
+    Ok(up[..k].iter().rev().map(|l| tree.parent[l]).collect())
+}
+
+/// The path's moving joints, each with its 1-based place in the chain; fixed joints are
+/// folded in, and any other kind on the path is refused.
+fn chain_joints<'a>(
+    path: &[&'a urdf_rs::Joint],
+    base: &str,
+    tip: &str,
+    summary: &mut ImportSummary,
+) -> Result<HashMap<&'a str, usize>> {
     let mut chain: HashMap<&str, usize> = HashMap::new();
-    for j in &path {
+    for j in path {
         match j.joint_type {
             urdf_rs::JointType::Fixed => summary.folded.push(j.name.clone()),
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
@@ -594,9 +640,29 @@ fn convert_full(
             }
         }
     }
+    Ok(chain)
+}
+
+/// What the walk of the base's subtree finds: each chain joint's placement in its parent
+/// segment, each segment's lumped body (0 = fixed to the base), and the tip's pose in the last
+/// segment.
+struct Walk {
+    placements: Vec<Isometry3<f64>>,
+    bodies: Vec<Option<Body>>,
+    tool: Isometry3<f64>,
+}
+
+/// Walks the base's subtree. Segment s (0 = fixed to the base, k = moved by chain joint k) and
+/// the link's pose in the segment's frame (the chain joint's frame after rotation).
+fn walk_subtree(
+    tree: &Tree<'_>,
+    path: &[&urdf_rs::Joint],
+    chain: &HashMap<&str, usize>,
+    base: &str,
+    tip: &str,
+    summary: &mut ImportSummary,
+) -> Result<Walk> {
     let n = chain.len();
-    // Walk the base's subtree. Segment s (0 = fixed to the base, k = moved by chain joint k)
-    // and the link's pose in the segment's frame (the chain joint's frame after rotation).
     let mut placements = vec![Isometry3::identity(); n];
     let mut bodies: Vec<Option<Body>> = vec![None; n + 1];
     let mut tool = Isometry3::identity();
@@ -632,25 +698,49 @@ fn convert_full(
                 next.push((j.child.link.as_str(), k, Isometry3::identity()));
             } else {
                 let on_path = path.iter().any(|p| p.name == j.name);
-                let motion = if j.joint_type == urdf_rs::JointType::Fixed {
-                    Isometry3::identity()
-                } else {
-                    let (value, mimics) = weld_value(&tree, j, &chain, 0)?;
-                    summary.welded.push(WeldedJoint {
-                        name: j.name.clone(),
-                        kind: urdf_kind(&j.joint_type),
-                        value,
-                        mimics,
-                    });
-                    joint_motion(j, value)
-                };
                 debug_assert!(!on_path || j.joint_type == urdf_rs::JointType::Fixed);
+                let motion = welded_motion(tree, j, chain, summary)?;
                 next.push((j.child.link.as_str(), seg, origin * motion));
             }
         }
         stack.extend(next.into_iter().rev());
     }
-    let mut joints = Vec::with_capacity(n);
+    Ok(Walk {
+        placements,
+        bodies,
+        tool,
+    })
+}
+
+/// The motion of a joint off the chain, welded at its zero (or mimic) value and recorded as
+/// welded; none for a fixed joint.
+fn welded_motion(
+    tree: &Tree<'_>,
+    j: &urdf_rs::Joint,
+    chain: &HashMap<&str, usize>,
+    summary: &mut ImportSummary,
+) -> Result<Isometry3<f64>> {
+    if j.joint_type == urdf_rs::JointType::Fixed {
+        return Ok(Isometry3::identity());
+    }
+    let (value, mimics) = weld_value(tree, j, chain, 0)?;
+    summary.welded.push(WeldedJoint {
+        name: j.name.clone(),
+        kind: urdf_kind(&j.joint_type),
+        value,
+        mimics,
+    });
+    Ok(joint_motion(j, value))
+}
+
+/// The robot file's joints: kind, limits, placement and lumped link of each chain joint.
+fn joint_files(
+    path: &[&urdf_rs::Joint],
+    chain: &HashMap<&str, usize>,
+    walk: &Walk,
+    summary: &mut ImportSummary,
+) -> Vec<JointFile> {
+    let mut joints = Vec::with_capacity(chain.len());
     for (i, j) in path
         .iter()
         .filter(|j| chain.contains_key(j.name.as_str()))
@@ -666,7 +756,7 @@ fn convert_full(
             )
         };
         // A link without mass is massless, not unknown: the dynamics can use it.
-        let link = bodies[i + 1].map_or(
+        let link = walk.bodies[i + 1].map_or(
             LinkFile {
                 mass: 0.0,
                 com: [0.0; 3],
@@ -678,30 +768,14 @@ fn convert_full(
         joints.push(JointFile {
             name: Some(j.name.clone()),
             kind,
-            placement: Placement::General(general(&placements[i], *j.axis.xyz)),
+            placement: Placement::General(general(&walk.placements[i], *j.axis.xyz)),
             limits_deg,
             link: Some(link),
             actuator: None,
             servo_poles_rad_s: None,
         });
     }
-    let note = format!(
-        "Imported from URDF: {}; gravity assumed (0, 0, -9.81) m/s^2; no actuator data.",
-        summary.line()
-    );
-    let name = if u.name.trim().is_empty() {
-        "urdf".to_owned()
-    } else {
-        u.name.clone()
-    };
-    let file = RobotFile {
-        name,
-        note: Some(note),
-        gravity: URDF_GRAVITY,
-        joints,
-        tool: (tool != Isometry3::identity()).then(|| general(&tool, [0.0, 0.0, 1.0])),
-    };
-    Ok((file, summary))
+    joints
 }
 
 /// XML attribute escaping.
@@ -758,80 +832,8 @@ pub fn to_urdf(robot: &Robot) -> String {
     let mut parent = "base_link".to_owned();
     for (i, j) in chain.joints().iter().enumerate() {
         let child = format!("link{}", i + 1);
-        match robot.link(i) {
-            Some(l) => {
-                let c = l.com;
-                let t = l.inertia;
-                let _ = writeln!(s, r#"  <link name="{child}">"#);
-                let _ = writeln!(s, "    <inertial>");
-                let _ = writeln!(
-                    s,
-                    r#"      <origin xyz="{} {} {}" rpy="0 0 0"/>"#,
-                    num(c.x),
-                    num(c.y),
-                    num(c.z)
-                );
-                let _ = writeln!(s, r#"      <mass value="{}"/>"#, l.mass);
-                let _ = writeln!(
-                    s,
-                    r#"      <inertia ixx="{}" ixy="{}" ixz="{}" iyy="{}" iyz="{}" izz="{}"/>"#,
-                    num(t[(0, 0)]),
-                    num(t[(0, 1)]),
-                    num(t[(0, 2)]),
-                    num(t[(1, 1)]),
-                    num(t[(1, 2)]),
-                    num(t[(2, 2)])
-                );
-                let _ = writeln!(s, "    </inertial>");
-                let _ = writeln!(s, "  </link>");
-            }
-            None => {
-                let _ = writeln!(s, r#"  <link name="{child}"/>"#);
-            }
-        }
-        let a = j.axis;
-        let (effort, dynamics) = match robot.actuator(i) {
-            Some(act) => (
-                act.gear_ratio * act.torque_constant * act.amplifier_gain * act.voltage_limit,
-                Some((
-                    act.gear_ratio * act.gear_ratio * act.viscous,
-                    act.gear_ratio * act.coulomb,
-                )),
-            ),
-            None => (0.0, None),
-        };
-        // A joint without limits is URDF's `continuous` (its <limit> then carries only the effort).
-        let unbounded = !j.limits.min.is_finite() && !j.limits.max.is_finite();
-        let kind = if unbounded { "continuous" } else { "revolute" };
-        let _ = writeln!(s, r#"  <joint name="{}" type="{kind}">"#, esc(&j.name));
-        let _ = writeln!(s, r#"    <parent link="{parent}"/>"#);
-        let _ = writeln!(s, r#"    <child link="{child}"/>"#);
-        let _ = writeln!(s, "    <origin {}/>", origin_attrs(&j.placement));
-        let _ = writeln!(
-            s,
-            r#"    <axis xyz="{} {} {}"/>"#,
-            num(a.x),
-            num(a.y),
-            num(a.z)
-        );
-        if unbounded {
-            let _ = writeln!(s, r#"    <limit effort="{}" velocity="0"/>"#, num(effort));
-        } else {
-            let _ = writeln!(
-                s,
-                r#"    <limit lower="{}" upper="{}" effort="{}" velocity="0"/>"#,
-                num(j.limits.min),
-                num(j.limits.max),
-                num(effort)
-            );
-        }
-        if let Some((damping, friction)) = dynamics {
-            let _ = writeln!(
-                s,
-                r#"    <dynamics damping="{damping}" friction="{friction}"/>"#
-            );
-        }
-        let _ = writeln!(s, "  </joint>");
+        link_xml(&mut s, &child, robot.link(i));
+        joint_xml(&mut s, robot, i, j, &parent, &child);
         parent = child;
     }
     let _ = writeln!(s, r#"  <link name="tool"/>"#);
@@ -842,4 +844,85 @@ pub fn to_urdf(robot: &Robot) -> String {
     let _ = writeln!(s, "  </joint>");
     let _ = writeln!(s, "</robot>");
     s
+}
+
+/// A `<link>` element: with its `<inertial>` (origin at the centre of mass) where the link's
+/// inertial parameters are known, else empty.
+fn link_xml(s: &mut String, child: &str, link: Option<&LinkInertia>) {
+    let Some(l) = link else {
+        let _ = writeln!(s, r#"  <link name="{child}"/>"#);
+        return;
+    };
+    let c = l.com;
+    let t = l.inertia;
+    let _ = writeln!(s, r#"  <link name="{child}">"#);
+    let _ = writeln!(s, "    <inertial>");
+    let _ = writeln!(
+        s,
+        r#"      <origin xyz="{} {} {}" rpy="0 0 0"/>"#,
+        num(c.x),
+        num(c.y),
+        num(c.z)
+    );
+    let _ = writeln!(s, r#"      <mass value="{}"/>"#, l.mass);
+    let _ = writeln!(
+        s,
+        r#"      <inertia ixx="{}" ixy="{}" ixz="{}" iyy="{}" iyz="{}" izz="{}"/>"#,
+        num(t[(0, 0)]),
+        num(t[(0, 1)]),
+        num(t[(0, 2)]),
+        num(t[(1, 1)]),
+        num(t[(1, 2)]),
+        num(t[(2, 2)])
+    );
+    let _ = writeln!(s, "    </inertial>");
+    let _ = writeln!(s, "  </link>");
+}
+
+/// Chain joint `i` as a `<joint>` element from `parent` to `child`: its origin, axis, limits
+/// (the effort at full amplifier input where the actuator is known) and joint-side friction.
+fn joint_xml(s: &mut String, robot: &Robot, i: usize, j: &Joint, parent: &str, child: &str) {
+    let a = j.axis;
+    let (effort, dynamics) = match robot.actuator(i) {
+        Some(act) => (
+            act.gear_ratio * act.torque_constant * act.amplifier_gain * act.voltage_limit,
+            Some((
+                act.gear_ratio * act.gear_ratio * act.viscous,
+                act.gear_ratio * act.coulomb,
+            )),
+        ),
+        None => (0.0, None),
+    };
+    // A joint without limits is URDF's `continuous` (its <limit> then carries only the effort).
+    let unbounded = !j.limits.min.is_finite() && !j.limits.max.is_finite();
+    let kind = if unbounded { "continuous" } else { "revolute" };
+    let _ = writeln!(s, r#"  <joint name="{}" type="{kind}">"#, esc(&j.name));
+    let _ = writeln!(s, r#"    <parent link="{parent}"/>"#);
+    let _ = writeln!(s, r#"    <child link="{child}"/>"#);
+    let _ = writeln!(s, "    <origin {}/>", origin_attrs(&j.placement));
+    let _ = writeln!(
+        s,
+        r#"    <axis xyz="{} {} {}"/>"#,
+        num(a.x),
+        num(a.y),
+        num(a.z)
+    );
+    if unbounded {
+        let _ = writeln!(s, r#"    <limit effort="{}" velocity="0"/>"#, num(effort));
+    } else {
+        let _ = writeln!(
+            s,
+            r#"    <limit lower="{}" upper="{}" effort="{}" velocity="0"/>"#,
+            num(j.limits.min),
+            num(j.limits.max),
+            num(effort)
+        );
+    }
+    if let Some((damping, friction)) = dynamics {
+        let _ = writeln!(
+            s,
+            r#"    <dynamics damping="{damping}" friction="{friction}"/>"#
+        );
+    }
+    let _ = writeln!(s, "  </joint>");
 }
