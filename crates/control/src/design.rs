@@ -525,38 +525,14 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
         _ => derive_poles(&lin, op, opts.dt, &opts.pole_rule, asked.as_ref())?,
     };
     let integral = asked.as_ref().map(|int| resolve_integral(&resolved, int));
-    let (controller, controller_d) = if opts.method == Method::Lqr {
-        let w = opts
-            .lqr
-            .as_ref()
-            .ok_or_else(|| ControlError::InvalidOption {
-                name: "lqr".to_owned(),
-                reason: "the LQR method needs the weights Q and R".to_owned(),
-            })?;
-        if integral_source == Some(IntegralSource::Given) {
-            return Err(ControlError::InvalidOption {
-                name: "integral".to_owned(),
-                reason: "integral action is designed by pole placement, not with the LQR method"
-                    .to_owned(),
-            });
-        }
-        let c = lqr(&lin.A, &lin.B, w, &opts.riccati)?.placement;
-        let d = dlqr(&model.phi, &model.gamma, w, opts.dt, &opts.riccati)?.placement;
-        (c, Some(d))
-    } else {
-        let cp = &resolved;
-        if cp.len() != 2 * n {
-            return Err(ControlError::PoleCount {
-                expected: 2 * n,
-                got: cp.len(),
-            });
-        }
-        let c = match &integral {
-            None => place(&lin.A, &lin.B, cp, opts.method, &opts.place)?,
-            Some(int) => place_integral(&lin, cp, int, opts)?,
-        };
-        (c, None)
-    };
+    let (controller, controller_d) = controller_design(
+        &lin,
+        &model,
+        &resolved,
+        integral.as_ref(),
+        integral_source,
+        opts,
+    )?;
     // The controller's poles: requested ones, or for LQR the Hamiltonian's stable eigenvalues
     // (which the default observer poles are a multiple of).
     let cp: Vec<Complex<f64>> = if opts.method == Method::Lqr {
@@ -564,41 +540,7 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
     } else {
         resolved
     };
-    let (observer, observer_poles, observer_placement) = if opts.observer_method == Method::Kalman {
-        let w = opts
-            .kalman
-            .as_ref()
-            .ok_or_else(|| ControlError::InvalidOption {
-                name: "kalman".to_owned(),
-                reason: "the Kalman observer needs the noise covariances W and V".to_owned(),
-            })?;
-        let o = kalman(&lin.A, &lin.C, w, &opts.riccati)?.placement;
-        let d = dkalman(&lin.A, &lin.B, &lin.C, w, opts.dt, &opts.riccati)?.placement;
-        let poles = o.requested.clone();
-        (o, poles, d)
-    } else {
-        let observer_poles: Vec<Complex<f64>> = match &opts.observer_poles {
-            Some(p) => p.clone(),
-            None => cp.iter().map(|p| p * opts.observer_factor).collect(),
-        };
-        let observer = place_observer(
-            &lin.A,
-            &lin.C,
-            &observer_poles,
-            opts.observer_method,
-            &opts.place,
-        )?;
-        // Digital: exact discrete observer (poles e^{pT}).
-        let zpoles = map_poles(&observer_poles, opts.dt);
-        let observer_placement = place_observer(
-            &model.phi,
-            &lin.C,
-            &zpoles,
-            opts.observer_method,
-            &opts.place,
-        )?;
-        (observer, observer_poles, observer_placement)
-    };
+    let (observer, observer_poles, observer_placement) = observer_design(&lin, &model, &cp, opts)?;
     let observer_d =
         DiscreteObserver::exact(&lin.A, &lin.B, &lin.C, &observer_placement.k, opts.dt)?;
     let k = match &controller_d {
@@ -633,6 +575,96 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
         widen_band_over_dead_band(&mut d, arm);
     }
     Ok(d)
+}
+
+/// The controller: LQR on the continuous and the sampled model, or the placement of the
+/// resolved poles (with the integral action if asked), continuous only.
+fn controller_design(
+    lin: &LinearModel,
+    model: &Discrete,
+    resolved: &[Complex<f64>],
+    integral: Option<&IntegralOptions>,
+    integral_source: Option<IntegralSource>,
+    opts: &DesignOptions,
+) -> Result<(Placement, Option<Placement>)> {
+    let n = lin.A.nrows() / 2;
+    if opts.method == Method::Lqr {
+        let w = opts
+            .lqr
+            .as_ref()
+            .ok_or_else(|| ControlError::InvalidOption {
+                name: "lqr".to_owned(),
+                reason: "the LQR method needs the weights Q and R".to_owned(),
+            })?;
+        if integral_source == Some(IntegralSource::Given) {
+            return Err(ControlError::InvalidOption {
+                name: "integral".to_owned(),
+                reason: "integral action is designed by pole placement, not with the LQR method"
+                    .to_owned(),
+            });
+        }
+        let c = lqr(&lin.A, &lin.B, w, &opts.riccati)?.placement;
+        let d = dlqr(&model.phi, &model.gamma, w, opts.dt, &opts.riccati)?.placement;
+        Ok((c, Some(d)))
+    } else {
+        if resolved.len() != 2 * n {
+            return Err(ControlError::PoleCount {
+                expected: 2 * n,
+                got: resolved.len(),
+            });
+        }
+        let c = match integral {
+            None => place(&lin.A, &lin.B, resolved, opts.method, &opts.place)?,
+            Some(int) => place_integral(lin, resolved, int, opts)?,
+        };
+        Ok((c, None))
+    }
+}
+
+/// The observer: Kalman (continuous and sampled), or the placement of the observer poles
+/// (given, or the controller's times `observer_factor`) with its exact discrete counterpart
+/// (poles e^{pT}). Returns (continuous, its poles, discrete).
+fn observer_design(
+    lin: &LinearModel,
+    model: &Discrete,
+    cp: &[Complex<f64>],
+    opts: &DesignOptions,
+) -> Result<(Placement, Vec<Complex<f64>>, Placement)> {
+    if opts.observer_method == Method::Kalman {
+        let w = opts
+            .kalman
+            .as_ref()
+            .ok_or_else(|| ControlError::InvalidOption {
+                name: "kalman".to_owned(),
+                reason: "the Kalman observer needs the noise covariances W and V".to_owned(),
+            })?;
+        let o = kalman(&lin.A, &lin.C, w, &opts.riccati)?.placement;
+        let d = dkalman(&lin.A, &lin.B, &lin.C, w, opts.dt, &opts.riccati)?.placement;
+        let poles = o.requested.clone();
+        Ok((o, poles, d))
+    } else {
+        let observer_poles: Vec<Complex<f64>> = match &opts.observer_poles {
+            Some(p) => p.clone(),
+            None => cp.iter().map(|p| p * opts.observer_factor).collect(),
+        };
+        let observer = place_observer(
+            &lin.A,
+            &lin.C,
+            &observer_poles,
+            opts.observer_method,
+            &opts.place,
+        )?;
+        // Digital: exact discrete observer (poles e^{pT}).
+        let zpoles = map_poles(&observer_poles, opts.dt);
+        let observer_placement = place_observer(
+            &model.phi,
+            &lin.C,
+            &zpoles,
+            opts.observer_method,
+            &opts.place,
+        )?;
+        Ok((observer, observer_poles, observer_placement))
+    }
 }
 
 /// Margin of the default integral band over the PD part's Coulomb dead band.

@@ -212,6 +212,42 @@ pub fn solve(
     check_shape("B", b, n, m)?;
     check_shape(names.q, q, n, n)?;
     check_shape(names.r, r, m, m)?;
+    check_options(opts)?;
+    check_weights(q, r, names)?;
+    check_structure(time, a, b, q, names, opts)?;
+
+    // G = B·R⁻¹·Bᵀ, then the weights scaled by α (Q → α·Q, G → G/α) so that ‖α·Q‖_F = ‖G/α‖_F:
+    // both equations are homogeneous of degree one in (X, Q, R), so X(α·Q, α·R) = α·X and K is
+    // unchanged, while H is no longer dominated by one block (a Kalman filter with encoder-level
+    // measurement noise has ‖G‖ ≈ 1e13 against ‖W‖ ≈ 1, and the imaginary-axis test and the sign
+    // iteration would work at the rounding level of the larger block).
+    let rinv_bt = linalg::solve(names.r, r, &b.transpose())?;
+    let g = b * &rinv_bt;
+    let g = (&g + g.transpose()) * 0.5;
+    let alpha = match (g.norm(), q.norm()) {
+        (gn, qn) if gn > 0.0 && qn > 0.0 => (gn / qn).sqrt(),
+        _ => 1.0,
+    };
+    let g = &g / alpha;
+    let q_orig = q;
+    let q = &(q * alpha);
+
+    let (h, what, boundary) = boundary_matrix(time, a, &g, q)?;
+    let stable_eigenvalues = stable_poles(time, &h, (what, boundary), opts)?;
+    let (s, iterations) = sign(&h, opts)?;
+    let x = invariant_subspace(&s)?;
+    let x = (&x + x.transpose()) * (0.5 / alpha);
+    let relative_residual = residual(time, a, b, q_orig, r, &x)?;
+    Ok(RiccatiSolution {
+        x,
+        stable_eigenvalues,
+        relative_residual,
+        iterations,
+    })
+}
+
+/// The options' ranges: a stability margin in (0, 0.01), tol in (0, 1), at least one iteration.
+fn check_options(opts: &RiccatiOptions) -> Result<()> {
     if !(opts.stable_margin > 0.0 && opts.stable_margin < 1e-2) {
         return Err(ControlError::InvalidOption {
             name: "stable_margin".to_owned(),
@@ -227,10 +263,19 @@ pub fn solve(
             ),
         });
     }
-    check_weights(q, r, names)?;
+    Ok(())
+}
 
-    // Stabilisable (A, B): every unreachable mode stable; detectable (A, Q): every mode Q cannot
-    // see stable.
+/// Stabilisable (A, B): every unreachable mode stable; detectable (A, Q): every mode Q cannot
+/// see stable.
+fn check_structure(
+    time: Time,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    names: Names,
+    opts: &RiccatiOptions,
+) -> Result<()> {
     let scale = a.norm();
     let unstable = |modes: &[[f64; 2]]| -> Vec<Complex<f64>> {
         modes
@@ -259,29 +304,24 @@ pub fn solve(
     if !bad.is_empty() {
         return Err(structure_error(true, names.detectable, &bad));
     }
+    Ok(())
+}
 
-    // G = B·R⁻¹·Bᵀ, then the weights scaled by α (Q → α·Q, G → G/α) so that ‖α·Q‖_F = ‖G/α‖_F:
-    // both equations are homogeneous of degree one in (X, Q, R), so X(α·Q, α·R) = α·X and K is
-    // unchanged, while H is no longer dominated by one block (a Kalman filter with encoder-level
-    // measurement noise has ‖G‖ ≈ 1e13 against ‖W‖ ≈ 1, and the imaginary-axis test and the sign
-    // iteration would work at the rounding level of the larger block).
-    let rinv_bt = linalg::solve(names.r, r, &b.transpose())?;
-    let g = b * &rinv_bt;
-    let g = (&g + g.transpose()) * 0.5;
-    let alpha = match (g.norm(), q.norm()) {
-        (gn, qn) if gn > 0.0 && qn > 0.0 => (gn / qn).sqrt(),
-        _ => 1.0,
-    };
-    let g = &g / alpha;
-    let q_orig = q;
-    let q = &(q * alpha);
-
-    // The matrix whose stable invariant subspace is span [I; X].
+/// The matrix whose stable invariant subspace is span [I; X]: the Hamiltonian (continuous
+/// time), or the Cayley transform (L − M)⁻¹(L + M) of the symplectic pencil (discrete time);
+/// with the words for the errors (what it is, and the boundary of its stable region).
+fn boundary_matrix(
+    time: Time,
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, &'static str, &'static str)> {
+    let n = a.nrows();
     let mut h = DMatrix::zeros(2 * n, 2 * n);
     let (what, boundary) = match time {
         Time::Continuous => {
             h.view_mut((0, 0), (n, n)).copy_from(a);
-            h.view_mut((0, n), (n, n)).copy_from(&(-&g));
+            h.view_mut((0, n), (n, n)).copy_from(&(-g));
             h.view_mut((n, 0), (n, n)).copy_from(&(-q));
             h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
             ("Hamiltonian matrix", "imaginary axis")
@@ -291,13 +331,13 @@ pub fn solve(
             let id = DMatrix::<f64>::identity(n, n);
             let mut lm = DMatrix::zeros(2 * n, 2 * n);
             lm.view_mut((0, 0), (n, n)).copy_from(&(a - &id));
-            lm.view_mut((0, n), (n, n)).copy_from(&(-&g));
+            lm.view_mut((0, n), (n, n)).copy_from(&(-g));
             lm.view_mut((n, 0), (n, n)).copy_from(&(-q));
             lm.view_mut((n, n), (n, n))
                 .copy_from(&(&id - a.transpose()));
             let mut lp = DMatrix::zeros(2 * n, 2 * n);
             lp.view_mut((0, 0), (n, n)).copy_from(&(a + &id));
-            lp.view_mut((0, n), (n, n)).copy_from(&g);
+            lp.view_mut((0, n), (n, n)).copy_from(g);
             lp.view_mut((n, 0), (n, n)).copy_from(&(-q));
             lp.view_mut((n, n), (n, n))
                 .copy_from(&(&id + a.transpose()));
@@ -319,9 +359,19 @@ pub fn solve(
             ("symplectic pencil", "unit circle")
         }
     };
+    Ok((h, what, boundary))
+}
 
-    // No eigenvalue on the boundary; the n stable ones are the optimal closed-loop poles.
-    let eig = linalg::eigenvalues(&h)?;
+/// The n stable eigenvalues of `h`, mapped back to the closed-loop poles, with none on the
+/// boundary (within `opts.stable_margin`, relative to ‖h‖).
+fn stable_poles(
+    time: Time,
+    h: &DMatrix<f64>,
+    (what, boundary): (&str, &str),
+    opts: &RiccatiOptions,
+) -> Result<Vec<Complex<f64>>> {
+    let n = h.nrows() / 2;
+    let eig = linalg::eigenvalues(h)?;
     let hnorm = h.norm().max(f64::MIN_POSITIVE);
     let (closest, margin) = eig
         .iter()
@@ -346,12 +396,15 @@ pub fn solve(
             margin,
         });
     }
-    let stable_eigenvalues = PoleSet::new(&stable)
+    Ok(PoleSet::new(&stable)
         .map(|s| s.as_slice().to_vec())
-        .unwrap_or(stable);
+        .unwrap_or(stable))
+}
 
-    let (s, iterations) = sign(&h, opts)?;
-    // (S + I)·[I; X] = 0  ⇒  [S12; S22 + I]·X = −[S11 + I; S21].
+/// X from the matrix sign S of the Hamiltonian: (S + I)·[I; X] = 0 ⇒ [S12; S22 + I]·X =
+/// −[S11 + I; S21], in the least-squares sense (Roberts 1971; Higham 2008, §2.4), unsymmetrised.
+fn invariant_subspace(s: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+    let n = s.nrows() / 2;
     let mut lhs = DMatrix::zeros(2 * n, n);
     lhs.view_mut((0, 0), (n, n))
         .copy_from(&s.view((0, n), (n, n)));
@@ -366,20 +419,12 @@ pub fn solve(
         lhs[(n + i, i)] += 1.0;
         rhs[(i, i)] += 1.0;
     }
-    let x = linalg::least_squares(
+    linalg::least_squares(
         "stable invariant subspace [S12; S22 + I]",
         &lhs,
         &(-rhs),
         f64::EPSILON * (2 * n) as f64,
-    )?;
-    let x = (&x + x.transpose()) * (0.5 / alpha);
-    let relative_residual = residual(time, a, b, q_orig, r, &x)?;
-    Ok(RiccatiSolution {
-        x,
-        stable_eigenvalues,
-        relative_residual,
-        iterations,
-    })
+    )
 }
 
 /// sign(h) by the Newton iteration with Frobenius-norm scaling (Higham 2008, eq. 5.31 and

@@ -76,6 +76,9 @@ enum Slot {
     Pair(DMatrix<Complex<f64>>),
 }
 
+/// Each pole's first column in X, with its slot.
+type Slots = Vec<(usize, Slot)>;
+
 /// The robust placement (see the module docs). `set` is in canonical order.
 pub fn place(
     a: &DMatrix<f64>,
@@ -114,7 +117,65 @@ pub fn place(
     }
     let poles = set.as_slice();
 
-    // Real block form Λ: λ on the diagonal, [[a, b], [−b, a]] for a pair (x_r, x_i).
+    let lam = block_form(poles, n);
+
+    if r == n {
+        let k = &zpinv * u0.transpose() * (a - &lam);
+        return Ok(RobustGain {
+            k,
+            condition: 1.0,
+            sweeps: 0,
+        });
+    }
+
+    let (slots, mut x) = kernels(a, &u1, poles, r)?;
+
+    let abs_det = |x: &DMatrix<f64>| x.clone().lu().determinant().abs();
+    let mut sweeps = 0;
+    let mut det = abs_det(&x);
+    while sweeps < opts.max_sweeps {
+        for (j, slot) in &slots {
+            match slot {
+                Slot::Real(s) => update_real(&mut x, *j, s)?,
+                Slot::Pair(s) => update_pair(&mut x, *j, s, r)?,
+            }
+        }
+        sweeps += 1;
+        let new_det = abs_det(&x);
+        let change = (new_det - det).abs() / new_det.max(f64::MIN_POSITIVE);
+        det = new_det;
+        if change < opts.rtol && det > f64::EPSILON.sqrt() {
+            break;
+        }
+    }
+
+    // M = X Λ X⁻¹ (solve Xᵀ Mᵀ = (XΛ)ᵀ), K = Z⁺ U0ᵀ (A − M).
+    let lu = x.transpose().lu();
+    let mt = lu
+        .solve(&(&x * &lam).transpose())
+        .ok_or_else(|| ControlError::PlacementFailed {
+            reason: format!(
+                "the eigenvector matrix stayed singular (|det X| = {det:e}); the poles cannot be \
+                 assigned with independent eigenvectors"
+            ),
+        })?;
+    let k = &zpinv * u0.transpose() * (a - mt.transpose());
+
+    let (smin, smax) = eigenvector_extremes(&x, &slots, n)?;
+    Ok(RobustGain {
+        k,
+        condition: if smin > 0.0 {
+            smax / smin
+        } else {
+            f64::INFINITY
+        },
+        sweeps,
+    })
+}
+
+/// The real block form Λ of the poles: λ on the diagonal, [[a, b], [−b, a]] for a pair
+/// (columns x_r, x_i).
+fn block_form(poles: &[Complex<f64>], n: usize) -> DMatrix<f64> {
     let mut lam = DMatrix::zeros(n, n);
     let mut j = 0;
     while j < n {
@@ -130,20 +191,21 @@ pub fn place(
             j += 2;
         }
     }
+    lam
+}
 
-    if r == n {
-        let k = &zpinv * u0.transpose() * (a - &lam);
-        return Ok(RobustGain {
-            k,
-            condition: 1.0,
-            sweeps: 0,
-        });
-    }
-
-    // Kernels and the initial X: the (normalised) sum of the kernel's basis vectors, or, for the
-    // k-th repetition of a pole, its k-th basis vector, so that repeated poles start apart.
+/// Each pole's slot, the kernel of U1ᵀ(A − λI), and the initial X: the (normalised) sum of the
+/// kernel's basis vectors, or, for the k-th repetition of a pole, its k-th basis vector, so
+/// that repeated poles start apart.
+fn kernels(
+    a: &DMatrix<f64>,
+    u1: &DMatrix<f64>,
+    poles: &[Complex<f64>],
+    r: usize,
+) -> Result<(Slots, DMatrix<f64>)> {
+    let n = a.nrows();
     let u1t = u1.transpose();
-    let mut slots: Vec<(usize, Slot)> = Vec::new();
+    let mut slots: Slots = Vec::new();
     let mut x = DMatrix::zeros(n, n);
     let mut j = 0;
     while j < n {
@@ -172,82 +234,66 @@ pub fn place(
             j += 2;
         }
     }
+    Ok((slots, x))
+}
 
-    let abs_det = |x: &DMatrix<f64>| x.clone().lu().determinant().abs();
-    let mut sweeps = 0;
-    let mut det = abs_det(&x);
-    while sweeps < opts.max_sweeps {
-        for (j, slot) in &slots {
-            match slot {
-                Slot::Real(s) => {
-                    let w = complement(&remove_columns(&x, &[*j]))?;
-                    let y = s * (s.transpose() * &w);
-                    let ny = y.norm();
-                    if ny > NEGLIGIBLE {
-                        x.set_column(*j, &(y / ny).column(0));
-                    }
-                }
-                Slot::Pair(s) => {
-                    let w = complement(&remove_columns(&x, &[*j, *j + 1]))?;
-                    let g = to_complex(&w.transpose()) * s; // 2×r
-                    let half_i = Complex::new(0.0, 0.5);
-                    let mut jm = DMatrix::zeros(2, 2);
-                    jm[(0, 1)] = -half_i;
-                    jm[(1, 0)] = half_i;
-                    let h = g.adjoint() * jm * &g; // r×r Hermitian
-                    // Real symmetric embedding [[Re H, −Im H], [Im H, Re H]].
-                    let mut emb = DMatrix::zeros(2 * r, 2 * r);
-                    for p in 0..r {
-                        for q in 0..r {
-                            let hv = h[(p, q)];
-                            emb[(p, q)] = hv.re;
-                            emb[(p + r, q + r)] = hv.re;
-                            emb[(p, q + r)] = -hv.im;
-                            emb[(p + r, q)] = hv.im;
-                        }
-                    }
-                    let (values, vectors) = linalg::symmetric_eigen("pair update", &emb)?;
-                    let (best, val) = values
-                        .iter()
-                        .enumerate()
-                        .map(|(i, v)| (i, v.abs()))
-                        .max_by(|p, q| p.1.total_cmp(&q.1))
-                        .expect("r ≥ 1");
-                    if val > NEGLIGIBLE {
-                        let ev = vectors.column(best);
-                        let mu = DMatrix::from_fn(r, 1, |p, _| Complex::new(ev[p], ev[p + r]));
-                        let mut v = s * mu;
-                        v /= Complex::new(v.norm(), 0.0);
-                        x.set_column(*j, &v.map(|c| c.re).column(0));
-                        x.set_column(*j + 1, &v.map(|c| c.im).column(0));
-                    }
-                }
-            }
-        }
-        sweeps += 1;
-        let new_det = abs_det(&x);
-        let change = (new_det - det).abs() / new_det.max(f64::MIN_POSITIVE);
-        det = new_det;
-        if change < opts.rtol && det > f64::EPSILON.sqrt() {
-            break;
+/// A real pole's column of X: the kernel vector closest to the complement of the other
+/// columns, x_j ∝ S_j·S_jᵀ·w (Kautsky, Nichols & Van Dooren 1985, method 0).
+fn update_real(x: &mut DMatrix<f64>, j: usize, s: &DMatrix<f64>) -> Result<()> {
+    let w = complement(&remove_columns(x, &[j]))?;
+    let y = s * (s.transpose() * &w);
+    let ny = y.norm();
+    if ny > NEGLIGIBLE {
+        x.set_column(j, &(y / ny).column(0));
+    }
+    Ok(())
+}
+
+/// A conjugate pair's two columns of X: the kernel vector maximising the pair's angle to the
+/// other columns: the eigenvector of the largest |eigenvalue| of H (Tits & Yang 1996, §6.2),
+/// computed in its real symmetric embedding.
+fn update_pair(x: &mut DMatrix<f64>, j: usize, s: &DMatrix<Complex<f64>>, r: usize) -> Result<()> {
+    let w = complement(&remove_columns(x, &[j, j + 1]))?;
+    let g = to_complex(&w.transpose()) * s; // 2×r
+    let half_i = Complex::new(0.0, 0.5);
+    let mut jm = DMatrix::zeros(2, 2);
+    jm[(0, 1)] = -half_i;
+    jm[(1, 0)] = half_i;
+    let h = g.adjoint() * jm * &g; // r×r Hermitian
+    // Real symmetric embedding [[Re H, −Im H], [Im H, Re H]].
+    let mut emb = DMatrix::zeros(2 * r, 2 * r);
+    for p in 0..r {
+        for q in 0..r {
+            let hv = h[(p, q)];
+            emb[(p, q)] = hv.re;
+            emb[(p + r, q + r)] = hv.re;
+            emb[(p, q + r)] = -hv.im;
+            emb[(p + r, q)] = hv.im;
         }
     }
+    let (values, vectors) = linalg::symmetric_eigen("pair update", &emb)?;
+    let (best, val) = values
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (i, v.abs()))
+        .max_by(|p, q| p.1.total_cmp(&q.1))
+        .expect("r ≥ 1");
+    if val > NEGLIGIBLE {
+        let ev = vectors.column(best);
+        let mu = DMatrix::from_fn(r, 1, |p, _| Complex::new(ev[p], ev[p + r]));
+        let mut v = s * mu;
+        v /= Complex::new(v.norm(), 0.0);
+        x.set_column(j, &v.map(|c| c.re).column(0));
+        x.set_column(j + 1, &v.map(|c| c.im).column(0));
+    }
+    Ok(())
+}
 
-    // M = X Λ X⁻¹ (solve Xᵀ Mᵀ = (XΛ)ᵀ), K = Z⁺ U0ᵀ (A − M).
-    let lu = x.transpose().lu();
-    let mt = lu
-        .solve(&(&x * &lam).transpose())
-        .ok_or_else(|| ControlError::PlacementFailed {
-            reason: format!(
-                "the eigenvector matrix stayed singular (|det X| = {det:e}); the poles cannot be \
-                 assigned with independent eigenvectors"
-            ),
-        })?;
-    let k = &zpinv * u0.transpose() * (a - mt.transpose());
-
-    // Condition of the unit-column complex eigenvector matrix.
+/// The smallest and largest singular values of the unit-column complex eigenvector matrix
+/// (each pair's columns x_r ± i·x_i), whose ratio is the placement's condition number.
+fn eigenvector_extremes(x: &DMatrix<f64>, slots: &[(usize, Slot)], n: usize) -> Result<(f64, f64)> {
     let mut xc = DMatrix::<Complex<f64>>::zeros(n, n);
-    for (j, slot) in &slots {
+    for (j, slot) in slots {
         match slot {
             Slot::Real(..) => {
                 for i in 0..n {
@@ -266,15 +312,7 @@ pub fn place(
     let sv = linalg::singular_values("eigenvector matrix", &xc)?;
     let smin = sv.iter().copied().fold(f64::INFINITY, f64::min);
     let smax = sv.iter().copied().fold(0.0, f64::max);
-    Ok(RobustGain {
-        k,
-        condition: if smin > 0.0 {
-            smax / smin
-        } else {
-            f64::INFINITY
-        },
-        sweeps,
-    })
+    Ok((smin, smax))
 }
 
 /// The starting eigenvector in the kernel basis `s`: the normalised sum of the basis vectors
