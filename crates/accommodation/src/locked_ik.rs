@@ -794,52 +794,7 @@ impl LockedIk {
         let mut q = q0.to_vec();
         let mut mu = o.initial_damping;
         let mut it = 0;
-        // Phase 1: the primary alone.
-        let mut settled = false;
-        let mut stall = Stall::new(1e-3 * tol1);
-        while it < o.max_iterations {
-            it += 1;
-            let (t1, t2) = ctx.tasks_at(&q);
-            let n1 = t1.0.norm();
-            if stall.update(n1) {
-                // Creeping towards a degenerate minimum: what is left to gain per iteration is
-                // far below the tolerance.
-                settled = true;
-                break;
-            }
-            let step = self.active_set_step(&q, &free, &t1, None, &ctx.damping, mu, false);
-            if n1 <= 1e-3 * tol1
-                || step.gradient <= o.settle_tolerance * n1 * step.jacobian_scale.max(1e-12)
-            {
-                settled = true;
-                break;
-            }
-            match ctx.primary_search(&q, &step.dq, &t1, &t2) {
-                Some(full) => {
-                    let size = q
-                        .iter()
-                        .zip(&ctx.s.trial)
-                        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-                    q.copy_from_slice(&ctx.s.trial);
-                    mu = if full {
-                        (mu / 4.0).max(MU_MIN)
-                    } else {
-                        (mu * 4.0).min(MU_MAX)
-                    };
-                    if size < o.step_tolerance {
-                        // No meaningful motion left: stationary to working precision.
-                        settled = true;
-                        break;
-                    }
-                }
-                None if mu >= MU_MAX => {
-                    settled = true;
-                    break;
-                }
-                None => mu = (mu * 16.0).min(MU_MAX),
-            }
-        }
-        // Phase 2: the secondary within the primary's freedom.
+        let mut settled = self.primary_phase(&mut ctx, &mut q, &mut mu, &mut it, tol1);
         let mut converged = false;
         let n1_phase1 = ctx.tasks_at(&q).0.0.norm();
         if settled && incumbent.is_some_and(|b| n1_phase1 > b + tol1) {
@@ -848,67 +803,12 @@ impl LockedIk {
             settled = false;
         }
         if settled {
-            let n1_star = n1_phase1;
-            let bound = n1_star * (1.0 + 1e-9) + 1e-3 * tol1;
+            let bound = n1_phase1 * (1.0 + 1e-9) + 1e-3 * tol1;
             mu = mu.min(o.initial_damping);
-            let mut stall = Stall::new(1e-3 * tol2);
-            while it < 2 * o.max_iterations {
-                it += 1;
-                let (t1, t2) = ctx.tasks_at(&q);
-                if stall.update(t2.0.norm()) {
-                    converged = true;
-                    break;
-                }
-                if t2.0.norm() <= 1e-3 * tol2 {
-                    converged = true;
-                    break;
-                }
-                let step = self.active_set_step(&q, &free, &t1, Some(&t2), &ctx.damping, mu, false);
-                let dq2 = &step.dq - &step.dq1;
-                if dq2.amax() < o.step_tolerance {
-                    converged = true;
-                    break;
-                }
-                match ctx.secondary_search(&q, &dq2, &t1, &t2, bound) {
-                    Some((size, full)) => {
-                        q.copy_from_slice(&ctx.s.corrected);
-                        mu = if full {
-                            (mu / 4.0).max(MU_MIN)
-                        } else {
-                            (mu * 4.0).min(MU_MAX)
-                        };
-                        if size < o.step_tolerance {
-                            converged = true;
-                            break;
-                        }
-                    }
-                    None if mu >= 1.0 => {
-                        converged = true;
-                        break;
-                    }
-                    None => mu = (mu * 16.0).min(MU_MAX),
-                }
-            }
+            converged = self.secondary_phase(&mut ctx, &mut q, mu, &mut it, bound, tol2);
         }
-        // Polish: primary-only Gauss–Newton steps remove what drift is left.
         if converged {
-            for _ in 0..POLISH_ITERATIONS {
-                let (t1, t2) = ctx.tasks_at(&q);
-                let step = self.active_set_step(&q, &free, &t1, None, &ctx.damping, MU_MIN, false);
-                match ctx.primary_search(&q, &step.dq, &t1, &t2) {
-                    Some(_) => {
-                        let size = q
-                            .iter()
-                            .zip(&ctx.s.trial)
-                            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-                        q.copy_from_slice(&ctx.s.trial);
-                        if size < o.step_tolerance {
-                            break;
-                        }
-                    }
-                    None => break,
-                }
-            }
+            self.polish(&mut ctx, &mut q);
         }
         let (_, _, ep, eo) = self.residual_norms(target, &q, level);
         Run {
@@ -918,6 +818,134 @@ impl LockedIk {
             iterations: it,
             converged,
             start: kind,
+        }
+    }
+
+    /// Phase 1 of [`Self::descend`]: the primary task alone, by damped active-set steps with a
+    /// line search, from `q` (updated), with the damping `mu` and the iteration count `it`
+    /// carried on. True when it settled (stationary, or no step helps); false when it ran out of
+    /// iterations.
+    fn primary_phase(
+        &self,
+        ctx: &mut Descent<'_>,
+        q: &mut [f64],
+        mu: &mut f64,
+        it: &mut usize,
+        tol1: f64,
+    ) -> bool {
+        let o = &self.options;
+        let free = ctx.free;
+        let mut stall = Stall::new(1e-3 * tol1);
+        while *it < o.max_iterations {
+            *it += 1;
+            let (t1, t2) = ctx.tasks_at(q);
+            let n1 = t1.0.norm();
+            if stall.update(n1) {
+                // Creeping towards a degenerate minimum: what is left to gain per iteration is
+                // far below the tolerance.
+                return true;
+            }
+            let step = self.active_set_step(q, free, &t1, None, &ctx.damping, *mu, false);
+            if n1 <= 1e-3 * tol1
+                || step.gradient <= o.settle_tolerance * n1 * step.jacobian_scale.max(1e-12)
+            {
+                return true;
+            }
+            match ctx.primary_search(q, &step.dq, &t1, &t2) {
+                Some(full) => {
+                    let size = q
+                        .iter()
+                        .zip(&ctx.s.trial)
+                        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                    q.copy_from_slice(&ctx.s.trial);
+                    *mu = if full {
+                        (*mu / 4.0).max(MU_MIN)
+                    } else {
+                        (*mu * 4.0).min(MU_MAX)
+                    };
+                    if size < o.step_tolerance {
+                        // No meaningful motion left: stationary to working precision.
+                        return true;
+                    }
+                }
+                None if *mu >= MU_MAX => {
+                    return true;
+                }
+                None => *mu = (*mu * 16.0).min(MU_MAX),
+            }
+        }
+        false
+    }
+
+    /// Phase 2 of [`Self::descend`]: the secondary task within the primary's freedom, each
+    /// accepted point keeping the primary residual within `bound`. True when it converged.
+    fn secondary_phase(
+        &self,
+        ctx: &mut Descent<'_>,
+        q: &mut [f64],
+        mut mu: f64,
+        it: &mut usize,
+        bound: f64,
+        tol2: f64,
+    ) -> bool {
+        let o = &self.options;
+        let free = ctx.free;
+        let mut stall = Stall::new(1e-3 * tol2);
+        while *it < 2 * o.max_iterations {
+            *it += 1;
+            let (t1, t2) = ctx.tasks_at(q);
+            if stall.update(t2.0.norm()) {
+                return true;
+            }
+            if t2.0.norm() <= 1e-3 * tol2 {
+                return true;
+            }
+            let step = self.active_set_step(q, free, &t1, Some(&t2), &ctx.damping, mu, false);
+            let dq2 = &step.dq - &step.dq1;
+            if dq2.amax() < o.step_tolerance {
+                return true;
+            }
+            match ctx.secondary_search(q, &dq2, &t1, &t2, bound) {
+                Some((size, full)) => {
+                    q.copy_from_slice(&ctx.s.corrected);
+                    mu = if full {
+                        (mu / 4.0).max(MU_MIN)
+                    } else {
+                        (mu * 4.0).min(MU_MAX)
+                    };
+                    if size < o.step_tolerance {
+                        return true;
+                    }
+                }
+                None if mu >= 1.0 => {
+                    return true;
+                }
+                None => mu = (mu * 16.0).min(MU_MAX),
+            }
+        }
+        false
+    }
+
+    /// Polish: primary-only Gauss–Newton steps remove what drift is left.
+    fn polish(&self, ctx: &mut Descent<'_>, q: &mut [f64]) {
+        let o = &self.options;
+        let free = ctx.free;
+        for _ in 0..POLISH_ITERATIONS {
+            let (t1, t2) = ctx.tasks_at(q);
+            let step = self.active_set_step(q, free, &t1, None, &ctx.damping, MU_MIN, false);
+            match ctx.primary_search(q, &step.dq, &t1, &t2) {
+                Some(_) => {
+                    let size = q
+                        .iter()
+                        .zip(&ctx.s.trial)
+                        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                    q.copy_from_slice(&ctx.s.trial);
+                    if size < o.step_tolerance {
+                        break;
+                    }
+                }
+                None => break,
+            }
         }
     }
 }

@@ -153,13 +153,8 @@ pub fn derived_integral_poles(
     derive_poles(lin, op, dt, rule, Some(integral))
 }
 
-fn derive_poles(
-    lin: &LinearModel,
-    op: &OperatingPoint,
-    dt: f64,
-    rule: &PoleRule,
-    integral: Option<&IntegralOptions>,
-) -> Result<Vec<Complex<f64>>> {
+/// The pole rule's figures and the sample time are positive, and the ratio ≥ 1.
+fn check_rule(rule: &PoleRule, dt: f64) -> Result<()> {
     let positive = [
         ("pole_rule.design_step", rule.design_step),
         ("pole_rule.max_pole_period", rule.max_pole_period),
@@ -180,6 +175,17 @@ fn derive_poles(
             reason: format!("{} is not a number ≥ 1", rule.ratio),
         });
     }
+    Ok(())
+}
+
+fn derive_poles(
+    lin: &LinearModel,
+    op: &OperatingPoint,
+    dt: f64,
+    rule: &PoleRule,
+    integral: Option<&IntegralOptions>,
+) -> Result<Vec<Complex<f64>>> {
+    check_rule(rule, dt)?;
     let n = lin.dof();
     if let Some(int) = integral
         && !int.poles.is_empty()
@@ -744,49 +750,63 @@ fn place_integral(
         Method::Robust | Method::Lqr | Method::Kalman => {
             place(&aa, &ba, &all, opts.method, &opts.place)
         }
-        Method::Canonical => {
-            PoleSet::new(&all)?;
-            crate::structure::require_controllable(&aa, &ba, &opts.place.structure)?;
-            let so = canonical::second_order_form(&lin.A, &lin.B, &opts.place.structure)
-                .ok_or_else(|| ControlError::Structure {
-                    method: "canonical".to_owned(),
-                    reason: "integral action with the canonical method needs the second-order form"
-                        .to_owned(),
-                })?;
-            // Per joint: s³ + c2 s² + c1 s + c0 = (s − p1)(s − p2)(s − p3).
-            let mut kp_rhs = so.a21.clone();
-            let mut kv_rhs = so.a22.clone();
-            let mut ki_rhs = DMatrix::zeros(n, n);
-            for i in 0..n {
-                let (p1, p2, p3) = (cp[2 * i], cp[2 * i + 1], poles[i]);
-                let c2 = -(p1 + p2 + p3).re;
-                let c1 = (p1 * p2 + p1 * p3 + p2 * p3).re;
-                let c0 = -(p1 * p2 * p3).re;
-                kp_rhs[(i, i)] += c1;
-                kv_rhs[(i, i)] += c2;
-                ki_rhs[(i, i)] = c0;
-            }
-            let lu = so.b2.clone().lu();
-            let solve = |m: &DMatrix<f64>| {
-                lu.solve(m).ok_or(ControlError::Singular {
-                    what: "input block B2".to_owned(),
-                    rcond: 0.0,
-                })
-            };
-            let mut k = DMatrix::zeros(n, 3 * n);
-            k.view_mut((0, 0), (n, n)).copy_from(&solve(&kp_rhs)?);
-            k.view_mut((0, n), (n, n)).copy_from(&solve(&kv_rhs)?);
-            k.view_mut((0, 2 * n), (n, n)).copy_from(&solve(&ki_rhs)?);
-            let achieved = eigenvalues(&(&aa - &ba * &k))?;
-            Ok(Placement {
-                k,
-                method: Method::Canonical,
-                variant: "second_order_block_integral",
-                achieved: match_poles(&all, &achieved),
-                requested: all,
-                eigenvector_condition: None,
-                sweeps: 0,
-            })
-        }
+        Method::Canonical => canonical_integral(lin, cp, poles, (&aa, &ba), all, opts),
     }
+}
+
+/// The integral design by the canonical method: per joint, s³ + c2·s² + c1·s + c0 =
+/// (s − p1)(s − p2)(s − p3) on the second-order form.
+fn canonical_integral(
+    lin: &LinearModel,
+    cp: &[Complex<f64>],
+    poles: &[Complex<f64>],
+    (aa, ba): (&DMatrix<f64>, &DMatrix<f64>),
+    all: Vec<Complex<f64>>,
+    opts: &DesignOptions,
+) -> Result<Placement> {
+    let n = lin.dof();
+    PoleSet::new(&all)?;
+    crate::structure::require_controllable(aa, ba, &opts.place.structure)?;
+    let so =
+        canonical::second_order_form(&lin.A, &lin.B, &opts.place.structure).ok_or_else(|| {
+            ControlError::Structure {
+                method: "canonical".to_owned(),
+                reason: "integral action with the canonical method needs the second-order form"
+                    .to_owned(),
+            }
+        })?;
+    // Per joint: s³ + c2 s² + c1 s + c0 = (s − p1)(s − p2)(s − p3).
+    let mut kp_rhs = so.a21.clone();
+    let mut kv_rhs = so.a22.clone();
+    let mut ki_rhs = DMatrix::zeros(n, n);
+    for i in 0..n {
+        let (p1, p2, p3) = (cp[2 * i], cp[2 * i + 1], poles[i]);
+        let c2 = -(p1 + p2 + p3).re;
+        let c1 = (p1 * p2 + p1 * p3 + p2 * p3).re;
+        let c0 = -(p1 * p2 * p3).re;
+        kp_rhs[(i, i)] += c1;
+        kv_rhs[(i, i)] += c2;
+        ki_rhs[(i, i)] = c0;
+    }
+    let lu = so.b2.clone().lu();
+    let solve = |m: &DMatrix<f64>| {
+        lu.solve(m).ok_or(ControlError::Singular {
+            what: "input block B2".to_owned(),
+            rcond: 0.0,
+        })
+    };
+    let mut k = DMatrix::zeros(n, 3 * n);
+    k.view_mut((0, 0), (n, n)).copy_from(&solve(&kp_rhs)?);
+    k.view_mut((0, n), (n, n)).copy_from(&solve(&kv_rhs)?);
+    k.view_mut((0, 2 * n), (n, n)).copy_from(&solve(&ki_rhs)?);
+    let achieved = eigenvalues(&(aa - ba * &k))?;
+    Ok(Placement {
+        k,
+        method: Method::Canonical,
+        variant: "second_order_block_integral",
+        achieved: match_poles(&all, &achieved),
+        requested: all,
+        eigenvector_condition: None,
+        sweeps: 0,
+    })
 }

@@ -37,7 +37,8 @@ use crate::arm::Arm;
 use crate::error::{ControlError, Result};
 use crate::operating_point::OperatingPoint;
 use ftarm_dynamics::{
-    Data, coriolis_matrix, coriolis_torque, gravity, inertia_derivatives, mass_matrix_actuated,
+    Data, Model, coriolis_matrix, coriolis_torque, gravity, inertia_derivatives,
+    mass_matrix_actuated,
 };
 use nalgebra::{DMatrix, DVector, Point3, Vector3};
 use serde::Serialize;
@@ -123,23 +124,7 @@ pub fn linearise(arm: &Arm, q0: &[f64], qd0: &[f64], v0: &[f64]) -> Result<Linea
     let model = arm.model();
     let n = model.dof();
     arm.robot().chain().check_q(q0)?;
-    for (what, v) in [("qd0", qd0), ("v0", v0)] {
-        if v.len() != n {
-            return Err(ControlError::Dimension {
-                what: what.to_owned(),
-                expected_rows: n,
-                expected_cols: 1,
-                rows: v.len(),
-                cols: 1,
-            });
-        }
-        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-            return Err(ControlError::NonFinite {
-                what: what.to_owned(),
-                value: *x,
-            });
-        }
-    }
+    check_vectors(n, qd0, v0)?;
     let mut data = Data::new(model);
     let m = mass_matrix_actuated(model, &mut data, q0).clone();
     let chol = m.clone().cholesky().ok_or_else(|| ControlError::Singular {
@@ -166,19 +151,7 @@ pub fn linearise(arm: &Arm, q0: &[f64], qd0: &[f64], v0: &[f64]) -> Result<Linea
         }
     }
     if moving {
-        let mut qp = q0.to_vec();
-        for j in 0..n {
-            let h = CORIOLIS_FD_STEP * q0[j].abs().max(1.0);
-            qp[j] = q0[j] + h;
-            let cp = coriolis_torque(model, &mut data, &qp, qd0).clone();
-            qp[j] = q0[j] - h;
-            let cm = coriolis_torque(model, &mut data, &qp, qd0).clone();
-            qp[j] = q0[j];
-            let d = (cp - cm) / (2.0 * h);
-            for i in 0..n {
-                dtau_dq[(i, j)] -= d[i];
-            }
-        }
+        dtau_dq -= coriolis_position_jacobian(model, &mut data, q0, qd0);
     }
     let dtau_dqd = -(&fv + &cc * 2.0);
 
@@ -206,4 +179,51 @@ pub fn linearise(arm: &Arm, q0: &[f64], qd0: &[f64], v0: &[f64]) -> Result<Linea
         M: m,
         dg_dq: dg,
     })
+}
+
+/// q̇0 and v0 have n finite entries.
+fn check_vectors(n: usize, qd0: &[f64], v0: &[f64]) -> Result<()> {
+    for (what, v) in [("qd0", qd0), ("v0", v0)] {
+        if v.len() != n {
+            return Err(ControlError::Dimension {
+                what: what.to_owned(),
+                expected_rows: n,
+                expected_cols: 1,
+                rows: v.len(),
+                cols: 1,
+            });
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: what.to_owned(),
+                value: *x,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// ∂(C(θ, θ̇0)·θ̇0)/∂θ at θ0 by central differences, step [`CORIOLIS_FD_STEP`]·max(|θ_j|, 1).
+fn coriolis_position_jacobian(
+    model: &Model,
+    data: &mut Data,
+    q0: &[f64],
+    qd0: &[f64],
+) -> DMatrix<f64> {
+    let n = q0.len();
+    let mut out = DMatrix::zeros(n, n);
+    let mut qp = q0.to_vec();
+    for j in 0..n {
+        let h = CORIOLIS_FD_STEP * q0[j].abs().max(1.0);
+        qp[j] = q0[j] + h;
+        let cp = coriolis_torque(model, data, &qp, qd0).clone();
+        qp[j] = q0[j] - h;
+        let cm = coriolis_torque(model, data, &qp, qd0).clone();
+        qp[j] = q0[j];
+        let d = (cp - cm) / (2.0 * h);
+        for i in 0..n {
+            out[(i, j)] = d[i];
+        }
+    }
+    out
 }

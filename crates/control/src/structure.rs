@@ -172,7 +172,34 @@ pub fn controllability(
         Vec::new()
     };
 
-    // PBH at every eigenvalue of A.
+    let pbh = pbh_tests(a, b, scale, abs_tol)?;
+    let pbh_margin = pbh
+        .iter()
+        .map(|t| t.rel_sigma_min)
+        .fold(f64::INFINITY, f64::min);
+
+    let kalman_rank = kalman_rank(a, b, opts.rel_tol)?;
+
+    Ok(StructureReport {
+        n,
+        rank,
+        modes,
+        pbh,
+        pbh_margin: if pbh_margin.is_finite() {
+            pbh_margin
+        } else {
+            0.0
+        },
+        kalman_rank,
+        rel_tol: opts.rel_tol,
+        scale,
+    })
+}
+
+/// The PBH test at every eigenvalue λ of A: the smallest singular value of [A − λI, B]
+/// (relative to `scale`) and its rank at `abs_tol` (Hautus 1969).
+fn pbh_tests(a: &DMatrix<f64>, b: &DMatrix<f64>, scale: f64, abs_tol: f64) -> Result<Vec<PbhTest>> {
+    let n = a.nrows();
     let m = b.ncols();
     let mut pbh = Vec::with_capacity(n);
     for lambda in eigenvalues(a)? {
@@ -194,12 +221,14 @@ pub fn controllability(
             rank: sv.iter().filter(|&&s| s > abs_tol).count(),
         });
     }
-    let pbh_margin = pbh
-        .iter()
-        .map(|t| t.rel_sigma_min)
-        .fold(f64::INFINITY, f64::min);
+    Ok(pbh)
+}
 
-    // Kalman matrix, for comparison.
+/// The rank of the Kalman matrix [B, AB, …, Aⁿ⁻¹B] at `rel_tol` of its largest singular
+/// value, for comparison (it is ill-conditioned: the staircase is the reference).
+fn kalman_rank(a: &DMatrix<f64>, b: &DMatrix<f64>, rel_tol: f64) -> Result<usize> {
+    let n = a.nrows();
+    let m = b.ncols();
     let mut kal = DMatrix::zeros(n, n * m);
     let mut blk = b.clone();
     for i in 0..n {
@@ -208,22 +237,7 @@ pub fn controllability(
     }
     let ks = linalg::singular_values("Kalman matrix", &kal)?;
     let kmax = ks.first().copied().unwrap_or(0.0);
-    let kalman_rank = ks.iter().filter(|&&s| s > opts.rel_tol * kmax).count();
-
-    Ok(StructureReport {
-        n,
-        rank,
-        modes,
-        pbh,
-        pbh_margin: if pbh_margin.is_finite() {
-            pbh_margin
-        } else {
-            0.0
-        },
-        kalman_rank,
-        rel_tol: opts.rel_tol,
-        scale,
-    })
+    Ok(ks.iter().filter(|&&s| s > rel_tol * kmax).count())
 }
 
 /// Observability of (A, C), as the controllability of the dual pair (Aᵀ, Cᵀ).

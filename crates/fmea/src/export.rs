@@ -138,6 +138,15 @@ impl Report {
     pub fn to_markdown(&self) -> String {
         let mut o = String::new();
         let with_ap = self.scale == Scale::OneToTen;
+        self.markdown_preamble(&mut o, with_ap);
+        self.markdown_ranked(&mut o, with_ap);
+        self.markdown_summaries(&mut o, with_ap);
+        self.markdown_matrix(&mut o);
+        o
+    }
+
+    /// The title and the bullet list of how to read the report.
+    fn markdown_preamble(&self, o: &mut String, with_ap: bool) {
         let _ = writeln!(o, "# FMEA — {}\n", cell(&self.system));
         let _ = writeln!(
             o,
@@ -175,7 +184,10 @@ impl Report {
             "- {} rows, {critical} critical, {assumed} assumed (not in the paper).\n",
             self.rows.len()
         );
+    }
 
+    /// The ranked failure modes.
+    fn markdown_ranked(&self, o: &mut String, with_ap: bool) {
         o.push_str("## Ranked failure modes\n\n");
         let mut head = vec![
             "Rank",
@@ -198,7 +210,7 @@ impl Report {
             head.push("AP");
         }
         head.extend(["Assumed", "Fault link"]);
-        table_head(&mut o, &head);
+        table_head(o, &head);
         for r in &self.rows {
             let row = &r.row;
             let mut cells = vec![
@@ -227,9 +239,12 @@ impl Report {
             }
             cells.push(if row.assumed { "yes" } else { "" }.to_string());
             cells.push(row.fault.map(|f| cell(&f.to_string())).unwrap_or_default());
-            table_row(&mut o, &cells);
+            table_row(o, &cells);
         }
+    }
 
+    /// The summary by subsystem.
+    fn markdown_summaries(&self, o: &mut String, with_ap: bool) {
         o.push_str("\n## Summary by subsystem\n\n");
         let mut head = vec![
             "Subsystem",
@@ -244,7 +259,7 @@ impl Report {
         if with_ap {
             head.push("AP H/M/L");
         }
-        table_head(&mut o, &head);
+        table_head(o, &head);
         for s in &self.summaries {
             let mut cells = vec![
                 format!("{}{}", "&nbsp;&nbsp;".repeat(s.depth), cell(&s.path)),
@@ -259,15 +274,18 @@ impl Report {
             if let Some(ap) = s.action_priority {
                 cells.push(format!("{}/{}/{}", ap.high, ap.medium, ap.low));
             }
-            table_row(&mut o, &cells);
+            table_row(o, &cells);
         }
+    }
 
+    /// The criticality matrix, severity by occurrence.
+    fn markdown_matrix(&self, o: &mut String) {
         o.push_str("\n## Criticality matrix (severity × occurrence)\n\n");
         o.push_str("Each cell lists the failure modes rated S (row) and O (column).\n\n");
         let n = self.scale.max();
         let mut head = vec!["S \\ O".to_string()];
         head.extend((1..=n).map(|o| o.to_string()));
-        table_head(&mut o, &head.iter().map(String::as_str).collect::<Vec<_>>());
+        table_head(o, &head.iter().map(String::as_str).collect::<Vec<_>>());
         for s in (1..=n).rev() {
             let mut cells = vec![s.to_string()];
             for oc in 1..=n {
@@ -278,9 +296,8 @@ impl Report {
                     format!("{} ({})", ids.len(), cell(&ids.join(", ")))
                 });
             }
-            table_row(&mut o, &cells);
+            table_row(o, &cells);
         }
-        o
     }
 }
 

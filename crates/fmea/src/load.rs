@@ -171,57 +171,8 @@ impl Analysis {
     pub fn from_csv_str(text: &str) -> Result<Analysis, FmeaError> {
         // Spreadsheets often start UTF-8 files with a byte-order mark.
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        // Leading `#` lines: metadata and comments.
-        let mut system = None;
-        let mut scale_text = None;
-        let mut threshold_text = None;
-        let mut consumed = 0usize;
-        let mut header_lines = 0u64;
-        for line in text.split_inclusive('\n') {
-            let t = line.trim_start();
-            let Some(comment) = t.strip_prefix('#') else {
-                break;
-            };
-            consumed += line.len();
-            header_lines += 1;
-            if let Some((key, value)) = comment.split_once(':') {
-                let value = value.trim().to_string();
-                match key.trim() {
-                    "system" => system = Some(value),
-                    "scale" => scale_text = Some(value),
-                    "critical_threshold" => threshold_text = Some(value),
-                    _ => {}
-                }
-            }
-        }
-        let system = system.ok_or(FmeaError::MissingField {
-            row: None,
-            field: "system",
-        })?;
-        if system.is_empty() {
-            return Err(FmeaError::EmptyField {
-                row: None,
-                field: "system",
-            });
-        }
-        let scale = parse_scale(&scale_text.ok_or(FmeaError::MissingField {
-            row: None,
-            field: "scale",
-        })?)?;
-        let critical_threshold = match threshold_text.as_deref() {
-            None | Some("") => None,
-            Some(t) => match t.parse::<i64>() {
-                Ok(v) => Some(check_threshold(v, scale)?),
-                Err(_) => {
-                    return Err(FmeaError::InvalidField {
-                        row: None,
-                        field: "critical_threshold",
-                        reason: format!("expected an integer RPN, found \"{t}\""),
-                    });
-                }
-            },
-        };
-
+        let meta = csv_metadata(text)?;
+        let header_lines = meta.header_lines;
         let csv_err = |e: csv::Error| FmeaError::Csv {
             line: e.position().map(|p| p.line() + header_lines),
             message: match e.kind() {
@@ -234,113 +185,204 @@ impl Analysis {
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
             .trim(csv::Trim::All)
-            .from_reader(&text.as_bytes()[consumed..]);
+            .from_reader(&text.as_bytes()[meta.consumed..]);
         let headers = reader.headers().map_err(csv_err)?.clone();
-        let mut column: HashMap<&str, usize> = HashMap::new();
-        for (i, name) in headers.iter().enumerate() {
-            if !ROW_FIELDS.contains(&name) && !DERIVED_ROW_FIELDS.contains(&name) {
-                return Err(FmeaError::UnknownField {
-                    row: None,
-                    field: name.to_string(),
-                });
-            }
-            if column.insert(name, i).is_some() {
-                return Err(FmeaError::Csv {
-                    line: Some(header_lines + 1),
-                    message: format!("column `{name}` appears twice"),
-                });
-            }
-        }
-        for required in REQUIRED {
-            if !column.contains_key(required) {
-                return Err(FmeaError::MissingField {
-                    row: None,
-                    field: required,
-                });
-            }
-        }
-
-        let mut builder = Builder::new(scale);
+        let column = csv_columns(&headers, header_lines)?;
+        let mut builder = Builder::new(meta.scale);
         for (i, record) in reader.records().enumerate() {
             let record = record.map_err(csv_err)?;
-            let cell =
-                |name: &str| -> Option<&str> { column.get(name).and_then(|&c| record.get(c)) };
-            let text = |name: &str| cell(name).unwrap_or("").to_string();
-            let at = RowRef::new(
-                i + 1,
-                cell("id").filter(|s| !s.is_empty()).map(str::to_string),
-            );
-            let index = |field: &'static str| -> Result<u8, FmeaError> {
-                let c = cell(field).unwrap_or("");
-                match c.parse::<i64>() {
-                    Ok(v) => check_index(&at, field, v, scale),
-                    Err(_) => Err(FmeaError::NotAnInteger {
-                        row: at.clone(),
-                        field,
-                        text: if c.is_empty() {
-                            "an empty cell".to_string()
-                        } else {
-                            format!("\"{c}\"")
-                        },
-                    }),
-                }
-            };
-            let occurrence = index("occurrence")?;
-            let severity = index("severity")?;
-            let detection = index("detection")?;
-            let assumed = match cell("assumed").unwrap_or("").to_ascii_lowercase().as_str() {
-                "" | "false" => false,
-                "true" => true,
-                other => {
-                    return Err(FmeaError::InvalidField {
-                        row: Some(at),
-                        field: "assumed",
-                        reason: format!("expected true or false, found \"{other}\""),
-                    });
-                }
-            };
-            let fault = match cell("fault").unwrap_or("") {
-                "" => None,
-                json => Some(serde_json::from_str::<FaultLink>(json).map_err(|e| {
-                    FmeaError::BadFaultLink {
-                        row: at.clone(),
-                        reason: strip_position(&e),
-                    }
-                })?),
-            };
-            let row = Row {
-                id: text("id"),
-                subsystem: text("subsystem"),
-                component: text("component"),
-                function: text("function"),
-                characteristics: text("characteristics"),
-                failure_mode: text("failure_mode"),
-                causes: text("causes"),
-                local_effect: text("local_effect"),
-                global_effect: text("global_effect"),
-                occurrence,
-                severity,
-                detection,
-                assumed,
-                fault,
-            };
-            match cell("rpn").unwrap_or("") {
-                "" => {}
-                c => match c.parse::<i64>() {
-                    Ok(stated) => check_rpn(&at, &row, stated)?,
-                    Err(_) => {
-                        return Err(FmeaError::NotAnInteger {
-                            row: at,
-                            field: "rpn",
-                            text: format!("\"{c}\""),
-                        });
-                    }
-                },
-            }
-            builder.push((at, row))?;
+            builder.push(csv_row(i, &record, &column, meta.scale)?)?;
         }
-        builder.finish(system, critical_threshold)
+        builder.finish(meta.system, meta.critical_threshold)
     }
+}
+
+/// The `#` lines heading a CSV analysis: its metadata, and how much of the text they take.
+struct CsvMetadata {
+    system: String,
+    scale: Scale,
+    critical_threshold: Option<u32>,
+    /// Bytes of the `#` lines.
+    consumed: usize,
+    /// How many `#` lines (so that CSV errors name the file's line).
+    header_lines: u64,
+}
+
+/// Reads the leading `#` lines (`# system: …`, `# scale: …`, `# critical_threshold: …`, and
+/// comments).
+fn csv_metadata(text: &str) -> Result<CsvMetadata, FmeaError> {
+    // Leading `#` lines: metadata and comments.
+    let mut system = None;
+    let mut scale_text = None;
+    let mut threshold_text = None;
+    let mut consumed = 0usize;
+    let mut header_lines = 0u64;
+    for line in text.split_inclusive('\n') {
+        let t = line.trim_start();
+        let Some(comment) = t.strip_prefix('#') else {
+            break;
+        };
+        consumed += line.len();
+        header_lines += 1;
+        if let Some((key, value)) = comment.split_once(':') {
+            let value = value.trim().to_string();
+            match key.trim() {
+                "system" => system = Some(value),
+                "scale" => scale_text = Some(value),
+                "critical_threshold" => threshold_text = Some(value),
+                _ => {}
+            }
+        }
+    }
+    let system = system.ok_or(FmeaError::MissingField {
+        row: None,
+        field: "system",
+    })?;
+    if system.is_empty() {
+        return Err(FmeaError::EmptyField {
+            row: None,
+            field: "system",
+        });
+    }
+    let scale = parse_scale(&scale_text.ok_or(FmeaError::MissingField {
+        row: None,
+        field: "scale",
+    })?)?;
+    let critical_threshold = match threshold_text.as_deref() {
+        None | Some("") => None,
+        Some(t) => match t.parse::<i64>() {
+            Ok(v) => Some(check_threshold(v, scale)?),
+            Err(_) => {
+                return Err(FmeaError::InvalidField {
+                    row: None,
+                    field: "critical_threshold",
+                    reason: format!("expected an integer RPN, found \"{t}\""),
+                });
+            }
+        },
+    };
+    Ok(CsvMetadata {
+        system,
+        scale,
+        critical_threshold,
+        consumed,
+        header_lines,
+    })
+}
+
+/// The header's columns by name: each known, none twice, every required one present.
+fn csv_columns(
+    headers: &csv::StringRecord,
+    header_lines: u64,
+) -> Result<HashMap<&str, usize>, FmeaError> {
+    let mut column: HashMap<&str, usize> = HashMap::new();
+    for (i, name) in headers.iter().enumerate() {
+        if !ROW_FIELDS.contains(&name) && !DERIVED_ROW_FIELDS.contains(&name) {
+            return Err(FmeaError::UnknownField {
+                row: None,
+                field: name.to_string(),
+            });
+        }
+        if column.insert(name, i).is_some() {
+            return Err(FmeaError::Csv {
+                line: Some(header_lines + 1),
+                message: format!("column `{name}` appears twice"),
+            });
+        }
+    }
+    for required in REQUIRED {
+        if !column.contains_key(required) {
+            return Err(FmeaError::MissingField {
+                row: None,
+                field: required,
+            });
+        }
+    }
+    Ok(column)
+}
+
+/// Record `i` (0-based) of the CSV as a row, with the stated RPN, if any, checked.
+fn csv_row(
+    i: usize,
+    record: &csv::StringRecord,
+    column: &HashMap<&str, usize>,
+    scale: Scale,
+) -> Result<(RowRef, Row), FmeaError> {
+    let cell = |name: &str| -> Option<&str> { column.get(name).and_then(|&c| record.get(c)) };
+    let text = |name: &str| cell(name).unwrap_or("").to_string();
+    let at = RowRef::new(
+        i + 1,
+        cell("id").filter(|s| !s.is_empty()).map(str::to_string),
+    );
+    let index = |field: &'static str| -> Result<u8, FmeaError> {
+        let c = cell(field).unwrap_or("");
+        match c.parse::<i64>() {
+            Ok(v) => check_index(&at, field, v, scale),
+            Err(_) => Err(FmeaError::NotAnInteger {
+                row: at.clone(),
+                field,
+                text: if c.is_empty() {
+                    "an empty cell".to_string()
+                } else {
+                    format!("\"{c}\"")
+                },
+            }),
+        }
+    };
+    let occurrence = index("occurrence")?;
+    let severity = index("severity")?;
+    let detection = index("detection")?;
+    let assumed = match cell("assumed").unwrap_or("").to_ascii_lowercase().as_str() {
+        "" | "false" => false,
+        "true" => true,
+        other => {
+            return Err(FmeaError::InvalidField {
+                row: Some(at),
+                field: "assumed",
+                reason: format!("expected true or false, found \"{other}\""),
+            });
+        }
+    };
+    let fault =
+        match cell("fault").unwrap_or("") {
+            "" => None,
+            json => Some(serde_json::from_str::<FaultLink>(json).map_err(|e| {
+                FmeaError::BadFaultLink {
+                    row: at.clone(),
+                    reason: strip_position(&e),
+                }
+            })?),
+        };
+    let row = Row {
+        id: text("id"),
+        subsystem: text("subsystem"),
+        component: text("component"),
+        function: text("function"),
+        characteristics: text("characteristics"),
+        failure_mode: text("failure_mode"),
+        causes: text("causes"),
+        local_effect: text("local_effect"),
+        global_effect: text("global_effect"),
+        occurrence,
+        severity,
+        detection,
+        assumed,
+        fault,
+    };
+    match cell("rpn").unwrap_or("") {
+        "" => {}
+        c => match c.parse::<i64>() {
+            Ok(stated) => check_rpn(&at, &row, stated)?,
+            Err(_) => {
+                return Err(FmeaError::NotAnInteger {
+                    row: at,
+                    field: "rpn",
+                    text: format!("\"{c}\""),
+                });
+            }
+        },
+    }
+    Ok((at, row))
 }
 
 /// Analyses deserialize through the same validating loader as [`Analysis::from_json_str`],
@@ -527,26 +569,7 @@ fn json_row(position: usize, v: &Value, scale: Scale) -> Result<(RowRef, Row), F
     let occurrence = index("occurrence")?;
     let severity = index("severity")?;
     let detection = index("detection")?;
-    let assumed = match map.get("assumed") {
-        None | Some(Value::Null) => false,
-        Some(Value::Bool(b)) => *b,
-        Some(other) => {
-            return Err(FmeaError::InvalidField {
-                row: Some(at),
-                field: "assumed",
-                reason: format!("expected true or false, found {other}"),
-            });
-        }
-    };
-    let fault = match map.get("fault") {
-        None | Some(Value::Null) => None,
-        Some(v) => Some(serde_json::from_value::<FaultLink>(v.clone()).map_err(|e| {
-            FmeaError::BadFaultLink {
-                row: at.clone(),
-                reason: strip_position(&e),
-            }
-        })?),
-    };
+    let (assumed, fault) = json_flags(map, &at)?;
     let row = Row {
         id,
         subsystem,
@@ -563,18 +586,52 @@ fn json_row(position: usize, v: &Value, scale: Scale) -> Result<(RowRef, Row), F
         assumed,
         fault,
     };
+    json_stated_rpn(map, &at, &row)?;
+    Ok((at, row))
+}
+
+/// A JSON row's `assumed` flag (false if absent) and its `fault` link, if any.
+fn json_flags(
+    map: &Map<String, Value>,
+    at: &RowRef,
+) -> Result<(bool, Option<FaultLink>), FmeaError> {
+    let assumed = match map.get("assumed") {
+        None | Some(Value::Null) => false,
+        Some(Value::Bool(b)) => *b,
+        Some(other) => {
+            return Err(FmeaError::InvalidField {
+                row: Some(at.clone()),
+                field: "assumed",
+                reason: format!("expected true or false, found {other}"),
+            });
+        }
+    };
+    let fault = match map.get("fault") {
+        None | Some(Value::Null) => None,
+        Some(v) => Some(serde_json::from_value::<FaultLink>(v.clone()).map_err(|e| {
+            FmeaError::BadFaultLink {
+                row: at.clone(),
+                reason: strip_position(&e),
+            }
+        })?),
+    };
+    Ok((assumed, fault))
+}
+
+/// A JSON row's stated `rpn`, if any, checked against O·S·D.
+fn json_stated_rpn(map: &Map<String, Value>, at: &RowRef, row: &Row) -> Result<(), FmeaError> {
     match map.get("rpn") {
         None | Some(Value::Null) => {}
         Some(v) => match v.as_i64() {
-            Some(stated) => check_rpn(&at, &row, stated)?,
+            Some(stated) => check_rpn(at, row, stated)?,
             None => {
                 return Err(FmeaError::NotAnInteger {
-                    row: at,
+                    row: at.clone(),
                     field: "rpn",
                     text: v.to_string(),
                 });
             }
         },
     }
-    Ok((at, row))
+    Ok(())
 }

@@ -186,21 +186,7 @@ pub(crate) fn summarize(
             // `ranked` is in ranking order, so the first member is the top row.
             let members: Vec<&RankedRow> = ranked.iter().filter(|r| within(&path, r)).collect();
             let total_rpn: u32 = members.iter().map(|r| r.rpn).sum();
-            let action_priority = match scale {
-                Scale::OneToTen => {
-                    let mut c = ApCounts::default();
-                    for r in &members {
-                        match r.action_priority {
-                            Some(ActionPriority::High) => c.high += 1,
-                            Some(ActionPriority::Medium) => c.medium += 1,
-                            Some(ActionPriority::Low) => c.low += 1,
-                            None => {}
-                        }
-                    }
-                    Some(c)
-                }
-                Scale::OneToFour => None,
-            };
+            let action_priority = ap_counts(scale, &members);
             SubsystemSummary {
                 depth: path.matches('/').count(),
                 rows: members.len(),
@@ -225,4 +211,23 @@ pub(crate) fn summarize(
         matrix.add(r.row.severity, r.row.occurrence, &r.row.id);
     }
     (summaries, matrix)
+}
+
+/// The members' action priorities counted (1–10 scale only: the AIAG & VDA table is for it).
+fn ap_counts(scale: Scale, members: &[&RankedRow]) -> Option<ApCounts> {
+    match scale {
+        Scale::OneToTen => {
+            let mut c = ApCounts::default();
+            for r in members {
+                match r.action_priority {
+                    Some(ActionPriority::High) => c.high += 1,
+                    Some(ActionPriority::Medium) => c.medium += 1,
+                    Some(ActionPriority::Low) => c.low += 1,
+                    None => {}
+                }
+            }
+            Some(c)
+        }
+        Scale::OneToFour => None,
+    }
 }
