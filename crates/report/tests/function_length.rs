@@ -1,11 +1,34 @@
-//! The runners' house rule, checked: no function of ftarm-report or ftarm-cli is longer than
-//! 80 lines (issue 24). A function is measured from its `fn` line to the closing brace at the
+//! The house rule, checked: no function in the library sources of the workspace (every
+//! `crates/*/src` and `xtask/src`) is longer than 80 lines (issue 24 for the runner crates; the
+//! review for the rest). A function is measured from its `fn` line to the closing brace at the
 //! same indentation, as rustfmt lays it out (`cargo fmt` runs in CI before the tests).
+//!
+//! The functions not yet split are listed by name in [`NOT_YET_SPLIT`]: the list may only
+//! shrink. A listed function that is now short, or gone, fails the test until it is struck off,
+//! and a long function that is not listed fails it too.
 
 use std::path::{Path, PathBuf};
 
 /// Longest function allowed [lines, signature and closing brace included].
 const MAX_LINES: usize = 80;
+
+/// The long functions still to split, as (path under the repository, function name). Known
+/// debt, stated here rather than hidden; nothing may be added.
+const NOT_YET_SPLIT: &[(&str, &str)] = &[
+    ("crates/fdi/src/scenario.rs", "detection_scenario"),
+    ("crates/fdi/src/campaign.rs", "validate"),
+    ("crates/fdi/src/runner.rs", "run_campaign"),
+    ("crates/fdi/src/stats.rs", "summarise"),
+    ("crates/fdi/src/shard.rs", "merge_shards"),
+    ("crates/fdi/src/campaign_sim.rs", "simulate"),
+    ("crates/accommodation/src/locked_ik.rs", "solve"),
+    ("crates/accommodation/src/supervisor.rs", "reduced_period"),
+    ("crates/accommodation/src/trajectory.rs", "plan"),
+    (
+        "crates/accommodation/src/locked_5r.rs",
+        "planar_position_first",
+    ),
+];
 
 /// Every `.rs` file under `dir`.
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -62,30 +85,63 @@ fn functions(text: &str) -> Vec<(usize, String, usize)> {
     found
 }
 
-#[test]
-fn no_function_of_the_runner_crates_is_longer_than_80_lines() {
-    let crates = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+/// Every library source file of the workspace: `crates/*/src` and `xtask/src`.
+fn library_sources(root: &Path) -> Vec<PathBuf> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root.join("crates"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path().join("src"))
+        .filter(|p| p.is_dir())
+        .collect();
+    dirs.push(root.join("xtask").join("src"));
+    dirs.sort();
     let mut files = Vec::new();
-    for krate in ["report", "cli"] {
-        rust_files(&crates.join(krate).join("src"), &mut files);
+    for d in &dirs {
+        rust_files(d, &mut files);
     }
-    assert!(files.len() > 20, "the sources were not found: {files:?}");
+    files
+}
+
+#[test]
+fn no_library_function_is_longer_than_80_lines_but_the_listed_ones() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let files = library_sources(&root);
+    assert!(files.len() > 150, "the sources were not found: {files:?}");
     let mut long = Vec::new();
+    let mut still_long = Vec::new();
     let mut measured = 0;
     for f in &files {
+        let rel = f
+            .strip_prefix(&root)
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
         let text = std::fs::read_to_string(f).unwrap();
         for (n, name, line) in functions(&text) {
             measured += 1;
-            if n > MAX_LINES {
-                long.push(format!("{}:{line} {name}: {n} lines", f.display()));
+            if n <= MAX_LINES {
+                continue;
+            }
+            if NOT_YET_SPLIT.contains(&(rel.as_str(), name.as_str())) {
+                still_long.push((rel.clone(), name));
+            } else {
+                long.push(format!("{rel}:{line} {name}: {n} lines"));
             }
         }
     }
-    assert!(measured > 200, "only {measured} functions measured");
+    assert!(measured > 1500, "only {measured} functions measured");
     assert!(
         long.is_empty(),
         "over {MAX_LINES} lines:\n{}",
         long.join("\n")
+    );
+    let split: Vec<_> = NOT_YET_SPLIT
+        .iter()
+        .filter(|(f, n)| !still_long.iter().any(|(g, m)| g == f && m == n))
+        .collect();
+    assert!(
+        split.is_empty(),
+        "now {MAX_LINES} lines or fewer (or gone): strike them off NOT_YET_SPLIT: {split:?}"
     );
 }
 
