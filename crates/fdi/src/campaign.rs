@@ -10,6 +10,7 @@
 use crate::calibrate::CalibrationOptions;
 use crate::error::{FdiError, Result, invalid, non_negative, positive};
 use crate::record::{FaultKind, InjectedFault};
+use crate::uncertainty::{ModelDraw, UncertaintySpec};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -112,6 +113,11 @@ pub struct CampaignSpec {
     /// ([`crate::campaign_sim::default_design_options`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub controller: Option<ControllerSpec>,
+    /// How far each run's true arm is from the monitor's model ([`crate::uncertainty`]);
+    /// absent: the simulated arm is the model (and the runs are what they were before the
+    /// block existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<UncertaintySpec>,
 }
 
 /// A campaign's controller block: pole placement with given poles.
@@ -192,6 +198,9 @@ impl CampaignSpec {
             ));
         }
         non_negative("noise.gaussian_std_rad", self.noise.gaussian_std_rad)?;
+        if let Some(u) = &self.uncertainty {
+            u.validate()?;
+        }
         if let Some(q) = &self.operating_point_deg {
             if q.len() != arm.dof {
                 return Err(invalid(
@@ -325,7 +334,9 @@ impl CampaignSpec {
     /// The draws of stream `id` are, in order: onset, magnitude, sign, [`START_OFFSET_DRAWS`]
     /// offsets, the noise seed, then the offsets of joints [`START_OFFSET_DRAWS`] + 1…n. So a
     /// run's fault and noise seed do not depend on the arm, and the first offsets are those of
-    /// [`Self::run`]; an arm with fewer joints uses the first `dof` of them.
+    /// [`Self::run`]; an arm with fewer joints uses the first `dof` of them. With an
+    /// `uncertainty` block, one more draw follows: the seed of the run's [`ModelDraw`] (so the
+    /// other draws are those of the same spec without the block).
     #[track_caller]
     pub fn run_for(&self, id: usize, dof: usize) -> RunSpec {
         assert!(id < self.runs, "run {id} of a {}-run campaign", self.runs);
@@ -360,11 +371,13 @@ impl CampaignSpec {
         let noise_seed = rng.random();
         start_offset_rad.extend((START_OFFSET_DRAWS..dof).map(|_| draw(&mut rng)));
         start_offset_rad.truncate(dof);
+        let model = self.uncertainty.as_ref().map(|u| u.draw(rng.random(), dof));
         RunSpec {
             id,
             fault,
             start_offset_rad,
             noise_seed,
+            model,
         }
     }
 
@@ -436,4 +449,7 @@ pub struct RunSpec {
     pub start_offset_rad: Vec<f64>,
     /// Seed of the run's measurement noise.
     pub noise_seed: u64,
+    /// The run's true arm, drawn from the spec's `uncertainty` block; `None`: the model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelDraw>,
 }

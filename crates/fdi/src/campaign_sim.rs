@@ -12,10 +12,12 @@ use crate::calibrate::{Calibration, Sequence, calibrate};
 use crate::campaign::{ArmLimits, CalibrationSpec, CampaignSpec, RunSpec};
 use crate::error::{FdiError, Result, invalid};
 use crate::monitor::MonitorOptions;
-use crate::monitored_loop::{LoopOptions, MonitoredLoop};
+use crate::monitored_loop::{LoopOptions, MonitoredLoop, Plant};
 use crate::record::{FaultKind, InjectedFault, RunRecord};
+use crate::uncertainty::ModelDraw;
 use ftarm_control::{Arm, Design, DesignOptions, design};
-use ftarm_dynamics::{Fault, FaultSet, Model, SimOptions};
+use ftarm_dynamics::{CoulombFriction, Fault, FaultSet, Model, SimOptions};
+use ftarm_kinematics::Robot;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -82,6 +84,7 @@ pub struct MonitorCalibration {
 /// Everything a campaign run needs, shared by the workers (immutable).
 #[derive(Debug, Clone)]
 pub struct CampaignSetup {
+    robot: Arc<Robot>,
     model: Arc<Model>,
     design: Arc<Design>,
     spec: CampaignSpec,
@@ -96,6 +99,9 @@ impl CampaignSetup {
     /// [`MonitorOptions::for_model`]). Validates the spec.
     pub fn new(arm: &Arm, spec: &CampaignSpec, monitor: Option<MonitorOptions>) -> Result<Self> {
         spec.validate(&Self::limits(arm))?;
+        if let Some(u) = &spec.uncertainty {
+            u.check_arm(arm.robot())?;
+        }
         let q_e: Vec<f64> = match &spec.operating_point_deg {
             Some(q) => q.iter().map(|d| d.to_radians()).collect(),
             None => default_operating_point(arm),
@@ -121,6 +127,7 @@ impl CampaignSetup {
             None => MonitorOptions::for_model(arm.model(), &spec.noise)?,
         };
         Ok(Self {
+            robot: Arc::new(arm.robot().clone()),
             model: arm.model().clone(),
             design: Arc::new(d),
             spec: spec.clone(),
@@ -195,6 +202,38 @@ impl CampaignSetup {
             .collect())
     }
 
+    /// The true arm of a run's draw: the model rebuilt from the perturbed robot description
+    /// ([`ModelDraw::true_robot`]), its friction law and noises. Needs only the draw (e.g. read
+    /// back from a line of `runs.jsonl`).
+    pub fn plant(&self, draw: &ModelDraw) -> Result<Plant> {
+        let robot = draw.true_robot(&self.robot)?;
+        let model = if self.model.has_fast_path() {
+            Model::new(&robot)?
+        } else {
+            Model::new_general(&robot)?
+        }
+        .with_forward_algorithm(self.model.forward_algorithm());
+        Ok(Plant {
+            model: Arc::new(model),
+            coulomb: draw.smooth_friction.then(CoulombFriction::smooth),
+            encoder_noise_std_rad: draw.encoder_noise_std_rad,
+            current_noise_std_a: draw.current_noise_std_a,
+        })
+    }
+
+    /// Run `id` of the campaign replayed alone: the same record as in the campaign's
+    /// `runs.jsonl` (same draws: [`CampaignSpec::run_for`] is independent of order and shards),
+    /// given the same monitor options (the calibrated ones: [`Self::with_monitor`]).
+    pub fn replay(&self, id: usize) -> Result<RunRecord> {
+        if id >= self.spec.runs {
+            return Err(invalid(
+                "run",
+                format!("{id} is not a run of this {}-run campaign", self.spec.runs),
+            ));
+        }
+        self.simulate(&self.spec.run_for(id, self.dof()))
+    }
+
     fn make_loop(&self, run: &RunSpec, monitor: &MonitorOptions) -> Result<MonitoredLoop> {
         let faults = match &run.fault {
             Some(f) => FaultSet::new().with(Self::fault_of(f)),
@@ -207,9 +246,11 @@ impl CampaignSetup {
             noise_seed: run.noise_seed,
             ..LoopOptions::default()
         };
-        MonitoredLoop::new(
+        let plant = run.model.as_ref().map(|d| self.plant(d)).transpose()?;
+        MonitoredLoop::with_plant(
             self.design.clone(),
             self.model.clone(),
+            plant.as_ref(),
             &self.start(run)?,
             &opts,
             monitor,
@@ -301,6 +342,7 @@ impl CampaignSetup {
             diagnosis_s: diagnosis.map(|d| d.time),
             fault_effect,
             effective,
+            model_draw: run.model.clone(),
             error: None,
         })
     }

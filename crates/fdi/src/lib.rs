@@ -66,6 +66,7 @@ pub mod scenario;
 pub mod shard;
 pub mod stats;
 pub mod thresholds;
+pub mod uncertainty;
 
 pub use alarm::{AlarmBank, AlarmEvent, Channel, ChannelOutput, PersistentAlarm};
 pub use calibrate::{Calibration, CalibrationOptions, calibrate};
@@ -85,7 +86,7 @@ pub use momentum::{
     MomentumObserver, MomentumOptions,
 };
 pub use monitor::{Monitor, MonitorOptions, MonitorSample, ScaleOptions, Scales};
-pub use monitored_loop::{LoopOptions, LoopTick, MonitoredLoop};
+pub use monitored_loop::{LoopOptions, LoopTick, MonitoredLoop, Plant};
 pub use record::{Component, FaultKind, FaultLocation, InjectedFault, RunRecord};
 pub use replay::{ReplaySample, ReplaySummary, calibrate_on_tables, replay};
 pub use runner::{CampaignOutcome, MAX_JOBS, RunnerOptions, run_campaign};
@@ -98,3 +99,4 @@ pub use thresholds::{
     ChannelFit, FitReport, JointFit, MomentumThresholds, ThresholdCalibrator, ThresholdMethod,
     ThresholdOptions,
 };
+pub use uncertainty::{DriveDraw, LinkDraw, ModelDraw, PayloadDraw, PayloadSpec, UncertaintySpec};

@@ -22,7 +22,7 @@ use crate::campaign::NoiseOptions;
 use crate::error::{Result, invalid, non_negative};
 use crate::monitor::{Monitor, MonitorOptions, MonitorSample};
 use ftarm_control::{Controller, Design, Implementation};
-use ftarm_dynamics::{FaultSet, Model, SimOptions, SimulatedArm};
+use ftarm_dynamics::{CoulombFriction, FaultSet, Model, SimOptions, SimulatedArm};
 use nalgebra::DVector;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -55,6 +55,35 @@ impl Default for LoopOptions {
             noise_seed: 0,
         }
     }
+}
+
+/// The true arm of a run when it is not the monitor's model ([`crate::uncertainty`]): the
+/// simulated arm's model, friction law and noises. The controller and the monitor keep the
+/// nominal model; they never see these.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    /// The true arm's model.
+    pub model: Arc<Model>,
+    /// The true Coulomb friction law, replacing `LoopOptions::sim`'s; `None`: that one.
+    pub coulomb: Option<CoulombFriction>,
+    /// The true encoders' white Gaussian noise σ [rad]; `None`: `LoopOptions::noise`'s.
+    pub encoder_noise_std_rad: Option<f64>,
+    /// White Gaussian motor-current noise σ [A], held over each tick (added to the commanded
+    /// voltage as σ/K of the true amplifier gain K; drawn from its own random stream).
+    pub current_noise_std_a: f64,
+}
+
+/// Random stream of the current noise (stream 0 is the encoder noise's).
+const CURRENT_NOISE_STREAM: u64 = 1;
+
+/// The current noise of a tick: the voltage-equivalent σ per joint, its generator, and the
+/// drive voltages it makes.
+#[derive(Debug, Clone)]
+struct CurrentNoise {
+    volt_std: DVector<f64>,
+    rng: ChaCha8Rng,
+    v_drive: DVector<f64>,
+    v_limit: DVector<f64>,
 }
 
 /// What one tick saw and did (vectors of the arm's n joints).
@@ -121,14 +150,29 @@ pub struct MonitoredLoop {
     rng: ChaCha8Rng,
     tick: LoopTick,
     count: u64,
+    current: Option<CurrentNoise>,
 }
 
 impl MonitoredLoop {
     /// A monitored loop starting from rest at `q0` [rad]; both observers start at the first
-    /// measurement with zero speed.
+    /// measurement with zero speed. The simulated arm is `model` ([`Self::with_plant`] for
+    /// another true arm).
     pub fn new(
         design: impl Into<Arc<Design>>,
         model: Arc<Model>,
+        q0: &[f64],
+        opts: &LoopOptions,
+        monitor: &MonitorOptions,
+    ) -> Result<Self> {
+        Self::with_plant(design, model, None, q0, opts, monitor)
+    }
+
+    /// [`Self::new`] with the simulated arm `plant` (`None`: `model`, bit for bit the loop of
+    /// [`Self::new`]); the controller's design and the monitor use `model`.
+    pub fn with_plant(
+        design: impl Into<Arc<Design>>,
+        model: Arc<Model>,
+        plant: Option<&Plant>,
         q0: &[f64],
         opts: &LoopOptions,
         monitor: &MonitorOptions,
@@ -142,15 +186,28 @@ impl MonitoredLoop {
             ));
         }
         non_negative("noise.gaussian_std_rad", opts.noise.gaussian_std_rad)?;
-        let sim = SimOptions {
+        let truth = plant.map_or(&model, |p| &p.model).clone();
+        if truth.dof() != n {
+            return Err(invalid(
+                "plant",
+                format!("a {}-joint true arm for a {n}-joint model", truth.dof()),
+            ));
+        }
+        let mut sim = SimOptions {
             quantize_encoders: opts.noise.quantise,
             ..opts.sim
         };
+        if let Some(c) = plant.and_then(|p| p.coulomb) {
+            sim.dynamics.coulomb = c;
+        }
         let mut arm =
-            SimulatedArm::new(model.clone(), q0, &vec![0.0; n], opts.faults.clone(), sim)?;
-        let noise = (opts.noise.gaussian_std_rad > 0.0).then(|| {
-            Normal::new(0.0, opts.noise.gaussian_std_rad).expect("std checked finite and > 0")
-        });
+            SimulatedArm::new(truth.clone(), q0, &vec![0.0; n], opts.faults.clone(), sim)?;
+        let encoder_std = plant
+            .and_then(|p| p.encoder_noise_std_rad)
+            .unwrap_or(opts.noise.gaussian_std_rad);
+        non_negative("plant.encoder_noise_std_rad", encoder_std)?;
+        let noise = (encoder_std > 0.0)
+            .then(|| Normal::new(0.0, encoder_std).expect("std checked finite and > 0"));
         let mut rng = ChaCha8Rng::seed_from_u64(opts.noise_seed);
         let mut tick = LoopTick::zeros(n);
         arm.measured_q_into(tick.y.as_mut_slice());
@@ -163,16 +220,21 @@ impl MonitoredLoop {
         mon.reset(tick.y.as_slice(), &vec![0.0; n])?;
         // The first tick measures again: rewind the noise so that it reads the same sample.
         let rng = ChaCha8Rng::seed_from_u64(opts.noise_seed);
+        let current = match plant {
+            Some(p) => current_noise(p, opts.noise_seed)?,
+            None => None,
+        };
         Ok(Self {
             arm,
             controller,
             monitor: mon,
             dt,
             noise,
-            input_gain: model.input_gain().clone(),
+            input_gain: truth.input_gain().clone(),
             rng,
             tick,
             count: 0,
+            current,
         })
     }
 
@@ -230,13 +292,52 @@ impl MonitoredLoop {
             tk.distance,
             &mut tk.monitor,
         )?;
-        self.arm.advance(tk.v_command.as_slice(), self.dt)?;
-        let v_sat = self.controller.v_saturated();
-        tk.v_applied.copy_from_slice(self.arm.applied_voltage());
-        for i in 0..n {
-            tk.fault_torque[i] = self.arm.joint_torque()[i] - self.input_gain[i] * v_sat[i];
+        match &mut self.current {
+            None => {
+                self.arm.advance(tk.v_command.as_slice(), self.dt)?;
+                let v_sat = self.controller.v_saturated();
+                for i in 0..n {
+                    tk.fault_torque[i] = self.arm.joint_torque()[i] - self.input_gain[i] * v_sat[i];
+                }
+            }
+            Some(c) => {
+                for i in 0..n {
+                    let e: f64 = rand_distr::StandardNormal.sample(&mut c.rng);
+                    c.v_drive[i] = tk.v_command[i] + c.volt_std[i] * e;
+                }
+                self.arm.advance(c.v_drive.as_slice(), self.dt)?;
+                // The fault's torque alone: what the arm got minus what the healthy (true)
+                // drive makes of the noisy voltage.
+                for i in 0..n {
+                    let v = c.v_drive[i].clamp(-c.v_limit[i], c.v_limit[i]);
+                    tk.fault_torque[i] = self.arm.joint_torque()[i] - self.input_gain[i] * v;
+                }
+            }
         }
+        tk.v_applied.copy_from_slice(self.arm.applied_voltage());
         self.count += 1;
         Ok(&self.tick)
     }
+}
+
+/// The current noise of `plant`, if it has any: σ_v = σ_i / K per joint, on its own stream.
+fn current_noise(plant: &Plant, seed: u64) -> Result<Option<CurrentNoise>> {
+    non_negative("plant.current_noise_std_a", plant.current_noise_std_a)?;
+    if plant.current_noise_std_a == 0.0 {
+        return Ok(None);
+    }
+    plant.model.check_actuated()?;
+    let n = plant.model.dof();
+    let volt_std = DVector::from_fn(n, |j, _| {
+        let k = plant.model.actuator(j).map_or(1.0, |a| a.amplifier_gain);
+        plant.current_noise_std_a / k
+    });
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(CURRENT_NOISE_STREAM);
+    Ok(Some(CurrentNoise {
+        volt_std,
+        rng,
+        v_drive: DVector::zeros(n),
+        v_limit: plant.model.voltage_limit().clone(),
+    }))
 }

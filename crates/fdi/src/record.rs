@@ -147,6 +147,10 @@ pub struct RunRecord {
     /// (e.g. a gain loss on a joint that carries no load at rest).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub effective: Option<bool>,
+    /// The run's true arm as drawn from the campaign's `uncertainty` block (absent without
+    /// one): the error of the monitor's model that this run's result is traced to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_draw: Option<crate::uncertainty::ModelDraw>,
     /// Why the run could not be completed, when it could not (the other fields are then empty).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
@@ -167,6 +171,7 @@ impl RunRecord {
             diagnosis_s: None,
             fault_effect: None,
             effective: None,
+            model_draw: None,
             error: Some(error.into()),
         }
     }

@@ -38,6 +38,7 @@ fn fake(run: &RunSpec) -> ftarm_fdi::Result<RunRecord> {
         diagnosis_s: det,
         fault_effect: None,
         effective: None,
+        model_draw: None,
         error: None,
     })
 }

@@ -28,6 +28,7 @@ fn faulty(
         diagnosis_s: delay.map(|d| onset + d),
         fault_effect: None,
         effective: None,
+        model_draw: None,
         error: None,
     }
 }
@@ -45,6 +46,7 @@ fn fault_free(id: usize, false_alarms: usize, diag: Option<FaultLocation>) -> Ru
         diagnosis_s: None,
         fault_effect: None,
         effective: None,
+        model_draw: None,
         error: None,
     }
 }
