@@ -170,6 +170,42 @@ fn bad_specs_exit_2_and_write_nothing() {
     assert!(!out.exists());
 }
 
+/// A bad `uncertainty` block is refused naming its field, one line, exit 2, before any run
+/// or file: a mass that would go ≤ 0, a negative range, an inertia that would lose
+/// positive-definiteness.
+#[test]
+fn bad_uncertainty_blocks_exit_2_naming_the_field() {
+    let dir = scratch("bad_uncertainty");
+    let out = dir.join("out");
+    for (block, field) in [
+        (r#"{"mass_rel": 1.0}"#, "uncertainty.mass_rel"),
+        (r#"{"coulomb_rel": -0.1}"#, "uncertainty.coulomb_rel"),
+        (r#"{"inertia_rel": 1.2}"#, "uncertainty.inertia_rel"),
+        (
+            r#"{"payload": {"mass_kg": [-1.0, 2.0]}}"#,
+            "uncertainty.payload.mass_kg",
+        ),
+    ] {
+        let spec = dir.join("spec.json");
+        let text = tiny_spec("[2]").replacen(
+            "\"fault_free_per_cycle\": 1,",
+            &format!("\"fault_free_per_cycle\": 1, \"uncertainty\": {block},"),
+            1,
+        );
+        std::fs::write(&spec, text).unwrap();
+        let o = ftarm(&[
+            "campaign",
+            "--spec",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert_one_line_error(&o, &[field]);
+        assert!(!out.exists(), "{field}: nothing written");
+    }
+}
+
 /// The summary's fields that depend on how the campaign was run (threads, time, paths, shard),
 /// not on what it found.
 const RUN_FIELDS: [&str; 7] = [
