@@ -222,6 +222,8 @@ impl UncertaintySpec {
         let r = self.inertia_rel;
         for j in 0..robot.dof() {
             let Some(link) = robot.link(j) else { continue };
+            let tol = 1e-12 * link.inertia.abs().max();
+            let nominal = SymmetricEigen::new(link.inertia).eigenvalues.min();
             for corner in 0..8u32 {
                 let f = [0, 1, 2].map(|i| {
                     if corner >> i & 1 == 1 {
@@ -230,15 +232,21 @@ impl UncertaintySpec {
                         1.0 - r
                     }
                 });
-                let i = perturbed_inertia(&link.inertia, f);
-                let tol = 1e-12 * link.inertia.abs().max();
-                if SymmetricEigen::new(i).eigenvalues.min() <= tol && link.inertia.abs().max() > 0.0
-                {
+                let least = SymmetricEigen::new(perturbed_inertia(&link.inertia, f))
+                    .eigenvalues
+                    .min();
+                // Definite stays definite; a semi-definite one (a rod) must stay semi-definite.
+                let lost = if nominal > tol {
+                    least <= tol
+                } else {
+                    least < -tol
+                };
+                if lost {
                     return Err(invalid(
                         "uncertainty.inertia_rel",
                         format!(
                             "{r} would make link {}'s inertia lose positive-definiteness (its \
-                             principal moments are near the triangle inequality's edge)",
+                             principal moments break the triangle inequality)",
                             j + 1
                         ),
                     ));

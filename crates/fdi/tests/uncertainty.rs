@@ -196,7 +196,8 @@ fn field_of(e: FdiError) -> String {
 #[test]
 fn bad_blocks_are_refused_by_name_before_any_run() {
     let arm = paper_arm();
-    let cases: Vec<(&str, Box<dyn Fn(&mut UncertaintySpec)>)> = vec![
+    type Mutation = Box<dyn Fn(&mut UncertaintySpec)>;
+    let cases: Vec<(&str, Mutation)> = vec![
         ("uncertainty.mass_rel", Box::new(|u| u.mass_rel = 1.0)),
         ("uncertainty.mass_rel", Box::new(|u| u.mass_rel = -0.1)),
         ("uncertainty.inertia_rel", Box::new(|u| u.inertia_rel = 1.5)),
