@@ -25,10 +25,12 @@
 //! ```
 
 pub mod base;
+pub mod consistent;
 pub mod error;
 pub mod estimate;
 pub mod excitation;
 pub mod fit;
+pub mod identify;
 pub mod regressor;
 pub mod signal;
 
