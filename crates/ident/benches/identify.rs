@@ -2,13 +2,16 @@
 //! core, filtering, regressor, QR and fit included): the Panda with Gaz et al.'s parameters,
 //! a seeded 5-harmonic Fourier motion, torques from ftarm's RNEA, irregular sample times.
 //!
+//! Also the excitation design of `identify excite` (5 harmonics, ≤ 30 s).
+//!
 //! `cargo bench -p ftarm-ident --bench identify`
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ftarm_dynamics::{Data, Model, rnea};
 use ftarm_ident::base::{self, BaseOptions};
 use ftarm_ident::estimate::{Weighting, estimate};
-use ftarm_ident::excitation::FourierTrajectory;
+use ftarm_ident::excitation::{self, Bounds, DesignOptions, FourierTrajectory};
+use ftarm_ident::identify;
 use ftarm_ident::fit::{self, Log, Prepare};
 use ftarm_ident::{Columns, Regressor};
 use ftarm_kinematics::Robot;
@@ -87,8 +90,50 @@ fn bench(c: &mut Criterion) {
             black_box(estimate(&w, &tau, 7, Weighting::JointVariance, 1e-12).unwrap())
         })
     });
+    g.bench_function("panda_60s_1kHz_consistent", |b| {
+        b.iter(|| {
+            let log = Log {
+                n: 7,
+                time: &rec.time,
+                q: &rec.q,
+                qd: Some(&rec.qd),
+                tau: &rec.tau,
+            };
+            let samples = fit::prepare(&log, &Prepare::default()).unwrap();
+            black_box(identify::identify(&robot, &samples, &identify::Options::default()).unwrap())
+        })
+    });
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// `ftarm identify excite`'s design on the Panda: 5 harmonics over 10 s, the command's 300
+/// candidates (issue 22's target: ≤ 30 s).
+fn excite(c: &mut Criterion) {
+    let robot = Robot::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/robots/panda_gaz2019.json"
+    ))
+    .unwrap();
+    let reg = Regressor::new(
+        &robot,
+        Columns {
+            offset: false,
+            ..Columns::default()
+        },
+    );
+    let b = base::base_parameters(&reg, &robot, &BaseOptions::default()).unwrap();
+    let bounds = Bounds::uniform(&robot, 1.0, 3.0);
+    let opts = DesignOptions {
+        iterations: 300,
+        ..DesignOptions::default()
+    };
+    let mut g = c.benchmark_group("excite");
+    g.sample_size(10);
+    g.bench_function("panda_5_harmonics_300_candidates", |bch| {
+        bch.iter(|| black_box(excitation::design(&reg, &b, &bounds, &opts).unwrap()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, excite);
 criterion_main!(benches);

@@ -82,6 +82,13 @@ impl BaseParameters {
         y.select_columns(&self.independent)
     }
 
+    /// [`BaseParameters::reduce`] into `out` (rows of `y` × rank), allocating nothing.
+    pub fn reduce_into(&self, y: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+        for (c, &i) in self.independent.iter().enumerate() {
+            out.column_mut(c).copy_from(&y.column(i));
+        }
+    }
+
     /// Base parameter `k` as a sum of named standard ones, `link2.mcx + 0.425·link3.m + …`
     /// (coefficients below `1e-12` left out).
     pub fn describe(&self, k: usize, names: &[String]) -> String {

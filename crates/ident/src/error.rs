@@ -75,6 +75,48 @@ pub enum IdentError {
         /// The limit.
         limit: usize,
     },
+    /// A log that cannot be identified from (no joint torque, too short, NaN, …).
+    #[error("log {log}: {reason}")]
+    Input {
+        /// The log.
+        log: String,
+        /// Why.
+        reason: String,
+    },
+    /// An error in one log's samples, with the log named.
+    #[error("log {log}")]
+    InLog {
+        /// The log.
+        log: String,
+        /// What is wrong in it.
+        #[source]
+        source: Box<IdentError>,
+    },
+    /// A joint that never moves: its parameters cannot be seen.
+    #[error(
+        "joint {joint} never moves: its position spans {range:.3e} rad over the logs, at least \
+         {needed} rad is needed"
+    )]
+    Still {
+        /// The joint (1-based).
+        joint: usize,
+        /// Its position range [rad].
+        range: f64,
+        /// The least range accepted [rad].
+        needed: f64,
+    },
+    /// Drive gains asked where they cannot be identified.
+    #[error("{reason}")]
+    DriveGains {
+        /// Why.
+        reason: String,
+    },
+    /// A request this crate does not serve.
+    #[error("{reason}")]
+    Unsupported {
+        /// What and why.
+        reason: String,
+    },
 }
 
 fn joint_part(joint: &Option<usize>) -> String {

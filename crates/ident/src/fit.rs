@@ -264,11 +264,12 @@ pub fn stack(
     let mut w = DMatrix::zeros(rows, base.rank());
     let mut tau = DVector::zeros(rows);
     let mut y = DMatrix::zeros(n, reg.parameters());
+    let mut yb = DMatrix::zeros(n, base.rank());
     for k in 0..samples.len() {
         let (q, qd, qdd) = samples.state(k);
         reg.compute_into(q, qd, qdd, &mut y)?;
-        w.view_mut((k * n, 0), (n, base.rank()))
-            .copy_from(&base.reduce(&y));
+        base.reduce_into(&y, &mut yb);
+        w.view_mut((k * n, 0), (n, base.rank())).copy_from(&yb);
         tau.rows_mut(k * n, n).copy_from_slice(samples.torque(k));
     }
     Ok((w, tau))
@@ -282,11 +283,15 @@ pub fn predict(
     samples: &Samples,
 ) -> Result<Vec<f64>> {
     let mut y = DMatrix::zeros(reg.dof(), reg.parameters());
+    let mut yb = DMatrix::zeros(reg.dof(), base.rank());
+    let mut t = DVector::zeros(reg.dof());
     let mut out = Vec::with_capacity(samples.tau.len());
     for k in 0..samples.len() {
         let (q, qd, qdd) = samples.state(k);
         reg.compute_into(q, qd, qdd, &mut y)?;
-        out.extend((base.reduce(&y) * beta).iter());
+        base.reduce_into(&y, &mut yb);
+        yb.mul_to(beta, &mut t);
+        out.extend(t.iter());
     }
     Ok(out)
 }

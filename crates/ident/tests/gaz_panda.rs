@@ -10,41 +10,30 @@
 //!    held-out last 30 % no worse, per joint, than their published model does on the same
 //!    samples (issue 22's anchor).
 
-use ftarm_dynamics::{Data, Model, crba, gravity, rnea};
+use ftarm_dynamics::{Data, Model, TorqueModel, crba, gravity, rnea};
 use ftarm_ident::base::{self, BaseOptions};
 use ftarm_ident::estimate::{Weighting, estimate};
 use ftarm_ident::fit::{self, Log, Prepare, Samples};
+use ftarm_ident::identify;
 use ftarm_ident::{Columns, Regressor};
 use ftarm_kinematics::Robot;
 use ftarm_log::Budget;
 use ftarm_log::franka::{FrankaFiles, read_franka};
 
-/// Their joint friction, Table I of the supplementary material:
-/// τ_f = φ1/(1 + e^(−φ2(q̇ + φ3))) − φ1/(1 + e^(−φ2·φ3)).
-const PHI: [[f64; 7]; 3] = [
-    [
-        5.4615e-01, 0.87224, 6.4068e-01, 1.2794e+00, 8.3904e-01, 3.0301e-01, 5.6489e-01,
-    ],
-    [
-        5.1181e+00, 9.0657e+00, 1.0136e+01, 5.5903e+00, 8.3469e+00, 1.7133e+01, 1.0336e+01,
-    ],
-    [
-        3.9533e-02,
-        2.5882e-02,
-        -4.6070e-02,
-        3.6194e-02,
-        2.6226e-02,
-        -2.1047e-02,
-        3.5526e-03,
-    ],
-];
-
 /// Their published per-joint MSE on their 10 validation trajectories, p̂ (Table IV) [(N·m)²].
 const PUBLISHED_MSE: [f64; 7] = [0.4068, 1.0282, 0.5951, 0.4231, 0.1749, 0.0403, 0.0267];
 
-fn friction(j: usize, qd: f64) -> f64 {
-    let [p1, p2, p3] = [PHI[0][j], PHI[1][j], PHI[2][j]];
-    p1 / (1.0 + (-p2 * (qd + p3)).exp()) - p1 / (1.0 + (-p2 * p3).exp())
+/// Their joint friction (Table I of the supplementary material, a sigmoid per joint), read
+/// from the one copy in the repository, fixtures/torque/panda_gaz2019_friction.json.
+fn their_friction(model: &Model) -> TorqueModel {
+    TorqueModel::from_file(
+        model,
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/torque/panda_gaz2019_friction.json"
+        ),
+    )
+    .unwrap()
 }
 
 fn gaz_robot() -> Robot {
@@ -81,6 +70,7 @@ fn the_typed_parameters_sit_in_their_codes_frames_and_friction() {
     let robot = gaz_robot();
     let model = Model::new(&robot).unwrap();
     let mut data = Data::new(&model);
+    let tm = their_friction(&model);
     let (mut worst_m, mut worst_g, mut worst_c, mut worst_f) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for s in r["states"].as_array().unwrap() {
         let (q, qd) = (floats(&s["q"]), floats(&s["qd"]));
@@ -99,7 +89,7 @@ fn the_typed_parameters_sit_in_their_codes_frames_and_friction() {
             .map(|(t, g)| t - g)
             .collect();
         worst_c = worst_c.max(max_abs_diff(&c, &floats(&s["coriolis"])));
-        let f: Vec<f64> = (0..7).map(|j| friction(j, qd[j])).collect();
+        let f: Vec<f64> = (0..7).map(|j| tm.friction()[j].torque(qd[j])).collect();
         worst_f = worst_f.max(max_abs_diff(&f, &floats(&s["friction"])));
     }
     eprintln!(
@@ -147,11 +137,12 @@ fn gaz_log() -> Samples {
 fn their_prediction(robot: &Robot, samples: &Samples) -> Vec<f64> {
     let reg = Regressor::new(robot, Columns::RIGID);
     let pi = reg.parameters_of(robot).unwrap();
+    let tm = their_friction(&Model::new(robot).unwrap());
     let mut out = Vec::with_capacity(samples.tau.len());
     for k in 0..samples.len() {
         let (q, qd, qdd) = samples.state(k);
         let tau = reg.compute(q, qd, qdd).unwrap() * &pi;
-        out.extend((0..7).map(|j| tau[j] + friction(j, qd[j])));
+        out.extend((0..7).map(|j| tau[j] + tm.friction()[j].torque(qd[j])));
     }
     out
 }
@@ -195,6 +186,56 @@ fn identified_on_70_percent_the_model_predicts_the_last_30_percent_as_well_as_th
             "joint {}: {:.3} N·m against their {:.3} N·m",
             j + 1,
             ours[j],
+            theirs[j]
+        );
+    }
+}
+
+#[test]
+fn the_consistent_fit_on_70_percent_is_physical_and_still_predicts_the_last_30_percent() {
+    let samples = gaz_log();
+    let (train, test) = samples.split(0.7);
+    let robot = gaz_robot();
+    let id = identify::identify(&robot, &train, &identify::Options::default()).unwrap();
+    let ls = fit::rms(
+        &test,
+        &fit::predict(&id.reg, &id.base, &id.estimate.beta, &test).unwrap(),
+    );
+    let con = fit::rms(
+        &test,
+        &fit::predict(&id.reg, &id.base, &id.consistent.beta, &test).unwrap(),
+    );
+    let fit_ls = fit::rms(
+        &train,
+        &fit::predict(&id.reg, &id.base, &id.estimate.beta, &train).unwrap(),
+    );
+    let fit_con = fit::rms(
+        &train,
+        &fit::predict(&id.reg, &id.base, &id.consistent.beta, &train).unwrap(),
+    );
+    let theirs = fit::rms(&test, &their_prediction(&robot, &test));
+    eprintln!(
+        "least squares {:.3} σ from the consistent set; {} Newton steps; link margins {:?}",
+        id.ls_distance, id.consistent.newton_steps, id.consistent.margins
+    );
+    for j in 0..7 {
+        eprintln!(
+            "joint {}: fit RMS LS {:.3} consistent {:.3}; held-out LS {:.3} consistent {:.3} theirs {:.3} N·m",
+            j + 1,
+            fit_ls[j],
+            fit_con[j],
+            ls[j],
+            con[j],
+            theirs[j]
+        );
+    }
+    assert!(id.consistent.margins.iter().all(|m| *m > 0.0));
+    for j in 0..7 {
+        assert!(
+            con[j] <= theirs[j],
+            "joint {}: {:.3} N·m against their {:.3} N·m",
+            j + 1,
+            con[j],
             theirs[j]
         );
     }

@@ -7,10 +7,10 @@ use ftarm_dynamics::{Data, Model};
 use ftarm_ident::base::{self, BaseOptions};
 use ftarm_ident::estimate::{Weighting, estimate};
 use ftarm_ident::excitation::{self, Bounds, DesignOptions};
+use ftarm_ident::fit::{self, Samples};
 use ftarm_ident::signal::{Butterworth, derivative};
 use ftarm_ident::{Columns, Regressor};
 use ftarm_kinematics::Robot;
-use nalgebra::{DMatrix, DVector};
 
 #[test]
 fn the_base_parameters_come_back_from_a_simulated_excitation_log() {
@@ -77,19 +77,15 @@ fn the_base_parameters_come_back_from_a_simulated_excitation_log() {
     // Leave out half a second at each end, where the filter settles from its padding (a
     // real log records several periods and keeps the middle ones).
     let keep: Vec<usize> = (500..len - 500).step_by(5).collect();
-    let mut w = DMatrix::zeros(keep.len() * n, b.rank());
-    let mut y = DMatrix::zeros(n, reg.parameters());
-    let mut t = DVector::zeros(keep.len() * n);
-    for (r, &k) in keep.iter().enumerate() {
-        let at = |v: &Vec<Vec<f64>>| (0..n).map(|j| v[j][k]).collect::<Vec<_>>();
-        reg.compute_into(&at(&q_f), &at(&qd_f), &at(&qdd_f), &mut y)
-            .unwrap();
-        w.view_mut((r * n, 0), (n, b.rank()))
-            .copy_from(&b.reduce(&y));
-        for j in 0..n {
-            t[r * n + j] = tau[k][j];
-        }
-    }
+    let samples = Samples {
+        n,
+        time: keep.iter().map(|&k| k as f64 / fs).collect(),
+        q: keep.iter().flat_map(|&k| (0..n).map(move |j| (j, k))).map(|(j, k)| q_f[j][k]).collect(),
+        qd: keep.iter().flat_map(|&k| (0..n).map(move |j| (j, k))).map(|(j, k)| qd_f[j][k]).collect(),
+        qdd: keep.iter().flat_map(|&k| (0..n).map(move |j| (j, k))).map(|(j, k)| qdd_f[j][k]).collect(),
+        tau: keep.iter().flat_map(|&k| tau[k].iter().copied()).collect(),
+    };
+    let (w, t) = fit::stack(&reg, &b, &samples).unwrap();
     let e = estimate(&w, &t, n, Weighting::Ordinary, 1e-12).unwrap();
     let truth = b.of(&reg.parameters_of(&robot).unwrap());
     let err = (&e.beta - &truth).amax() / truth.amax();

@@ -52,6 +52,9 @@ pub enum ReportError {
     /// From ftarm-accommodation.
     #[error(transparent)]
     Accommodation(#[from] ftarm_accommodation::AccommodationError),
+    /// From ftarm-ident.
+    #[error(transparent)]
+    Ident(#[from] ftarm_ident::IdentError),
 }
 
 /// This crate's result.
