@@ -172,22 +172,40 @@ fn read_log(path: &Path, a: &IdentifyArgs, robot: &Robot) -> Result<Table> {
             ros2::read_ros2(path, &opts)?
         }
         LogFormat::Csv => {
-            let text = a.columns.as_deref().context("--format csv needs --columns")?;
+            let text = a
+                .columns
+                .as_deref()
+                .context("--format csv needs --columns")?;
             let map = columns::ColumnMap::parse(Path::new("--columns"), text)?;
             columns::read_csv(path, &map, budget)?
         }
     };
-    let names: Vec<&str> = robot.chain().joints().iter().map(|j| j.name.as_str()).collect();
+    let names: Vec<&str> = robot
+        .chain()
+        .joints()
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect();
     if names.iter().all(|n| t.joint_index(n).is_some()) {
         return Ok(t.select(path, &NameMap::new(), &names)?);
     }
     if t.n() != names.len() {
-        bail!("{}: {} joints logged, the robot has {}", path.display(), t.n(), names.len());
+        bail!(
+            "{}: {} joints logged, the robot has {}",
+            path.display(),
+            t.n(),
+            names.len()
+        );
     }
     Ok(t)
 }
 
-fn named_logs(paths: &[PathBuf], a: &IdentifyArgs, robot: &Robot, o: &Options) -> Result<Vec<NamedLog>> {
+fn named_logs(
+    paths: &[PathBuf],
+    a: &IdentifyArgs,
+    robot: &Robot,
+    o: &Options,
+) -> Result<Vec<NamedLog>> {
     paths
         .iter()
         .map(|p| {
@@ -203,11 +221,18 @@ fn identify_cmd(a: &IdentifyArgs) -> Result<()> {
     let (Some(robot_path), Some(out)) = (&a.robot, &a.out) else {
         bail!("--robot and --out are required");
     };
-    let asked = if a.drive_gains { DriveGains::Asked(a.payload_kg) } else { DriveGains::No };
+    let asked = if a.drive_gains {
+        DriveGains::Asked(a.payload_kg)
+    } else {
+        DriveGains::No
+    };
     identify::check_drive_gains(asked)?;
     let robot = cli_util::load_robot_in(robot_path, &a.chain)?;
     let opts = Options {
-        columns: Columns { armature: a.armature, ..Options::default().columns },
+        columns: Columns {
+            armature: a.armature,
+            ..Options::default().columns
+        },
         ..Options::default()
     };
     let fit = named_logs(&a.log, a, &robot, &opts)?;
@@ -224,13 +249,23 @@ fn identify_cmd(a: &IdentifyArgs) -> Result<()> {
 fn excite(e: &ExciteArgs) -> Result<()> {
     let robot = cli_util::load_robot_in(&e.robot, &e.chain)?;
     if !(e.rate.is_finite() && e.rate > 0.0) || !(e.period.is_finite() && e.period > 0.0) {
-        bail!("--rate {} and --period {} must be positive", e.rate, e.period);
+        bail!(
+            "--rate {} and --period {} must be positive",
+            e.rate,
+            e.period
+        );
     }
     let samples = (e.period * e.rate).round();
     if samples > 1e7 {
         bail!("--period × --rate = {samples} samples, over the limit of 1e7");
     }
-    let reg = Regressor::new(&robot, Columns { offset: false, ..Columns::default() });
+    let reg = Regressor::new(
+        &robot,
+        Columns {
+            offset: false,
+            ..Columns::default()
+        },
+    );
     let b = base::base_parameters(&reg, &robot, &BaseOptions::default())?;
     let bounds = Bounds::uniform(&robot, e.velocity, e.acceleration);
     let opts = DesignOptions {
@@ -253,9 +288,18 @@ fn excite(e: &ExciteArgs) -> Result<()> {
         table.push(std::iter::once(t).chain(q).chain(qd).chain(qdd).collect());
     }
     cli_util::write_file(&e.out, &table.to_csv()?)?;
-    outln!("condition number of the base regressor over one period: {:.3e}", d.condition);
-    outln!("within the joint limits, |q̇| ≤ {} rad/s, |q̈| ≤ {} rad/s²", e.velocity, e.acceleration);
-    outln!("not checked: self-collision and collision with the surroundings; check before running it");
+    outln!(
+        "condition number of the base regressor over one period: {:.3e}",
+        d.condition
+    );
+    outln!(
+        "within the joint limits, |q̇| ≤ {} rad/s, |q̈| ≤ {} rad/s²",
+        e.velocity,
+        e.acceleration
+    );
+    outln!(
+        "not checked: self-collision and collision with the surroundings; check before running it"
+    );
     outln!("wrote {}", e.out.display());
     Ok(())
 }

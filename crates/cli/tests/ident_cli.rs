@@ -35,7 +35,12 @@ fn the_panda_is_identified_and_its_robot_file_loads_in_the_other_commands() {
     let text = String::from_utf8(o.stdout).unwrap();
     eprintln!("{text}");
     assert!(text.contains("base parameters"), "{text}");
-    for f in ["robot.json", "report.json", "report.md", "torque_identification_1.svg"] {
+    for f in [
+        "robot.json",
+        "report.json",
+        "report.md",
+        "torque_identification_1.svg",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let report: serde_json::Value =
@@ -46,18 +51,26 @@ fn the_panda_is_identified_and_its_robot_file_loads_in_the_other_commands() {
     assert!(rms.iter().all(|r| *r > 0.0 && *r < 0.7), "{rms:?}");
     let margins = common::floats(&report["consistent_link_margins"]);
     assert!(margins.iter().all(|m| *m > 0.0), "{margins:?}");
-    // Every link consistent: the dynamics command takes the file.
-    let robot = out.join("robot.json");
-    let d = ftarm(&[
-        "dynamics",
-        "--robot",
-        robot.to_str().unwrap(),
-        "--q",
-        "0,0.1,0,-1.5,0,1.6,0.7",
-        "--json",
-    ]);
-    let v = common::json_of(&d);
-    assert!(v.to_string().contains("gravity") || v.is_object(), "{v}");
+    // Every link consistent: the dynamics command takes the file, and its gravity torques
+    // are near those of Gaz et al.'s published parameters (they differ from their own code
+    // by 0.14 N·m; the identification fits the log to 0.05–0.3 N·m RMS).
+    let g_of = |robot: &str| {
+        let d = ftarm(&[
+            "dynamics",
+            "--robot",
+            robot,
+            "--q",
+            "0,0.1,0,-1.5,0,1.6,0.7",
+            "--json",
+        ]);
+        common::floats(&common::json_of(&d)["g"])
+    };
+    let ours = g_of(out.join("robot.json").to_str().unwrap());
+    let theirs = g_of(&fixture("robots/panda_gaz2019.json"));
+    eprintln!("gravity torques: identified {ours:?}, published {theirs:?}");
+    for (a, b) in ours.iter().zip(&theirs) {
+        assert!((a - b).abs() < 1.5, "{ours:?} against {theirs:?}");
+    }
 }
 
 /// Writes a Franka-layout log (time, positions, velocity, torques) of `count` samples at 1 kHz.
@@ -115,10 +128,7 @@ fn bad_logs_are_refused_on_one_line_and_nothing_is_written() {
     assert_one_line_error(&identify(&still, &out, &[]), &["joint 3 never moves"]);
     // Every joint on the same ramp at constant speed: the Coulomb and offset columns coincide.
     let ramp = franka_log(&scratch("ramp"), 4000, |j, t| 0.1 * j as f64 + 0.2 * t);
-    assert_one_line_error(
-        &identify(&ramp, &out, &[]),
-        &["rank", "condition number"],
-    );
+    assert_one_line_error(&identify(&ramp, &out, &[]), &["rank", "condition number"]);
     // Drive gains without a payload.
     assert_one_line_error(
         &identify(&still, &out, &["--drive-gains"]),

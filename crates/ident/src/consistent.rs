@@ -39,22 +39,26 @@ use nalgebra::{DMatrix, DVector, Matrix4};
 pub struct ConsistencyOptions {
     /// Margin: J_i ⪰ `margin`·1 [kg·m² and kg alike].
     pub margin: f64,
-    /// Ridge weight towards the prior, relative to the mean diagonal of the data's Gram matrix.
+    /// Ridge weight towards the prior, relative to the mean diagonal of the data's Gram matrix
+    /// in [`fit`], to the least weight in [`nearest_consistent`].
     pub ridge: f64,
     /// Stop when the duality-gap bound m/t falls below `gap` times the prior's objective.
     pub gap: f64,
     /// Newton steps allowed in all.
     pub max_newton: usize,
+    /// Newton steps allowed per centring (the barrier method needs only approximate centres).
+    pub max_centring: usize,
 }
 
 impl Default for ConsistencyOptions {
-    /// Margin 1e-8, ridge 1e-8, gap 1e-10, 2000 Newton steps.
+    /// Margin 1e-8, ridge 1e-8, gap 1e-12, 2000 Newton steps, 60 per centring.
     fn default() -> Self {
         Self {
             margin: 1e-8,
             ridge: 1e-8,
-            gap: 1e-10,
+            gap: 1e-12,
             max_newton: 2000,
+            max_centring: 60,
         }
     }
 }
@@ -236,10 +240,8 @@ impl Quadratic {
         gram: &DMatrix<f64>,
         b: &DVector<f64>,
         prior: &DVector<f64>,
-        ridge: f64,
+        lambda: f64,
     ) -> Self {
-        let scale = gram.trace() / gram.nrows().max(1) as f64;
-        let lambda = ridge * if scale > 0.0 { scale } else { 1.0 };
         let mut h = p.transpose() * gram * p;
         for i in 0..h.nrows() {
             h[(i, i)] += lambda;
@@ -251,6 +253,10 @@ impl Quadratic {
     fn value(&self, x: &DVector<f64>) -> f64 {
         0.5 * x.dot(&(&self.h * x)) - self.g.dot(x)
     }
+}
+
+fn positive_or_one(x: f64) -> f64 {
+    if x > 0.0 && x.is_finite() { x } else { 1.0 }
 }
 
 /// The barrier method's result.
@@ -276,7 +282,8 @@ pub fn solve(
     let mut t = cons.degree() / scale;
     let mut steps = 0;
     loop {
-        steps += centre(f, cons, &mut x, t, opts.max_newton.saturating_sub(steps))?;
+        let budget = opts.max_centring.min(opts.max_newton.saturating_sub(steps));
+        steps += centre(f, cons, &mut x, t, budget)?;
         let gap = cons.degree() / t;
         if gap < opts.gap * scale {
             return Ok(Solution {
@@ -309,17 +316,13 @@ fn centre(
         let mut g = (&f.h * &*x - &f.g) * t;
         let mut h = &f.h * t;
         cons.add_derivatives(x, &mut g, &mut h);
-        let Some(chol) = h.cholesky() else {
-            return Err(IdentError::Signal {
-                reason: "the consistent fit's Newton system is not positive definite".to_owned(),
-            });
-        };
-        let dx = -chol.solve(&g);
+        let dx = -newton_solve(h, &g)?;
         let decrement = -g.dot(&dx);
-        if decrement / 2.0 <= 1e-10 {
+        let v0 = value(x).unwrap_or(f64::INFINITY);
+        // Centred, or the decrease left is below the rounding of the objective.
+        if decrement / 2.0 <= 1e-10 || decrement <= 1e-15 * v0.abs() {
             return Ok(step + 1);
         }
-        let v0 = value(x).unwrap_or(f64::INFINITY);
         let mut s = 1.0;
         loop {
             let y = &*x + &dx * s;
@@ -336,6 +339,27 @@ fn centre(
         }
     }
     Ok(budget.max(1))
+}
+
+/// Solves h·x = g, h symmetric positive definite in exact arithmetic; where rounding makes
+/// its Cholesky fail (weights spread over many decades), a diagonal shift of 1e-14, 1e-12, …
+/// of its largest diagonal entry is added (a Levenberg step: still a descent direction).
+fn newton_solve(h: DMatrix<f64>, g: &DVector<f64>) -> Result<DVector<f64>> {
+    let top = h.diagonal().amax();
+    let mut shift = 0.0;
+    for _ in 0..8 {
+        let mut k = h.clone();
+        for i in 0..k.nrows() {
+            k[(i, i)] += shift;
+        }
+        if let Some(c) = k.cholesky() {
+            return Ok(c.solve(g));
+        }
+        shift = if shift == 0.0 { 1e-14 * top } else { shift * 100.0 };
+    }
+    Err(IdentError::Signal {
+        reason: "the consistent fit's Newton system is not positive definite".to_owned(),
+    })
 }
 
 /// The consistent fit to the stacked (weighted) base regressor `w` and torques `tau`.
@@ -367,7 +391,8 @@ pub fn fit(
     let p = base_map(base, reg.parameters());
     let cons = Constraints::of(reg, opts.margin);
     let prior = cons.interior(prior);
-    let f = Quadratic::from_base(&p, &gram, &b, &prior, opts.ridge);
+    let mean = gram.trace() / gram.nrows().max(1) as f64;
+    let f = Quadratic::from_base(&p, &gram, &b, &prior, opts.ridge * positive_or_one(mean));
     let sol = solve(&f, &cons, &prior, opts)?;
     Ok(ConsistentFit {
         beta: &p * &sol.pi,
@@ -398,8 +423,13 @@ pub fn nearest_consistent(
     let p = base_map(base, reg.parameters());
     let cons = Constraints::of(reg, opts.margin);
     let prior = cons.interior(prior);
-    let f = Quadratic::from_base(&p, &gram, &b, &prior, opts.ridge);
+    // The ridge below the least-weighted base parameter's weight, so that it moves none of
+    // them measurably.
+    let least = inv.iter().copied().fold(f64::INFINITY, f64::min);
+    let f = Quadratic::from_base(&p, &gram, &b, &prior, opts.ridge * positive_or_one(least));
     let sol = solve(&f, &cons, &prior, opts)?;
-    let d = (&p * &sol.pi - beta).component_mul(&inv.map(f64::sqrt)).norm();
+    let d = (&p * &sol.pi - beta)
+        .component_mul(&inv.map(f64::sqrt))
+        .norm();
     Ok((d, sol.pi))
 }

@@ -129,6 +129,17 @@ pub struct Log<'a> {
 /// The log's samples on a uniform grid, filtered and differentiated, trimmed and decimated.
 pub fn prepare(log: &Log<'_>, opts: &Prepare) -> Result<Samples> {
     let grid = grid(log, opts)?;
+    let trim = (opts.trim_s * opts.rate_hz).round() as usize;
+    if grid.len() <= 2 * trim + 1 {
+        let span = grid.last().unwrap_or(&0.0) - grid.first().unwrap_or(&0.0);
+        return Err(IdentError::Signal {
+            reason: format!(
+                "too short: the log spans {span:.3} s, and {} s is trimmed at each end (where \
+                 the zero-phase filter settles)",
+                opts.trim_s
+            ),
+        });
+    }
     let n = log.n;
     let on_grid = |v: &[f64]| -> Result<Vec<f64>> {
         let mut out = Vec::with_capacity(grid.len() * n);
@@ -165,7 +176,6 @@ pub fn prepare(log: &Log<'_>, opts: &Prepare) -> Result<Samples> {
             }
         }
     }
-    let trim = (opts.trim_s * opts.rate_hz).round() as usize;
     let keep: Vec<usize> = (trim..grid.len().saturating_sub(trim))
         .step_by(opts.decimate.max(1))
         .collect();

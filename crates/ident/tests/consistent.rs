@@ -155,7 +155,10 @@ fn where_least_squares_is_inconsistent_the_constrained_fit_is_consistent_at_a_sm
         total(&con),
         c.margins
     );
-    assert!(distance > 1.0, "least squares was consistent here: {distance}");
+    assert!(
+        distance > 1.0,
+        "least squares was consistent here: {distance}"
+    );
     assert!(c.margins.iter().all(|m| *m > 0.0), "{:?}", c.margins);
     // The constraint costs fit (OLS is the least residual), but not much.
     assert!(total(&con) >= total(&ols) * (1.0 - 1e-9));

@@ -80,9 +80,21 @@ fn the_base_parameters_come_back_from_a_simulated_excitation_log() {
     let samples = Samples {
         n,
         time: keep.iter().map(|&k| k as f64 / fs).collect(),
-        q: keep.iter().flat_map(|&k| (0..n).map(move |j| (j, k))).map(|(j, k)| q_f[j][k]).collect(),
-        qd: keep.iter().flat_map(|&k| (0..n).map(move |j| (j, k))).map(|(j, k)| qd_f[j][k]).collect(),
-        qdd: keep.iter().flat_map(|&k| (0..n).map(move |j| (j, k))).map(|(j, k)| qdd_f[j][k]).collect(),
+        q: keep
+            .iter()
+            .flat_map(|&k| (0..n).map(move |j| (j, k)))
+            .map(|(j, k)| q_f[j][k])
+            .collect(),
+        qd: keep
+            .iter()
+            .flat_map(|&k| (0..n).map(move |j| (j, k)))
+            .map(|(j, k)| qd_f[j][k])
+            .collect(),
+        qdd: keep
+            .iter()
+            .flat_map(|&k| (0..n).map(move |j| (j, k)))
+            .map(|(j, k)| qdd_f[j][k])
+            .collect(),
         tau: keep.iter().flat_map(|&k| tau[k].iter().copied()).collect(),
     };
     let (w, t) = fit::stack(&reg, &b, &samples).unwrap();

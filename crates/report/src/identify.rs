@@ -41,7 +41,11 @@ fn errors(samples: &Samples, predicted: &[f64]) -> (Vec<f64>, Vec<f64>) {
                     (a.min(v), b.max(v))
                 });
             let range = hi - lo;
-            if range > 0.0 { 100.0 * rms[j] / range } else { f64::NAN }
+            if range > 0.0 {
+                100.0 * rms[j] / range
+            } else {
+                f64::NAN
+            }
         })
         .collect();
     (rms, pct)
@@ -140,8 +144,14 @@ pub fn identify_outputs(
     }
     let report = report_json(&id, &logs);
     let headline = headline(&id, &logs);
-    files.push(("report.md".to_owned(), report_md(&report, &headline).into_bytes()));
-    files.push(("report.json".to_owned(), serde_json::to_vec_pretty(&report)?));
+    files.push((
+        "report.md".to_owned(),
+        report_md(&report, &headline).into_bytes(),
+    ));
+    files.push((
+        "report.json".to_owned(),
+        serde_json::to_vec_pretty(&report)?,
+    ));
     Ok(IdentifyOutputs { files, headline })
 }
 
@@ -192,7 +202,10 @@ fn headline(id: &Identified, logs: &[Value]) -> Vec<String> {
     for l in logs {
         let f = |k: &str| {
             l[k].as_array()
-                .map(|a| a.iter().map(|v| format!("{:.3}", v.as_f64().unwrap_or(f64::NAN))))
+                .map(|a| {
+                    a.iter()
+                        .map(|v| format!("{:.3}", v.as_f64().unwrap_or(f64::NAN)))
+                })
                 .into_iter()
                 .flatten()
                 .collect::<Vec<_>>()
