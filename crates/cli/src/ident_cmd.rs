@@ -248,7 +248,7 @@ fn identify_cmd(a: &IdentifyArgs) -> Result<()> {
 
 fn excite(e: &ExciteArgs) -> Result<()> {
     let robot = cli_util::load_robot_in(&e.robot, &e.chain)?;
-    if !(e.rate.is_finite() && e.rate > 0.0) || !(e.period.is_finite() && e.period > 0.0) {
+    if !(e.rate.is_finite() && e.rate > 0.0 && e.period.is_finite() && e.period > 0.0) {
         bail!(
             "--rate {} and --period {} must be positive",
             e.rate,

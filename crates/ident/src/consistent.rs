@@ -355,7 +355,11 @@ fn newton_solve(h: DMatrix<f64>, g: &DVector<f64>) -> Result<DVector<f64>> {
         if let Some(c) = k.cholesky() {
             return Ok(c.solve(g));
         }
-        shift = if shift == 0.0 { 1e-14 * top } else { shift * 100.0 };
+        shift = if shift == 0.0 {
+            1e-14 * top
+        } else {
+            shift * 100.0
+        };
     }
     Err(IdentError::Signal {
         reason: "the consistent fit's Newton system is not positive definite".to_owned(),
