@@ -237,6 +237,41 @@ fn report_md(report: &Value, headline: &[String]) -> String {
             p["consistent"].as_f64().unwrap_or(f64::NAN)
         ));
     }
-    s.push_str("\nPer-joint errors (N·m and % of the measured torque's range) are in report.json; plots in torque_*.svg.\nDrive gains are not identified: they need a known payload.\n");
+    for l in report["logs"].as_array().into_iter().flatten() {
+        s.push_str(&log_table(l));
+    }
+    s.push_str("\nPlots: torque_*.svg. Drive gains are not identified: they need a known payload.\n");
+    s
+}
+
+/// One log's per-joint errors as a Markdown table.
+fn log_table(l: &Value) -> String {
+    let col = |k: &str| -> Vec<f64> {
+        l[k].as_array()
+            .into_iter()
+            .flatten()
+            .map(|v| v.as_f64().unwrap_or(f64::NAN))
+            .collect()
+    };
+    let (rms, pct, ls) = (
+        col("rms_Nm"),
+        col("rms_percent_of_range"),
+        col("least_squares_rms_Nm"),
+    );
+    let mut s = format!(
+        "\n{} log {} ({} samples)\n\n| joint | RMS [N·m] | % of range | least squares RMS [N·m] |\n|---|---|---|---|\n",
+        l["role"].as_str().unwrap_or(""),
+        l["log"].as_str().unwrap_or(""),
+        l["samples"]
+    );
+    for j in 0..rms.len() {
+        s.push_str(&format!(
+            "| {} | {:.4} | {:.2} | {:.4} |\n",
+            j + 1,
+            rms[j],
+            pct.get(j).copied().unwrap_or(f64::NAN),
+            ls.get(j).copied().unwrap_or(f64::NAN)
+        ));
+    }
     s
 }
