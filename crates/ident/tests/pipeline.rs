@@ -63,40 +63,7 @@ fn the_base_parameters_come_back_from_a_simulated_excitation_log() {
                 .collect()
         })
         .collect();
-    // From q alone: filter, differentiate twice.
-    let f = Butterworth::low_pass(4, 20.0, fs).unwrap();
-    let mut q_f = vec![vec![0.0; len]; n];
-    let mut qd_f = q_f.clone();
-    let mut qdd_f = q_f.clone();
-    for j in 0..n {
-        let q: Vec<f64> = path.iter().map(|s| s.0[j]).collect();
-        q_f[j] = f.filtfilt(&q).unwrap();
-        qd_f[j] = derivative(&q_f[j], 1.0 / fs).unwrap();
-        qdd_f[j] = derivative(&qd_f[j], 1.0 / fs).unwrap();
-    }
-    // Leave out half a second at each end, where the filter settles from its padding (a
-    // real log records several periods and keeps the middle ones).
-    let keep: Vec<usize> = (500..len - 500).step_by(5).collect();
-    let samples = Samples {
-        n,
-        time: keep.iter().map(|&k| k as f64 / fs).collect(),
-        q: keep
-            .iter()
-            .flat_map(|&k| (0..n).map(move |j| (j, k)))
-            .map(|(j, k)| q_f[j][k])
-            .collect(),
-        qd: keep
-            .iter()
-            .flat_map(|&k| (0..n).map(move |j| (j, k)))
-            .map(|(j, k)| qd_f[j][k])
-            .collect(),
-        qdd: keep
-            .iter()
-            .flat_map(|&k| (0..n).map(move |j| (j, k)))
-            .map(|(j, k)| qdd_f[j][k])
-            .collect(),
-        tau: keep.iter().flat_map(|&k| tau[k].iter().copied()).collect(),
-    };
+    let samples = from_q_alone(&path, &tau, fs);
     let (w, t) = fit::stack(&reg, &b, &samples).unwrap();
     let e = estimate(&w, &t, n, Weighting::Ordinary, 1e-12).unwrap();
     let truth = b.of(&reg.parameters_of(&robot).unwrap());
@@ -107,4 +74,33 @@ fn the_base_parameters_come_back_from_a_simulated_excitation_log() {
     );
     // 1.3e-6 reached: the O(h²) error of the differences at 1 kHz (≈ 1e-6 rad/s on q̇).
     assert!(err < 1e-5, "relative error {err:e}");
+}
+
+/// The samples from the logged q alone (filtered, differentiated twice) and the torques, half
+/// a second left out at each end, where the filter settles from its padding (a real log
+/// records several periods and keeps the middle ones); every 5th kept.
+fn from_q_alone(path: &[excitation::Sample], tau: &[Vec<f64>], fs: f64) -> Samples {
+    let (len, n) = (path.len(), path[0].0.len());
+    let f = Butterworth::low_pass(4, 20.0, fs).unwrap();
+    let mut sig = vec![vec![vec![0.0; len]; n]; 3];
+    for j in 0..n {
+        let q: Vec<f64> = path.iter().map(|s| s.0[j]).collect();
+        sig[0][j] = f.filtfilt(&q).unwrap();
+        sig[1][j] = derivative(&sig[0][j], 1.0 / fs).unwrap();
+        sig[2][j] = derivative(&sig[1][j], 1.0 / fs).unwrap();
+    }
+    let keep: Vec<usize> = (500..len - 500).step_by(5).collect();
+    let rows = |v: &Vec<Vec<f64>>| -> Vec<f64> {
+        keep.iter()
+            .flat_map(|&k| (0..n).map(move |j| v[j][k]))
+            .collect()
+    };
+    Samples {
+        n,
+        time: keep.iter().map(|&k| k as f64 / fs).collect(),
+        q: rows(&sig[0]),
+        qd: rows(&sig[1]),
+        qdd: rows(&sig[2]),
+        tau: keep.iter().flat_map(|&k| tau[k].iter().copied()).collect(),
+    }
 }

@@ -240,7 +240,9 @@ fn report_md(report: &Value, headline: &[String]) -> String {
     for l in report["logs"].as_array().into_iter().flatten() {
         s.push_str(&log_table(l));
     }
-    s.push_str("\nPlots: torque_*.svg. Drive gains are not identified: they need a known payload.\n");
+    s.push_str(
+        "\nPlots: torque_*.svg. Drive gains are not identified: they need a known payload.\n",
+    );
     s
 }
 
