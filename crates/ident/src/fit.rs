@@ -129,6 +129,17 @@ pub struct Log<'a> {
 /// The log's samples on a uniform grid, filtered and differentiated, trimmed and decimated.
 pub fn prepare(log: &Log<'_>, opts: &Prepare) -> Result<Samples> {
     let grid = grid(log, opts)?;
+    let trim = (opts.trim_s * opts.rate_hz).round() as usize;
+    if grid.len() <= 2 * trim + 1 {
+        let span = grid.last().unwrap_or(&0.0) - grid.first().unwrap_or(&0.0);
+        return Err(IdentError::Signal {
+            reason: format!(
+                "too short: the log spans {span:.3} s, and {} s is trimmed at each end (where \
+                 the zero-phase filter settles)",
+                opts.trim_s
+            ),
+        });
+    }
     let n = log.n;
     let on_grid = |v: &[f64]| -> Result<Vec<f64>> {
         let mut out = Vec::with_capacity(grid.len() * n);
@@ -165,7 +176,6 @@ pub fn prepare(log: &Log<'_>, opts: &Prepare) -> Result<Samples> {
             }
         }
     }
-    let trim = (opts.trim_s * opts.rate_hz).round() as usize;
     let keep: Vec<usize> = (trim..grid.len().saturating_sub(trim))
         .step_by(opts.decimate.max(1))
         .collect();
@@ -264,11 +274,12 @@ pub fn stack(
     let mut w = DMatrix::zeros(rows, base.rank());
     let mut tau = DVector::zeros(rows);
     let mut y = DMatrix::zeros(n, reg.parameters());
+    let mut yb = DMatrix::zeros(n, base.rank());
     for k in 0..samples.len() {
         let (q, qd, qdd) = samples.state(k);
         reg.compute_into(q, qd, qdd, &mut y)?;
-        w.view_mut((k * n, 0), (n, base.rank()))
-            .copy_from(&base.reduce(&y));
+        base.reduce_into(&y, &mut yb);
+        w.view_mut((k * n, 0), (n, base.rank())).copy_from(&yb);
         tau.rows_mut(k * n, n).copy_from_slice(samples.torque(k));
     }
     Ok((w, tau))
@@ -282,11 +293,15 @@ pub fn predict(
     samples: &Samples,
 ) -> Result<Vec<f64>> {
     let mut y = DMatrix::zeros(reg.dof(), reg.parameters());
+    let mut yb = DMatrix::zeros(reg.dof(), base.rank());
+    let mut t = DVector::zeros(reg.dof());
     let mut out = Vec::with_capacity(samples.tau.len());
     for k in 0..samples.len() {
         let (q, qd, qdd) = samples.state(k);
         reg.compute_into(q, qd, qdd, &mut y)?;
-        out.extend((base.reduce(&y) * beta).iter());
+        base.reduce_into(&y, &mut yb);
+        yb.mul_to(beta, &mut t);
+        out.extend(t.iter());
     }
     Ok(out)
 }
