@@ -4,9 +4,11 @@
 //! on the ZBDD without enumeration, against tests/expected/aralia.json (the published README
 //! values, and CUDD's where those disagree; see its `why` fields and docs/fta.md).
 //!
-//! The trees that take more than about a second in a release build are `#[ignore]`d here
-//! (`slow` in the JSON); run them with
-//! `cargo test --release -p ftarm-fta --test aralia -- --ignored`.
+//! Every tree whose count is reached has a test of its own, so `cargo test` runs them on all
+//! cores, none ignored. The crate is built at opt-level 3 in the dev profile
+//! (`[profile.dev.package.ftarm-fta]` in the root Cargo.toml), which keeps the 41 trees within
+//! the CI budget (docs/fta.md, "The Aralia trees in CI"). das9701 is not reached: its test checks
+//! the clean refusal.
 
 use ftarm_fta::{Analysis, Budget, Options};
 use serde_json::Value;
@@ -22,8 +24,13 @@ fn expected() -> Vec<Value> {
     v["trees"].as_array().expect("trees").clone()
 }
 
-fn check(t: &Value) {
-    let name = t["tree"].as_str().expect("tree");
+fn check(name: &str) {
+    let all = expected();
+    let t = all
+        .iter()
+        .find(|t| t["tree"] == name)
+        .unwrap_or_else(|| panic!("{name} not in expected/aralia.json"));
+    assert!(t["not_reached"].is_null(), "{name} is marked not reached");
     let path = Path::new(DATA).join(format!("{name}.xml"));
     let tree = ftarm_fta::load_path(&path, &Budget::default()).expect("loads");
     let a = Analysis::new(tree, Options::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -39,27 +46,36 @@ fn check(t: &Value) {
     assert_eq!(count, want, "{name}: number of minimal cut sets");
 }
 
-fn run(slow: bool) {
-    let mut checked = 0;
-    for t in expected() {
-        if !t["not_reached"].is_null() || t["slow"].as_bool().unwrap_or(false) != slow {
-            continue;
-        }
-        check(&t);
-        checked += 1;
-    }
-    assert!(checked > 0);
+macro_rules! trees {
+    ($($name:ident),* $(,)?) => {
+        $(
+            #[test]
+            fn $name() {
+                check(stringify!($name));
+            }
+        )*
+        const TESTED: &[&str] = &[$(stringify!($name)),*];
+    };
 }
 
-#[test]
-fn quick_aralia_trees_match() {
-    run(false);
-}
+trees!(
+    baobab1, baobab2, baobab3, cea9601, chinese, das9201,
+    das9202, das9203, das9204, das9205, das9206, das9207,
+    das9208, das9209, das9601, edf9201, edf9202, edf9203,
+    edf9204, edf9205, edf9206, edfpa14b, edfpa14o, edfpa14p,
+    edfpa14q, edfpa14r, edfpa15b, edfpa15o, edfpa15p, edfpa15q,
+    edfpa15r, elf9601, ftr10, isp9601, isp9602, isp9603,
+    isp9604, isp9605, isp9606, isp9607, jbd9601,
+);
 
 #[test]
-#[ignore = "slow in a debug build: run with --release -- --ignored"]
-fn slow_aralia_trees_match() {
-    run(true);
+fn every_reached_tree_has_a_test() {
+    let reached: Vec<String> = expected()
+        .iter()
+        .filter(|t| t["not_reached"].is_null() && t["p_expected"].is_number())
+        .map(|t| t["tree"].as_str().expect("tree").to_string())
+        .collect();
+    assert_eq!(reached, TESTED, "one test per reached tree, in the JSON's order");
 }
 
 #[test]
