@@ -16,6 +16,9 @@
 //! - the **unavailability** Q(t) over a mission and the **MTTF** of the top event;
 //! - seeded **Monte Carlo** on the event probabilities (mean, σ, quantiles).
 //!
+//! [`arm`] generates the fault tree of a manipulator from its failure modes and joint count
+//! and gives R(t) and the MTTF with and without fault tolerance (imperfect coverage).
+//!
 //! [`fmeca`] adds the MIL-STD-1629A criticality analysis (Cm = β·α·λp·t, Cr per severity
 //! class, the criticality matrix as SVG) over FMEA rows extended with rates.
 //!
@@ -53,6 +56,7 @@
 //! ```
 
 pub mod analysis;
+pub mod arm;
 pub mod bdd;
 pub mod build;
 mod error;
