@@ -38,6 +38,7 @@ mod control_cmd;
 mod dyn_cmd;
 mod fdi_cmd;
 mod fmea_cmd;
+mod fmeca_cmd;
 mod fta_cmd;
 mod kin_cmd;
 mod scenario_cmd;
@@ -64,6 +65,8 @@ enum Command {
     Fdi(fdi_cmd::Cmd),
     #[command(flatten)]
     Fmea(fmea_cmd::Cmd),
+    #[command(flatten)]
+    Fmeca(fmeca_cmd::Cmd),
     #[command(flatten)]
     Fta(fta_cmd::Cmd),
     #[command(flatten)]
@@ -130,6 +133,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Control(c) => control_cmd::run(c),
         Command::Fdi(c) => fdi_cmd::run(c),
         Command::Fmea(c) => fmea_cmd::run(c),
+        Command::Fmeca(c) => fmeca_cmd::run(c),
         Command::Fta(c) => fta_cmd::run(c),
         Command::Scenario(c) => scenario_cmd::run(c),
         Command::Bench(c) => bench_cmd::run(c),
