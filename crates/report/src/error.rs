@@ -52,6 +52,9 @@ pub enum ReportError {
     /// From ftarm-accommodation.
     #[error(transparent)]
     Accommodation(#[from] ftarm_accommodation::AccommodationError),
+    /// A fault tree or FMECA error.
+    #[error(transparent)]
+    Fta(#[from] ftarm_fta::FtaError),
 }
 
 /// This crate's result.

@@ -30,9 +30,11 @@
 pub mod end_to_end;
 pub mod error;
 pub mod fmea_check;
+pub mod fmeca;
 pub mod output;
 pub mod paper;
 pub mod plot;
+pub mod reliability;
 pub mod report;
 pub mod reproduce;
 pub mod scenarios;

@@ -18,18 +18,30 @@ use std::path::Path;
 pub struct Reproduction {
     /// Outputs by scenario name.
     pub outputs: BTreeMap<String, Outputs>,
+    /// What the fault tolerance buys ([`crate::reliability`]), computed from the scenarios'
+    /// summaries once they have all run.
+    pub reliability: Outputs,
 }
 
 impl Reproduction {
     /// Every scenario's summary, by name: the content of `summary.json`.
     pub fn summaries(&self) -> serde_json::Value {
-        serde_json::Value::Object(
-            self.outputs
-                .iter()
-                .map(|(k, o)| (k.clone(), o.summary_json()))
-                .collect(),
-        )
+        let mut all = scenario_summaries(&self.outputs);
+        if let serde_json::Value::Object(m) = &mut all {
+            m.insert("reliability".into(), self.reliability.summary_json());
+        }
+        all
     }
+}
+
+/// Every scenario's summary, by name.
+fn scenario_summaries(outputs: &BTreeMap<String, Outputs>) -> serde_json::Value {
+    serde_json::Value::Object(
+        outputs
+            .iter()
+            .map(|(k, o)| (k.clone(), o.summary_json()))
+            .collect(),
+    )
 }
 
 /// Runs every named scenario.
@@ -55,7 +67,16 @@ pub fn run_all(ro: &RunOptions) -> Result<Reproduction> {
     for (name, r) in names.iter().zip(results) {
         outputs.insert(name.clone(), r?);
     }
-    Ok(Reproduction { outputs })
+    let reliability = crate::reliability::run(
+        &scenario_summaries(&outputs),
+        &crate::repo_root(),
+        ro.render,
+    )
+    .context("what the fault tolerance buys")?;
+    Ok(Reproduction {
+        outputs,
+        reliability,
+    })
 }
 
 /// Runs everything and writes `dir` (CSV files left out with `no_csv`). Returns the lines for
@@ -64,7 +85,13 @@ pub fn reproduce(dir: &Path, ro: &RunOptions, no_csv: bool) -> Result<Vec<String
     let rep = run_all(ro)?;
     let rows = report::rows(&rep.summaries());
     let mut files = Vec::new();
-    for (name, o) in &rep.outputs {
+    let reliability = ("reliability".to_string(), &rep.reliability);
+    let all = rep
+        .outputs
+        .iter()
+        .map(|(k, o)| (k, o))
+        .chain([(&reliability.0, reliability.1)]);
+    for (name, o) in all {
         for (path, bytes) in o.all_files(name)? {
             if !(no_csv && path.ends_with(".csv")) {
                 files.push((path, bytes));
