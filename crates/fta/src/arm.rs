@@ -95,7 +95,10 @@ impl Arm {
             range,
         };
         if self.joints == 0 {
-            return Err(FtaError::Unsupported(format!("arm `{}`: no joint", self.name)));
+            return Err(FtaError::Unsupported(format!(
+                "arm `{}`: no joint",
+                self.name
+            )));
         }
         for m in &self.modes {
             if !(m.rate.is_finite() && m.rate > 0.0) {
@@ -141,7 +144,10 @@ impl Arm {
         let k = 2.min(self.joints);
         gates.push(json!({"name": "joints lost", "op": "atleast", "k": k, "args": joints}));
         top_args.push("joints lost".into());
-        gates.insert(0, json!({"name": "task lost", "op": "or", "args": top_args}));
+        gates.insert(
+            0,
+            json!({"name": "task lost", "op": "or", "args": top_args}),
+        );
         let text = json!({"name": self.name, "gates": gates, "basic_events": events});
         let tree = crate::json::parse(&self.name, &text.to_string())?;
         Ok((tree, coverage))

@@ -198,68 +198,122 @@ impl Fmeca {
     }
 }
 
-/// The criticality matrix as an SVG document: severity class I–IV across (most severe on
-/// the right, as in MIL-STD-1629A figure 102.2), log₁₀ Cm up, one labelled point per mode
-/// (hollow when its rate is illustrative).
-pub fn criticality_matrix_svg(report: &Report, title: &str) -> Result<String, FtaError> {
-    use plotters::prelude::*;
-    let logs: Vec<f64> = report
+/// One mode's point in the matrix and where its label goes.
+struct Placed<'r> {
+    x: f64,
+    log_cm: f64,
+    label_y: f64,
+    illustrative: bool,
+    row: &'r str,
+}
+
+/// The modes with Cm > 0, their labels laid out column by column: from the top down, each label
+/// at its point's height or one line `line` below the label above it, whichever is lower, so no
+/// two labels overlap (a leader line joins a moved label to its point).
+fn place(report: &Report, line: f64) -> Vec<Placed<'_>> {
+    let mut v: Vec<Placed<'_>> = report
         .modes
         .iter()
         .filter(|m| m.cm > 0.0)
-        .map(|m| m.cm.log10())
+        .map(|m| Placed {
+            x: 3.0 - m.severity.index() as f64,
+            log_cm: m.cm.log10(),
+            label_y: m.cm.log10(),
+            illustrative: m.illustrative,
+            row: &m.fmea_row,
+        })
         .collect();
-    let lo = logs.iter().copied().fold(f64::INFINITY, f64::min).floor();
-    let hi = logs
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max)
-        .ceil();
-    let (lo, hi) = if logs.is_empty() {
-        (-6.0, 0.0)
-    } else {
-        (lo - 0.5, hi + 0.5)
+    v.sort_by(|a, b| a.x.total_cmp(&b.x).then(b.log_cm.total_cmp(&a.log_cm)));
+    for i in 1..v.len() {
+        if v[i].x == v[i - 1].x {
+            v[i].label_y = v[i].log_cm.min(v[i - 1].label_y - line);
+        }
+    }
+    v
+}
+
+/// The y range of the matrix: the decades spanned by the points and labels, padded.
+fn decades(report: &Report) -> (f64, f64) {
+    let logs = || {
+        report
+            .modes
+            .iter()
+            .filter(|m| m.cm > 0.0)
+            .map(|m| m.cm.log10())
     };
+    let lo = logs().fold(f64::INFINITY, f64::min);
+    let hi = logs().fold(f64::NEG_INFINITY, f64::max);
+    if lo.is_finite() {
+        (lo.floor() - 0.5, hi.ceil() + 0.5)
+    } else {
+        (-6.0, 0.0)
+    }
+}
+
+/// The criticality matrix as an SVG document: severity class I–IV across (most severe on
+/// the right, as in MIL-STD-1629A figure 102.2), log₁₀ Cm up, one labelled point per mode
+/// (hollow when its rate is illustrative), labels moved apart where points coincide.
+pub fn criticality_matrix_svg(report: &Report, title: &str) -> Result<String, FtaError> {
+    use plotters::prelude::*;
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let (lo, hi) = decades(report);
+    let (w, h) = (1000u32, 640u32);
     let mut svg = String::new();
     {
-        let area = SVGBackend::with_string(&mut svg, (720, 480)).into_drawing_area();
+        let area = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
         let fail = |e: &dyn std::fmt::Display| FtaError::Unsupported(format!("SVG: {e}"));
         area.fill(&WHITE).map_err(|e| fail(&e))?;
         let mut chart = ChartBuilder::on(&area)
             .caption(title, ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(-0.5f64..3.5f64, lo..hi)
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(-0.5f64..3.9f64, lo..hi)
             .map_err(|e| fail(&e))?;
         chart
             .configure_mesh()
-            .x_labels(4)
-            .x_label_formatter(&|x| {
-                ["IV", "III", "II", "I"][(x.round() as usize).min(3)].to_string()
+            .disable_x_mesh()
+            .x_labels(5)
+            .x_label_formatter(&|x| match x.round() as i64 {
+                0 if (x - 0.0).abs() < 0.25 => "IV (minor)".into(),
+                1 if (x - 1.0).abs() < 0.25 => "III (marginal)".into(),
+                2 if (x - 2.0).abs() < 0.25 => "II (critical)".into(),
+                3 if (x - 3.0).abs() < 0.25 => "I (catastrophic)".into(),
+                _ => String::new(),
             })
-            .x_desc("severity class")
-            .y_desc("log10 Cm")
+            .x_desc("severity class (MIL-STD-1629A)")
+            .y_desc("log10 Cm = log10(β·α·λp·t)")
             .draw()
             .map_err(|e| fail(&e))?;
-        for m in report.modes.iter().filter(|m| m.cm > 0.0) {
-            let x = 3.0 - m.severity.index() as f64;
+        // One label line is 15 px; in data units that is 15/(plot height) of the y span.
+        let line = (hi - lo) * 15.0 / (h as f64 - 110.0);
+        for m in place(report, line) {
             let style = if m.illustrative {
                 RED.stroke_width(2)
             } else {
                 RED.filled()
             };
             chart
-                .draw_series(std::iter::once(Circle::new((x, m.cm.log10()), 5, style)))
+                .draw_series(std::iter::once(Circle::new((m.x, m.log_cm), 5, style)))
                 .map_err(|e| fail(&e))?;
+            let at = (m.x + 0.12, m.label_y);
+            let leader = PathElement::new(vec![(m.x + 0.03, m.log_cm), at], BLACK.mix(0.4));
             chart
-                .draw_series(std::iter::once(Text::new(
-                    m.fmea_row.clone(),
-                    (x + 0.08, m.cm.log10()),
-                    ("sans-serif", 12),
-                )))
+                .draw_series(std::iter::once(leader))
+                .map_err(|e| fail(&e))?;
+            let text = Text::new(
+                m.row.to_string(),
+                at,
+                TextStyle::from(("sans-serif", 12).into_font())
+                    .pos(Pos::new(HPos::Left, VPos::Center)),
+            );
+            chart
+                .draw_series(std::iter::once(text))
                 .map_err(|e| fail(&e))?;
         }
+        let note = "hollow: illustrative rate (no cited source); filled: cited";
+        area.draw(&Text::new(note, (80, h as i32 - 16), ("sans-serif", 12)))
+            .map_err(|e| fail(&e))?;
         area.present().map_err(|e| fail(&e))?;
     }
     Ok(svg)

@@ -30,11 +30,18 @@ fn duplex_matches_dugan_and_trivedi() {
         for &(t, without, with) in &r.curve {
             let p = (-l * t).exp();
             let want = p * p + 2.0 * c * p * (1.0 - p);
-            assert!((with - want).abs() < 1e-12, "c = {c}, t = {t}: {with} vs {want}");
+            assert!(
+                (with - want).abs() < 1e-12,
+                "c = {c}, t = {t}: {with} vs {want}"
+            );
             assert!((without - p * p).abs() < 1e-12);
         }
         let mttf = 1.0 / (2.0 * l) + c / l;
-        assert!((r.mttf_with - mttf).abs() < 1e-7 * mttf, "{} vs {mttf}", r.mttf_with);
+        assert!(
+            (r.mttf_with - mttf).abs() < 1e-7 * mttf,
+            "{} vs {mttf}",
+            r.mttf_with
+        );
     }
 }
 
@@ -55,13 +62,24 @@ fn n_joints_with_a_system_mode_match_the_closed_form() {
             let p = (-l * t).exp();
             let s = (-ls * t).exp();
             let want = s * (p.powi(n as i32) + nf * c_eff * p.powi(n as i32 - 1) * (1.0 - p));
-            assert!((with - want).abs() < 1e-12, "n = {n}, t = {t}: {with} vs {want}");
+            assert!(
+                (with - want).abs() < 1e-12,
+                "n = {n}, t = {t}: {with} vs {want}"
+            );
             assert!((without - s * p.powi(n as i32)).abs() < 1e-12);
         }
         let a = 1.0 / (ls + nf * l);
-        let b = if n == 1 { 0.0 } else { 1.0 / (ls + (nf - 1.0) * l) };
+        let b = if n == 1 {
+            0.0
+        } else {
+            1.0 / (ls + (nf - 1.0) * l)
+        };
         let mttf = a + nf * c_eff * (b - a);
-        assert!((r.mttf_with - mttf).abs() < 1e-7 * mttf, "n = {n}: {} vs {mttf}", r.mttf_with);
+        assert!(
+            (r.mttf_with - mttf).abs() < 1e-7 * mttf,
+            "n = {n}: {} vs {mttf}",
+            r.mttf_with
+        );
         assert!((r.mttf_without - a).abs() < 1e-7 * a);
     }
 }
@@ -81,7 +99,10 @@ fn the_tree_has_one_event_per_mode_and_joint() {
     assert_eq!(coverage.len(), tree.basic_events.len());
     assert!(tree.basic_event("joint3/encoder-offset").is_some());
     assert_eq!(coverage[tree.basic_event("psu").unwrap()], 0.0);
-    assert_eq!(coverage[tree.basic_event("joint5/motor-loss").unwrap()], 0.9);
+    assert_eq!(
+        coverage[tree.basic_event("joint5/motor-loss").unwrap()],
+        0.9
+    );
     // With perfect coverage the top needs two joints: P(top) is second order in λt.
     let r = a.reliability(&[1.0]).unwrap();
     let (_, without, with) = r.curve[0];
@@ -97,7 +118,18 @@ fn bad_arms_are_refused_naming_the_mode() {
     let e = arm(5, vec![mode("motor", 1e-6, true, 1.5)])
         .fault_tree()
         .unwrap_err();
-    assert!(e.to_string().contains("motor") && e.to_string().contains("coverage"), "{e}");
-    assert!(arm(0, vec![mode("motor", 1e-6, true, 0.5)]).fault_tree().is_err());
-    assert!(arm(3, vec![mode("psu", 1e-6, false, 0.0)]).fault_tree().is_err());
+    assert!(
+        e.to_string().contains("motor") && e.to_string().contains("coverage"),
+        "{e}"
+    );
+    assert!(
+        arm(0, vec![mode("motor", 1e-6, true, 0.5)])
+            .fault_tree()
+            .is_err()
+    );
+    assert!(
+        arm(3, vec![mode("psu", 1e-6, false, 0.0)])
+            .fault_tree()
+            .is_err()
+    );
 }
