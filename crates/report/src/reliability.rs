@@ -116,9 +116,9 @@ fn modes(fmea: &ftarm_fmea::Analysis, fmeca: &Fmeca, fam: &[Family], acc: f64) -
     out
 }
 
-/// The times of the curves [h]: 0 to 10 years in steps of 0.1 year.
+/// The times of the curves [h]: 0 to 10 years in steps of 0.1 year (index 10 is 1 year).
 fn times() -> Vec<f64> {
-    (0..=100).map(|i| i as f64 * 87.6).collect()
+    (0..=100).map(|i| i as f64 * 876.0).collect()
 }
 
 /// One arm's figures for the summary.
