@@ -86,11 +86,7 @@ pub fn reproduce(dir: &Path, ro: &RunOptions, no_csv: bool) -> Result<Vec<String
     let rows = report::rows(&rep.summaries());
     let mut files = Vec::new();
     let reliability = ("reliability".to_string(), &rep.reliability);
-    let all = rep
-        .outputs
-        .iter()
-        .map(|(k, o)| (k, o))
-        .chain([(&reliability.0, reliability.1)]);
+    let all = rep.outputs.iter().chain([(&reliability.0, reliability.1)]);
     for (name, o) in all {
         for (path, bytes) in o.all_files(name)? {
             if !(no_csv && path.ends_with(".csv")) {
