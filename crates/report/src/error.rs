@@ -55,6 +55,9 @@ pub enum ReportError {
     /// From ftarm-ident.
     #[error(transparent)]
     Ident(#[from] ftarm_ident::IdentError),
+    /// A fault tree or FMECA error.
+    #[error(transparent)]
+    Fta(#[from] ftarm_fta::FtaError),
 }
 
 /// This crate's result.
