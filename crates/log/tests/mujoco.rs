@@ -57,7 +57,7 @@ fn every_minted_log_reads_with_its_column_maps_and_its_truth_holds() {
             .map(|j| j.as_str().unwrap())
             .collect();
         let logs = m["logs"].as_object().unwrap();
-        assert_eq!(logs.len(), 9, "{robot}");
+        assert_eq!(logs.len(), 15, "{robot}");
         for (log, e) in logs {
             let cmd = read(robot, log, "commanded");
             let applied = read(robot, log, "applied");
