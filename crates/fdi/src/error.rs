@@ -142,6 +142,9 @@ pub enum FdiError {
     /// The control crate refused a design or a run.
     #[error("control: {0}")]
     Control(#[from] ftarm_control::ControlError),
+    /// A log could not be read (a streamed replay: the file, the line and the field).
+    #[error("{0}")]
+    Log(#[from] ftarm_log::LogError),
 }
 
 /// Result with [`FdiError`].

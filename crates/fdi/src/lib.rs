@@ -81,13 +81,13 @@ pub use error::{FdiError, Result};
 pub use fault_observer::{FaultObserver, ObserverOptions, ObserverOutput};
 pub use isolation::{Diagnosis, IsolationOptions, Isolator};
 pub use momentum::{
-    InputLevel, MomentumAlarm, MomentumChannel, MomentumDecision, MomentumMonitor,
+    InputHold, InputLevel, MomentumAlarm, MomentumChannel, MomentumDecision, MomentumMonitor,
     MomentumObserver, MomentumOptions,
 };
 pub use monitor::{Monitor, MonitorOptions, MonitorSample, ScaleOptions, Scales};
 pub use monitored_loop::{LoopOptions, LoopTick, MonitoredLoop};
 pub use record::{Component, FaultKind, FaultLocation, InjectedFault, RunRecord};
-pub use replay::{ReplaySample, ReplaySummary, calibrate_on_tables, replay};
+pub use replay::{ReplaySample, ReplaySummary, calibrate_on_tables, replay, replay_samples};
 pub use runner::{CampaignOutcome, MAX_JOBS, RunnerOptions, run_campaign};
 pub use scenario::{
     DetectionOptions, DetectionReport, DetectionRun, DetectionSeries, detection_scenario,

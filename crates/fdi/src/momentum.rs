@@ -23,6 +23,13 @@
 //! r_k = a·r_{k−1} + (1 − a)·( (p_k − p_{k−1})/dt − (β_k + β_{k−1})/2 ),   a = e^(−K·dt)
 //! ```
 //!
+//! The input's part of β is taken over the step as stated by [`InputHold`]: linear between
+//! u_{k−1} and u_k (the trapezoid, as above; a measured torque or current), or u_{k−1} held
+//! (zero-order hold: a digital controller's command, applied from its sample to the next).
+//! Under a zero-order hold the trapezoid errs by (τ_k − τ_{k−1})/2 over each step: a command
+//! that jumps (a controller's reaction to a fault, an encoder offset) then reads for one step
+//! as half its jump of unexplained torque.
+//!
 //! For a constant τ_ext this gives r_k = τ_ext·(1 − e^(−K·t_k)) up to the trapezoid error of β,
 //! for any dt (no stability bound K·dt < 2 as the forward-Euler form r_k = r_{k−1} +
 //! K·dt·(…) of the literature has, whose first-order expansion it is). (1 − a)/dt ≤ K: the
@@ -103,6 +110,20 @@ pub enum InputLevel {
     Voltage,
 }
 
+/// How the logged input is taken over the interval between two samples (module docs,
+/// "Discrete form"). Either way only the samples at or before the interval's end are used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputHold {
+    /// Linear between the samples (the trapezoid rule): right for a measured input (a joint
+    /// torque sensor, a measured current) that varies continuously.
+    #[default]
+    Linear,
+    /// The earlier sample held over the interval (zero-order hold): right for a digital
+    /// controller's command, logged at t_k and applied over [t_k, t_{k+1}).
+    ZeroOrder,
+}
+
 /// Tunables of [`MomentumObserver`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -111,6 +132,9 @@ pub struct MomentumOptions {
     pub gain_per_s: Vec<f64>,
     /// Horizon τ_e of the encoder-consistency channel [s], > 0.
     pub encoder_horizon_s: f64,
+    /// How the input is taken between samples. Default linear.
+    #[serde(default)]
+    pub input_hold: InputHold,
 }
 
 /// Default observer gain [1/s]: a 20 ms time constant, fast against a fault's effect on the
@@ -125,7 +149,14 @@ impl MomentumOptions {
         Self {
             gain_per_s: vec![gain_per_s; n],
             encoder_horizon_s: DEFAULT_ENCODER_HORIZON_S,
+            input_hold: InputHold::Linear,
         }
+    }
+
+    /// The same options with the input taken between samples as `hold`.
+    pub fn with_input_hold(mut self, hold: InputHold) -> Self {
+        self.input_hold = hold;
+        self
     }
 }
 
@@ -140,9 +171,12 @@ pub struct MomentumObserver {
     input_limit: Vec<f64>,
     gain: Vec<f64>,
     horizon: f64,
+    hold: InputHold,
     terms: MomentumTerms,
     fric: Vec<f64>,
+    /// The state's part of β: −τ_f + Cᵀq̇ − g (the input's part is `tau`).
     beta: Vec<f64>,
+    tau: Vec<f64>,
     p: Vec<f64>,
     q: Vec<f64>,
     qd: Vec<f64>,
@@ -227,9 +261,11 @@ impl MomentumObserver {
             input_limit,
             gain: opts.gain_per_s.clone(),
             horizon: opts.encoder_horizon_s,
+            hold: opts.input_hold,
             terms,
             fric: z.clone(),
             beta: z.clone(),
+            tau: z.clone(),
             p: z.clone(),
             q: z.clone(),
             qd: z.clone(),
@@ -251,6 +287,7 @@ impl MomentumObserver {
         MomentumOptions {
             gain_per_s: self.gain.clone(),
             encoder_horizon_s: self.horizon,
+            input_hold: self.hold,
         }
     }
     /// The input level.
@@ -275,7 +312,7 @@ impl MomentumObserver {
     }
     /// The input of the last sample as joint torque [N·m] (after gain and saturation).
     pub fn input_torque(&self, j: usize) -> f64 {
-        self.beta[j] - self.terms.coriolis_transpose_qd[j] + self.terms.g[j] + self.fric[j]
+        self.tau[j]
     }
 
     /// Forgets the past: the next sample starts the observer again (r = 0, p(0) taken there).
@@ -309,12 +346,16 @@ impl MomentumObserver {
         for j in 0..n {
             let lim = self.input_limit[j];
             let tau = self.input_gain[j] * u[j].clamp(-lim, lim);
-            let beta = tau - self.fric[j] + self.terms.coriolis_transpose_qd[j] - self.terms.g[j];
+            let beta = -self.fric[j] + self.terms.coriolis_transpose_qd[j] - self.terms.g[j];
             let p = self.terms.p[j];
             if let Some(t0) = prev_t {
                 let dt = t - t0;
                 let a = self.decay[j];
-                let drive = (p - self.p[j]) / dt - 0.5 * (beta + self.beta[j]);
+                let tau_mean = match self.hold {
+                    InputHold::Linear => 0.5 * (tau + self.tau[j]),
+                    InputHold::ZeroOrder => self.tau[j],
+                };
+                let drive = (p - self.p[j]) / dt - 0.5 * (beta + self.beta[j]) - tau_mean;
                 self.r[j] = a * self.r[j] + (1.0 - a) * drive;
                 let dq = q[j] - self.q[j] - 0.5 * dt * (qd[j] + self.qd[j]);
                 self.e[j] = self.lambda * self.e[j] + dq;
@@ -323,6 +364,7 @@ impl MomentumObserver {
                 self.e[j] = 0.0;
             }
             self.beta[j] = beta;
+            self.tau[j] = tau;
             self.p[j] = p;
         }
         self.q.copy_from_slice(q);

@@ -3,17 +3,22 @@
 //!
 //! Both stream: each sample goes through [`crate::MomentumMonitor::step`] and then to the
 //! caller's sink (write a CSV row, plot, nothing), so no residual is held unless the sink holds
-//! it. The table must already be in the model's joint order, matched by name
+//! it. [`replay_samples`] also streams the log itself ([`ftarm_log::Samples`], e.g. a CSV read
+//! one row at a time by [`ftarm_log::columns::CsvSamples`]): memory stays bounded whatever the
+//! log's length. The table must already be in the model's joint order, matched by name
 //! ([`ftarm_log::Table::select`] with the robot's name map); it must carry q̇ (the observer
 //! needs no acceleration, but needs velocity) and an input of the monitor's level.
 
+#[cfg(doc)]
+use crate::error::FdiError;
 use crate::error::{Result, invalid};
 use crate::momentum::{
-    InputLevel, MomentumAlarm, MomentumDecision, MomentumMonitor, MomentumObserver,
+    InputLevel, MomentumAlarm, MomentumChannel, MomentumDecision, MomentumMonitor, MomentumObserver,
 };
 use crate::thresholds::{MomentumThresholds, ThresholdCalibrator, ThresholdOptions};
-use ftarm_log::{InputKind, Table};
+use ftarm_log::{InputKind, Samples, Table, TableSamples};
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// One replayed sample, as the sink sees it.
 #[derive(Debug, Clone, Copy)]
@@ -56,28 +61,43 @@ fn level_of(kind: InputKind) -> InputLevel {
 /// Checks that `table` fits `observer`: same joints in the same order, q̇ and an input of the
 /// observer's level logged.
 pub fn check_table(table: &Table, observer: &MomentumObserver) -> Result<()> {
+    check_signals(
+        table.joints(),
+        table.qd(0).is_some() || table.is_empty(),
+        table.input_kind(),
+        observer,
+    )?;
+    if table.is_empty() {
+        return Err(invalid("log", "no samples"));
+    }
+    Ok(())
+}
+
+fn check_signals(
+    joints: &[String],
+    has_qd: bool,
+    kind: Option<InputKind>,
+    observer: &MomentumObserver,
+) -> Result<()> {
     let names = observer.model().joint_names();
-    if table.joints() != names {
+    if joints != names {
         return Err(invalid(
             "log joints",
             format!(
                 "the log's joints [{}] are not the model's [{}] in order: select them by name \
                  (ftarm_log::Table::select with the name map)",
-                table.joints().join(", "),
+                joints.join(", "),
                 names.join(", ")
             ),
         ));
     }
-    if table.is_empty() {
-        return Err(invalid("log", "no samples"));
-    }
-    if table.qd(0).is_none() {
+    if !has_qd {
         return Err(invalid(
             "log qd",
             "the log has no joint velocities; the momentum observer needs q̇",
         ));
     }
-    match table.input_kind() {
+    match kind {
         None => Err(invalid(
             "log input",
             "the log has no input (torque, current or voltage)",
@@ -102,51 +122,47 @@ pub fn replay(
     sink: &mut dyn FnMut(&ReplaySample<'_>),
 ) -> Result<ReplaySummary> {
     check_table(table, monitor.observer())?;
+    replay_samples(
+        &mut TableSamples::new(Path::new("log"), table),
+        monitor,
+        sink,
+    )
+}
+
+/// Replays a stream of samples (e.g. [`ftarm_log::columns::CsvSamples`], which reads a CSV
+/// one row at a time) through `monitor` from a fresh state, calling `sink` after every
+/// sample. Memory is bounded whatever the log's length: one sample and the alarms are held.
+/// The stream's joints must be the model's in order (select them by name first), with q̇ and
+/// an input of the monitor's level. Errors name the file and the line or row: a bad log
+/// ([`FdiError::Log`]) or a sample the observer refuses.
+pub fn replay_samples(
+    samples: &mut dyn Samples,
+    monitor: &mut MomentumMonitor,
+    sink: &mut dyn FnMut(&ReplaySample<'_>),
+) -> Result<ReplaySummary> {
+    check_signals(
+        samples.joints(),
+        samples.has_qd(),
+        samples.input_kind(),
+        monitor.observer(),
+    )?;
     monitor.reset();
-    let n = table.n();
-    let h = monitor.thresholds().to_vec();
+    let n = samples.joints().len();
     let mut summary = ReplaySummary {
         samples: 0,
-        duration_s: table.time()[table.len() - 1] - table.time()[0],
+        duration_s: 0.0,
         alarms: Vec::new(),
         peak_torque_ratio: vec![0.0; n],
         peak_encoder_ratio: vec![0.0; n],
     };
-    for k in 0..table.len() {
-        let t = table.time()[k];
-        let qd = table.qd(k).expect("checked: q̇ logged");
-        let u = table.input(k).expect("checked: input logged");
+    let mut t0 = None;
+    while let Some(row) = samples.next_sample()? {
+        let (t, k) = (row.t, summary.samples);
         let decision = monitor
-            .step(t, table.q(k), qd, u)
+            .step(t, &row.q, &row.qd, &row.input)
             .map_err(|e| invalid(format!("log row {k}"), e.to_string()))?;
+        record(monitor, &mut summary);
         let obs = monitor.observer();
-        for j in 0..n {
-            let rt = obs.residual()[j].abs() / h[j];
-            let re = obs.encoder()[j].abs() / h[n + j];
-            summary.peak_torque_ratio[j] = summary.peak_torque_ratio[j].max(rt);
-            summary.peak_encoder_ratio[j] = summary.peak_encoder_ratio[j].max(re);
-        }
-        for (c, o) in monitor.channel_outputs().iter().enumerate() {
-            if let Some(e) = o.raised {
-                let (joint, channel) = if c < n {
-                    (c, crate::momentum::MomentumChannel::Torque)
-                } else {
-                    (c - n, crate::momentum::MomentumChannel::Encoder)
-                };
-                let x = if c < n {
-                    obs.residual()[joint]
-                } else {
-                    obs.encoder()[joint]
-                };
-                summary.alarms.push(MomentumAlarm {
-                    time: e.time,
-                    first_exceeded: e.first_exceeded,
-                    joint,
-                    channel,
-                    ratio: x.abs() / h[c],
-                });
-            }
-        }
         sink(&ReplaySample {
             index: k,
             t,
@@ -154,9 +170,45 @@ pub fn replay(
             encoder: obs.encoder(),
             decision,
         });
+        summary.duration_s = t - *t0.get_or_insert(t);
         summary.samples += 1;
     }
+    if summary.samples == 0 {
+        return Err(invalid(
+            "log",
+            format!("{}: no samples", samples.file().display()),
+        ));
+    }
     Ok(summary)
+}
+
+/// The peaks and the alarms raised of the monitor's last sample into `summary`.
+fn record(monitor: &MomentumMonitor, summary: &mut ReplaySummary) {
+    let obs = monitor.observer();
+    let h = monitor.thresholds();
+    let n = obs.dof();
+    for j in 0..n {
+        let rt = obs.residual()[j].abs() / h[j];
+        let re = obs.encoder()[j].abs() / h[n + j];
+        summary.peak_torque_ratio[j] = summary.peak_torque_ratio[j].max(rt);
+        summary.peak_encoder_ratio[j] = summary.peak_encoder_ratio[j].max(re);
+    }
+    for (c, o) in monitor.channel_outputs().iter().enumerate() {
+        if let Some(e) = o.raised {
+            let (joint, channel, x) = if c < n {
+                (c, MomentumChannel::Torque, obs.residual()[c])
+            } else {
+                (c - n, MomentumChannel::Encoder, obs.encoder()[c - n])
+            };
+            summary.alarms.push(MomentumAlarm {
+                time: e.time,
+                first_exceeded: e.first_exceeded,
+                joint,
+                channel,
+                ratio: x.abs() / h[c],
+            });
+        }
+    }
 }
 
 /// Calibrates thresholds on fault-free `tables` (each checked as for [`replay`]) run through

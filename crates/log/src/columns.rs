@@ -19,7 +19,7 @@ use std::path::Path;
 
 use crate::csvio::CsvStream;
 use crate::error::LogError;
-use crate::table::{Budget, Builder, InputKind, Row, Table};
+use crate::table::{Budget, Builder, InputKind, Row, RowCheck, Table};
 
 /// A column map, parsed and checked (see the module doc for its text forms).
 #[derive(Debug, Clone, PartialEq)]
@@ -223,7 +223,8 @@ pub fn read_csv(path: &Path, map: &ColumnMap, budget: Budget) -> Result<Table, L
 
 /// Reads a CSV (delimiter from its header line: `,`, `;`, tab or space) with `map`. Every
 /// column the map names must be in the header ([`LogError::UnknownColumn`]); others are
-/// ignored. Values are converted to s, rad, rad/s.
+/// ignored. Values are converted to s, rad, rad/s. The whole log is held; to replay it one
+/// sample at a time instead, [`CsvSamples`].
 pub fn read_csv_from<R: Read>(
     name: &Path,
     reader: R,
@@ -231,48 +232,204 @@ pub fn read_csv_from<R: Read>(
     budget: Budget,
 ) -> Result<Table, LogError> {
     let mut s = CsvStream::open(name, reader, None)?;
-    let col = |c: &str| {
-        s.columns
-            .get(c)
-            .copied()
-            .ok_or_else(|| LogError::UnknownColumn {
-                file: name.to_path_buf(),
-                column: c.to_string(),
-                detail: "unknown",
-            })
-    };
-    let cols = |p: &str| -> Result<Vec<(usize, String)>, LogError> {
-        map.columns(p)
-            .into_iter()
-            .map(|c| Ok((col(&c)?, c)))
-            .collect()
-    };
-    let t_col = col(&map.time)?;
-    let q_cols = cols(&map.q.0)?;
-    let qd_cols = map.qd.as_ref().map(|(p, _)| cols(p)).transpose()?;
-    let in_cols = map.input.as_ref().map(|(p, _)| cols(p)).transpose()?;
-    let n = map.joints.len();
+    let cols = Cols::resolve(name, &s, map)?;
     let mut b = Builder::new(
         name,
         &map.time,
         map.joints.clone(),
-        qd_cols.is_some(),
+        cols.qd.is_some(),
         map.input.as_ref().map(|(_, k)| *k),
         budget,
     );
-    let mut row = Row::sized(n, qd_cols.is_some(), in_cols.is_some());
+    let mut row = cols.row(map);
     while s.next()? {
-        row.t = s.number(t_col, &map.time)? * map.time_scale;
-        fill(&s, &q_cols, map.q.1, &mut row.q)?;
-        if let (Some(c), Some((_, f))) = (&qd_cols, &map.qd) {
-            fill(&s, c, *f, &mut row.qd)?;
-        }
-        if let Some(c) = &in_cols {
-            fill(&s, c, 1.0, &mut row.input)?;
-        }
+        cols.fill(&s, map, &mut row)?;
         b.push(&|| s.at(), &row)?;
     }
     b.finish()
+}
+
+/// The header's columns of each signal of a map.
+struct Cols {
+    t: usize,
+    q: Vec<(usize, String)>,
+    qd: Option<Vec<(usize, String)>>,
+    input: Option<Vec<(usize, String)>>,
+}
+
+impl Cols {
+    fn resolve<R: Read>(name: &Path, s: &CsvStream<R>, map: &ColumnMap) -> Result<Cols, LogError> {
+        let col = |c: &str| {
+            s.columns
+                .get(c)
+                .copied()
+                .ok_or_else(|| LogError::UnknownColumn {
+                    file: name.to_path_buf(),
+                    column: c.to_string(),
+                    detail: "unknown",
+                })
+        };
+        let cols = |p: &str| -> Result<Vec<(usize, String)>, LogError> {
+            map.columns(p)
+                .into_iter()
+                .map(|c| Ok((col(&c)?, c)))
+                .collect()
+        };
+        Ok(Cols {
+            t: col(&map.time)?,
+            q: cols(&map.q.0)?,
+            qd: map.qd.as_ref().map(|(p, _)| cols(p)).transpose()?,
+            input: map.input.as_ref().map(|(p, _)| cols(p)).transpose()?,
+        })
+    }
+
+    fn row(&self, map: &ColumnMap) -> Row {
+        Row::sized(map.joints.len(), self.qd.is_some(), self.input.is_some())
+    }
+
+    /// The current record of `s` into `row`, in SI units.
+    fn fill<R: Read>(
+        &self,
+        s: &CsvStream<R>,
+        map: &ColumnMap,
+        row: &mut Row,
+    ) -> Result<(), LogError> {
+        row.t = s.number(self.t, &map.time)? * map.time_scale;
+        fill(s, &self.q, map.q.1, &mut row.q)?;
+        if let (Some(c), Some((_, f))) = (&self.qd, &map.qd) {
+            fill(s, c, *f, &mut row.qd)?;
+        }
+        if let Some(c) = &self.input {
+            fill(s, c, 1.0, &mut row.input)?;
+        }
+        Ok(())
+    }
+}
+
+/// A CSV with a column map read one sample at a time ([`crate::Samples`]): the log is never
+/// held, whatever its length. The rows pass the checks a [`Table`]'s do (finite, time strictly
+/// increasing, an exact repeat dropped and counted), and [`CsvSamples::select`] puts the joints
+/// in a model's order by name, as [`Table::select`] does.
+pub struct CsvSamples<R: Read> {
+    s: CsvStream<R>,
+    map: ColumnMap,
+    cols: Cols,
+    raw: Row,
+    check: RowCheck,
+    /// Output joint names and, per output joint, its column in `raw` (none: the map's order).
+    joints: Vec<String>,
+    order: Option<Vec<usize>>,
+    out: Row,
+}
+
+impl CsvSamples<std::fs::File> {
+    /// Opens the CSV at `path` with `map`; see [`CsvSamples::from_reader`].
+    pub fn open(path: &Path, map: &ColumnMap) -> Result<Self, LogError> {
+        let f = std::fs::File::open(path).map_err(|source| LogError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        CsvSamples::from_reader(path, f, map)
+    }
+}
+
+impl<R: Read> CsvSamples<R> {
+    /// Reads the header of `reader` (named `name` in errors) and resolves `map`'s columns, as
+    /// [`read_csv_from`] does.
+    pub fn from_reader(name: &Path, reader: R, map: &ColumnMap) -> Result<Self, LogError> {
+        let s = CsvStream::open(name, reader, None)?;
+        let cols = Cols::resolve(name, &s, map)?;
+        let raw = cols.row(map);
+        Ok(CsvSamples {
+            s,
+            check: RowCheck::new(name, &map.time, map.joints.clone()),
+            joints: map.joints.clone(),
+            order: None,
+            out: raw.clone(),
+            raw,
+            cols,
+            map: map.clone(),
+        })
+    }
+
+    /// The same stream with the joints renamed by `names` (log name → model name) and put in
+    /// the order of `order`, matched by name; a name of `order` the renamed log lacks is
+    /// [`LogError::MissingJoint`].
+    pub fn select(mut self, names: &crate::NameMap, order: &[&str]) -> Result<Self, LogError> {
+        let renamed: Vec<&str> = self.map.joints.iter().map(|j| names.apply(j)).collect();
+        let mut cols = Vec::with_capacity(order.len());
+        for want in order {
+            let c =
+                renamed
+                    .iter()
+                    .position(|j| j == want)
+                    .ok_or_else(|| LogError::MissingJoint {
+                        file: self.s.file.clone(),
+                        at: "header".into(),
+                        joint: (*want).to_string(),
+                        found: renamed.join(", "),
+                    })?;
+            cols.push(c);
+        }
+        self.joints = order.iter().map(|s| (*s).to_string()).collect();
+        let n = order.len();
+        self.out = Row::sized(n, !self.raw.qd.is_empty(), !self.raw.input.is_empty());
+        self.order = Some(cols);
+        Ok(self)
+    }
+
+    fn permute(&mut self) {
+        let Some(order) = &self.order else {
+            self.out.clone_from(&self.raw);
+            return;
+        };
+        let (raw, out) = (&self.raw, &mut self.out);
+        out.t = raw.t;
+        for (i, &c) in order.iter().enumerate() {
+            out.q[i] = raw.q[c];
+            if !raw.qd.is_empty() {
+                out.qd[i] = raw.qd[c];
+            }
+            if !raw.input.is_empty() {
+                out.input[i] = raw.input[c];
+            }
+        }
+    }
+}
+
+impl<R: Read> crate::Samples for CsvSamples<R> {
+    fn file(&self) -> &Path {
+        &self.s.file
+    }
+    fn joints(&self) -> &[String] {
+        &self.joints
+    }
+    fn has_qd(&self) -> bool {
+        self.cols.qd.is_some()
+    }
+    fn input_kind(&self) -> Option<InputKind> {
+        self.map.input.as_ref().map(|(_, k)| *k)
+    }
+    fn next_sample(&mut self) -> Result<Option<&Row>, LogError> {
+        loop {
+            if !self.s.next()? {
+                return Ok(None);
+            }
+            self.cols.fill(&self.s, &self.map, &mut self.raw)?;
+            let s = &self.s;
+            if self.check.accept(&|| s.at(), &self.raw)? {
+                break;
+            }
+        }
+        self.permute();
+        Ok(Some(&self.out))
+    }
+    fn at(&self) -> String {
+        self.s.at()
+    }
+    fn repeats_dropped(&self) -> usize {
+        self.check.repeats
+    }
 }
 
 fn fill<R: Read>(

@@ -18,7 +18,8 @@
 //! line or message, and the field. A [`Budget`] bounds the samples held, checked before each
 //! is stored. Streams sampled at other times are put on a table's times by a stated rule
 //! ([`Alignment`]): the nearest earlier sample, or linear interpolation; never a later
-//! sample. docs/logs.md explains the formats, the units and the name map.
+//! sample. A replay that needs one sample at a time streams it ([`Samples`],
+//! [`columns::CsvSamples`]) instead of holding the table. docs/logs.md explains the formats, the units and the name map.
 //!
 //! ```
 //! use ftarm_log::rtde::{read_rtde_from, RtdeInput};
@@ -56,9 +57,11 @@ mod msgdef;
 mod names;
 pub mod ros2;
 pub mod rtde;
+mod stream;
 mod table;
 
 pub use align::{Alignment, align};
 pub use error::LogError;
 pub use names::NameMap;
+pub use stream::{Samples, TableSamples};
 pub use table::{Budget, Builder, InputKind, Row, Table};

@@ -182,11 +182,85 @@ impl Row {
 /// and the budget before storing.
 #[derive(Debug)]
 pub struct Builder {
-    file: PathBuf,
-    time_field: String,
     budget: Budget,
     table: Table,
-    last: Row,
+    check: RowCheck,
+}
+
+/// The checks every sample passes, stored in a [`Table`] or streamed
+/// ([`crate::Samples`]): finite values, time strictly increasing, an exact repeat of the last
+/// sample dropped and counted, the same stamp with other values refused.
+#[derive(Debug, Clone)]
+pub(crate) struct RowCheck {
+    pub(crate) file: PathBuf,
+    time_field: String,
+    joints: Vec<String>,
+    last: Option<Row>,
+    pub(crate) repeats: usize,
+}
+
+impl RowCheck {
+    pub(crate) fn new(file: &Path, time_field: &str, joints: Vec<String>) -> RowCheck {
+        RowCheck {
+            file: file.to_path_buf(),
+            time_field: time_field.to_string(),
+            joints,
+            last: None,
+            repeats: 0,
+        }
+    }
+
+    /// `Ok(true)`: keep `row` (it becomes the last sample); `Ok(false)`: an exact repeat of
+    /// the last sample, dropped and counted.
+    pub(crate) fn accept(&mut self, at: &dyn Fn() -> String, row: &Row) -> Result<bool, LogError> {
+        self.check_finite(at, row)?;
+        if let Some(last) = &self.last {
+            if row.t == last.t {
+                if row == last {
+                    self.repeats += 1;
+                    return Ok(false);
+                }
+                return Err(LogError::DuplicateStamp {
+                    file: self.file.clone(),
+                    at: at(),
+                    field: self.time_field.clone(),
+                    time: row.t,
+                });
+            }
+            if row.t < last.t {
+                return Err(LogError::TimeBack {
+                    file: self.file.clone(),
+                    at: at(),
+                    field: self.time_field.clone(),
+                    previous: last.t,
+                    time: row.t,
+                });
+            }
+        }
+        match &mut self.last {
+            Some(last) => last.clone_from(row),
+            None => self.last = Some(row.clone()),
+        }
+        Ok(true)
+    }
+
+    fn check_finite(&self, at: &dyn Fn() -> String, row: &Row) -> Result<(), LogError> {
+        let bad = |field: String, value: f64| LogError::NotFinite {
+            file: self.file.clone(),
+            at: at(),
+            field,
+            value,
+        };
+        if !row.t.is_finite() {
+            return Err(bad(self.time_field.clone(), row.t));
+        }
+        for (name, vals) in [("q", &row.q), ("qd", &row.qd), ("input", &row.input)] {
+            if let Some(j) = vals.iter().position(|v| !v.is_finite()) {
+                return Err(bad(format!("{name}[{}]", self.joints[j]), vals[j]));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Builder {
@@ -201,9 +275,8 @@ impl Builder {
         budget: Budget,
     ) -> Builder {
         Builder {
-            file: file.to_path_buf(),
-            time_field: time_field.to_string(),
             budget,
+            check: RowCheck::new(file, time_field, joints.clone()),
             table: Table {
                 joints,
                 time: Vec::new(),
@@ -212,7 +285,6 @@ impl Builder {
                 input: input.map(|k| (k, Vec::new())),
                 repeats_dropped: 0,
             },
-            last: Row::default(),
         }
     }
 
@@ -238,33 +310,12 @@ impl Builder {
     /// Appends `row`, read at `at` (e.g. "row 12"). Value checks name the field as
     /// `q[joint]`, `qd[joint]`, `input[joint]`.
     pub fn push(&mut self, at: &dyn Fn() -> String, row: &Row) -> Result<(), LogError> {
-        self.check_finite(at, row)?;
-        if let Some(&prev) = self.table.time.last() {
-            if row.t == prev {
-                if *row == self.last {
-                    self.table.repeats_dropped += 1;
-                    return Ok(());
-                }
-                return Err(LogError::DuplicateStamp {
-                    file: self.file.clone(),
-                    at: at(),
-                    field: self.time_field.clone(),
-                    time: row.t,
-                });
-            }
-            if row.t < prev {
-                return Err(LogError::TimeBack {
-                    file: self.file.clone(),
-                    at: at(),
-                    field: self.time_field.clone(),
-                    previous: prev,
-                    time: row.t,
-                });
-            }
+        if !self.check.accept(at, row)? {
+            return Ok(());
         }
         if self.table.time.len() >= self.budget.max_samples {
             return Err(LogError::Budget {
-                file: self.file.clone(),
+                file: self.check.file.clone(),
                 at: at(),
                 limit: self.budget.max_samples,
             });
@@ -283,32 +334,16 @@ impl Builder {
         if let Some((_, v)) = t.input.as_mut() {
             v.extend_from_slice(&row.input);
         }
-        self.last.clone_from(row);
-    }
-
-    fn check_finite(&self, at: &dyn Fn() -> String, row: &Row) -> Result<(), LogError> {
-        let bad = |field: String, value: f64| LogError::NotFinite {
-            file: self.file.clone(),
-            at: at(),
-            field,
-            value,
-        };
-        if !row.t.is_finite() {
-            return Err(bad(self.time_field.clone(), row.t));
-        }
-        for (name, vals) in [("q", &row.q), ("qd", &row.qd), ("input", &row.input)] {
-            if let Some(j) = vals.iter().position(|v| !v.is_finite()) {
-                return Err(bad(format!("{name}[{}]", self.table.joints[j]), vals[j]));
-            }
-        }
-        Ok(())
     }
 
     /// The table, or [`LogError::Empty`] if no row was pushed.
-    pub fn finish(self) -> Result<Table, LogError> {
+    pub fn finish(mut self) -> Result<Table, LogError> {
         if self.table.time.is_empty() {
-            return Err(LogError::Empty { file: self.file });
+            return Err(LogError::Empty {
+                file: self.check.file,
+            });
         }
+        self.table.repeats_dropped = self.check.repeats;
         Ok(self.table)
     }
 }
