@@ -20,10 +20,10 @@ use ftarm_dynamics::{Model, TorqueModel};
 use ftarm_fdi::{
     InputHold, InputLevel, MomentumAlarm, MomentumChannel, MomentumMonitor, MomentumObserver,
     MomentumOptions, MomentumThresholds, ReplaySummary, ThresholdOptions, calibrate_on_tables,
-    replay,
+    replay, replay_samples,
 };
 use ftarm_kinematics::Robot;
-use ftarm_log::columns::{ColumnMap, read_csv};
+use ftarm_log::columns::{ColumnMap, CsvSamples, read_csv};
 use ftarm_log::{Budget, Table};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -280,4 +280,42 @@ fn fault_free_logs_raise_no_alarm_with_thresholds_from_the_other_logs_of_their_w
         }
     }
     assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
+#[test]
+fn the_streamed_replay_equals_the_table_replay() {
+    // The same fault log read whole and replayed, or streamed row by row from the file with
+    // the joints selected by name: the same alarms and peaks to the bit.
+    let mut obs = observer("panda");
+    let healthy: Vec<String> = ["a", "b"].iter().map(|s| format!("nominal_{s}")).collect();
+    let mut topts = calibration(true);
+    topts.min_blocks = 10;
+    let tables: Vec<Table> = healthy
+        .iter()
+        .map(|c| table("panda", &obs, c, "commanded"))
+        .collect();
+    let refs: Vec<&Table> = tables.iter().collect();
+    let th = calibrate_on_tables(&refs, &mut obs, &topts).unwrap();
+    let t = table("panda", &obs, "stuck_torque", "commanded");
+    let (whole, _) = run(&obs, &th, &t);
+    let path = root().join("fixtures/logs/mujoco/panda_stuck_torque.csv");
+    let map = ColumnMap::parse(
+        &path,
+        meta("panda")["columns"]["commanded"].as_str().unwrap(),
+    )
+    .unwrap();
+    let names: Vec<&str> = obs
+        .model()
+        .joint_names()
+        .iter()
+        .map(String::as_str)
+        .collect();
+    let mut src = CsvSamples::open(&path, &map)
+        .unwrap()
+        .select(&Default::default(), &names)
+        .unwrap();
+    let mut mon = MomentumMonitor::new(obs.clone(), &th.channels(), th.persistence).unwrap();
+    let streamed = replay_samples(&mut src, &mut mon, &mut |_| {}).unwrap();
+    assert_eq!(streamed, whole);
+    assert!(!whole.alarms.is_empty());
 }

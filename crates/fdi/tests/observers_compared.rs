@@ -157,6 +157,54 @@ fn existing_first(ticks: &[Tick]) -> (Option<(f64, usize, bool)>, Option<(f64, u
     (det, iso)
 }
 
+/// Runs one fault case through both monitors, prints the figures and checks them.
+fn check_case(
+    name: &str,
+    kind: FaultKind,
+    joint: usize,
+    actuator: bool,
+    h: &[f64],
+    differenced: bool,
+) {
+    let what = if differenced {
+        "q̇ differenced from y"
+    } else {
+        "true q̇"
+    };
+    let ticks = run(Some(Fault::new(kind, ONSET)));
+    let (mom, before) = momentum_first(&ticks, &velocities(&ticks, differenced), h);
+    let (det, iso) = existing_first(&ticks);
+    eprintln!(
+        "{name}: fault-torque observer: alarm {det:?}, diagnosis {iso:?}; \
+         momentum ({what}): first alarm {mom:?}, {before} before the onset"
+    );
+    // The existing stage on its own runs: detected and isolated (tests/detection.rs holds it
+    // to 20 ms on the paper's case).
+    let (_, j, act) = iso.expect("the fault-torque observer isolates");
+    assert_eq!((j, act), (joint, actuator), "{name}");
+    assert_eq!(
+        before, 0,
+        "{name}: the momentum monitor alarmed before the onset"
+    );
+    let want = if actuator {
+        MomentumChannel::Torque
+    } else {
+        MomentumChannel::Encoder
+    };
+    match (mom, differenced, actuator) {
+        // q̇ differenced from the same encoder follows the offset: the consistency of q with
+        // ∫q̇ sees one sample's spike only, under its threshold (docs/fdi.md).
+        (None, true, false) => {}
+        (Some((delay, j, ch)), _, _) => {
+            assert_eq!((j, ch), (joint, want), "{name} ({what})");
+            if !differenced {
+                assert!(delay <= 0.020, "{name} ({what}): {delay} s");
+            }
+        }
+        (m, _, _) => panic!("{name} ({what}): {m:?}"),
+    }
+}
+
 #[test]
 fn both_observers_on_the_same_voltage_level_runs() {
     let healthy = run(None);
@@ -190,47 +238,16 @@ fn both_observers_on_the_same_voltage_level_runs() {
         ),
     ];
     for differenced in [false, true] {
-        let what = if differenced {
-            "q̇ differenced from y"
-        } else {
-            "true q̇"
-        };
         let h = calibrate(&healthy, &velocities(&healthy, differenced));
         let n = h.len() / 2;
+        let enc: Vec<String> = h[n..].iter().map(|x| format!("{x:.2e}")).collect();
         eprintln!(
-            "momentum thresholds ({what}): torque {:.3?} N·m, encoder {:?} rad",
-            &h[..n],
-            h[n..]
-                .iter()
-                .map(|x| format!("{x:.2e}"))
-                .collect::<Vec<_>>()
+            "momentum thresholds (q̇ differenced: {differenced}): torque {:.3?} N·m, encoder \
+             {enc:?} rad",
+            &h[..n]
         );
-        for (name, kind, joint, actuator) in &cases {
-            let ticks = run(Some(Fault::new(*kind, ONSET)));
-            let (mom, before) = momentum_first(&ticks, &velocities(&ticks, differenced), &h);
-            let (det, iso) = existing_first(&ticks);
-            eprintln!(
-                "{name}: fault-torque observer: alarm {det:?}, diagnosis {iso:?}; \
-                 momentum ({what}): first alarm {mom:?}, {before} before the onset"
-            );
-            // The existing stage on its own runs: detected and isolated (tests/detection.rs
-            // and tests/observer.rs hold it to 20 ms on the paper's case).
-            let (_, j, act) = iso.expect("the fault-torque observer isolates");
-            assert_eq!((j, act), (*joint, *actuator), "{name}");
-            assert_eq!(
-                before, 0,
-                "{name}: the momentum monitor alarmed before the onset"
-            );
-            let (delay, j, ch) = mom.expect("the momentum monitor detects");
-            let want = if *actuator {
-                MomentumChannel::Torque
-            } else {
-                MomentumChannel::Encoder
-            };
-            if !differenced {
-                assert_eq!((j, ch), (*joint, want), "{name} ({what})");
-                assert!(delay <= 0.05, "{name} ({what}): {delay} s");
-            }
+        for (name, kind, joint, actuator) in cases {
+            check_case(name, kind, joint, actuator, &h, differenced);
         }
     }
 }
