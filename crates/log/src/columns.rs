@@ -380,7 +380,7 @@ impl<R: Read> CsvSamples<R> {
 
     fn permute(&mut self) {
         let Some(order) = &self.order else {
-            self.out.clone_from(&self.raw);
+            self.out.copy_from(&self.raw);
             return;
         };
         let (raw, out) = (&self.raw, &mut self.out);

@@ -166,6 +166,15 @@ pub struct Row {
 }
 
 impl Row {
+    /// Copies `other` into this row, reusing its buffers (the derived `clone_from` would
+    /// allocate a new row per sample).
+    pub fn copy_from(&mut self, other: &Row) {
+        self.t = other.t;
+        self.q.clone_from(&other.q);
+        self.qd.clone_from(&other.qd);
+        self.input.clone_from(&other.input);
+    }
+
     /// A row sized for `n` joints, with or without q̇ and input.
     pub fn sized(n: usize, qd: bool, input: bool) -> Row {
         Row {
@@ -238,7 +247,7 @@ impl RowCheck {
             }
         }
         match &mut self.last {
-            Some(last) => last.clone_from(row),
+            Some(last) => last.copy_from(row),
             None => self.last = Some(row.clone()),
         }
         Ok(true)
