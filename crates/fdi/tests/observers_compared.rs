@@ -150,7 +150,10 @@ fn momentum_first(
     (None, before)
 }
 
-fn existing_first(ticks: &[Tick]) -> (Option<(f64, usize, bool)>, Option<(f64, usize, bool)>) {
+/// (delay from the onset [s], joint, torque channel or actuator?) of an alarm or a diagnosis.
+type Verdict = Option<(f64, usize, bool)>;
+
+fn existing_first(ticks: &[Tick]) -> (Verdict, Verdict) {
     let after = || ticks.iter().filter(|tk| tk.t >= ONSET);
     let det = after().find_map(|tk| tk.raised.map(|(j, tq)| (tk.t - ONSET, j, tq)));
     let iso = after().find_map(|tk| tk.diagnosis.map(|(j, act)| (tk.t - ONSET, j, act)));
