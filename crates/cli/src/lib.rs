@@ -40,6 +40,7 @@ mod fdi_cmd;
 mod fmea_cmd;
 mod fta_cmd;
 mod kin_cmd;
+mod monitor_cmd;
 mod scenario_cmd;
 
 use clap::{Parser, Subcommand};
@@ -70,6 +71,8 @@ enum Command {
     Scenario(scenario_cmd::Cmd),
     #[command(flatten)]
     Bench(bench_cmd::Cmd),
+    #[command(flatten)]
+    Monitor(monitor_cmd::Cmd),
 }
 
 /// The command line of the program called `name` (`ftarm`, `cargo xtask`): its help and its
@@ -133,6 +136,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Fta(c) => fta_cmd::run(c),
         Command::Scenario(c) => scenario_cmd::run(c),
         Command::Bench(c) => bench_cmd::run(c),
+        Command::Monitor(c) => monitor_cmd::run(c),
     };
     if result.is_ok() {
         cli_util::print_notes();

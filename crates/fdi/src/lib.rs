@@ -87,7 +87,7 @@ pub use momentum::{
 pub use monitor::{Monitor, MonitorOptions, MonitorSample, ScaleOptions, Scales};
 pub use monitored_loop::{LoopOptions, LoopTick, MonitoredLoop};
 pub use record::{Component, FaultKind, FaultLocation, InjectedFault, RunRecord};
-pub use replay::{ReplaySample, ReplaySummary, calibrate_on_tables, replay};
+pub use replay::{ReplaySample, ReplaySummary, calibrate_on_tables, feed_calibrator, replay};
 pub use runner::{CampaignOutcome, MAX_JOBS, RunnerOptions, run_campaign};
 pub use scenario::{
     DetectionOptions, DetectionReport, DetectionRun, DetectionSeries, detection_scenario,

@@ -167,26 +167,37 @@ pub fn calibrate_on_tables(
     topts: &ThresholdOptions,
 ) -> Result<MomentumThresholds> {
     let names = observer.model().joint_names().to_vec();
-    let n = names.len();
     let mut cal = ThresholdCalibrator::new(&names, topts)?;
-    let mut tau = vec![0.0; n];
     for (i, table) in tables.iter().enumerate() {
-        check_table(table, observer)
+        feed_calibrator(&mut cal, table, observer)
             .map_err(|e| invalid(format!("log {}", i + 1), e.to_string()))?;
-        observer.reset();
-        for k in 0..table.len() {
-            let t = table.time()[k];
-            let qd = table.qd(k).expect("checked: q̇ logged");
-            let u = table.input(k).expect("checked: input logged");
-            observer
-                .step(t, table.q(k), qd, u)
-                .map_err(|e| invalid(format!("log {} row {k}", i + 1), e.to_string()))?;
-            for (j, v) in tau.iter_mut().enumerate() {
-                *v = observer.input_torque(j);
-            }
-            cal.push(t, observer.residual(), observer.encoder(), &tau);
-        }
-        cal.end_log();
     }
     cal.finish(observer.level(), &observer.options())
+}
+
+/// Runs one fault-free `table` (checked as for [`replay`]) through `observer` from a fresh
+/// state into `cal`, and ends the log there: what [`calibrate_on_tables`] does per table, for
+/// a caller that reads its logs one at a time (one table held at once).
+pub fn feed_calibrator(
+    cal: &mut ThresholdCalibrator,
+    table: &Table,
+    observer: &mut MomentumObserver,
+) -> Result<()> {
+    check_table(table, observer)?;
+    observer.reset();
+    let mut tau = vec![0.0; table.n()];
+    for k in 0..table.len() {
+        let t = table.time()[k];
+        let qd = table.qd(k).expect("checked: q̇ logged");
+        let u = table.input(k).expect("checked: input logged");
+        observer
+            .step(t, table.q(k), qd, u)
+            .map_err(|e| invalid(format!("row {k}"), e.to_string()))?;
+        for (j, v) in tau.iter_mut().enumerate() {
+            *v = observer.input_torque(j);
+        }
+        cal.push(t, observer.residual(), observer.encoder(), &tau);
+    }
+    cal.end_log();
+    Ok(())
 }

@@ -46,6 +46,9 @@ pub enum ReportError {
     /// From ftarm-fdi.
     #[error(transparent)]
     Fdi(#[from] ftarm_fdi::FdiError),
+    /// From ftarm-log (a log refused: the file, the row or message, the field).
+    #[error(transparent)]
+    Log(#[from] ftarm_log::LogError),
     /// From ftarm-fmea.
     #[error(transparent)]
     Fmea(#[from] ftarm_fmea::FmeaError),

@@ -30,6 +30,7 @@
 pub mod end_to_end;
 pub mod error;
 pub mod fmea_check;
+pub mod monitor;
 pub mod output;
 pub mod paper;
 pub mod plot;
