@@ -282,7 +282,7 @@ fn a_bag_without_joint_states_names_the_types_found() {
 fn mcap_message_data(bytes: &[u8]) -> Vec<usize> {
     let u64_at = |i: usize| u64::from_le_bytes(bytes[i..i + 8].try_into().unwrap()) as usize;
     let mut found = Vec::new();
-    let mut walk = |mut i: usize, end: usize, found: &mut Vec<usize>| {
+    let walk = |mut i: usize, end: usize, found: &mut Vec<usize>| {
         while i + 9 <= end {
             let (op, len) = (bytes[i], u64_at(i + 1));
             if op == 0x05 {
