@@ -383,3 +383,48 @@ fn bad_logs_give_one_line_and_write_nothing() {
         assert!(!out.exists(), "{name}");
     }
 }
+
+/// The alarms through the command, on the project's MuJoCo logs of a UR5 (a CSV with the
+/// column map of `mujoco_ur5.json`, the commanded torque as the input): thresholds calibrated on
+/// the two nominal logs, then the torque-loss log of joint 2 (onset 0.5 s). The first alarm is
+/// on that joint's torque channel, after the onset; alarms.csv lists the summary's alarms. The
+/// margin is 4 (thresholds 5× the largest block maximum): with the default 0.1, thresholds from
+/// 2 s of these noise-free logs are exceeded on a third trajectory before the onset (wrist 2 at
+/// 1.01×). Per-case delays on every MuJoCo log are docs/fdi.md's, not this test's.
+#[test]
+fn an_injected_fault_raises_an_alarm_naming_its_joint_and_channel() {
+    let dir = scratch("mujoco");
+    let meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("logs/mujoco/mujoco_ur5.json")).unwrap(),
+    )
+    .unwrap();
+    let map = meta["columns"]["commanded"].as_str().unwrap();
+    let robot = fixture("robots/ur5.json");
+    let th = dir.join("T.json");
+    let (a, b) = (fixture("logs/mujoco/ur5_nominal_a.csv"), fixture("logs/mujoco/ur5_nominal_b.csv"));
+    let c = json_of(&ftarm(&[
+        "monitor", "calibrate", "--log", &a, &b, "--columns", map, "--robot", &robot, "--block",
+        "0.05", "--margin", "4", "--out", th.to_str().unwrap(), "--json",
+    ]));
+    assert_eq!(c["thresholds"]["joints"][1], "shoulder_lift_joint");
+    let case = &meta["logs"]["ur5_torque_loss.csv"];
+    let log = fixture("logs/mujoco/ur5_torque_loss.csv");
+    let (s, out) = monitor(
+        "mujoco-loss",
+        &["--robot", &robot, "--log", &log, "--columns", map, "--thresholds", th.to_str().unwrap()],
+    );
+    assert_eq!(s["format"], "csv");
+    let alarms = s["alarms"].as_array().unwrap();
+    let first = &alarms[0];
+    assert_eq!(s["joints"][first["joint"].as_u64().unwrap() as usize], case["joint"]);
+    assert_eq!(first["channel"], "torque");
+    assert!(first["first_exceeded"].as_f64().unwrap() >= case["onset"].as_f64().unwrap());
+    let text = std::fs::read_to_string(out.join("alarms.csv")).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert_eq!(rows.len(), alarms.len());
+    let f: Vec<&str> = rows[0].split(',').collect();
+    assert_eq!(f[0].parse::<f64>().unwrap(), first["time"].as_f64().unwrap());
+    assert_eq!((f[2], f[3], f[4]), ("2", "shoulder_lift_joint", "torque"));
+    let svg = std::fs::read_to_string(out.join("residuals.svg")).unwrap();
+    assert!(svg.contains("alarm") && svg.contains("threshold"));
+}
