@@ -16,9 +16,7 @@
 use crate::cli_util::{self, ChainArgs};
 use anyhow::Result;
 use ftarm_fdi::{ThresholdMethod, ThresholdOptions};
-use ftarm_report::monitor::{
-    self, LogFormat, LogSource, MonitorConfig, joint_map, parse_input,
-};
+use ftarm_report::monitor::{self, LogFormat, LogSource, MonitorConfig, joint_map, parse_input};
 use std::path::PathBuf;
 
 /// Subcommands of this module.

@@ -40,7 +40,12 @@ fn monitor(name: &str, args: &[&str]) -> (serde_json::Value, PathBuf) {
 fn residuals(out: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(out.join("residuals.csv")).unwrap();
     let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
     let rows = lines
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect();
@@ -48,7 +53,12 @@ fn residuals(out: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 }
 
 /// A bag message of the reference, its values put in the model's joint order by name.
-fn by_name(msg: &serde_json::Value, field: &str, joints: &[String], map: &dyn Fn(&str) -> String) -> Vec<f64> {
+fn by_name(
+    msg: &serde_json::Value,
+    field: &str,
+    joints: &[String],
+    map: &dyn Fn(&str) -> String,
+) -> Vec<f64> {
     let names: Vec<String> = msg["name"]
         .as_array()
         .unwrap()
@@ -70,25 +80,50 @@ fn stamp(msg: &serde_json::Value) -> f64 {
 fn close(what: &str, a: &[f64], b: &[f64]) {
     assert_eq!(a.len(), b.len(), "{what}");
     for (x, y) in a.iter().zip(b) {
-        assert!((x - y).abs() <= 4.0 * f64::EPSILON * y.abs().max(1e-300), "{what}: {a:?} vs {b:?}");
+        assert!(
+            (x - y).abs() <= 4.0 * f64::EPSILON * y.abs().max(1e-300),
+            "{what}: {a:?} vs {b:?}"
+        );
     }
 }
 
 /// The command's first and last sample, its times and its joint order, against the
 /// independent decode of a bag.
-fn check_bag_against_reference(s: &serde_json::Value, out: &Path, bag: &str, map: &dyn Fn(&str) -> String) {
+fn check_bag_against_reference(
+    s: &serde_json::Value,
+    out: &Path,
+    bag: &str,
+    map: &dyn Fn(&str) -> String,
+) {
     let r = &reference("ros2_bags.json")[bag];
     let count = r["messages"].as_u64().unwrap() as usize;
-    let joints: Vec<String> = s["joints"].as_array().unwrap().iter().map(|j| j.as_str().unwrap().into()).collect();
+    let joints: Vec<String> = s["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j.as_str().unwrap().into())
+        .collect();
     assert_eq!(s["samples"].as_u64().unwrap() as usize, count);
     let last = (count - 1).to_string();
     for (k, key) in [(0, "0"), (1, last.as_str())] {
         let msg = &r["samples"][key];
         let got = &s["first_last"][k];
         assert_eq!(got["t"].as_f64().unwrap(), stamp(msg), "{bag} sample {key}");
-        close("q", &floats(&got["q"]), &by_name(msg, "position", &joints, map));
-        close("qd", &floats(&got["qd"]), &by_name(msg, "velocity", &joints, map));
-        close("effort", &floats(&got["input"]), &by_name(msg, "effort", &joints, map));
+        close(
+            "q",
+            &floats(&got["q"]),
+            &by_name(msg, "position", &joints, map),
+        );
+        close(
+            "qd",
+            &floats(&got["qd"]),
+            &by_name(msg, "velocity", &joints, map),
+        );
+        close(
+            "effort",
+            &floats(&got["input"]),
+            &by_name(msg, "effort", &joints, map),
+        );
     }
     let (header, rows) = residuals(out);
     assert_eq!(rows.len(), count);
@@ -98,21 +133,32 @@ fn check_bag_against_reference(s: &serde_json::Value, out: &Path, bag: &str, map
     }
     for key in ["0", "1", "100"] {
         let k: usize = key.parse().unwrap();
-        assert_eq!(rows[k][0], stamp(&r["samples"][key]), "{bag}: time of row {k}");
+        assert_eq!(
+            rows[k][0],
+            stamp(&r["samples"][key]),
+            "{bag}: time of row {k}"
+        );
     }
     // The observer starts at the first sample: r = 0, e = 0 there.
     assert!(rows[0][1..].iter().all(|&x| x == 0.0));
     for f in ["alarms.csv", "residuals.svg", "encoder.svg", "summary.json"] {
         assert!(out.join(f).is_file(), "{f}");
     }
-    assert!(std::fs::read_to_string(out.join("residuals.svg")).unwrap().contains("<svg"));
+    assert!(
+        std::fs::read_to_string(out.join("residuals.svg"))
+            .unwrap()
+            .contains("<svg")
+    );
 }
 
 #[test]
 fn the_ur10_bag_through_the_monitor_matches_the_independent_decode() {
     let bag = shared("ros2/ur10_exciting_trajectory.db3");
     let robot = fixture("robots/ur10.json");
-    let (s, out) = monitor("ur10", &["--robot", &robot, "--log", &bag, "--input", "torque"]);
+    let (s, out) = monitor(
+        "ur10",
+        &["--robot", &robot, "--log", &bag, "--input", "torque"],
+    );
     assert_eq!(s["format"], "ros2");
     assert_eq!(s["input"], "torque");
     assert!(s["alarms"].as_array().unwrap().is_empty());
@@ -126,12 +172,18 @@ fn the_ur10_bag_through_the_monitor_matches_the_independent_decode() {
 fn the_mcap_fixture_gives_the_sqlite_bags_first_500_rows() {
     let robot = fixture("robots/ur10.json");
     let bag = shared("ros2/ur10_exciting_trajectory.db3");
-    let (_, full) = monitor("mcap-db3", &["--robot", &robot, "--log", &bag, "--input", "torque"]);
+    let (_, full) = monitor(
+        "mcap-db3",
+        &["--robot", &robot, "--log", &bag, "--input", "torque"],
+    );
     for (name, log) in [
         ("mcap-folder", fixture("logs/mcap/ur10_head")),
         ("mcap-zstd", fixture("logs/mcap/ur10_head_zstd.mcap")),
     ] {
-        let (s, out) = monitor(name, &["--robot", &robot, "--log", &log, "--input", "torque"]);
+        let (s, out) = monitor(
+            name,
+            &["--robot", &robot, "--log", &log, "--input", "torque"],
+        );
         assert_eq!(s["samples"], 500);
         let (h1, a) = residuals(&out);
         let (h2, b) = residuals(&full);
@@ -148,16 +200,39 @@ fn the_panda_bag_needs_the_name_map() {
     let robot = fixture("robots/panda.json");
     let (s, out) = monitor(
         "panda-bag",
-        &["--robot", &robot, "--log", &bag, "--input", "torque", "--joint-map", PANDA_MAP],
+        &[
+            "--robot",
+            &robot,
+            "--log",
+            &bag,
+            "--input",
+            "torque",
+            "--joint-map",
+            PANDA_MAP,
+        ],
     );
     let map = |n: &str| n.replace("fer_", "panda_");
     check_bag_against_reference(&s, &out, "panda_exciting_trajectory.db3", &map);
     let out = scratch("panda-nomap").join("out");
     let o = ftarm(&[
-        "monitor", "--robot", &robot, "--log", &bag, "--input", "torque", "--out",
+        "monitor",
+        "--robot",
+        &robot,
+        "--log",
+        &bag,
+        "--input",
+        "torque",
+        "--out",
         out.to_str().unwrap(),
     ]);
-    assert_one_line_error(&o, &["panda_exciting_trajectory.db3", "joint `panda_joint1`", "fer_joint1"]);
+    assert_one_line_error(
+        &o,
+        &[
+            "panda_exciting_trajectory.db3",
+            "joint `panda_joint1`",
+            "fer_joint1",
+        ],
+    );
     assert!(!out.exists());
 }
 
@@ -167,22 +242,33 @@ fn the_panda_bag_needs_the_name_map() {
 fn a_ur_rtde_recording_through_the_monitor() {
     let log = fixture("logs/ur_rtde_recording.csv");
     let robot = fixture("robots/ur5.json");
-    let (s, out) = monitor("rtde", &["--robot", &robot, "--log", &log, "--input", "torque"]);
+    let (s, out) = monitor(
+        "rtde",
+        &["--robot", &robot, "--log", &log, "--input", "torque"],
+    );
     assert_eq!(s["format"], "ur-rtde");
     assert_eq!(s["samples"], 39);
     assert_eq!(s["repeats_dropped"], 1);
     let text = std::fs::read_to_string(&log).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     for (k, row) in [(0, &rows[0]), (1, rows.last().unwrap())] {
         let got = &s["first_last"][k];
         assert_eq!(got["t"].as_f64().unwrap(), row[col("timestamp")]);
         for j in 0..6 {
             assert_eq!(floats(&got["q"])[j], row[col(&format!("actual_q_{j}"))]);
-            assert_eq!(floats(&got["qd"]).get(j), Some(&row[col(&format!("actual_qd_{j}"))]));
-            assert_eq!(floats(&got["input"])[j], row[col(&format!("target_moment_{j}"))]);
+            assert_eq!(
+                floats(&got["qd"]).get(j),
+                Some(&row[col(&format!("actual_qd_{j}"))])
+            );
+            assert_eq!(
+                floats(&got["input"])[j],
+                row[col(&format!("target_moment_{j}"))]
+            );
         }
     }
     assert_eq!(residuals(&out).1.len(), 39);
@@ -200,7 +286,15 @@ fn gaz_et_al_panda_log_calibrated_and_monitored() {
     let robot = fixture("robots/panda.json");
     let friction = fixture("torque/panda_gaz2019_friction.json");
     let calibrate = |t: &Path, extra: &[&str]| {
-        let mut args = vec!["monitor", "calibrate", "--log", &log, "--robot", &robot, "--out"];
+        let mut args = vec![
+            "monitor",
+            "calibrate",
+            "--log",
+            &log,
+            "--robot",
+            &robot,
+            "--out",
+        ];
         args.push(t.to_str().unwrap());
         args.extend_from_slice(extra);
         args.push("--json");
@@ -212,7 +306,12 @@ fn gaz_et_al_panda_log_calibrated_and_monitored() {
     let c0 = calibrate(&rigid, &[]);
     let h = floats(&c["thresholds"]["torque"]);
     let h0 = floats(&c0["thresholds"]["torque"]);
-    assert!(h[6] < h0[6], "joint 7: {} with friction, {} without", h[6], h0[6]);
+    assert!(
+        h[6] < h0[6],
+        "joint 7: {} with friction, {} without",
+        h[6],
+        h0[6]
+    );
     // The torque limits are the URDF's <limit effort> (87 N·m on joints 1-4, 12 N·m on 5-7).
     let limits = c["torque_limits"].as_array().unwrap();
     for (j, l) in limits.iter().enumerate() {
@@ -222,17 +321,34 @@ fn gaz_et_al_panda_log_calibrated_and_monitored() {
         let large = l["large"].as_bool().unwrap();
         assert_eq!(large, h[j] / lim > 0.05, "joint {}", j + 1);
         let named = c["lines"].as_array().unwrap().iter().any(|s| {
-            s.as_str().unwrap().starts_with(&format!("joint {} (panda_joint{}): threshold", j + 1, j + 1))
+            s.as_str().unwrap().starts_with(&format!(
+                "joint {} (panda_joint{}): threshold",
+                j + 1,
+                j + 1
+            ))
         });
         assert_eq!(named, large);
     }
     assert!(c["lines"][0].as_str().unwrap().contains("Gumbel"));
     let (s, out) = monitor(
         "gaz-run",
-        &["--robot", &robot, "--log", &log, "--torque-model", &friction, "--thresholds", with.to_str().unwrap()],
+        &[
+            "--robot",
+            &robot,
+            "--log",
+            &log,
+            "--torque-model",
+            &friction,
+            "--thresholds",
+            with.to_str().unwrap(),
+        ],
     );
     assert_eq!(s["format"], "franka");
-    assert!(s["alarms"].as_array().unwrap().is_empty(), "{}", s["alarms"]);
+    assert!(
+        s["alarms"].as_array().unwrap().is_empty(),
+        "{}",
+        s["alarms"]
+    );
     let r = reference("franka_gaz2019.json");
     let n = r["samples_count"].as_u64().unwrap();
     assert_eq!(s["samples"].as_u64(), Some(n));
@@ -252,9 +368,17 @@ fn gaz_et_al_panda_log_calibrated_and_monitored() {
     // Thresholds for one arm are refused on another, in one line, nothing written.
     let out = scratch("gaz-wrong").join("out");
     let o = ftarm(&[
-        "monitor", "--robot", &fixture("robots/ur10.json"), "--log",
-        &shared("ros2/ur10_exciting_trajectory.db3"), "--input", "torque", "--thresholds",
-        with.to_str().unwrap(), "--out", out.to_str().unwrap(),
+        "monitor",
+        "--robot",
+        &fixture("robots/ur10.json"),
+        "--log",
+        &shared("ros2/ur10_exciting_trajectory.db3"),
+        "--input",
+        "torque",
+        "--thresholds",
+        with.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
     ]);
     assert_one_line_error(&o, &["with.json", "panda_joint1", "shoulder_pan_joint"]);
     assert!(!out.exists());
@@ -270,10 +394,23 @@ fn a_bag_without_joint_states_names_the_types_found() {
     ] {
         let out = scratch(name).join("out");
         let o = ftarm(&[
-            "monitor", "--robot", &robot, "--log", &bag, "--input", "torque", "--out",
+            "monitor",
+            "--robot",
+            &robot,
+            "--log",
+            &bag,
+            "--input",
+            "torque",
+            "--out",
             out.to_str().unwrap(),
         ]);
-        assert_one_line_error(&o, &["no sensor_msgs/msg/JointState topic", "trajectory_msgs/msg/JointTrajectory"]);
+        assert_one_line_error(
+            &o,
+            &[
+                "no sensor_msgs/msg/JointState topic",
+                "trajectory_msgs/msg/JointTrajectory",
+            ],
+        );
         assert!(!out.exists(), "{name}");
     }
 }
@@ -329,10 +466,31 @@ fn bad_logs_give_one_line_and_write_nothing() {
     let t9: f64 = lines[9].split(',').next().unwrap().parse().unwrap();
     let cut = &rtde[..rtde.len() - 40];
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
-        ("truncated.csv", cut.to_string(), vec!["truncated.csv", "line 41", "truncated"]),
-        ("nan.csv", edit(5, 3, "nan"), vec!["nan.csv", "line 6", "actual_q_2", "not finite"]),
-        ("back.csv", edit(10, 0, &format!("{}", t9 - 0.001)), vec!["back.csv", "line 11", "timestamp", "time goes back"]),
-        ("dup.csv", edit(10, 0, &format!("{t9}")), vec!["dup.csv", "line 11", "timestamp", "duplicate time stamp"]),
+        (
+            "truncated.csv",
+            cut.to_string(),
+            vec![
+                "truncated.csv",
+                "line 41",
+                "truncated",
+                "field `actual_current_as_torque_1` missing",
+            ],
+        ),
+        (
+            "nan.csv",
+            edit(5, 3, "nan"),
+            vec!["nan.csv", "line 6", "actual_q_2", "not finite"],
+        ),
+        (
+            "back.csv",
+            edit(10, 0, &format!("{}", t9 - 0.001)),
+            vec!["back.csv", "line 11", "timestamp", "time goes back"],
+        ),
+        (
+            "dup.csv",
+            edit(10, 0, &format!("{t9}")),
+            vec!["dup.csv", "line 11", "timestamp", "duplicate time stamp"],
+        ),
     ];
     let robot = fixture("robots/ur5.json");
     for (name, text, needles) in &cases {
@@ -340,8 +498,15 @@ fn bad_logs_give_one_line_and_write_nothing() {
         std::fs::write(&file, text).unwrap();
         let out = dir.join(format!("out-{name}"));
         let o = ftarm(&[
-            "monitor", "--robot", &robot, "--log", file.to_str().unwrap(), "--input", "torque",
-            "--out", out.to_str().unwrap(),
+            "monitor",
+            "--robot",
+            &robot,
+            "--log",
+            file.to_str().unwrap(),
+            "--input",
+            "torque",
+            "--out",
+            out.to_str().unwrap(),
         ]);
         assert_one_line_error(&o, needles);
         assert!(!out.exists(), "{name}");
@@ -349,13 +514,26 @@ fn bad_logs_give_one_line_and_write_nothing() {
     // A CSV with a column map: a column the file lacks; a signal without its unit.
     let generic = fixture("logs/generic_deg_ms.csv");
     for (map, needles) in [
-        ("time=time_ms[ms]; joints=1..4; q=pos_{j}[deg]; qd=vel_{j}[deg/s]; input=tau_{j}[N·m]", vec!["generic_deg_ms.csv", "header", "pos_4"]),
-        ("time=time_ms[ms]; joints=1..3; q=pos_{j}; qd=vel_{j}[deg/s]; input=tau_{j}[N·m]", vec!["generic_deg_ms.csv", "field `q`", "no unit given"]),
+        (
+            "time=time_ms[ms]; joints=1..4; q=pos_{j}[deg]; qd=vel_{j}[deg/s]; input=tau_{j}[N·m]",
+            vec!["generic_deg_ms.csv", "header", "pos_4"],
+        ),
+        (
+            "time=time_ms[ms]; joints=1..3; q=pos_{j}; qd=vel_{j}[deg/s]; input=tau_{j}[N·m]",
+            vec!["generic_deg_ms.csv", "field `q`", "no unit given"],
+        ),
     ] {
         let out = dir.join("out-generic");
         let o = ftarm(&[
-            "monitor", "--robot", &fixture("robots/ur5.json"), "--log", &generic, "--columns", map,
-            "--out", out.to_str().unwrap(),
+            "monitor",
+            "--robot",
+            &fixture("robots/ur5.json"),
+            "--log",
+            &generic,
+            "--columns",
+            map,
+            "--out",
+            out.to_str().unwrap(),
         ]);
         assert_one_line_error(&o, &needles);
         assert!(!out.exists());
@@ -368,16 +546,36 @@ fn bad_logs_give_one_line_and_write_nothing() {
     let mut bad = bytes.clone();
     bad[data[1] + 1] = 0x7f; // the second message's encapsulation kind
     let cases = [
-        ("cut.mcap", bytes[..bytes.len() / 2].to_vec(), vec!["cut.mcap", "after message", "truncated"]),
-        ("badcdr.mcap", bad, vec!["badcdr.mcap", "message 2", "field `encapsulation`", "bad CDR"]),
+        (
+            "cut.mcap",
+            bytes[..bytes.len() / 2].to_vec(),
+            vec!["cut.mcap", "after message", "truncated"],
+        ),
+        (
+            "badcdr.mcap",
+            bad,
+            vec![
+                "badcdr.mcap",
+                "message 2",
+                "field `encapsulation`",
+                "bad CDR",
+            ],
+        ),
     ];
     for (name, b, needles) in cases {
         let file = dir.join(name);
         std::fs::write(&file, b).unwrap();
         let out = dir.join(format!("out-{name}"));
         let o = ftarm(&[
-            "monitor", "--robot", &fixture("robots/ur10.json"), "--log", file.to_str().unwrap(),
-            "--input", "torque", "--out", out.to_str().unwrap(),
+            "monitor",
+            "--robot",
+            &fixture("robots/ur10.json"),
+            "--log",
+            file.to_str().unwrap(),
+            "--input",
+            "torque",
+            "--out",
+            out.to_str().unwrap(),
         ]);
         assert_one_line_error(&o, &needles);
         assert!(!out.exists(), "{name}");
@@ -401,29 +599,61 @@ fn an_injected_fault_raises_an_alarm_naming_its_joint_and_channel() {
     let map = meta["columns"]["commanded"].as_str().unwrap();
     let robot = fixture("robots/ur5.json");
     let th = dir.join("T.json");
-    let (a, b) = (fixture("logs/mujoco/ur5_nominal_a.csv"), fixture("logs/mujoco/ur5_nominal_b.csv"));
+    let (a, b) = (
+        fixture("logs/mujoco/ur5_nominal_a.csv"),
+        fixture("logs/mujoco/ur5_nominal_b.csv"),
+    );
     let c = json_of(&ftarm(&[
-        "monitor", "calibrate", "--log", &a, &b, "--columns", map, "--robot", &robot, "--block",
-        "0.05", "--margin", "4", "--out", th.to_str().unwrap(), "--json",
+        "monitor",
+        "calibrate",
+        "--log",
+        &a,
+        &b,
+        "--columns",
+        map,
+        "--robot",
+        &robot,
+        "--block",
+        "0.05",
+        "--margin",
+        "4",
+        "--out",
+        th.to_str().unwrap(),
+        "--json",
     ]));
     assert_eq!(c["thresholds"]["joints"][1], "shoulder_lift_joint");
     let case = &meta["logs"]["ur5_torque_loss.csv"];
     let log = fixture("logs/mujoco/ur5_torque_loss.csv");
     let (s, out) = monitor(
         "mujoco-loss",
-        &["--robot", &robot, "--log", &log, "--columns", map, "--thresholds", th.to_str().unwrap()],
+        &[
+            "--robot",
+            &robot,
+            "--log",
+            &log,
+            "--columns",
+            map,
+            "--thresholds",
+            th.to_str().unwrap(),
+        ],
     );
     assert_eq!(s["format"], "csv");
     let alarms = s["alarms"].as_array().unwrap();
     let first = &alarms[0];
-    assert_eq!(s["joints"][first["joint"].as_u64().unwrap() as usize], case["joint"]);
+    assert_eq!(
+        s["joints"][first["joint"].as_u64().unwrap() as usize],
+        case["joint"]
+    );
     assert_eq!(first["channel"], "torque");
     assert!(first["first_exceeded"].as_f64().unwrap() >= case["onset"].as_f64().unwrap());
     let text = std::fs::read_to_string(out.join("alarms.csv")).unwrap();
     let rows: Vec<&str> = text.lines().skip(1).collect();
     assert_eq!(rows.len(), alarms.len());
     let f: Vec<&str> = rows[0].split(',').collect();
-    assert_eq!(f[0].parse::<f64>().unwrap(), first["time"].as_f64().unwrap());
+    assert_eq!(
+        f[0].parse::<f64>().unwrap(),
+        first["time"].as_f64().unwrap()
+    );
     assert_eq!((f[2], f[3], f[4]), ("2", "shoulder_lift_joint", "torque"));
     let svg = std::fs::read_to_string(out.join("residuals.svg")).unwrap();
     assert!(svg.contains("alarm") && svg.contains("threshold"));

@@ -108,10 +108,18 @@ impl<R: Read> CsvStream<R> {
             .map_or(self.line + 1, |p| p.line() + 1);
         let len = self.record.len();
         if len < self.width {
+            // The first field the row lacks, so that the line names it.
+            let missing = self.columns.iter().find(|(_, c)| **c == len).map_or_else(
+                || format!("field {}", len + 1),
+                |(n, _)| format!("field `{n}`"),
+            );
             return Err(LogError::Truncated {
                 file: self.file.clone(),
                 at: self.at(),
-                detail: format!("{len} fields where the header has {}", self.width),
+                detail: format!(
+                    "{missing} missing: {len} fields where the header has {}",
+                    self.width
+                ),
             });
         }
         if len > self.width {

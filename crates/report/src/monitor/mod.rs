@@ -167,8 +167,13 @@ pub struct MonitorRun {
 }
 
 /// Reads the thresholds file and checks it fits the model and the log's level.
-fn load_thresholds(path: &Path, joints: &[String], level: InputLevel) -> Result<MomentumThresholds> {
-    let th = MomentumThresholds::read(path).with_context(|| format!("thresholds {}", path.display()))?;
+fn load_thresholds(
+    path: &Path,
+    joints: &[String],
+    level: InputLevel,
+) -> Result<MomentumThresholds> {
+    let th =
+        MomentumThresholds::read(path).with_context(|| format!("thresholds {}", path.display()))?;
     if th.joints != joints {
         bail!(
             "thresholds {}: its joints [{}] are not the model's [{}]",
@@ -202,7 +207,9 @@ fn replay_into(
         ftarm_fdi::replay::check_table(table, &obs)?;
         for k in 0..table.len() {
             let (qd, u) = (table.qd(k), table.input(k));
-            let (Some(qd), Some(u)) = (qd, u) else { bail!("log row {k}: no q̇ or input") };
+            let (Some(qd), Some(u)) = (qd, u) else {
+                bail!("log row {k}: no q̇ or input")
+            };
             obs.step(table.time()[k], table.q(k), qd, u)
                 .with_context(|| format!("log row {k}"))?;
             rec.push(table.time()[k], obs.residual(), obs.encoder(), false);
@@ -251,7 +258,18 @@ pub fn run_monitor(
     let alarms = replay_into(&arm, &table, level, th.as_ref(), &opts, &mut rec)
         .with_context(|| format!("{}", src.path.display()))?;
     let recorded = rec.finish()?;
-    let summary = summarise(robot_path, src, cfg, &arm, &table, format, th.as_ref(), opts, alarms, &recorded);
+    let summary = summarise(
+        robot_path,
+        src,
+        cfg,
+        &arm,
+        &table,
+        format,
+        th.as_ref(),
+        opts,
+        alarms,
+        &recorded,
+    );
     let files = monitor_files(&summary, th.as_ref(), recorded)?;
     let headline = headline(&summary);
     Ok(MonitorRun {
@@ -322,8 +340,14 @@ fn alarms_csv(joints: &[String], alarms: &[MomentumAlarm]) -> Result<Vec<u8>> {
     ])?;
     for a in alarms {
         let (channel, isolated) = match a.channel {
-            MomentumChannel::Torque => ("torque", "unexplained joint torque (actuator fault, collision or model error)"),
-            MomentumChannel::Encoder => ("encoder", "encoder fault (q disagrees with the integrated q̇)"),
+            MomentumChannel::Torque => (
+                "torque",
+                "unexplained joint torque (actuator fault, collision or model error)",
+            ),
+            MomentumChannel::Encoder => (
+                "encoder",
+                "encoder fault (q disagrees with the integrated q̇)",
+            ),
         };
         w.write_record([
             a.time.to_string(),
@@ -373,14 +397,23 @@ fn monitor_files(
     summary.files = std::iter::once("summary.json".to_string())
         .chain(files.iter().map(|(f, _)| f.clone()))
         .collect();
-    files.insert(0, ("summary.json".into(), serde_json::to_vec_pretty(&summary)?));
+    files.insert(
+        0,
+        ("summary.json".into(), serde_json::to_vec_pretty(&summary)?),
+    );
     Ok(files)
 }
 
 fn headline(s: &MonitorSummary) -> Vec<String> {
     let mut lines = vec![format!(
         "{} ({:?}): {} samples over {:.3} s, {} joints, input {:?} [{}]",
-        s.log, s.format, s.samples, s.duration_s, s.joints.len(), s.input, s.input_unit
+        s.log,
+        s.format,
+        s.samples,
+        s.duration_s,
+        s.joints.len(),
+        s.input,
+        s.input_unit
     )];
     match &s.thresholds_file {
         None => lines.push("no thresholds (--thresholds): residuals only, no alarm".into()),

@@ -177,7 +177,11 @@ pub fn channel_plot(
         .map(|(j, name)| {
             let mut hlines = Vec::new();
             if let Some(h) = thresholds {
-                hlines.push(Mark::new(format!("±threshold {:.3e} {unit}", h[j]), h[j], BLACK));
+                hlines.push(Mark::new(
+                    format!("±threshold {:.3e} {unit}", h[j]),
+                    h[j],
+                    BLACK,
+                ));
                 hlines.push(Mark::new("", -h[j], BLACK));
             }
             let vlines = alarms

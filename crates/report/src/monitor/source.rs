@@ -81,7 +81,8 @@ pub struct LogSource {
 
 impl LogSource {
     fn budget(&self) -> Budget {
-        self.max_samples.map_or_else(Budget::default, |max_samples| Budget { max_samples })
+        self.max_samples
+            .map_or_else(Budget::default, |max_samples| Budget { max_samples })
     }
 }
 
@@ -96,7 +97,10 @@ pub fn format_of(src: &LogSource) -> Result<LogFormat> {
             .with_context(|| format!("{}: cannot list the folder", p.display()))?
             .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
             .collect();
-        if names.iter().any(|n| n.ends_with(".db3") || n.ends_with(".mcap")) {
+        if names
+            .iter()
+            .any(|n| n.ends_with(".db3") || n.ends_with(".mcap"))
+        {
             return Ok(LogFormat::Ros2);
         }
         if names.iter().any(|n| n.ends_with("_time.txt")) {
@@ -212,7 +216,10 @@ fn franka_files(src: &LogSource) -> Result<FrankaFiles> {
     prefixes.sort();
     match prefixes.as_slice() {
         [p] => Ok(FrankaFiles::gaz(dir, p)),
-        [] => bail!("{}: no *_time.txt file (a Franka log folder)", dir.display()),
+        [] => bail!(
+            "{}: no *_time.txt file (a Franka log folder)",
+            dir.display()
+        ),
         _ => bail!(
             "{}: several Franka logs ({}): give the folder of one",
             dir.display(),
@@ -243,7 +250,8 @@ fn column_map(src: &LogSource) -> Result<ColumnMap> {
 pub fn joint_map(text: &str) -> Result<NameMap> {
     let p = Path::new(text);
     if p.is_file() {
-        let body = std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
+        let body =
+            std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
         return Ok(NameMap::parse(p, &body.replace('\n', ","))?);
     }
     Ok(NameMap::parse(Path::new("--joint-map"), text)?)
