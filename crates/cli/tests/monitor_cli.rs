@@ -312,23 +312,7 @@ fn gaz_et_al_panda_log_calibrated_and_monitored() {
         h[6],
         h0[6]
     );
-    // The torque limits are the URDF's <limit effort> (87 N·m on joints 1-4, 12 N·m on 5-7).
-    let limits = c["torque_limits"].as_array().unwrap();
-    for (j, l) in limits.iter().enumerate() {
-        let lim = if j < 4 { 87.0 } else { 12.0 };
-        assert_eq!(l["limit"].as_f64(), Some(lim));
-        assert_eq!(l["fraction"].as_f64(), Some(h[j] / lim));
-        let large = l["large"].as_bool().unwrap();
-        assert_eq!(large, h[j] / lim > 0.05, "joint {}", j + 1);
-        let named = c["lines"].as_array().unwrap().iter().any(|s| {
-            s.as_str().unwrap().starts_with(&format!(
-                "joint {} (panda_joint{}): threshold",
-                j + 1,
-                j + 1
-            ))
-        });
-        assert_eq!(named, large);
-    }
+    check_panda_limits(&c, &h);
     assert!(c["lines"][0].as_str().unwrap().contains("Gumbel"));
     let (s, out) = monitor(
         "gaz-run",
@@ -349,6 +333,38 @@ fn gaz_et_al_panda_log_calibrated_and_monitored() {
         "{}",
         s["alarms"]
     );
+    check_gaz_samples(&s);
+    assert_eq!(floats(&s["thresholds"][0]), h);
+    // The CSV header names every channel, and every row's alarm flag is 0.
+    let (header, rows) = residuals(&out);
+    assert_eq!(header.len(), 1 + 2 * 7 + 1);
+    assert!(rows.iter().all(|r| r[15] == 0.0));
+    thresholds_of_another_arm_are_refused(&with);
+}
+
+/// The torque limits are the URDF's <limit effort> (87 N·m on joints 1-4, 12 N·m on 5-7); a
+/// joint is flagged, and named in the lines, exactly when its threshold exceeds 5 % of it.
+fn check_panda_limits(c: &serde_json::Value, h: &[f64]) {
+    let limits = c["torque_limits"].as_array().unwrap();
+    for (j, l) in limits.iter().enumerate() {
+        let lim = if j < 4 { 87.0 } else { 12.0 };
+        assert_eq!(l["limit"].as_f64(), Some(lim));
+        assert_eq!(l["fraction"].as_f64(), Some(h[j] / lim));
+        let large = l["large"].as_bool().unwrap();
+        assert_eq!(large, h[j] / lim > 0.05, "joint {}", j + 1);
+        let named = c["lines"].as_array().unwrap().iter().any(|s| {
+            s.as_str().unwrap().starts_with(&format!(
+                "joint {} (panda_joint{}): threshold",
+                j + 1,
+                j + 1
+            ))
+        });
+        assert_eq!(named, large);
+    }
+}
+
+/// The first and last samples the command read, against the plain-Python read of the log.
+fn check_gaz_samples(s: &serde_json::Value) {
     let r = reference("franka_gaz2019.json");
     let n = r["samples_count"].as_u64().unwrap();
     assert_eq!(s["samples"].as_u64(), Some(n));
@@ -360,12 +376,10 @@ fn gaz_et_al_panda_log_calibrated_and_monitored() {
         assert_eq!(floats(&got["qd"]), floats(&want["dq"]));
         assert_eq!(floats(&got["input"]), floats(&want["tau_J"]));
     }
-    assert_eq!(floats(&s["thresholds"][0]), h);
-    // The CSV header names every channel, and every row's alarm flag is 0.
-    let (header, rows) = residuals(&out);
-    assert_eq!(header.len(), 1 + 2 * 7 + 1);
-    assert!(rows.iter().all(|r| r[15] == 0.0));
-    // Thresholds for one arm are refused on another, in one line, nothing written.
+}
+
+/// Thresholds for one arm are refused on another, in one line, nothing written.
+fn thresholds_of_another_arm_are_refused(with: &Path) {
     let out = scratch("gaz-wrong").join("out");
     let o = ftarm(&[
         "monitor",
@@ -449,10 +463,10 @@ fn mcap_message_data(bytes: &[u8]) -> Vec<usize> {
     found
 }
 
-/// Every bad log of the issue through the command: one line naming the file, the row or
-/// message and the field; exit 2; the output folder not created.
+/// Every bad log of the issue through the command (here and in the next two tests): one line
+/// naming the file, the row or message and the field; exit 2; the output folder not created.
 #[test]
-fn bad_logs_give_one_line_and_write_nothing() {
+fn bad_csv_rows_give_one_line_and_write_nothing() {
     let dir = scratch("bad");
     let rtde = std::fs::read_to_string(fixture("logs/ur_rtde_recording.csv")).unwrap();
     let lines: Vec<&str> = rtde.lines().collect();
@@ -511,7 +525,12 @@ fn bad_logs_give_one_line_and_write_nothing() {
         assert_one_line_error(&o, needles);
         assert!(!out.exists(), "{name}");
     }
-    // A CSV with a column map: a column the file lacks; a signal without its unit.
+}
+
+/// A CSV with a column map: a column the file lacks; a signal without its unit.
+#[test]
+fn bad_column_maps_give_one_line_and_write_nothing() {
+    let dir = scratch("bad-maps");
     let generic = fixture("logs/generic_deg_ms.csv");
     for (map, needles) in [
         (
@@ -538,8 +557,13 @@ fn bad_logs_give_one_line_and_write_nothing() {
         assert_one_line_error(&o, &needles);
         assert!(!out.exists());
     }
-    // A truncated bag and a bad CDR message (the uncompressed MCAP fixture, copied and cut or
-    // mutated here: the project's own file).
+}
+
+/// A truncated bag and a bad CDR message (the uncompressed MCAP fixture, copied and cut or
+/// mutated here: the project's own file).
+#[test]
+fn bad_bags_give_one_line_and_write_nothing() {
+    let dir = scratch("bad-bags");
     let bytes = std::fs::read(fixture("logs/mcap/ur10_head/ur10_head.mcap")).unwrap();
     let data = mcap_message_data(&bytes);
     assert_eq!(data.len(), 500);
