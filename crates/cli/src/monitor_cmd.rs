@@ -24,7 +24,7 @@ use std::path::PathBuf;
 pub enum Cmd {
     /// A recorded log (UR RTDE, ROS 2 bag, Franka, CSV) through the momentum monitor: writes
     /// DIR/alarms.csv, residuals.csv, residuals.svg, encoder.svg and summary.json.
-    Monitor(MonitorArgs),
+    Monitor(Box<MonitorArgs>),
 }
 
 /// How the log is read (shared by `monitor` and `monitor calibrate`).
@@ -177,6 +177,7 @@ fn parse_method(s: &str) -> Result<ThresholdMethod, String> {
 /// Runs the command.
 pub fn run(cmd: Cmd) -> Result<()> {
     let Cmd::Monitor(a) = cmd;
+    let a = *a;
     match a.sub {
         Some(MonitorSub::Calibrate(c)) => calibrate(c),
         None => monitor(a),
