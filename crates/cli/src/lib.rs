@@ -42,6 +42,7 @@ mod fmeca_cmd;
 mod fta_cmd;
 mod ident_cmd;
 mod kin_cmd;
+mod monitor_cmd;
 mod scenario_cmd;
 
 use clap::{Parser, Subcommand};
@@ -76,6 +77,7 @@ enum Command {
     Bench(bench_cmd::Cmd),
     #[command(flatten)]
     Ident(ident_cmd::Cmd),
+    Monitor(monitor_cmd::Cmd),
 }
 
 /// The command line of the program called `name` (`ftarm`, `cargo xtask`): its help and its
@@ -141,6 +143,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Scenario(c) => scenario_cmd::run(c),
         Command::Bench(c) => bench_cmd::run(c),
         Command::Ident(c) => ident_cmd::run(c),
+        Command::Monitor(c) => monitor_cmd::run(c),
     };
     if result.is_ok() {
         cli_util::print_notes();

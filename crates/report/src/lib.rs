@@ -30,8 +30,9 @@
 pub mod end_to_end;
 pub mod error;
 pub mod fmea_check;
-pub mod identify;
 pub mod fmeca;
+pub mod identify;
+pub mod monitor;
 pub mod output;
 pub mod paper;
 pub mod plot;
