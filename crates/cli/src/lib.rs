@@ -77,6 +77,7 @@ enum Command {
     Bench(bench_cmd::Cmd),
     #[command(flatten)]
     Ident(ident_cmd::Cmd),
+    #[command(flatten)]
     Monitor(monitor_cmd::Cmd),
 }
 

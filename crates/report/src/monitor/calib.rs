@@ -13,8 +13,8 @@ use super::source::{LogSource, read_log};
 use crate::error::{Context, Result, bail};
 use ftarm_fdi::momentum::{DEFAULT_ENCODER_HORIZON_S, DEFAULT_GAIN_PER_S};
 use ftarm_fdi::{
-    InputLevel, MomentumOptions, MomentumThresholds, ThresholdCalibrator, ThresholdOptions,
-    feed_calibrator,
+    InputHold, InputLevel, MomentumOptions, MomentumThresholds, ThresholdCalibrator,
+    ThresholdOptions, feed_calibrator,
 };
 use ftarm_kinematics::Robot;
 use serde::Serialize;
@@ -74,6 +74,8 @@ pub fn calibrate(
     let opts = MomentumOptions {
         gain_per_s: vec![gain_per_s.unwrap_or(DEFAULT_GAIN_PER_S); arm.joints().len()],
         encoder_horizon_s: DEFAULT_ENCODER_HORIZON_S,
+        // A measured torque is a sampled signal: the trapezoid rule between samples.
+        input_hold: InputHold::Linear,
     };
     let mut cal = ThresholdCalibrator::new(arm.joints(), topts)?;
     let mut level: Option<(InputLevel, &Path)> = None;

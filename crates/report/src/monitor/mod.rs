@@ -56,7 +56,7 @@ pub use source::{LogFormat, LogSource, joint_map, parse_input, read_log};
 use crate::error::{Context, Result, bail};
 use ftarm_fdi::momentum::{DEFAULT_ENCODER_HORIZON_S, DEFAULT_GAIN_PER_S};
 use ftarm_fdi::{
-    InputLevel, MomentumAlarm, MomentumChannel, MomentumMonitor, MomentumOptions,
+    InputHold, InputLevel, MomentumAlarm, MomentumChannel, MomentumMonitor, MomentumOptions,
     MomentumThresholds, replay,
 };
 use ftarm_kinematics::Robot;
@@ -252,6 +252,8 @@ pub fn run_monitor(
         None => MomentumOptions {
             gain_per_s: vec![cfg.gain_per_s; arm.joints().len()],
             encoder_horizon_s: DEFAULT_ENCODER_HORIZON_S,
+            // A measured torque is a sampled signal: the trapezoid rule between samples.
+            input_hold: InputHold::Linear,
         },
     };
     let mut rec = Recorder::new(arm.joints(), table.len(), cfg.csv_every)?;
