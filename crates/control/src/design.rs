@@ -504,32 +504,7 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
         });
     }
     let model = zoh(&lin.A, &lin.B, opts.dt)?;
-    let lqr_method = opts.method == Method::Lqr;
-    let robot_poles = arm.robot().servo_poles();
-    let pole_source = if !opts.controller_poles.is_empty() {
-        PoleSource::Given
-    } else if robot_poles.is_some() {
-        PoleSource::Robot
-    } else {
-        PoleSource::Derived
-    };
-    // The integral action asked for, before its poles are filled in.
-    let (asked, integral_source) = match &opts.integral {
-        IntegralChoice::Off => (None, None),
-        IntegralChoice::On(int) => (Some(int.clone()), Some(IntegralSource::Given)),
-        // LQR places no poles of ours: the derived ones are not used, nor is the default
-        // integral action.
-        IntegralChoice::Auto if pole_source == PoleSource::Derived && !lqr_method => (
-            Some(IntegralOptions::default()),
-            Some(IntegralSource::Default),
-        ),
-        IntegralChoice::Auto => (None, None),
-    };
-    let resolved: Vec<Complex<f64>> = match (pole_source, robot_poles) {
-        (PoleSource::Given, _) => opts.controller_poles.clone(),
-        (PoleSource::Robot, Some(p)) => p.iter().flatten().map(|&r| Complex::new(r, 0.0)).collect(),
-        _ => derive_poles(&lin, op, opts.dt, &opts.pole_rule, asked.as_ref())?,
-    };
+    let (pole_source, asked, integral_source, resolved) = resolve_poles(arm, &lin, op, opts)?;
     let integral = asked.as_ref().map(|int| resolve_integral(&resolved, int));
     let (controller, controller_d) = controller_design(
         &lin,
@@ -581,6 +556,50 @@ pub fn design(arm: &Arm, op: &OperatingPoint, opts: &DesignOptions) -> Result<De
         widen_band_over_dead_band(&mut d, arm);
     }
     Ok(d)
+}
+
+/// Where the controller's poles come from (given, the robot file's servo poles, or derived
+/// from the voltage budget), the integral action asked for before its poles are filled in,
+/// and the resolved poles.
+#[allow(clippy::type_complexity)]
+fn resolve_poles(
+    arm: &Arm,
+    lin: &LinearModel,
+    op: &OperatingPoint,
+    opts: &DesignOptions,
+) -> Result<(
+    PoleSource,
+    Option<IntegralOptions>,
+    Option<IntegralSource>,
+    Vec<Complex<f64>>,
+)> {
+    let lqr_method = opts.method == Method::Lqr;
+    let robot_poles = arm.robot().servo_poles();
+    let pole_source = if !opts.controller_poles.is_empty() {
+        PoleSource::Given
+    } else if robot_poles.is_some() {
+        PoleSource::Robot
+    } else {
+        PoleSource::Derived
+    };
+    // The integral action asked for, before its poles are filled in.
+    let (asked, integral_source) = match &opts.integral {
+        IntegralChoice::Off => (None, None),
+        IntegralChoice::On(int) => (Some(int.clone()), Some(IntegralSource::Given)),
+        // LQR places no poles of ours: the derived ones are not used, nor is the default
+        // integral action.
+        IntegralChoice::Auto if pole_source == PoleSource::Derived && !lqr_method => (
+            Some(IntegralOptions::default()),
+            Some(IntegralSource::Default),
+        ),
+        IntegralChoice::Auto => (None, None),
+    };
+    let resolved: Vec<Complex<f64>> = match (pole_source, robot_poles) {
+        (PoleSource::Given, _) => opts.controller_poles.clone(),
+        (PoleSource::Robot, Some(p)) => p.iter().flatten().map(|&r| Complex::new(r, 0.0)).collect(),
+        _ => derive_poles(lin, op, opts.dt, &opts.pole_rule, asked.as_ref())?,
+    };
+    Ok((pole_source, asked, integral_source, resolved))
 }
 
 /// The controller: LQR on the continuous and the sampled model, or the placement of the

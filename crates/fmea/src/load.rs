@@ -332,17 +332,7 @@ fn csv_row(
     let occurrence = index("occurrence")?;
     let severity = index("severity")?;
     let detection = index("detection")?;
-    let assumed = match cell("assumed").unwrap_or("").to_ascii_lowercase().as_str() {
-        "" | "false" => false,
-        "true" => true,
-        other => {
-            return Err(FmeaError::InvalidField {
-                row: Some(at),
-                field: "assumed",
-                reason: format!("expected true or false, found \"{other}\""),
-            });
-        }
-    };
+    let assumed = csv_assumed(cell("assumed").unwrap_or(""), &at)?;
     let fault =
         match cell("fault").unwrap_or("") {
             "" => None,
@@ -518,14 +508,7 @@ fn json_row(position: usize, v: &Value, scale: Scale) -> Result<(RowRef, Row), F
             .filter(|s| !s.is_empty())
             .map(str::to_string),
     );
-    for key in map.keys() {
-        if !ROW_FIELDS.contains(&key.as_str()) && !DERIVED_ROW_FIELDS.contains(&key.as_str()) {
-            return Err(FmeaError::UnknownField {
-                row: Some(at),
-                field: key.clone(),
-            });
-        }
-    }
+    check_json_keys(map, &at)?;
     let required_text = |field: &'static str| -> Result<String, FmeaError> {
         match map.get(field) {
             None => Err(FmeaError::MissingField {
@@ -588,6 +571,32 @@ fn json_row(position: usize, v: &Value, scale: Scale) -> Result<(RowRef, Row), F
     };
     json_stated_rpn(map, &at, &row)?;
     Ok((at, row))
+}
+
+/// Every key of a JSON row is a row field (or a derived one, which is checked, not read).
+fn check_json_keys(map: &Map<String, Value>, at: &RowRef) -> Result<(), FmeaError> {
+    for key in map.keys() {
+        if !ROW_FIELDS.contains(&key.as_str()) && !DERIVED_ROW_FIELDS.contains(&key.as_str()) {
+            return Err(FmeaError::UnknownField {
+                row: Some(at.clone()),
+                field: key.clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// A CSV row's `assumed` cell: empty or `false`, or `true` (any case).
+fn csv_assumed(text: &str, at: &RowRef) -> Result<bool, FmeaError> {
+    match text.to_ascii_lowercase().as_str() {
+        "" | "false" => Ok(false),
+        "true" => Ok(true),
+        other => Err(FmeaError::InvalidField {
+            row: Some(at.clone()),
+            field: "assumed",
+            reason: format!("expected true or false, found \"{other}\""),
+        }),
+    }
 }
 
 /// A JSON row's `assumed` flag (false if absent) and its `fault` link, if any.

@@ -87,34 +87,14 @@ pub fn place(
     opts: &PlaceOptions,
 ) -> Result<RobustGain> {
     let n = a.nrows();
-    let m = b.ncols();
     // B = U Σ Vᵀ with a full U (faer).
     let svd = linalg::svd("input matrix", b)?;
     let tol = opts.structure.rel_tol * a.norm().max(b.norm());
     let r = svd.s.iter().filter(|&&s| s > tol).count();
     let u0 = svd.u.columns(0, r).into_owned();
     let u1 = svd.u.columns(r, n - r).into_owned();
-    // Z = Σ_r V_rᵀ, Z⁺ = V_r Σ_r⁻¹ (m×r).
-    let mut zpinv = DMatrix::zeros(m, r);
-    for i in 0..r {
-        for row in 0..m {
-            zpinv[(row, i)] = svd.v[(row, i)] / svd.s[i];
-        }
-    }
-
-    let (p, mult) = set.max_multiplicity();
-    if mult > r {
-        return Err(ControlError::PoleMultiplicity {
-            re: p.re,
-            im: p.im,
-            multiplicity: mult,
-            max: r,
-            reason: format!(
-                "the robust method assigns independent eigenvectors, and an eigenvalue of A − B·K \
-                 has at most rank(B) = {r} of them"
-            ),
-        });
-    }
+    let zpinv = z_pinv(&svd.v, &svd.s, r);
+    check_multiplicity(set, r)?;
     let poles = set.as_slice();
 
     let lam = block_form(poles, n);
@@ -171,6 +151,36 @@ pub fn place(
         },
         sweeps,
     })
+}
+
+/// Z⁺ = V_r Σ_r⁻¹ (m×r) for Z = Σ_r V_rᵀ, from B's SVD truncated at rank r.
+fn z_pinv(v: &DMatrix<f64>, sigma: &[f64], r: usize) -> DMatrix<f64> {
+    let m = v.nrows();
+    let mut zpinv = DMatrix::zeros(m, r);
+    for i in 0..r {
+        for row in 0..m {
+            zpinv[(row, i)] = v[(row, i)] / sigma[i];
+        }
+    }
+    zpinv
+}
+
+/// No pole repeated more than rank(B) times: the method assigns independent eigenvectors.
+fn check_multiplicity(set: &PoleSet, r: usize) -> Result<()> {
+    let (p, mult) = set.max_multiplicity();
+    if mult > r {
+        return Err(ControlError::PoleMultiplicity {
+            re: p.re,
+            im: p.im,
+            multiplicity: mult,
+            max: r,
+            reason: format!(
+                "the robust method assigns independent eigenvectors, and an eigenvalue of A − B·K \
+                 has at most rank(B) = {r} of them"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// The real block form Λ of the poles: λ on the diagonal, [[a, b], [−b, a]] for a pair
