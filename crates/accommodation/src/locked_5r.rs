@@ -237,34 +237,8 @@ impl Arm5R {
     /// Position first with planar joint `k` (0 = joint 2) locked at `c`: every stationary point
     /// of the distance over the limit rectangle of the two free joints (module docs).
     fn planar_position_first(&self, k: usize, c: f64, target: Complex<f64>) -> Vec<[f64; 3]> {
-        let i = Complex::new(0.0, 1.0);
+        let (kappa, base, u, w, ia, ib) = self.planar_bodies(k, c);
         let cis = |a: f64| Complex::from_polar(1.0, a);
-        let (kappa, base, u, w, ia, ib) = match k {
-            0 => (
-                c,
-                self.d3 * cis(c),
-                Complex::new(self.d4, 0.0),
-                -i * self.r5,
-                1,
-                2,
-            ),
-            1 => (
-                0.0,
-                Complex::new(0.0, 0.0),
-                self.d3 + self.d4 * cis(c),
-                self.r5 * cis(c - FRAC_PI_2),
-                0,
-                2,
-            ),
-            _ => (
-                0.0,
-                Complex::new(0.0, 0.0),
-                Complex::new(self.d3, 0.0),
-                self.d4 + self.r5 * cis(c - FRAC_PI_2),
-                0,
-                1,
-            ),
-        };
         let lim = self.planar_limits();
         let (la, lb) = (lim[ia], lim[ib]);
         let v = target - base;
@@ -319,6 +293,45 @@ impl Arm5R {
             out.push(t);
         }
         out
+    }
+
+    /// The planar sub-chain with joint `k` locked at `c`, as seen by the two free joints a, b
+    /// (indices `ia`, `ib`): the offset κ of a's angle, the fixed base point, and the two
+    /// bodies u (from a to b) and w (from b to the wrist), in the arm plane as complex numbers.
+    #[allow(clippy::type_complexity)]
+    fn planar_bodies(
+        &self,
+        k: usize,
+        c: f64,
+    ) -> (f64, Complex<f64>, Complex<f64>, Complex<f64>, usize, usize) {
+        let i = Complex::new(0.0, 1.0);
+        let cis = |a: f64| Complex::from_polar(1.0, a);
+        match k {
+            0 => (
+                c,
+                self.d3 * cis(c),
+                Complex::new(self.d4, 0.0),
+                -i * self.r5,
+                1,
+                2,
+            ),
+            1 => (
+                0.0,
+                Complex::new(0.0, 0.0),
+                self.d3 + self.d4 * cis(c),
+                self.r5 * cis(c - FRAC_PI_2),
+                0,
+                2,
+            ),
+            _ => (
+                0.0,
+                Complex::new(0.0, 0.0),
+                Complex::new(self.d3, 0.0),
+                self.d4 + self.r5 * cis(c - FRAC_PI_2),
+                0,
+                1,
+            ),
+        }
     }
 
     /// Orientation first with planar joint `k` locked at `c`: θ234 = pitch (or the nearest pitch

@@ -332,20 +332,8 @@ impl LockedIk {
 
     /// Solves one request (module docs).
     pub fn solve(&self, req: &LockedIkRequest) -> Result<LockedIkSolution> {
-        req.target.validate()?;
+        self.check_request(req)?;
         let lock = req.lock;
-        lock.check_in(&self.original)?;
-        if let Some(t) = req.tolerance
-            && !(t.is_finite() && t > 0.0)
-        {
-            return Err(AccommodationError::InvalidInput {
-                what: "tolerance".into(),
-                value: t,
-            });
-        }
-        if let Some(s) = &req.start {
-            self.chain.check_q(s)?;
-        }
         let o = &self.options;
         let starts = self.starts(req);
         let levels: &[Priority] = match req.priority {
@@ -403,36 +391,26 @@ impl LockedIk {
                 orientation_error: b.eo,
             });
         };
-        let unreachable = |bound: f64| AccommodationError::Unreachable {
-            priority: req.priority,
-            position_error: best.ep,
-            orientation_error: best.eo,
-            bound,
-            q: best.q.clone(),
-        };
-        match req.priority {
-            Priority::Pose => {
-                let bound = req.tolerance.unwrap_or(o.position_tolerance);
-                if best.ep > bound || best.eo > o.orientation_tolerance {
-                    return Err(unreachable(bound));
-                }
-            }
-            Priority::PositionFirst => {
-                if let Some(b) = req.tolerance
-                    && best.ep > b
-                {
-                    return Err(unreachable(b));
-                }
-            }
-            Priority::OrientationFirst => {
-                if let Some(b) = req.tolerance
-                    && best.eo > b
-                {
-                    return Err(unreachable(b));
-                }
-            }
-        }
+        check_bound(req, &best, o.position_tolerance, o.orientation_tolerance)?;
         Ok(self.solution(best, req, starts.len()))
+    }
+
+    /// The request's target, lock, tolerance and start are valid for this arm.
+    fn check_request(&self, req: &LockedIkRequest) -> Result<()> {
+        req.target.validate()?;
+        req.lock.check_in(&self.original)?;
+        if let Some(t) = req.tolerance
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(AccommodationError::InvalidInput {
+                what: "tolerance".into(),
+                value: t,
+            });
+        }
+        if let Some(s) = &req.start {
+            self.chain.check_q(s)?;
+        }
+        Ok(())
     }
 
     /// Solves `req`; when it asks for [`Priority::Pose`] and the reduced arm cannot reach the
@@ -948,6 +926,47 @@ impl LockedIk {
             }
         }
     }
+}
+
+/// The best run meets the request's bound: the pose within `tolerance` (or the position
+/// tolerance) and the orientation tolerance, or the primary task within `tolerance` if given;
+/// else [`AccommodationError::Unreachable`] with what was reached.
+fn check_bound(
+    req: &LockedIkRequest,
+    best: &Run,
+    position_tolerance: f64,
+    orientation_tolerance: f64,
+) -> Result<()> {
+    let unreachable = |bound: f64| AccommodationError::Unreachable {
+        priority: req.priority,
+        position_error: best.ep,
+        orientation_error: best.eo,
+        bound,
+        q: best.q.clone(),
+    };
+    match req.priority {
+        Priority::Pose => {
+            let bound = req.tolerance.unwrap_or(position_tolerance);
+            if best.ep > bound || best.eo > orientation_tolerance {
+                return Err(unreachable(bound));
+            }
+        }
+        Priority::PositionFirst => {
+            if let Some(b) = req.tolerance
+                && best.ep > b
+            {
+                return Err(unreachable(b));
+            }
+        }
+        Priority::OrientationFirst => {
+            if let Some(b) = req.tolerance
+                && best.eo > b
+            {
+                return Err(unreachable(b));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// One active-set step.

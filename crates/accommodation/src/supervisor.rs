@@ -881,30 +881,16 @@ impl<D: FaultDetector> Supervisor<D> {
     fn reduced_period(&mut self, plant: &mut impl Plant) -> Result<()> {
         let n = self.y.len();
         let mode = self.mode();
+        let lock = self
+            .ctrl
+            .as_ref()
+            .expect("a controller after the take-over")
+            .lock();
+        let (rq, rqd, rqdd, t_move) = self.reduced_reference(plant.time(), n, lock);
         let ctrl = self
             .ctrl
             .as_mut()
             .expect("a controller after the take-over");
-        let lock = ctrl.lock();
-        let (rq, rqd, rqdd, t_move) = match (&self.plan, &self.stage) {
-            (Some(p), Stage::Moving { .. }) => {
-                let tau = plant.time() - p.start;
-                let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-                p.trajectory.sample_into(tau, &mut q, &mut qd, &mut qdd);
-                (
-                    reduce(&q, lock),
-                    reduce(&qd, lock),
-                    reduce(&qdd, lock),
-                    Some(p.start),
-                )
-            }
-            _ => (
-                self.r_hold.clone(),
-                vec![0.0; n - 1],
-                vec![0.0; n - 1],
-                None,
-            ),
-        };
         let t = plant.time();
         plant.measure(&mut self.y);
         ctrl.command(&self.y, &rq, &rqd, &rqdd, &mut self.tick.v_command);
@@ -969,6 +955,36 @@ impl<D: FaultDetector> Supervisor<D> {
             Stage::Monitoring => unreachable!("the reduced controller runs after the take-over"),
         }
         Ok(())
+    }
+
+    /// The reduced controller's reference at `now`: the planned move's sample (and its start
+    /// time) while moving, else the hold at rest.
+    #[allow(clippy::type_complexity)]
+    fn reduced_reference(
+        &self,
+        now: f64,
+        n: usize,
+        lock: Lock,
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>, Option<f64>) {
+        match (&self.plan, &self.stage) {
+            (Some(p), Stage::Moving { .. }) => {
+                let tau = now - p.start;
+                let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                p.trajectory.sample_into(tau, &mut q, &mut qd, &mut qdd);
+                (
+                    reduce(&q, lock),
+                    reduce(&qd, lock),
+                    reduce(&qdd, lock),
+                    Some(p.start),
+                )
+            }
+            _ => (
+                self.r_hold.clone(),
+                vec![0.0; n - 1],
+                vec![0.0; n - 1],
+                None,
+            ),
+        }
     }
 
     /// Step 4: the joint at rest is locked (where braked, or brought back), the others hold.

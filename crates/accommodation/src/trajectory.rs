@@ -106,28 +106,7 @@ impl JointTrajectory {
             n,
             "acceleration limits have the wrong length"
         );
-        for j in 0..n {
-            for (what, v) in [
-                ("velocity", limits.velocity[j]),
-                ("acceleration", limits.acceleration[j]),
-            ] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(AccommodationError::InvalidTrajectoryLimit {
-                        joint: j,
-                        what: what.into(),
-                        value: v,
-                    });
-                }
-            }
-            for (what, v) in [("trajectory start", q0[j]), ("trajectory end", q1[j])] {
-                if !v.is_finite() {
-                    return Err(AccommodationError::InvalidInput {
-                        what: format!("{what}, joint {}", j + 1),
-                        value: v,
-                    });
-                }
-            }
-        }
+        check_inputs(q0, q1, limits)?;
         let mut t: f64 = 0.0;
         for j in 0..n {
             let d = (q1[j] - q0[j]).abs();
@@ -291,4 +270,32 @@ impl JointTrajectory {
             })
             .collect()
     }
+}
+
+/// Each joint's limits are positive and finite, and its ends finite.
+fn check_inputs(q0: &[f64], q1: &[f64], limits: &TrajectoryLimits) -> Result<()> {
+    let n = q0.len();
+    for j in 0..n {
+        for (what, v) in [
+            ("velocity", limits.velocity[j]),
+            ("acceleration", limits.acceleration[j]),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(AccommodationError::InvalidTrajectoryLimit {
+                    joint: j,
+                    what: what.into(),
+                    value: v,
+                });
+            }
+        }
+        for (what, v) in [("trajectory start", q0[j]), ("trajectory end", q1[j])] {
+            if !v.is_finite() {
+                return Err(AccommodationError::InvalidInput {
+                    what: format!("{what}, joint {}", j + 1),
+                    value: v,
+                });
+            }
+        }
+    }
+    Ok(())
 }

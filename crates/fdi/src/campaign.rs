@@ -144,6 +144,40 @@ impl CampaignSpec {
     /// Checks every field against the arm: typed errors for a negative magnitude, a joint the
     /// arm lacks, an onset at or past the end, and any other unusable value.
     pub fn validate(&self, arm: &ArmLimits) -> Result<()> {
+        self.validate_timing()?;
+        positive("deadline_s", self.deadline_s)?;
+        non_negative("start_offset_rad", self.start_offset_rad)?;
+        // An offset beyond half a turn means nothing for a revolute joint, and a huge one
+        // would make the uniform draw's range overflow to infinity.
+        if self.start_offset_rad > std::f64::consts::PI {
+            return Err(invalid(
+                "start_offset_rad",
+                format!(
+                    "{:e} rad is more than half a turn (π)",
+                    self.start_offset_rad
+                ),
+            ));
+        }
+        non_negative("noise.gaussian_std_rad", self.noise.gaussian_std_rad)?;
+        if let Some(u) = &self.uncertainty {
+            u.validate()?;
+        }
+        self.validate_arm_settings(arm)?;
+        if self.families.is_empty() && self.fault_free_per_cycle == 0 {
+            return Err(invalid(
+                "families",
+                "no fault family and no fault-free run: nothing to simulate",
+            ));
+        }
+        for (i, f) in self.families.iter().enumerate() {
+            self.validate_family(i, f, arm)?;
+        }
+        Ok(())
+    }
+
+    /// The run count, the run length and step within their budgets, and the calibration's
+    /// samples within theirs.
+    fn validate_timing(&self) -> Result<()> {
         if self.runs == 0 {
             return Err(invalid("runs", "must be at least 1"));
         }
@@ -184,23 +218,11 @@ impl CampaignSpec {
                 ),
             ));
         }
-        positive("deadline_s", self.deadline_s)?;
-        non_negative("start_offset_rad", self.start_offset_rad)?;
-        // An offset beyond half a turn means nothing for a revolute joint, and a huge one
-        // would make the uniform draw's range overflow to infinity.
-        if self.start_offset_rad > std::f64::consts::PI {
-            return Err(invalid(
-                "start_offset_rad",
-                format!(
-                    "{:e} rad is more than half a turn (π)",
-                    self.start_offset_rad
-                ),
-            ));
-        }
-        non_negative("noise.gaussian_std_rad", self.noise.gaussian_std_rad)?;
-        if let Some(u) = &self.uncertainty {
-            u.validate()?;
-        }
+        Ok(())
+    }
+
+    /// The operating point and the controller's poles, against the arm.
+    fn validate_arm_settings(&self, arm: &ArmLimits) -> Result<()> {
         if let Some(q) = &self.operating_point_deg {
             if q.len() != arm.dof {
                 return Err(invalid(
@@ -237,80 +259,78 @@ impl CampaignSpec {
                 positive("controller.observer_speedup", k)?;
             }
         }
-        if self.families.is_empty() && self.fault_free_per_cycle == 0 {
-            return Err(invalid(
-                "families",
-                "no fault family and no fault-free run: nothing to simulate",
-            ));
+        Ok(())
+    }
+
+    /// Family `i`: joints the arm has, finite magnitudes within the kind's range, onsets
+    /// within the run, and each range in order.
+    fn validate_family(&self, i: usize, f: &FaultFamily, arm: &ArmLimits) -> Result<()> {
+        let kind = f.kind.to_string();
+        if f.joints.is_empty() {
+            return Err(invalid(format!("families[{i}].joints"), "is empty"));
         }
-        for (i, f) in self.families.iter().enumerate() {
-            let kind = f.kind.to_string();
-            if f.joints.is_empty() {
-                return Err(invalid(format!("families[{i}].joints"), "is empty"));
+        for &j in &f.joints {
+            if j >= arm.dof {
+                return Err(FdiError::JointOutOfRange {
+                    joint: j + 1,
+                    dof: arm.dof,
+                });
             }
-            for &j in &f.joints {
-                if j >= arm.dof {
-                    return Err(FdiError::JointOutOfRange {
-                        joint: j + 1,
-                        dof: arm.dof,
-                    });
-                }
-            }
-            for &m in &f.magnitude {
-                if !m.is_finite() {
-                    return Err(invalid(
-                        format!("families[{i}].magnitude"),
-                        format!("{m} is not finite"),
-                    ));
-                }
-                if m < 0.0 {
-                    return Err(FdiError::NegativeMagnitude {
-                        family: i,
-                        kind,
-                        magnitude: m,
-                    });
-                }
-                let max = match f.kind {
-                    FaultKind::ActuatorStuck => arm.v_max,
-                    FaultKind::ActuatorGainLoss => 1.0,
-                    FaultKind::EncoderOffset => std::f64::consts::PI,
-                };
-                if m > max {
-                    return Err(FdiError::MagnitudeOutOfRange {
-                        family: i,
-                        kind,
-                        magnitude: m,
-                        min: 0.0,
-                        max,
-                    });
-                }
-            }
-            if f.magnitude[0] > f.magnitude[1] {
+        }
+        for &m in &f.magnitude {
+            if !m.is_finite() {
                 return Err(invalid(
                     format!("families[{i}].magnitude"),
-                    format!("min {} is above max {}", f.magnitude[0], f.magnitude[1]),
+                    format!("{m} is not finite"),
                 ));
             }
-            for &t in &f.onset_s {
-                if !t.is_finite() || t < 0.0 {
-                    return Err(invalid(
-                        format!("families[{i}].onset_s"),
-                        format!("{t} must be finite and >= 0"),
-                    ));
-                }
-                if t >= self.duration_s {
-                    return Err(FdiError::OnsetPastEnd {
-                        onset_s: t,
-                        duration_s: self.duration_s,
-                    });
-                }
+            if m < 0.0 {
+                return Err(FdiError::NegativeMagnitude {
+                    family: i,
+                    kind,
+                    magnitude: m,
+                });
             }
-            if f.onset_s[0] > f.onset_s[1] {
+            let max = match f.kind {
+                FaultKind::ActuatorStuck => arm.v_max,
+                FaultKind::ActuatorGainLoss => 1.0,
+                FaultKind::EncoderOffset => std::f64::consts::PI,
+            };
+            if m > max {
+                return Err(FdiError::MagnitudeOutOfRange {
+                    family: i,
+                    kind,
+                    magnitude: m,
+                    min: 0.0,
+                    max,
+                });
+            }
+        }
+        if f.magnitude[0] > f.magnitude[1] {
+            return Err(invalid(
+                format!("families[{i}].magnitude"),
+                format!("min {} is above max {}", f.magnitude[0], f.magnitude[1]),
+            ));
+        }
+        for &t in &f.onset_s {
+            if !t.is_finite() || t < 0.0 {
                 return Err(invalid(
                     format!("families[{i}].onset_s"),
-                    format!("min {} is above max {}", f.onset_s[0], f.onset_s[1]),
+                    format!("{t} must be finite and >= 0"),
                 ));
             }
+            if t >= self.duration_s {
+                return Err(FdiError::OnsetPastEnd {
+                    onset_s: t,
+                    duration_s: self.duration_s,
+                });
+            }
+        }
+        if f.onset_s[0] > f.onset_s[1] {
+            return Err(invalid(
+                format!("families[{i}].onset_s"),
+                format!("min {} is above max {}", f.onset_s[0], f.onset_s[1]),
+            ));
         }
         Ok(())
     }

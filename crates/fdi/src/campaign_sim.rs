@@ -312,20 +312,7 @@ impl CampaignSetup {
             (None, _) => ml.monitor().diagnoses().first().copied(),
             (Some(_), None) => None,
         };
-        let (fault_effect, effective) = match run.fault {
-            None => (None, None),
-            Some(f) => {
-                let effect = match f.kind.component() {
-                    crate::record::Component::Actuator => peak_torque,
-                    crate::record::Component::Sensor => f.magnitude.abs(),
-                };
-                let channel = match f.kind.component() {
-                    crate::record::Component::Actuator => f.joint,
-                    crate::record::Component::Sensor => self.dof() + f.joint,
-                };
-                (Some(effect), self.threshold(channel).map(|h| effect > h))
-            }
-        };
+        let (fault_effect, effective) = self.fault_effect(run, peak_torque);
         Ok(RunRecord {
             id: run.id,
             fault: run.fault,
@@ -345,6 +332,25 @@ impl CampaignSetup {
             model_draw: run.model.clone(),
             error: None,
         })
+    }
+
+    /// The fault's effect (the peak fault torque over the deadline for an actuator fault [N·m],
+    /// the offset for a sensor fault [rad]) and whether it exceeds its channel's threshold.
+    fn fault_effect(&self, run: &RunSpec, peak_torque: f64) -> (Option<f64>, Option<bool>) {
+        match run.fault {
+            None => (None, None),
+            Some(f) => {
+                let effect = match f.kind.component() {
+                    crate::record::Component::Actuator => peak_torque,
+                    crate::record::Component::Sensor => f.magnitude.abs(),
+                };
+                let channel = match f.kind.component() {
+                    crate::record::Component::Actuator => f.joint,
+                    crate::record::Component::Sensor => self.dof() + f.joint,
+                };
+                (Some(effect), self.threshold(channel).map(|h| effect > h))
+            }
+        }
     }
 
     /// The threshold of channel `c` in physical units (torque channels [N·m] of joints 1…n,

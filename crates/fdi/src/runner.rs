@@ -187,72 +187,9 @@ where
     spec.validate(arm)?;
     check_jobs(opts.jobs)?;
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let spec_path = dir.join(SPEC_FILE);
     let runs_path = dir.join(RUNS_FILE);
-    let spec_json = serde_json::to_string_pretty(spec).expect("a spec serialises");
     let shard = opts.shard.unwrap_or(Shard::WHOLE);
-    let shard_path = dir.join(SHARD_FILE);
-    let shard_json = serde_json::to_string_pretty(&shard).expect("a shard serialises");
-
-    let mut done: Vec<RunRecord> = Vec::new();
-    if opts.resume {
-        match std::fs::read_to_string(&spec_path) {
-            Ok(text) => {
-                let old: serde_json::Value =
-                    serde_json::from_str(&text).map_err(|source| FdiError::Json {
-                        path: spec_path.clone(),
-                        line: source.line(),
-                        source,
-                    })?;
-                let new = serde_json::to_value(spec).expect("a spec serialises");
-                if old != new {
-                    return Err(FdiError::SpecMismatch { path: spec_path });
-                }
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                write_whole(&spec_path, spec_json.as_bytes())?
-            }
-            Err(e) => return Err(io(&spec_path)(e)),
-        }
-        match std::fs::read_to_string(&shard_path) {
-            Ok(text) => {
-                let old: Shard = serde_json::from_str(&text).map_err(|source| FdiError::Json {
-                    path: shard_path.clone(),
-                    line: source.line(),
-                    source,
-                })?;
-                if old != shard {
-                    return Err(FdiError::ShardMismatch {
-                        dir: dir.to_path_buf(),
-                        reason: format!("it holds shard {old}, not {shard}"),
-                    });
-                }
-            }
-            // A folder from before shards existed holds the whole campaign.
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                if shard != Shard::WHOLE && !read_runs(&runs_path)?.is_empty() {
-                    return Err(FdiError::ShardMismatch {
-                        dir: dir.to_path_buf(),
-                        reason: format!("it holds the whole campaign, not shard {shard}"),
-                    });
-                }
-                write_whole(&shard_path, shard_json.as_bytes())?
-            }
-            Err(e) => return Err(io(&shard_path)(e)),
-        }
-        done = read_runs(&runs_path)?;
-    } else {
-        let existing = read_runs(&runs_path)?;
-        if !existing.is_empty() {
-            return Err(FdiError::AlreadyStarted {
-                path: runs_path,
-                runs: existing.len(),
-            });
-        }
-        write_whole(&spec_path, spec_json.as_bytes())?;
-        write_whole(&shard_path, shard_json.as_bytes())?;
-        File::create(&runs_path).map_err(io(&runs_path))?;
-    }
+    let mut done = prepare_folder(spec, dir, shard, opts.resume)?;
     // Keep one record per id (the first), and only ids of this campaign and shard.
     let mut seen = BTreeSet::new();
     done.retain(|r| r.id < spec.runs && shard.contains(r.id) && seen.insert(r.id));
@@ -311,4 +248,81 @@ where
         skipped,
         runs_path,
     })
+}
+
+/// Makes `dir` hold the campaign `spec` (its shard `shard`): on a resume, checks that its
+/// `spec.json` and `shard.json` are this campaign's (writing those missing) and returns the
+/// records already there; else refuses a folder with runs, writes both files and an empty
+/// `runs.jsonl`.
+fn prepare_folder(
+    spec: &CampaignSpec,
+    dir: &Path,
+    shard: Shard,
+    resume: bool,
+) -> Result<Vec<RunRecord>> {
+    let spec_path = dir.join(SPEC_FILE);
+    let runs_path = dir.join(RUNS_FILE);
+    let spec_json = serde_json::to_string_pretty(spec).expect("a spec serialises");
+    let shard_path = dir.join(SHARD_FILE);
+    let shard_json = serde_json::to_string_pretty(&shard).expect("a shard serialises");
+
+    if resume {
+        match std::fs::read_to_string(&spec_path) {
+            Ok(text) => {
+                let old: serde_json::Value =
+                    serde_json::from_str(&text).map_err(|source| FdiError::Json {
+                        path: spec_path.clone(),
+                        line: source.line(),
+                        source,
+                    })?;
+                let new = serde_json::to_value(spec).expect("a spec serialises");
+                if old != new {
+                    return Err(FdiError::SpecMismatch { path: spec_path });
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                write_whole(&spec_path, spec_json.as_bytes())?
+            }
+            Err(e) => return Err(io(&spec_path)(e)),
+        }
+        match std::fs::read_to_string(&shard_path) {
+            Ok(text) => {
+                let old: Shard = serde_json::from_str(&text).map_err(|source| FdiError::Json {
+                    path: shard_path.clone(),
+                    line: source.line(),
+                    source,
+                })?;
+                if old != shard {
+                    return Err(FdiError::ShardMismatch {
+                        dir: dir.to_path_buf(),
+                        reason: format!("it holds shard {old}, not {shard}"),
+                    });
+                }
+            }
+            // A folder from before shards existed holds the whole campaign.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                if shard != Shard::WHOLE && !read_runs(&runs_path)?.is_empty() {
+                    return Err(FdiError::ShardMismatch {
+                        dir: dir.to_path_buf(),
+                        reason: format!("it holds the whole campaign, not shard {shard}"),
+                    });
+                }
+                write_whole(&shard_path, shard_json.as_bytes())?
+            }
+            Err(e) => return Err(io(&shard_path)(e)),
+        }
+        read_runs(&runs_path)
+    } else {
+        let existing = read_runs(&runs_path)?;
+        if !existing.is_empty() {
+            return Err(FdiError::AlreadyStarted {
+                path: runs_path,
+                runs: existing.len(),
+            });
+        }
+        write_whole(&spec_path, spec_json.as_bytes())?;
+        write_whole(&shard_path, shard_json.as_bytes())?;
+        File::create(&runs_path).map_err(io(&runs_path))?;
+        Ok(Vec::new())
+    }
 }

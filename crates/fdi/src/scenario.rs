@@ -314,179 +314,25 @@ pub struct DetectionRun {
 /// docs).
 pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<DetectionRun> {
     let n = arm.dof();
-    positive("duration", opts.duration)?;
-    if opts.record_every == 0 {
-        return Err(invalid("record_every", "must be at least 1"));
-    }
-    let model = arm.model().clone();
-    let q0 = opts.q0.clone();
-    if q0.len() != n {
-        return Err(invalid(
-            "q0",
-            format!("{} angles for a {n}-joint arm", q0.len()),
-        ));
-    }
-    let op: OperatingPoint = opts.target.operating_point(arm, &q0)?;
-    let design_opts = match &opts.design {
-        Some(d) => d.clone(),
-        None => crate::campaign_sim::default_design_options(arm, op.q_e.as_slice(), opts.period)?,
-    };
-    let d = design(arm, &op, &design_opts)?;
-    let integral_source = d.integral_source;
-    let monitor = match &opts.monitor {
-        Some(m) => m.clone(),
-        None => MonitorOptions::for_model(&model, &opts.noise)?,
-    };
-    let loop_opts = LoopOptions {
-        implementation: opts.implementation,
-        sim: opts.sim,
-        faults: FaultSet::new().with(opts.fault),
-        noise: opts.noise,
-        noise_seed: opts.noise_seed,
-    };
-    let mut ml = MonitoredLoop::new(d, model.clone(), &q0, &loop_opts, &monitor)?;
-    let dt = ml.dt();
+    let mut su = Setup::new(arm, opts)?;
+    let dt = su.ml.dt();
     let ticks = (opts.duration / dt).round() as u64;
     let fault_time = opts.fault.onset;
-    let fault_joint = opts.fault.kind.joint();
-    let limits = arm
-        .robot()
-        .chain()
-        .joints()
-        .get(fault_joint)
-        .map(|j| j.limits)
-        .ok_or_else(|| {
-            invalid(
-                "fault",
-                format!("joint {} of a {n}-joint arm", fault_joint + 1),
-            )
-        })?;
-
-    // The paper's residual under a fixed and an adaptive threshold (per joint, persistence as
-    // the monitor's).
-    let res = model.encoder_resolution();
-    let fixed_h: Vec<f64> = (0..n).map(|j| opts.paper_rule.counts * res[j]).collect();
-    let mut fixed: Vec<FixedThreshold> = fixed_h
-        .iter()
-        .map(|&h| FixedThreshold::new(h))
-        .collect::<Result<_>>()?;
-    let mut adaptive: Vec<AdaptiveThreshold> = fixed_h
-        .iter()
-        .map(|&h| AdaptiveThreshold::new(h, opts.paper_rule.schedule_gain, 0.0, 1))
-        .collect::<Result<_>>()?;
-    let mut fixed_alarm = crate::alarm::PersistentAlarm::new(monitor.persistence)?;
-    let mut adaptive_alarm = crate::alarm::PersistentAlarm::new(monitor.persistence)?;
-    let (mut fixed_false, mut fixed_det) = (0usize, None);
-    let (mut adaptive_false, mut adaptive_det) = (0usize, None);
-
+    let mut paper = PaperThresholds::new(&su.model, opts, su.monitor.persistence)?;
     let mut series = DetectionSeries::default();
-    let mut peak = vec![0.0f64; n];
-    let mut r_hist: Vec<(f64, f64)> = Vec::with_capacity(ticks as usize); // (t, max_j |r_j|)
-    let mut rs: Vec<Vec<f64>> = Vec::with_capacity(ticks as usize);
-    let mut max_after = vec![0.0f64; n];
-    let mut detection: Option<(f64, usize)> = None;
-    let mut false_alarms = 0usize;
-    let mut limit_exceeded = None;
-    for _ in 0..ticks {
-        let tk = ml.tick()?;
-        let t = tk.t;
-        let m = &tk.monitor;
-        let before = t < fault_time;
-        if before && m.raised.is_some() {
-            false_alarms += 1;
-        }
-        // An alarm raised at or after the fault time: one still up from a false alarm before
-        // it does not count as detecting the fault.
-        if !before
-            && detection.is_none()
-            && let Some((c, _)) = m.raised
-        {
-            detection = Some((t, c));
-        }
-        let qf = tk.q[fault_joint];
-        if limit_exceeded.is_none() && (qf > limits.max || qf < limits.min) {
-            limit_exceeded = Some(t);
-        }
-        // The paper's residual.
-        let r: Vec<f64> = tk.residual.iter().copied().collect();
-        let (mut fx, mut ad) = (false, false);
-        for j in 0..n {
-            fx |= fixed[j].step(r[j], 0.0).exceeded;
-            ad |= adaptive[j].step(r[j], tk.distance).exceeded;
-            if before {
-                peak[j] = peak[j].max(r[j].abs());
-            } else {
-                max_after[j] = max_after[j].max(r[j].abs());
-            }
-        }
-        if fixed_alarm.update(t, fx).is_some() && before {
-            fixed_false += 1;
-        }
-        if adaptive_alarm.update(t, ad).is_some() && before {
-            adaptive_false += 1;
-        }
-        if !before && fixed_det.is_none() && fixed_alarm.active() {
-            fixed_det = Some(t);
-        }
-        if !before && adaptive_det.is_none() && adaptive_alarm.active() {
-            adaptive_det = Some(t);
-        }
-        if tk.k % opts.record_every as u64 == 0 {
-            let a = |v: &nalgebra::DVector<f64>| -> Vec<f64> { v.iter().copied().collect() };
-            series.t.push(t);
-            series.theta.push(a(&tk.q));
-            series.y.push(a(&tk.y));
-            series.theta_hat.push(a(&tk.theta_hat));
-            series.residual.push(r.clone());
-            series.tau_f.push(a(&m.tau_f));
-            series.tau_threshold.push(a(&m.torque_threshold));
-            series.tau_f_true.push(a(&tk.fault_torque));
-            series.innovation.push(a(&m.innovation));
-            series.innovation_threshold.push(a(&m.innovation_threshold));
-            series.alarm.push(
-                (0..n)
-                    .map(|j| m.torque_alarm[j] || m.innovation_alarm[j])
-                    .collect(),
-            );
-            series.v_command.push(a(&tk.v_command));
-            series.v_applied.push(a(&tk.v_applied));
-        }
-        if before {
-            r_hist.push((t, r.iter().fold(0.0f64, |a, v| a.max(v.abs()))));
-            rs.push(r);
-        }
-    }
-    // Settled value: mean of r over the last SETTLED_WINDOW before the fault.
-    let mut settled = vec![0.0f64; n];
-    let last: Vec<&Vec<f64>> = r_hist
-        .iter()
-        .zip(&rs)
-        .filter(|((t, _), _)| *t >= fault_time - SETTLED_WINDOW)
-        .map(|(_, r)| r)
-        .collect();
-    for r in &last {
-        for j in 0..n {
-            settled[j] += r[j] / last.len() as f64;
-        }
-    }
-    let dev = |r: &Vec<f64>| (0..n).fold(0.0f64, |a, j| a.max((r[j] - settled[j]).abs()));
-    let peak_dev = rs.iter().map(dev).fold(0.0f64, f64::max);
-    let transient_end = r_hist
-        .iter()
-        .zip(&rs)
-        .rev()
-        .find(|(_, r)| dev(r) > TRANSIENT_FRACTION * peak_dev)
-        .map_or(0.0, |((t, _), _)| *t);
-    let mut settled_dev = vec![0.0f64; n];
-    for ((t, _), r) in r_hist.iter().zip(&rs) {
-        if *t > transient_end {
-            for j in 0..n {
-                settled_dev[j] = settled_dev[j].max((r[j] - settled[j]).abs());
-            }
-        }
-    }
+    let Tally {
+        peak,
+        max_after,
+        r_hist,
+        rs,
+        detection,
+        false_alarms,
+        limit_exceeded,
+    } = run_ticks(&mut su, opts, &mut paper, &mut series, ticks)?;
+    let (settled, transient_end, settled_dev) = settled_residual(&r_hist, &rs, fault_time, n);
     let diagnosis = detection.and_then(|(td, _)| {
-        ml.monitor()
+        su.ml
+            .monitor()
             .diagnoses()
             .iter()
             .find(|d| d.alarm_time >= td - 1e-12)
@@ -499,6 +345,7 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
             format!("innovation {}", c - n + 1)
         }
     };
+    let (monitor, op, integral_source) = (su.monitor, su.op, su.integral_source);
     let report = DetectionReport {
         fault: opts.fault.kind.to_string(),
         fault_time,
@@ -527,12 +374,296 @@ pub fn detection_scenario(arm: &Arm, opts: &DetectionOptions) -> Result<Detectio
             transient_end_s: transient_end,
             max_settled_deviation_rad: settled_dev,
             max_after_fault_rad: max_after,
-            fixed_threshold_rad: fixed_h,
-            fixed_false_alarms: fixed_false,
-            fixed_detection_s: fixed_det,
-            adaptive_false_alarms: adaptive_false,
-            adaptive_detection_s: adaptive_det,
+            fixed_threshold_rad: paper.fixed_h,
+            fixed_false_alarms: paper.fixed_false,
+            fixed_detection_s: paper.fixed_det,
+            adaptive_false_alarms: paper.adaptive_false,
+            adaptive_detection_s: paper.adaptive_det,
         },
     };
     Ok(DetectionRun { report, series })
+}
+
+/// What the ticks leave for the report: the paper's residual's peak before and largest value
+/// after the fault per joint, its history before the fault (time and max over joints, and the
+/// vectors), the monitor's first detection after the fault (time, channel), its false alarms
+/// before, and when the faulty joint first left its limits.
+struct Tally {
+    peak: Vec<f64>,
+    max_after: Vec<f64>,
+    r_hist: Vec<(f64, f64)>,
+    rs: Vec<Vec<f64>>,
+    detection: Option<(f64, usize)>,
+    false_alarms: usize,
+    limit_exceeded: Option<f64>,
+}
+
+/// Runs the scenario's `ticks`, recording every `opts.record_every`-th into `series`.
+fn run_ticks(
+    su: &mut Setup,
+    opts: &DetectionOptions,
+    paper: &mut PaperThresholds,
+    series: &mut DetectionSeries,
+    ticks: u64,
+) -> Result<Tally> {
+    let n = su.model.dof();
+    let fault_time = opts.fault.onset;
+    let fault_joint = opts.fault.kind.joint();
+    let mut peak = vec![0.0f64; n];
+    let mut r_hist: Vec<(f64, f64)> = Vec::with_capacity(ticks as usize); // (t, max_j |r_j|)
+    let mut rs: Vec<Vec<f64>> = Vec::with_capacity(ticks as usize);
+    let mut max_after = vec![0.0f64; n];
+    let mut detection: Option<(f64, usize)> = None;
+    let mut false_alarms = 0usize;
+    let mut limit_exceeded = None;
+    for _ in 0..ticks {
+        let tk = su.ml.tick()?;
+        let t = tk.t;
+        let m = &tk.monitor;
+        let before = t < fault_time;
+        if before && m.raised.is_some() {
+            false_alarms += 1;
+        }
+        // An alarm raised at or after the fault time: one still up from a false alarm before
+        // it does not count as detecting the fault.
+        if !before
+            && detection.is_none()
+            && let Some((c, _)) = m.raised
+        {
+            detection = Some((t, c));
+        }
+        let qf = tk.q[fault_joint];
+        if limit_exceeded.is_none() && (qf > su.limits.max || qf < su.limits.min) {
+            limit_exceeded = Some(t);
+        }
+        // The paper's residual.
+        let r: Vec<f64> = tk.residual.iter().copied().collect();
+        paper.step(t, &r, tk.distance, before)?;
+        for j in 0..n {
+            if before {
+                peak[j] = peak[j].max(r[j].abs());
+            } else {
+                max_after[j] = max_after[j].max(r[j].abs());
+            }
+        }
+        if tk.k % opts.record_every as u64 == 0 {
+            record(series, tk, &r, n);
+        }
+        if before {
+            r_hist.push((t, r.iter().fold(0.0f64, |a, v| a.max(v.abs()))));
+            rs.push(r);
+        }
+    }
+    Ok(Tally {
+        peak,
+        max_after,
+        r_hist,
+        rs,
+        detection,
+        false_alarms,
+        limit_exceeded,
+    })
+}
+
+/// What the scenario runs: the model, the operating point, the monitor's options, the
+/// monitored loop, where the integral action came from, and the faulty joint's limits.
+struct Setup {
+    model: std::sync::Arc<ftarm_dynamics::Model>,
+    op: OperatingPoint,
+    monitor: MonitorOptions,
+    ml: MonitoredLoop,
+    integral_source: Option<ftarm_control::IntegralSource>,
+    limits: ftarm_kinematics::Limits,
+}
+
+impl Setup {
+    fn new(arm: &Arm, opts: &DetectionOptions) -> Result<Self> {
+        let n = arm.dof();
+        positive("duration", opts.duration)?;
+        if opts.record_every == 0 {
+            return Err(invalid("record_every", "must be at least 1"));
+        }
+        let model = arm.model().clone();
+        let q0 = opts.q0.clone();
+        if q0.len() != n {
+            return Err(invalid(
+                "q0",
+                format!("{} angles for a {n}-joint arm", q0.len()),
+            ));
+        }
+        let op: OperatingPoint = opts.target.operating_point(arm, &q0)?;
+        let design_opts = match &opts.design {
+            Some(d) => d.clone(),
+            None => {
+                crate::campaign_sim::default_design_options(arm, op.q_e.as_slice(), opts.period)?
+            }
+        };
+        let d = design(arm, &op, &design_opts)?;
+        let integral_source = d.integral_source;
+        let monitor = match &opts.monitor {
+            Some(m) => m.clone(),
+            None => MonitorOptions::for_model(&model, &opts.noise)?,
+        };
+        let loop_opts = LoopOptions {
+            implementation: opts.implementation,
+            sim: opts.sim,
+            faults: FaultSet::new().with(opts.fault),
+            noise: opts.noise,
+            noise_seed: opts.noise_seed,
+        };
+        let ml = MonitoredLoop::new(d, model.clone(), &q0, &loop_opts, &monitor)?;
+        let fault_joint = opts.fault.kind.joint();
+        let limits = arm
+            .robot()
+            .chain()
+            .joints()
+            .get(fault_joint)
+            .map(|j| j.limits)
+            .ok_or_else(|| {
+                invalid(
+                    "fault",
+                    format!("joint {} of a {n}-joint arm", fault_joint + 1),
+                )
+            })?;
+        Ok(Setup {
+            model,
+            op,
+            monitor,
+            ml,
+            integral_source,
+            limits,
+        })
+    }
+}
+
+/// The paper's residual under a fixed and an adaptive threshold (per joint, persistence as
+/// the monitor's), with the false alarms before the fault and the first detection after it.
+struct PaperThresholds {
+    fixed_h: Vec<f64>,
+    fixed: Vec<FixedThreshold>,
+    adaptive: Vec<AdaptiveThreshold>,
+    fixed_alarm: crate::alarm::PersistentAlarm,
+    adaptive_alarm: crate::alarm::PersistentAlarm,
+    fixed_false: usize,
+    fixed_det: Option<f64>,
+    adaptive_false: usize,
+    adaptive_det: Option<f64>,
+}
+
+impl PaperThresholds {
+    fn new(
+        model: &ftarm_dynamics::Model,
+        opts: &DetectionOptions,
+        persistence: usize,
+    ) -> Result<Self> {
+        let n = model.dof();
+        let res = model.encoder_resolution();
+        let fixed_h: Vec<f64> = (0..n).map(|j| opts.paper_rule.counts * res[j]).collect();
+        let fixed: Vec<FixedThreshold> = fixed_h
+            .iter()
+            .map(|&h| FixedThreshold::new(h))
+            .collect::<Result<_>>()?;
+        let adaptive: Vec<AdaptiveThreshold> = fixed_h
+            .iter()
+            .map(|&h| AdaptiveThreshold::new(h, opts.paper_rule.schedule_gain, 0.0, 1))
+            .collect::<Result<_>>()?;
+        Ok(PaperThresholds {
+            fixed_h,
+            fixed,
+            adaptive,
+            fixed_alarm: crate::alarm::PersistentAlarm::new(persistence)?,
+            adaptive_alarm: crate::alarm::PersistentAlarm::new(persistence)?,
+            fixed_false: 0,
+            fixed_det: None,
+            adaptive_false: 0,
+            adaptive_det: None,
+        })
+    }
+
+    /// One sample of the residual `r` at `t`, with the distance to the operating point (the
+    /// adaptive threshold's schedule); `before` the fault or not.
+    fn step(&mut self, t: f64, r: &[f64], distance: f64, before: bool) -> Result<()> {
+        let (mut fx, mut ad) = (false, false);
+        for (j, &rj) in r.iter().enumerate() {
+            fx |= self.fixed[j].step(rj, 0.0).exceeded;
+            ad |= self.adaptive[j].step(rj, distance).exceeded;
+        }
+        if self.fixed_alarm.update(t, fx).is_some() && before {
+            self.fixed_false += 1;
+        }
+        if self.adaptive_alarm.update(t, ad).is_some() && before {
+            self.adaptive_false += 1;
+        }
+        if !before && self.fixed_det.is_none() && self.fixed_alarm.active() {
+            self.fixed_det = Some(t);
+        }
+        if !before && self.adaptive_det.is_none() && self.adaptive_alarm.active() {
+            self.adaptive_det = Some(t);
+        }
+        Ok(())
+    }
+}
+
+/// One recorded sample of the series.
+fn record(series: &mut DetectionSeries, tk: &crate::monitored_loop::LoopTick, r: &[f64], n: usize) {
+    let m = &tk.monitor;
+    let a = |v: &nalgebra::DVector<f64>| -> Vec<f64> { v.iter().copied().collect() };
+    series.t.push(tk.t);
+    series.theta.push(a(&tk.q));
+    series.y.push(a(&tk.y));
+    series.theta_hat.push(a(&tk.theta_hat));
+    series.residual.push(r.to_vec());
+    series.tau_f.push(a(&m.tau_f));
+    series.tau_threshold.push(a(&m.torque_threshold));
+    series.tau_f_true.push(a(&tk.fault_torque));
+    series.innovation.push(a(&m.innovation));
+    series.innovation_threshold.push(a(&m.innovation_threshold));
+    series.alarm.push(
+        (0..n)
+            .map(|j| m.torque_alarm[j] || m.innovation_alarm[j])
+            .collect(),
+    );
+    series.v_command.push(a(&tk.v_command));
+    series.v_applied.push(a(&tk.v_applied));
+}
+
+/// The paper's residual before the fault: its settled value (the mean over the last
+/// [`SETTLED_WINDOW`]), the end of the start-up transient (the last sample deviating from it
+/// by more than [`TRANSIENT_FRACTION`] of the peak deviation), and each joint's largest
+/// deviation after that.
+fn settled_residual(
+    r_hist: &[(f64, f64)],
+    rs: &[Vec<f64>],
+    fault_time: f64,
+    n: usize,
+) -> (Vec<f64>, f64, Vec<f64>) {
+    let mut settled = vec![0.0f64; n];
+    let last: Vec<&Vec<f64>> = r_hist
+        .iter()
+        .zip(rs)
+        .filter(|((t, _), _)| *t >= fault_time - SETTLED_WINDOW)
+        .map(|(_, r)| r)
+        .collect();
+    for r in &last {
+        for j in 0..n {
+            settled[j] += r[j] / last.len() as f64;
+        }
+    }
+    let dev = |r: &Vec<f64>| (0..n).fold(0.0f64, |a, j| a.max((r[j] - settled[j]).abs()));
+    let peak_dev = rs.iter().map(dev).fold(0.0f64, f64::max);
+    let transient_end = r_hist
+        .iter()
+        .zip(rs)
+        .rev()
+        .find(|(_, r)| dev(r) > TRANSIENT_FRACTION * peak_dev)
+        .map_or(0.0, |((t, _), _)| *t);
+    let mut settled_dev = vec![0.0f64; n];
+    for ((t, _), r) in r_hist.iter().zip(rs) {
+        if *t > transient_end {
+            for j in 0..n {
+                settled_dev[j] = settled_dev[j].max((r[j] - settled[j]).abs());
+            }
+        }
+    }
+    (settled, transient_end, settled_dev)
 }

@@ -245,6 +245,18 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<MergedCampaign> {
         }
     }
     all.sort_by_key(|r| r.id);
+    check_complete(&all, spec.runs, &by_index)?;
+    Ok(MergedCampaign {
+        spec,
+        records: all,
+        dirs: by_index.into_iter().flatten().collect(),
+    })
+}
+
+/// The sorted records of all shards are every run of `0..runs` once; a duplicate or a gap is
+/// named with the folder of the shard it belongs to (`by_index`, by shard index).
+fn check_complete(all: &[RunRecord], runs: usize, by_index: &[Option<PathBuf>]) -> Result<()> {
+    let count = by_index.len();
     if let Some(w) = all.windows(2).find(|w| w[0].id == w[1].id) {
         let id = w[0].id;
         let dir = by_index[id % count].clone().unwrap_or_default();
@@ -252,7 +264,7 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<MergedCampaign> {
     }
     // Sorted, distinct and all below `runs`: complete exactly when there are `runs` of them,
     // and the first gap is the first id that differs from its position.
-    if all.len() != spec.runs {
+    if all.len() != runs {
         let id = all
             .iter()
             .enumerate()
@@ -267,13 +279,9 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<MergedCampaign> {
             &dir,
             format!(
                 "{} run(s) missing, the first is run {id} of shard {shard}; finish it with --resume",
-                spec.runs - all.len()
+                runs - all.len()
             ),
         ));
     }
-    Ok(MergedCampaign {
-        spec,
-        records: all,
-        dirs: by_index.into_iter().flatten().collect(),
-    })
+    Ok(())
 }

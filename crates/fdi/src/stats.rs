@@ -241,59 +241,9 @@ pub fn summarise(records: &[RunRecord], deadline_s: f64) -> CampaignStats {
     let false_alarms: usize = ok.iter().map(|r| r.false_alarms).sum();
     let hours = fault_free_s / SECONDS_PER_HOUR;
 
-    // Confusion matrix over every location that occurs as truth or diagnosis.
-    let mut locs: BTreeSet<FaultLocation> = BTreeSet::new();
-    for r in &ok {
-        if let Some(f) = r.fault {
-            locs.insert(f.location());
-        }
-        if let Some(d) = r.diagnosis {
-            locs.insert(d);
-        }
-    }
-    let mut labels: Vec<String> = locs.iter().map(|l| l.to_string()).collect();
-    labels.push(NONE.to_string());
-    let index = |label: &str| labels.iter().position(|l| l == label).expect("label");
-    let mut counts = vec![vec![0usize; labels.len()]; labels.len()];
-    for r in &ok {
-        let row = r
-            .fault
-            .map_or(NONE.to_string(), |f| f.location().to_string());
-        let col = match (r.fault, r.diagnosis) {
-            // A faulty run counts its diagnosis only when detected within the deadline.
-            (Some(_), Some(d)) if detected_in(r, deadline_s) => d.to_string(),
-            (Some(_), _) => NONE.to_string(),
-            // A fault-free run is diagnosed only by a false alarm.
-            (None, Some(d)) if r.false_alarms > 0 => d.to_string(),
-            (None, _) => NONE.to_string(),
-        };
-        counts[index(&row)][index(&col)] += 1;
-    }
-
+    let confusion = confusion(&ok, deadline_s);
     let all = group(&faulty, deadline_s);
-    let mut by_kind = BTreeMap::new();
-    let mut cells: BTreeMap<(FaultKind, usize), Vec<&RunRecord>> = BTreeMap::new();
-    for r in &faulty {
-        let f = r.fault.expect("faulty");
-        cells.entry((f.kind, f.joint)).or_default().push(r);
-    }
-    let kinds: BTreeSet<FaultKind> = cells.keys().map(|k| k.0).collect();
-    for k in kinds {
-        let rs: Vec<&RunRecord> = faulty
-            .iter()
-            .copied()
-            .filter(|r| r.fault.is_some_and(|f| f.kind == k))
-            .collect();
-        by_kind.insert(k, group(&rs, deadline_s));
-    }
-    let by_cell = cells
-        .into_iter()
-        .map(|((kind, joint), rs)| CellStats {
-            kind,
-            joint,
-            stats: group(&rs, deadline_s),
-        })
-        .collect();
+    let (by_kind, by_cell) = by_kind_and_cell(&faulty, deadline_s);
 
     CampaignStats {
         runs: ok.len(),
@@ -325,8 +275,72 @@ pub fn summarise(records: &[RunRecord], deadline_s: f64) -> CampaignStats {
         delay: all.delay,
         isolated: all.isolated,
         isolation_accuracy: all.isolation_accuracy,
-        confusion: ConfusionMatrix { labels, counts },
+        confusion,
         by_kind,
         by_cell,
     }
+}
+
+/// The confusion matrix of true fault location against diagnosis, over every location that
+/// occurs as either, plus "none".
+fn confusion(ok: &[&RunRecord], deadline_s: f64) -> ConfusionMatrix {
+    let mut locs: BTreeSet<FaultLocation> = BTreeSet::new();
+    for r in ok {
+        if let Some(f) = r.fault {
+            locs.insert(f.location());
+        }
+        if let Some(d) = r.diagnosis {
+            locs.insert(d);
+        }
+    }
+    let mut labels: Vec<String> = locs.iter().map(|l| l.to_string()).collect();
+    labels.push(NONE.to_string());
+    let index = |label: &str| labels.iter().position(|l| l == label).expect("label");
+    let mut counts = vec![vec![0usize; labels.len()]; labels.len()];
+    for r in ok {
+        let row = r
+            .fault
+            .map_or(NONE.to_string(), |f| f.location().to_string());
+        let col = match (r.fault, r.diagnosis) {
+            // A faulty run counts its diagnosis only when detected within the deadline.
+            (Some(_), Some(d)) if detected_in(r, deadline_s) => d.to_string(),
+            (Some(_), _) => NONE.to_string(),
+            // A fault-free run is diagnosed only by a false alarm.
+            (None, Some(d)) if r.false_alarms > 0 => d.to_string(),
+            (None, _) => NONE.to_string(),
+        };
+        counts[index(&row)][index(&col)] += 1;
+    }
+    ConfusionMatrix { labels, counts }
+}
+
+/// The faulty runs' statistics by fault kind and by (kind, joint) cell.
+fn by_kind_and_cell(
+    faulty: &[&RunRecord],
+    deadline_s: f64,
+) -> (BTreeMap<FaultKind, GroupStats>, Vec<CellStats>) {
+    let mut by_kind = BTreeMap::new();
+    let mut cells: BTreeMap<(FaultKind, usize), Vec<&RunRecord>> = BTreeMap::new();
+    for r in faulty {
+        let f = r.fault.expect("faulty");
+        cells.entry((f.kind, f.joint)).or_default().push(r);
+    }
+    let kinds: BTreeSet<FaultKind> = cells.keys().map(|k| k.0).collect();
+    for k in kinds {
+        let rs: Vec<&RunRecord> = faulty
+            .iter()
+            .copied()
+            .filter(|r| r.fault.is_some_and(|f| f.kind == k))
+            .collect();
+        by_kind.insert(k, group(&rs, deadline_s));
+    }
+    let by_cell = cells
+        .into_iter()
+        .map(|((kind, joint), rs)| CellStats {
+            kind,
+            joint,
+            stats: group(&rs, deadline_s),
+        })
+        .collect();
+    (by_kind, by_cell)
 }

@@ -3,8 +3,8 @@
 //! review for the rest). A function is measured from its `fn` line to the closing brace at the
 //! same indentation, as rustfmt lays it out (`cargo fmt` runs in CI before the tests).
 //!
-//! The functions not yet split are listed by name in [`NOT_YET_SPLIT`]: the list may only
-//! shrink. A listed function that is now short, or gone, fails the test until it is struck off,
+//! Functions not yet split would be listed by name in [`NOT_YET_SPLIT`] (empty now): the list
+//! may only shrink. A listed function that is now short, or gone, fails the test until it is struck off,
 //! and a long function that is not listed fails it too.
 
 use std::path::{Path, PathBuf};
@@ -12,23 +12,9 @@ use std::path::{Path, PathBuf};
 /// Longest function allowed [lines, signature and closing brace included].
 const MAX_LINES: usize = 80;
 
-/// The long functions still to split, as (path under the repository, function name). Known
-/// debt, stated here rather than hidden; nothing may be added.
-const NOT_YET_SPLIT: &[(&str, &str)] = &[
-    ("crates/fdi/src/scenario.rs", "detection_scenario"),
-    ("crates/fdi/src/campaign.rs", "validate"),
-    ("crates/fdi/src/runner.rs", "run_campaign"),
-    ("crates/fdi/src/stats.rs", "summarise"),
-    ("crates/fdi/src/shard.rs", "merge_shards"),
-    ("crates/fdi/src/campaign_sim.rs", "simulate"),
-    ("crates/accommodation/src/locked_ik.rs", "solve"),
-    ("crates/accommodation/src/supervisor.rs", "reduced_period"),
-    ("crates/accommodation/src/trajectory.rs", "plan"),
-    (
-        "crates/accommodation/src/locked_5r.rs",
-        "planar_position_first",
-    ),
-];
+/// The long functions still to split, as (path under the repository, function name): known
+/// debt, stated here rather than hidden. Empty since every one was split; nothing may be added.
+const NOT_YET_SPLIT: &[(&str, &str)] = &[];
 
 /// Every `.rs` file under `dir`.
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
