@@ -335,7 +335,7 @@ const V: &str = "1e-6,1e-6,1e-6,1e-6,1e-6";
 fn place_lqr_and_kalman_on_the_printed_model() {
     // From the printed A, B, C, K, L alone: eig(A − B·K) and eig(A − L·C) are the printed
     // "requested" poles (the Hamiltonians' stable eigenvalues), all stable; the sampled K_d
-    // places eig(Φ − Γ·K_d) inside the unit circle. (K against scipy: the crate's tests/lqr.rs.)
+    // places eig(Φ − Γ·K_d) inside the unit circle. (K against scipy: the crate's tests/it/lqr.rs.)
     let robot = fixture("sirts.json");
     let j = json_of(&ftarm(&[
         "place",

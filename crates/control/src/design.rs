@@ -19,7 +19,7 @@
 //! its band to 0.48°; joint 2 two rad/s stiffer keeps its amplifier below 10 V, since its command
 //! carries the M23·p1·p2(joint 3)·x̃3 needed to hold the forearm's reaction at the start. The
 //! rule gives that arm (−10.7, −14.3), (−8.6, −11.5), (−15.8, −21.0), (−30, −40), (−30, −40)
-//! (tests/derived_poles.rs): the same scale, joints 1 and 3 stiffer, joint 2 softer, joints
+//! (tests/it/derived_poles.rs): the same scale, joints 1 and 3 stiffer, joint 2 softer, joints
 //! 4–5 at the cap.
 //!
 //! Observer poles are 4× the controller's ("sufficiently negative", §4.2) for any arm. The

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Mints crates/accommodation/tests/reference/panda_sigma6.json: the Panda's pose-task
-fault-tolerance measure per locked joint, by Pinocchio, for crates/accommodation/tests/redundant.rs
+fault-tolerance measure per locked joint, by Pinocchio, for crates/accommodation/tests/it/redundant.rs
 (which needs no Python).
 
 The Panda URDF (fixtures/robots/panda.urdf) is reduced to the chain base -> panda_hand_tcp with
@@ -31,7 +31,7 @@ URDF = os.path.join(ROOT, "fixtures", "robots", "panda.urdf")
 OUT = os.path.join(HERE, "panda_sigma6.json")
 TIP = "panda_hand_tcp"
 LENGTH = 0.5
-# The fractions of each joint's range that crates/accommodation/tests/redundant.rs uses.
+# The fractions of each joint's range that crates/accommodation/tests/it/redundant.rs uses.
 GENERIC = [0.55, 0.6, 0.45, 0.4, 0.57, 0.6, 0.52]
 
 

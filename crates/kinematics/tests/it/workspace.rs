@@ -6,7 +6,7 @@ use ftarm_kinematics::{Chain, Joint, KinematicsError, Limits, Robot};
 use nalgebra::{Isometry3, Vector3};
 use std::f64::consts::PI;
 
-const SIRTS: &str = include_str!("../../../fixtures/sirts.json");
+const SIRTS: &str = include_str!("../../../../fixtures/sirts.json");
 
 fn robot() -> Robot {
     Robot::from_json_str(SIRTS).unwrap()

@@ -2,7 +2,7 @@
 //! (checked by FK, not by the solver's own errors); unreachable ones are typed errors, never
 //! successes; the Jacobian agrees with central finite differences.
 
-mod common;
+use crate::common;
 
 use ftarm_kinematics::numeric_ik::{self, IkData, IkOptions, TaskAxes};
 use ftarm_kinematics::{Chain, Joint, KinematicsError, Limits, Robot, Sirts5r};
@@ -10,7 +10,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use std::f64::consts::PI;
 
-const SIRTS: &str = include_str!("../../../fixtures/sirts.json");
+const SIRTS: &str = include_str!("../../../../fixtures/sirts.json");
 
 fn robot() -> Robot {
     Robot::from_json_str(SIRTS).unwrap()

@@ -2,7 +2,7 @@
 //! parameters; inertial frames, fixed joints and unsupported structures are handled as the
 //! URDF specification says.
 
-mod common;
+use crate::common;
 
 use ftarm_kinematics::robot::{GeneralPlacement, JointFile, JointKind, LinkFile, Placement};
 use ftarm_kinematics::{KinematicsError, Robot, RobotFile};
@@ -10,8 +10,8 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
 use std::f64::consts::PI;
 
-const SIRTS: &str = include_str!("../../../fixtures/sirts.json");
-const SIRTS_URDF: &str = include_str!("../../../fixtures/sirts.urdf");
+const SIRTS: &str = include_str!("../../../../fixtures/sirts.json");
+const SIRTS_URDF: &str = include_str!("../../../../fixtures/sirts.urdf");
 
 fn robot() -> Robot {
     Robot::from_json_str(SIRTS).unwrap()
@@ -350,7 +350,7 @@ fn a_parent_cycle_is_a_typed_error() {
 #[test]
 fn continuous_joint_round_trips_through_urdf() {
     let mut v: serde_json::Value =
-        serde_json::from_str(include_str!("../../../fixtures/sirts.json")).unwrap();
+        serde_json::from_str(include_str!("../../../../fixtures/sirts.json")).unwrap();
     v["joints"][4]["kind"] = serde_json::json!("continuous");
     v["joints"][4].as_object_mut().unwrap().remove("limits_deg");
     let r = Robot::from_json_str(&v.to_string()).unwrap();

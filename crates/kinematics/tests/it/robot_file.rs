@@ -3,7 +3,7 @@
 
 use ftarm_kinematics::{KinematicsError, Robot, RobotFile};
 
-const SIRTS: &str = include_str!("../../../fixtures/sirts.json");
+const SIRTS: &str = include_str!("../../../../fixtures/sirts.json");
 
 fn deg(v: &[f64]) -> Vec<f64> {
     v.iter().map(|d| d.to_radians()).collect()

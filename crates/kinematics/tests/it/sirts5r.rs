@@ -1,14 +1,14 @@
 //! The paper's 5R arm in closed form: eq. 8 against the chain product, and the closed-form IK
 //! of §4.1 against forward kinematics.
 
-mod common;
+use crate::common;
 
 use ftarm_kinematics::{Base, KinematicsError, Robot, RobotFile, Sirts5r};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use std::f64::consts::{PI, TAU};
 
-const SIRTS: &str = include_str!("../../../fixtures/sirts.json");
+const SIRTS: &str = include_str!("../../../../fixtures/sirts.json");
 
 fn robot() -> Robot {
     Robot::from_json_str(SIRTS).unwrap()

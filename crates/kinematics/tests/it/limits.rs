@@ -4,7 +4,7 @@
 use ftarm_kinematics::{KinematicsError, Limits, Robot};
 use std::f64::consts::{PI, TAU};
 
-const SIRTS: &str = include_str!("../../../fixtures/sirts.json");
+const SIRTS: &str = include_str!("../../../../fixtures/sirts.json");
 
 fn deg(v: &[f64]) -> Vec<f64> {
     v.iter().map(|d| d.to_radians()).collect()
