@@ -1,8 +1,8 @@
 //! Benchmarks of issue 25 on the Aralia trees (../shared/data/fta/aralia/, CC BY-SA 4.0):
 //!
-//! - `aralia_exact_p/all_but_nus9601_das9701`: load, BDD and exact P(top) of the 41 trees
-//!   other than nus9601 and das9701, in one iteration (target ≤ 60 s on one core; das9701
-//!   is not reached: its BDD passes the 2·10⁷-node budget, see docs/fta.md);
+//! - `aralia_exact_p/all_but_nus9601`: load, BDD and exact P(top) of the 42 trees other than
+//!   nus9601, in one iteration (target ≤ 60 s on one core);
+//! - `das9701/exact_p`: the same for das9701 alone (992 negated events, the largest BDD);
 //! - `baobab1/mcs_enumerate`: the 46 188 minimal cut sets of SCRAM's Baobab1 listed one by
 //!   one from the BDD (target ≤ 1 s);
 //! - `cea9601/mcs_count`: cea9601's cut sets counted on the ZBDD, no enumeration.
@@ -33,10 +33,7 @@ fn all_reached() -> Vec<PathBuf> {
         .expect("../shared/data/fta/aralia exists")
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "xml"))
-        .filter(|p| {
-            p.file_stem()
-                .is_some_and(|s| s != "nus9601" && s != "das9701")
-        })
+        .filter(|p| p.file_stem().is_some_and(|s| s != "nus9601"))
         .collect();
     v.sort();
     v
@@ -46,7 +43,7 @@ fn exact_probability(c: &mut Criterion) {
     let trees = all_reached();
     let mut g = c.benchmark_group("aralia_exact_p");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
-    g.bench_function("all_but_nus9601_das9701", |b| {
+    g.bench_function("all_but_nus9601", |b| {
         b.iter(|| {
             let mut sum = 0.0;
             for t in &trees {
@@ -54,6 +51,16 @@ fn exact_probability(c: &mut Criterion) {
             }
             black_box(sum)
         })
+    });
+    g.finish();
+}
+
+fn das9701_probability(c: &mut Criterion) {
+    let path = aralia("das9701");
+    let mut g = c.benchmark_group("das9701");
+    g.sample_size(10);
+    g.bench_function("exact_p", |b| {
+        b.iter(|| black_box(analyse(&[path.as_path()]).probability()))
     });
     g.finish();
 }
@@ -92,5 +99,11 @@ fn cea9601_count(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, baobab1_enumerate, cea9601_count, exact_probability);
+criterion_group!(
+    benches,
+    baobab1_enumerate,
+    cea9601_count,
+    das9701_probability,
+    exact_probability
+);
 criterion_main!(benches);

@@ -41,17 +41,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 fn report(label: &str, tree: ftarm_fta::FaultTree) -> Result<(), Box<dyn std::error::Error>> {
     let start = Instant::now();
     let mut options = Options::default();
-    if std::env::var("FTA_ORDER").as_deref() == Ok("events-first") {
-        options.order = ftarm_fta::build::Heuristic::EventsFirst;
-    }
+    options.order = match std::env::var("FTA_ORDER").as_deref() {
+        Ok("events-first") => ftarm_fta::build::Heuristic::EventsFirst,
+        Ok("depth-first") => ftarm_fta::build::Heuristic::DepthFirst,
+        Ok("topological") => ftarm_fta::build::Heuristic::Topological,
+        _ => options.order,
+    };
     let analysis = Analysis::new(tree, options)?;
     let p = analysis.probability();
     let t_bdd = start.elapsed();
+    if std::env::var("FTA_P_ONLY").is_ok() {
+        println!(
+            "{label}: top {} P = {p:.9e} (BDD {} nodes, peak {} held, {:.3} s)",
+            analysis.top_name(),
+            analysis.bdd_size(),
+            analysis.bdd_nodes_allocated(),
+            t_bdd.as_secs_f64()
+        );
+        return Ok(());
+    }
     let mcs = analysis.minimal_cut_sets()?;
     let count = mcs.count();
     let t_mcs = start.elapsed();
     println!(
-        "{label}: top {} P = {p:.6e} (BDD {} nodes, {} allocated, {:.3} s); {count} minimal cut sets \
+        "{label}: top {} P = {p:.6e} (BDD {} nodes, peak {} held, {:.3} s); {count} minimal cut sets \
          (ZBDD {} nodes, {:.3} s); rare event {:.6e}",
         analysis.top_name(),
         analysis.bdd_size(),

@@ -167,9 +167,10 @@ impl Analysis {
         self.compiled.size()
     }
 
-    /// Nodes the BDD manager allocated while building (intermediate results included).
+    /// The most nodes the BDD manager held at once while building (intermediate results
+    /// not yet garbage-collected included): what the node budget bounds.
     pub fn bdd_nodes_allocated(&self) -> usize {
-        self.bdd.t.len()
+        self.bdd.t.peak()
     }
 
     /// The basic events the top event depends on, in BDD order.

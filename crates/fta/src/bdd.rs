@@ -43,6 +43,8 @@ pub struct Table {
     cache: Vec<(u32, u32, u32, u32)>,
     limit: usize,
     what: &'static str,
+    /// The most nodes held at once (before a garbage collection).
+    peak: usize,
 }
 
 impl Table {
@@ -58,6 +60,7 @@ impl Table {
             cache: vec![(u32::MAX, 0, 0, 0); 1 << 12],
             limit: limit.max(2),
             what,
+            peak: 2,
         }
     }
 
@@ -74,6 +77,16 @@ impl Table {
     /// Never true: the two terminals are always there.
     pub fn is_empty(&self) -> bool {
         false
+    }
+
+    /// The most nodes the table has held at once (garbage included).
+    pub fn peak(&self) -> usize {
+        self.peak.max(self.nodes.len())
+    }
+
+    /// The most nodes the table may hold (its budget).
+    pub fn limit(&self) -> usize {
+        self.limit
     }
 
     /// The variable of node `i` (`u32::MAX` for a terminal).
@@ -117,6 +130,60 @@ impl Table {
     fn store(&mut self, op: u32, a: u32, b: u32, r: u32) {
         let s = self.slot(op, a, b);
         self.cache[s] = (op, a, b, r);
+    }
+
+    /// Garbage collection: keeps only the nodes reachable from `roots` (mark, then compact),
+    /// renumbered in the same relative order, so that children still come before parents,
+    /// and rewrites `roots` in place. The unique table is rebuilt and the operation cache
+    /// emptied (its entries name the old indices). The functions, hence every result computed
+    /// on them, are unchanged.
+    pub fn collect(&mut self, roots: &mut [u32]) {
+        let n = self.nodes.len();
+        self.peak = self.peak.max(n);
+        let mut live = vec![false; n];
+        live[ZERO as usize] = true;
+        live[ONE as usize] = true;
+        for &r in roots.iter() {
+            live[r as usize] = true;
+        }
+        // Children have smaller indices: one downward sweep marks everything reachable.
+        for i in (2..n).rev() {
+            if live[i] {
+                let nd = self.nodes[i];
+                live[nd.lo as usize] = true;
+                live[nd.hi as usize] = true;
+            }
+        }
+        let mut map = vec![u32::MAX; n];
+        let mut w = 0usize;
+        for i in 0..n {
+            if !live[i] {
+                continue;
+            }
+            let nd = self.nodes[i];
+            self.nodes[w] = if i as u32 <= ONE {
+                nd
+            } else {
+                Node {
+                    var: nd.var,
+                    lo: map[nd.lo as usize],
+                    hi: map[nd.hi as usize],
+                }
+            };
+            map[i] = w as u32;
+            w += 1;
+        }
+        self.nodes.truncate(w);
+        self.nodes.shrink_to(2 * w);
+        self.unique.clear();
+        self.unique.shrink_to(2 * w);
+        for (i, nd) in self.nodes.iter().enumerate().skip(2) {
+            self.unique.insert(*nd, i as u32);
+        }
+        self.cache.fill((u32::MAX, 0, 0, 0));
+        for r in roots.iter_mut() {
+            *r = map[*r as usize];
+        }
     }
 
     /// Nodes reachable from `root`, in ascending index order (children before parents).

@@ -66,6 +66,10 @@ pub enum Heuristic {
     /// Depth-first, but at each gate its own basic events are numbered before its sub-gates
     /// are visited.
     EventsFirst,
+    /// SCRAM's topological order (`pdag::TopologicalOrder` in its preprocessor): post-order,
+    /// visiting a gate's sub-gates first and then numbering its own events, each group
+    /// sorted by decreasing number of parents, so that widely shared nodes are placed first.
+    Topological,
 }
 
 /// The variable order of the basic events under `top` by `heuristic`.
@@ -73,7 +77,75 @@ pub fn order(tree: &FaultTree, top: usize, heuristic: Heuristic) -> Order {
     match heuristic {
         Heuristic::DepthFirst => dfs_order(tree, top),
         Heuristic::EventsFirst => events_first_order(tree, top),
+        Heuristic::Topological => topological_order(tree, top),
     }
+}
+
+/// The events and gates a gate's formula names (nested formulas flattened), with repeats.
+fn formula_leaves(f: &Formula, events: &mut Vec<usize>, gates: &mut Vec<usize>) {
+    for a in &f.args {
+        match a {
+            Arg::Basic(e) => events.push(*e),
+            Arg::Gate(g) => gates.push(*g),
+            Arg::Formula(s) => formula_leaves(s, events, gates),
+            Arg::House(_) | Arg::Const(_) => {}
+        }
+    }
+}
+
+/// The first occurrence of each element, in order (argument lists are short).
+fn distinct(v: Vec<usize>) -> Vec<usize> {
+    let mut out = Vec::with_capacity(v.len());
+    for x in v {
+        if !out.contains(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
+fn topological_order(tree: &FaultTree, top: usize) -> Order {
+    let post = post_order(tree, top);
+    let (mut gate_parents, mut event_parents) =
+        (vec![0u32; tree.gates.len()], vec![0u32; tree.basic_events.len()]);
+    let mut leaves = vec![(Vec::new(), Vec::new()); tree.gates.len()];
+    for &g in &post {
+        let (mut es, mut gs) = (Vec::new(), Vec::new());
+        formula_leaves(&tree.gates[g].formula, &mut es, &mut gs);
+        let (es, gs) = (distinct(es), distinct(gs));
+        es.iter().for_each(|&e| event_parents[e] += 1);
+        gs.iter().for_each(|&k| gate_parents[k] += 1);
+        leaves[g] = (es, gs);
+    }
+    for (es, gs) in &mut leaves {
+        es.sort_by_key(|&e| std::cmp::Reverse(event_parents[e]));
+        gs.sort_by_key(|&k| std::cmp::Reverse(gate_parents[k]));
+    }
+    let mut level = vec![None; tree.basic_events.len()];
+    let mut event = Vec::new();
+    let mut seen = vec![false; tree.gates.len()];
+    // Iterative post-order over the sorted sub-gates; a gate's events are numbered on exit.
+    let mut stack = vec![(top, 0usize)];
+    seen[top] = true;
+    while let Some((g, next)) = stack.last_mut() {
+        let g = *g;
+        if let Some(&k) = leaves[g].1.get(*next) {
+            *next += 1;
+            if !seen[k] {
+                seen[k] = true;
+                stack.push((k, 0));
+            }
+            continue;
+        }
+        stack.pop();
+        for &e in &leaves[g].0 {
+            if level[e].is_none() {
+                level[e] = Some(event.len() as u32);
+                event.push(e);
+            }
+        }
+    }
+    Order { level, event }
 }
 
 fn events_first_order(tree: &FaultTree, top: usize) -> Order {
@@ -150,14 +222,56 @@ pub fn dfs_order(tree: &FaultTree, top: usize) -> Order {
     Order { level, event }
 }
 
+/// The table is garbage-collected once it holds this many nodes (about 50 MB), and then
+/// whenever it has doubled since the last collection.
+const GC_MIN_NODES: usize = 1 << 20;
+
 /// Builds the BDD of gate `top` under `order`; returns its root.
+///
+/// Gates are built once each, in post-order. A gate's BDD is dropped once the last gate that
+/// uses it is built, and the table is then garbage-collected ([`crate::bdd::Table::collect`])
+/// when it has grown past [`GC_MIN_NODES`] and twice its size after the last collection, so
+/// that the node budget bounds the memory held, not the work done. On return the table holds
+/// the top event's nodes only.
 pub fn build(bdd: &mut Bdd, tree: &FaultTree, top: usize, order: &Order) -> Result<u32, FtaError> {
+    let post = post_order(tree, top);
+    let mut uses = vec![0u32; tree.gates.len()];
+    for &g in &post {
+        for k in gate_args(&tree.gates[g].formula) {
+            uses[k] += 1;
+        }
+    }
     let mut done: Vec<Option<u32>> = vec![None; tree.gates.len()];
-    for g in post_order(tree, top) {
+    let mut next_gc = GC_MIN_NODES;
+    for g in post {
         let r = formula(bdd, tree, &tree.gates[g].formula, order, &done)?;
         done[g] = Some(r);
+        for k in gate_args(&tree.gates[g].formula) {
+            uses[k] -= 1;
+            if uses[k] == 0 {
+                done[k] = None;
+            }
+        }
+        if bdd.t.len() > next_gc.min(bdd.t.limit() / 4 * 3) {
+            let live = collect_live(bdd, &mut done);
+            next_gc = GC_MIN_NODES.max(2 * live);
+        }
     }
-    Ok(done[top].unwrap_or(ZERO))
+    let mut root = [done[top].unwrap_or(ZERO)];
+    bdd.t.collect(&mut root);
+    Ok(root[0])
+}
+
+/// Garbage-collects the table keeping the gates of `done`, rewritten in place; returns the
+/// number of nodes left.
+fn collect_live(bdd: &mut Bdd, done: &mut [Option<u32>]) -> usize {
+    let mut roots: Vec<u32> = done.iter().flatten().copied().collect();
+    bdd.t.collect(&mut roots);
+    let mut it = roots.into_iter();
+    for d in done.iter_mut().flatten() {
+        *d = it.next().unwrap_or(ZERO);
+    }
+    bdd.t.len()
 }
 
 /// Builds one gate's BDD from its arguments' (`done`, indexed by gate, must hold every
@@ -216,8 +330,12 @@ fn formula(
         .iter()
         .map(|a| arg(bdd, tree, a, order, done))
         .collect::<Result<Vec<_>, _>>()?;
+    // Commutative folds combine the arguments from the deepest top variable up (as SCRAM
+    // does): the small, low-level operands first, the large intermediate results last.
+    let mut sorted = xs.clone();
+    sorted.sort_by_key(|&x| std::cmp::Reverse(bdd.t.var(x)));
     let fold = |bdd: &mut Bdd, unit: u32, op: fn(&mut Bdd, u32, u32) -> Result<u32, FtaError>| {
-        xs.iter().try_fold(unit, |acc, &x| op(bdd, acc, x))
+        sorted.iter().try_fold(unit, |acc, &x| op(bdd, acc, x))
     };
     match f.op {
         Op::And => fold(bdd, ONE, Bdd::and),

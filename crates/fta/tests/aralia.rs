@@ -7,9 +7,12 @@
 //! Every tree whose count is reached has a test of its own, so `cargo test` runs them on all
 //! cores, none ignored. The crate is built at opt-level 3 in the dev profile
 //! (`[profile.dev.package.ftarm-fta]` in the root Cargo.toml), which keeps the 41 trees within
-//! the CI budget (docs/fta.md, "The Aralia trees in CI"). das9701 is not reached: its test checks
-//! the clean refusal.
+//! the CI budget (docs/fta.md, "The Aralia trees in CI"). das9701, the one non-coherent tree with
+//! hundreds of negations, is also checked against a Monte Carlo simulation of its gates.
 
+mod common;
+
+use common::simulate;
 use ftarm_fta::{Analysis, Budget, Options};
 use serde_json::Value;
 use std::path::Path;
@@ -60,7 +63,7 @@ macro_rules! trees {
 
 trees!(
     baobab1, baobab2, baobab3, cea9601, chinese, das9201, das9202, das9203, das9204, das9205,
-    das9206, das9207, das9208, das9209, das9601, edf9201, edf9202, edf9203, edf9204, edf9205,
+    das9206, das9207, das9208, das9209, das9601, das9701, edf9201, edf9202, edf9203, edf9204, edf9205,
     edf9206, edfpa14b, edfpa14o, edfpa14p, edfpa14q, edfpa14r, edfpa15b, edfpa15o, edfpa15p,
     edfpa15q, edfpa15r, elf9601, ftr10, isp9601, isp9602, isp9603, isp9604, isp9605, isp9606,
     isp9607, jbd9601,
@@ -79,21 +82,23 @@ fn every_reached_tree_has_a_test() {
     );
 }
 
+/// das9701 (992 negated events under 2 226 gates): the exact P(top) from the BDD against an
+/// estimate that uses no BDD at all, a seeded Monte Carlo simulation of its gate graph
+/// (`common/simulate.rs`): 2²² trials, so σ = √(P(1 − P)/n) ≈ 1.3·10⁻⁴, and the BDD's value
+/// must lie within 4σ of the estimate.
 #[test]
-fn das9701_is_refused_by_the_node_budget_not_by_memory() {
-    // Not reached (see the JSON): with a small budget the refusal is immediate and clean.
+fn das9701_agrees_with_a_simulation_of_its_gates() {
     let path = Path::new(DATA).join("das9701.xml");
     let tree = ftarm_fta::load_path(&path, &Budget::default()).expect("loads");
-    let o = Options {
-        budget: Budget {
-            max_bdd_nodes: 200_000,
-            ..Budget::default()
-        },
-        ..Options::default()
-    };
-    let e = Analysis::new(tree, o).unwrap_err();
+    let top = tree.top_gate(None).expect("top");
+    let trials = 1u64 << 22;
+    let hits = simulate::simulate(&tree, top, 8760.0, (trials / 64) as usize, 9701);
+    let a = Analysis::new(tree, Options::default()).expect("BDD");
+    let estimate = hits as f64 / trials as f64;
+    let sigma = (estimate * (1.0 - estimate) / trials as f64).sqrt();
+    let p = a.probability();
     assert!(
-        e.to_string().starts_with("budget exceeded: BDD nodes"),
-        "{e}"
+        (p - estimate).abs() < 4.0 * sigma,
+        "P(top) = {p}, simulated {estimate} ± {sigma}"
     );
 }
