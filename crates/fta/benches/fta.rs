@@ -12,6 +12,7 @@
 //! ```
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use ftarm_fta::build::Heuristic;
 use ftarm_fta::{Analysis, Budget, Options};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
@@ -25,7 +26,18 @@ fn aralia(name: &str) -> PathBuf {
 
 fn analyse(paths: &[&Path]) -> Analysis {
     let tree = ftarm_fta::load_mef_files(paths, &Budget::default()).expect("tree loads");
-    Analysis::new(tree, Options::default()).expect("BDD within budget")
+    // das9701 is built under SCRAM's topological order (docs/fta.md), the others under the
+    // default depth-first order.
+    let das9701 = paths.iter().any(|p| p.ends_with("das9701.xml"));
+    let options = Options {
+        order: if das9701 {
+            Heuristic::Topological
+        } else {
+            Heuristic::default()
+        },
+        ..Options::default()
+    };
+    Analysis::new(tree, options).expect("BDD within budget")
 }
 
 fn all_reached() -> Vec<PathBuf> {

@@ -13,6 +13,7 @@
 mod common;
 
 use common::simulate;
+use ftarm_fta::build::Heuristic;
 use ftarm_fta::{Analysis, Budget, Options};
 use serde_json::Value;
 use std::path::Path;
@@ -27,6 +28,18 @@ fn expected() -> Vec<Value> {
     v["trees"].as_array().expect("trees").clone()
 }
 
+/// The options of a tree's analysis: the default, or the variable order its `order` names.
+fn options(t: &Value) -> Options {
+    let order = match t["order"].as_str() {
+        Some("topological") => Heuristic::Topological,
+        _ => Heuristic::default(),
+    };
+    Options {
+        order,
+        ..Options::default()
+    }
+}
+
 fn check(name: &str) {
     let all = expected();
     let t = all
@@ -36,7 +49,7 @@ fn check(name: &str) {
     assert!(t["not_reached"].is_null(), "{name} is marked not reached");
     let path = Path::new(DATA).join(format!("{name}.xml"));
     let tree = ftarm_fta::load_path(&path, &Budget::default()).expect("loads");
-    let a = Analysis::new(tree, Options::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let a = Analysis::new(tree, options(t)).unwrap_or_else(|e| panic!("{name}: {e}"));
     let p = a.probability();
     let want = t["p_expected"].as_f64().expect("p_expected");
     // The README gives 6 significant digits.
@@ -93,7 +106,11 @@ fn das9701_agrees_with_a_simulation_of_its_gates() {
     let top = tree.top_gate(None).expect("top");
     let trials = 1u64 << 22;
     let hits = simulate::simulate(&tree, top, 8760.0, (trials / 64) as usize, 9701);
-    let a = Analysis::new(tree, Options::default()).expect("BDD");
+    let o = Options {
+        order: Heuristic::Topological,
+        ..Options::default()
+    };
+    let a = Analysis::new(tree, o).expect("BDD");
     let estimate = hits as f64 / trials as f64;
     let sigma = (estimate * (1.0 - estimate) / trials as f64).sqrt();
     let p = a.probability();
