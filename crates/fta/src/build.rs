@@ -106,8 +106,10 @@ fn distinct(v: Vec<usize>) -> Vec<usize> {
 
 fn topological_order(tree: &FaultTree, top: usize) -> Order {
     let post = post_order(tree, top);
-    let (mut gate_parents, mut event_parents) =
-        (vec![0u32; tree.gates.len()], vec![0u32; tree.basic_events.len()]);
+    let (mut gate_parents, mut event_parents) = (
+        vec![0u32; tree.gates.len()],
+        vec![0u32; tree.basic_events.len()],
+    );
     let mut leaves = vec![(Vec::new(), Vec::new()); tree.gates.len()];
     for &g in &post {
         let (mut es, mut gs) = (Vec::new(), Vec::new());

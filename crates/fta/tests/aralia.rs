@@ -76,10 +76,10 @@ macro_rules! trees {
 
 trees!(
     baobab1, baobab2, baobab3, cea9601, chinese, das9201, das9202, das9203, das9204, das9205,
-    das9206, das9207, das9208, das9209, das9601, das9701, edf9201, edf9202, edf9203, edf9204, edf9205,
-    edf9206, edfpa14b, edfpa14o, edfpa14p, edfpa14q, edfpa14r, edfpa15b, edfpa15o, edfpa15p,
-    edfpa15q, edfpa15r, elf9601, ftr10, isp9601, isp9602, isp9603, isp9604, isp9605, isp9606,
-    isp9607, jbd9601,
+    das9206, das9207, das9208, das9209, das9601, das9701, edf9201, edf9202, edf9203, edf9204,
+    edf9205, edf9206, edfpa14b, edfpa14o, edfpa14p, edfpa14q, edfpa14r, edfpa15b, edfpa15o,
+    edfpa15p, edfpa15q, edfpa15r, elf9601, ftr10, isp9601, isp9602, isp9603, isp9604, isp9605,
+    isp9606, isp9607, jbd9601,
 );
 
 #[test]

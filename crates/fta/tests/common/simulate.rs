@@ -113,7 +113,10 @@ pub fn simulate(tree: &FaultTree, top: usize, t: f64, words: usize, seed: u64) -
             let v = eval(&tree.gates[g].formula, &ev, &gates, n);
             gates[g][..n].copy_from_slice(&v);
         }
-        hits += gates[top][..n].iter().map(|x| u64::from(x.count_ones())).sum::<u64>();
+        hits += gates[top][..n]
+            .iter()
+            .map(|x| u64::from(x.count_ones()))
+            .sum::<u64>();
         start += n;
     }
     hits
