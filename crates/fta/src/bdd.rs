@@ -156,10 +156,7 @@ impl Table {
         }
         let mut map = vec![u32::MAX; n];
         let mut w = 0usize;
-        for i in 0..n {
-            if !live[i] {
-                continue;
-            }
+        for (i, _) in live.iter().enumerate().filter(|(_, l)| **l) {
             let nd = self.nodes[i];
             self.nodes[w] = if i as u32 <= ONE {
                 nd
