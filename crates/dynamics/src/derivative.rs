@@ -19,7 +19,7 @@ use crate::fault::FaultEffects;
 use crate::forward::solve_in_place;
 use crate::friction::{CoulombFriction, DynamicsOptions, stick_slip_aba, stick_slip_solve};
 use crate::kernel;
-use crate::model::{Data, Model, dispatch};
+use crate::model::{Data, Model, dispatch, work};
 use nalgebra::{DVector, Dim};
 
 /// The voltages the amplifiers output for command `v_cmd` [V]: clamped to ±voltage_limit
@@ -105,15 +105,7 @@ fn derivative_into<D: Dim>(
         return derivative_aba(d, model, data, options, x, v, effects, xdot);
     }
     let (q, qd) = (&x[..n], &x[n..2 * n]);
-    // M = Ia·N² + H and C·θ̇ + g, sharing the joint rotations.
-    terms_into(d, model, data, q, qd, HOut::M);
-    {
-        let m = &mut data.M.as_mut_slice()[..n * n];
-        let ri = &model.reflected_inertia().as_slice()[..n];
-        for j in 0..n {
-            m[j + j * n] += ri[j];
-        }
-    }
+    mass_and_bias(d, model, data, q, qd);
     if options.stops.is_none() && nominal_torques(d, model, data, options, effects, qd, v, false) {
         // Nominal arm, no joint in the stick band: θ̈ = M⁻¹τ with τ in `data.qdd`.
         data.chol.as_mut_slice()[..n * n].copy_from_slice(&data.M.as_slice()[..n * n]);
@@ -136,6 +128,39 @@ fn derivative_into<D: Dim>(
     xdot[..n].copy_from_slice(qd);
     xdot[n..].copy_from_slice(data.qdd.as_slice());
     Ok(())
+}
+
+/// M = Ia·N² + H into `data.M` and C·θ̇ + g into `data.nle` at size `d`, sharing the joint
+/// rotations. With the memo of a simulated arm ([`crate::model::MassMemo`]) and θ unchanged
+/// bit for bit since the last call, M and the rotations are the memo's (the same numbers) and
+/// only the Newton–Euler passes run.
+#[inline(always)]
+fn mass_and_bias<D: Dim>(d: D, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
+    let n = d.value();
+    if let Some(memo) = &data.memo
+        && memo.holds(q)
+    {
+        memo.restore(&mut data.sn, &mut data.cs, data.M.as_mut_slice());
+        kernel::ne_passes(
+            d,
+            &model.links,
+            &mut work!(data),
+            model.gravity(),
+            Some(qd),
+            None,
+            data.nle.as_mut_slice(),
+        );
+        return;
+    }
+    terms_into(d, model, data, q, qd, HOut::M);
+    let m = &mut data.M.as_mut_slice()[..n * n];
+    let ri = &model.reflected_inertia().as_slice()[..n];
+    for j in 0..n {
+        m[j + j * n] += ri[j];
+    }
+    if let Some(memo) = &mut data.memo {
+        memo.store(q, &data.sn, &data.cs, data.M.as_slice());
+    }
 }
 
 /// [`state_derivative`] by the articulated-body algorithm at size `d` (no acceleration fault:

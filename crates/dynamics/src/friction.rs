@@ -252,10 +252,7 @@ pub(crate) fn stick_slip_solve<D: Dim>(
         }
         let k = idx.len();
         reduced_system(n, m, stuck, idx, tau, target, rhs, chol);
-        if k > 0 {
-            ldlt_in_place(chol, k, n)?;
-            ldlt_solve(chol, k, n, &mut rhs[..k]);
-        }
+        factor_solve(chol, k, n, rhs)?;
         for i in 0..n {
             if stuck[i] {
                 qdd[i] = target[i];
@@ -282,6 +279,32 @@ pub(crate) fn stick_slip_solve<D: Dim>(
         };
         slip(s, stuck, level, qd, fric, tau);
     }
+}
+
+/// Factors the reduced matrix of `k` free joints in `chol` (leading dimension `n`) and solves
+/// for `rhs[..k]` in place: [`ldlt_in_place`] and [`ldlt_solve`] at a literal size for
+/// k ≤ 7, so that at a fixed n (the 5–7-joint instances) the loops unroll as the full solve's
+/// do, where a run-time k keeps every loop and bounds check; the same arithmetic either way.
+#[inline(always)]
+fn factor_solve(chol: &mut [f64], k: usize, n: usize, rhs: &mut [f64]) -> Result<()> {
+    macro_rules! at {
+        ($k:expr) => {{
+            ldlt_in_place(chol, $k, n)?;
+            ldlt_solve(chol, $k, n, &mut rhs[..$k]);
+        }};
+    }
+    match k {
+        0 => {}
+        1 => at!(1),
+        2 => at!(2),
+        3 => at!(3),
+        4 => at!(4),
+        5 => at!(5),
+        6 => at!(6),
+        7 => at!(7),
+        _ => at!(k),
+    }
+    Ok(())
 }
 
 /// The reduced system M_FF·θ̈_F = τ_F − M_FS·a_S over the free joints `idx`: its matrix into

@@ -409,6 +409,73 @@ pub struct Data {
     pub(crate) target: DVector<f64>,
     pub(crate) idx: Vec<usize>,
     pub(crate) ab: Vec<AbLink>,
+    /// The mass matrix of the last joint angles, for a simulated arm ([`MassMemo`]); `None`
+    /// (the default) on every `Data` but a [`crate::SimulatedArm`]'s.
+    pub(crate) memo: Option<MassMemo>,
+}
+
+/// M(θ) = Ia·N² + H(θ) and the joint sines and cosines of the last θ [`crate::state_derivative`]
+/// formed them at, so that a later call at the same θ (bit for bit) reuses them instead of
+/// running the CRBA again: the same numbers, since they are a function of θ alone.
+///
+/// This is exact work that the RK4 stages repeat when the arm rests: once every joint sticks
+/// (Karnopp), its speed decays as e^(−t/τ) and after a few tens of milliseconds h·θ̇ falls
+/// below half an ulp of θ, so that every stage, substep and tick is at the same θ bit for bit
+/// and only C·θ̇ + g (which moves with θ̇) has to be formed again. Kept only where one model
+/// goes with one `Data` for good (the simulated arm owns both), because the key is θ alone.
+#[derive(Debug, Clone)]
+pub(crate) struct MassMemo {
+    /// Whether the entries below hold a θ yet.
+    valid: bool,
+    /// θ [rad], compared bit for bit (−0.0 is not 0.0: sin differs).
+    q: Vec<f64>,
+    sn: Vec<f64>,
+    cs: Vec<f64>,
+    /// M(θ), column-major n×n [kg·m²].
+    m: Vec<f64>,
+}
+
+impl MassMemo {
+    fn new(n: usize) -> Self {
+        Self {
+            valid: false,
+            q: vec![0.0; n],
+            sn: vec![0.0; n],
+            cs: vec![0.0; n],
+            m: vec![0.0; n * n],
+        }
+    }
+
+    /// Whether the memo holds θ = `q` (the first n entries, bit for bit).
+    #[inline(always)]
+    pub(crate) fn holds(&self, q: &[f64]) -> bool {
+        let n = self.q.len();
+        self.valid
+            && q[..n]
+                .iter()
+                .zip(&self.q)
+                .fold(true, |eq, (a, b)| eq & (a.to_bits() == b.to_bits()))
+    }
+
+    /// Restores the sines, cosines and M of the memo's θ into `sn`, `cs` and `m`.
+    #[inline(always)]
+    pub(crate) fn restore(&self, sn: &mut [f64], cs: &mut [f64], m: &mut [f64]) {
+        let n = self.q.len();
+        sn[..n].copy_from_slice(&self.sn);
+        cs[..n].copy_from_slice(&self.cs);
+        m[..n * n].copy_from_slice(&self.m);
+    }
+
+    /// Keeps θ = `q` with its sines, cosines and M.
+    #[inline(always)]
+    pub(crate) fn store(&mut self, q: &[f64], sn: &[f64], cs: &[f64], m: &[f64]) {
+        let n = self.q.len();
+        self.q.copy_from_slice(&q[..n]);
+        self.sn.copy_from_slice(&sn[..n]);
+        self.cs.copy_from_slice(&cs[..n]);
+        self.m.copy_from_slice(&m[..n * n]);
+        self.valid = true;
+    }
 }
 
 impl Data {
@@ -447,7 +514,15 @@ impl Data {
             target: DVector::zeros(n),
             idx: Vec::with_capacity(n),
             ab: vec![AbLink::ZERO; n],
+            memo: None,
         }
+    }
+
+    /// The same scratch with the mass-matrix memo ([`MassMemo`]) on: only for a `Data` that
+    /// serves one model for good (the simulated arm's).
+    pub(crate) fn with_mass_memo(mut self) -> Self {
+        self.memo = Some(MassMemo::new(self.sn.len()));
+        self
     }
 }
 

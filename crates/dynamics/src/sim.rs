@@ -87,7 +87,8 @@ impl SimulatedArm {
             Integrator::Rk4 { .. } => Default::default(),
         };
         let mut arm = Self {
-            data: Data::new(&model),
+            // The arm owns its model and scratch for good: the mass-matrix memo is safe.
+            data: Data::new(&model).with_mass_memo(),
             options,
             faults,
             effects: FaultEffects::nominal(n),
@@ -586,4 +587,40 @@ pub fn simulate(
         record(arm, &mut series);
     }
     Ok(series)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::equilibrium_voltage;
+    use ftarm_kinematics::Robot;
+
+    /// The mass-matrix memo changes no bit: an arm coming to rest under Karnopp friction (its
+    /// joints stick, and θ then stays the same bit for bit, where the memo serves every stage)
+    /// follows the same trajectory, bit for bit, as the same arm without the memo.
+    #[test]
+    fn mass_memo_changes_no_bit() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/sirts.json");
+        let model = Arc::new(Model::new(&Robot::from_file(path).unwrap()).unwrap());
+        let q0 = [0.3, -0.5, 0.8, 0.2, -0.4];
+        let qd0 = [0.05, -0.03, 0.02, 0.04, -0.05];
+        let v = equilibrium_voltage(&model, &mut Data::new(&model), &q0).unwrap();
+        let opts = SimOptions::default();
+        let mut with = SimulatedArm::new(model.clone(), &q0, &qd0, FaultSet::new(), opts).unwrap();
+        let mut without = with.clone();
+        without.data.memo = None;
+        let mut frozen_ticks = 0;
+        for _ in 0..400 {
+            let before = with.q().to_vec();
+            with.advance(v.as_slice(), 1e-3).unwrap();
+            without.advance(v.as_slice(), 1e-3).unwrap();
+            let bits = |a: &SimulatedArm| a.state().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&with), bits(&without), "t = {}", with.t());
+            if before.iter().zip(with.q()).all(|(a, b)| a.to_bits() == b.to_bits()) {
+                frozen_ticks += 1;
+            }
+        }
+        // The memo's own path ran: the arm rested with θ unchanged bit for bit.
+        assert!(frozen_ticks > 100, "θ frozen over {frozen_ticks} ticks only");
+    }
 }

@@ -172,6 +172,9 @@ pub struct FaultObserver {
     /// Σ of the stage velocities and accelerations with the RK4 weights.
     acc_q: DVector<f64>,
     acc_v: DVector<f64>,
+    /// The θ̂ at which `data` holds M(θ̂) and its factor, when `m_valid` (see [`Self::step`]).
+    m_at: DVector<f64>,
+    m_valid: bool,
 }
 
 impl FaultObserver {
@@ -213,7 +216,9 @@ impl FaultObserver {
             vs: zero.clone(),
             k: zero.clone(),
             acc_q: zero.clone(),
-            acc_v: zero,
+            acc_v: zero.clone(),
+            m_at: zero,
+            m_valid: false,
         })
     }
 
@@ -273,12 +278,30 @@ impl FaultObserver {
             self.tau_in[j] = self.input_gain[j] * v[j].clamp(-self.v_max[j], self.v_max[j]);
         }
         // The model at the corrected estimate serves both τ̂_f = M·d̂ and the first RK4 stage.
-        actuated_terms(
-            &self.model,
-            &mut self.data,
-            self.q.as_slice(),
-            self.qd.as_slice(),
-        );
+        // At rest θ̂ can stay the same bit for bit from one sample to the next: then `data`
+        // still holds M(θ̂) and its factor (nothing else writes them), and only C·θ̇ + g, the
+        // same Newton–Euler pass as in `actuated_terms`, is formed again: the same numbers.
+        let same_m = self.m_valid
+            && self
+                .m_at
+                .iter()
+                .zip(self.q.iter())
+                .fold(true, |eq, (a, b)| eq & (a.to_bits() == b.to_bits()));
+        if same_m {
+            nonlinear_effects(
+                &self.model,
+                &mut self.data,
+                self.q.as_slice(),
+                self.qd.as_slice(),
+            );
+        } else {
+            actuated_terms(
+                &self.model,
+                &mut self.data,
+                self.q.as_slice(),
+                self.qd.as_slice(),
+            );
+        }
         self.out.m.copy_from(&self.data.M);
         self.out.q.copy_from(&self.q);
         self.out.qd.copy_from(&self.qd);
@@ -287,7 +310,13 @@ impl FaultObserver {
         // held; (θ, θ̂̇) of the start stay in self.q, self.qd until the end. The weighted sums
         // are accumulated in the order v₀ + 2v₁ + 2v₂ + v₃.
         let h = self.dt;
-        factor_mass_matrix(&self.model, &mut self.data)?;
+        if !same_m {
+            // Forgotten first, so that a failed factorisation leaves no stale memo.
+            self.m_valid = false;
+            factor_mass_matrix(&self.model, &mut self.data)?;
+            self.m_at.copy_from(&self.q);
+            self.m_valid = true;
+        }
         self.vs.copy_from(&self.qd);
         self.accel_at_data(); // k1 at (θ̂, θ̂̇)
         self.acc_q.copy_from(&self.qd);
