@@ -616,11 +616,18 @@ mod tests {
             without.advance(v.as_slice(), 1e-3).unwrap();
             let bits = |a: &SimulatedArm| a.state().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&with), bits(&without), "t = {}", with.t());
-            if before.iter().zip(with.q()).all(|(a, b)| a.to_bits() == b.to_bits()) {
+            if before
+                .iter()
+                .zip(with.q())
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+            {
                 frozen_ticks += 1;
             }
         }
         // The memo's own path ran: the arm rested with θ unchanged bit for bit.
-        assert!(frozen_ticks > 100, "θ frozen over {frozen_ticks} ticks only");
+        assert!(
+            frozen_ticks > 100,
+            "θ frozen over {frozen_ticks} ticks only"
+        );
     }
 }
