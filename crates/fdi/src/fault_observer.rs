@@ -281,12 +281,7 @@ impl FaultObserver {
         // At rest θ̂ can stay the same bit for bit from one sample to the next: then `data`
         // still holds M(θ̂) and its factor (nothing else writes them), and only C·θ̇ + g, the
         // same Newton–Euler pass as in `actuated_terms`, is formed again: the same numbers.
-        let same_m = self.m_valid
-            && self
-                .m_at
-                .iter()
-                .zip(self.q.iter())
-                .fold(true, |eq, (a, b)| eq & (a.to_bits() == b.to_bits()));
+        let same_m = self.holds_m_at_q();
         if same_m {
             nonlinear_effects(
                 &self.model,
@@ -342,6 +337,16 @@ impl FaultObserver {
             self.qd[j] += self.acc_v[j] * (h / 6.0);
         }
         Ok(&self.out)
+    }
+
+    /// Whether `data` holds M and its factor at the current θ̂ (bit for bit).
+    fn holds_m_at_q(&self) -> bool {
+        self.m_valid
+            && self
+                .m_at
+                .iter()
+                .zip(self.q.iter())
+                .fold(true, |eq, (a, b)| eq & (a.to_bits() == b.to_bits()))
     }
 
     /// `self.k` = θ̈ = M⁻¹·(τ_in − N²·Fv·θ̇ − b − N·Fs·tanh(θ̇/σ)) + d̂ at the stage velocity
