@@ -97,8 +97,9 @@ def main(quick=False, out=None):
     log = ftarm.read_csv(log_path, column_map)
     print(log)
 
-    # 3. Replay through the monitor (a dict of arrays: pandas.DataFrame-ready per column).
-    replayed = ftarm.replay(robot, log)
+    # 3. Replay through the voltage-level monitor (the log holds the commanded voltages and no
+    #    velocities; a dict of arrays: pandas.DataFrame-ready per column).
+    replayed = ftarm.replay_voltage(robot, log)
     k = int(np.argmax(replayed["alarm"])) if replayed["alarm"].any() else None
     if k is None:
         print("no alarm raised")

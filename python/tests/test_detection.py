@@ -54,7 +54,7 @@ def stuck_run(robot, t_fault=0.3):
 
 def test_monitor_flags_the_stuck_amplifier(paper_arm):
     run = stuck_run(paper_arm)
-    mon = ftarm.Monitor(paper_arm, 1e-3)
+    mon = ftarm.VoltageMonitor(paper_arm, 1e-3)
     mon.reset(run["q"][0], np.zeros(5))
     first = None
     for k, t in enumerate(run["t"]):

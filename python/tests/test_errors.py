@@ -18,6 +18,9 @@ CRATE_ERRORS = [
     "FmeaError",
     "AccommodationError",
     "LogError",
+    "IdentError",
+    "FtaError",
+    "ReportError",
 ]
 
 
@@ -103,6 +106,27 @@ def test_non_finite_input_is_the_crate_error(ur5):
         ftarm.rnea(ur5, q, np.zeros(6), np.zeros(6))
     with pytest.raises(ftarm.KinematicsError, match=r"^joint 3: value NaN is not finite$"):
         ur5.fk(q)
+
+
+@pytest.mark.parametrize("states", [50, 3000])  # one thread, and rayon's chunks
+def test_a_stack_raises_the_error_of_its_first_failing_state(ur5, states):
+    """The stacked call checks each chunk's rows in one scan: the error is still the one the
+    single call at the first failing state raises (its arguments in order)."""
+    rng = np.random.default_rng(1)
+    q, qd, qdd = (rng.normal(size=(states, 6)) for _ in range(3))
+    k = states - 20
+    qdd[k, 0] = np.inf
+    qd[k, 5] = np.nan
+    q[k + 5, 1] = np.nan
+    with pytest.raises(ftarm.DynamicsError) as single:
+        ftarm.rnea(ur5, q[k], qd[k], qdd[k])
+    assert str(single.value) == "qd[5] = NaN is not finite"
+    with pytest.raises(ftarm.DynamicsError, match=r"^qd\[5\] = NaN is not finite$"):
+        ftarm.rnea(ur5, q, qd, qdd)
+    with pytest.raises(ftarm.DynamicsError, match=r"^q\[1\] = NaN is not finite$"):
+        ftarm.gravity(ur5, q)
+    with pytest.raises(ftarm.DynamicsError, match=r"^q\[1\] = NaN is not finite$"):
+        ftarm.crba(ur5, q)
 
 
 def test_bad_fmea_names_the_row(tmp_path):

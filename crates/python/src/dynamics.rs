@@ -4,7 +4,7 @@
 //! rayon's threads from `PARALLEL_MIN` states).
 
 use crate::arrays::{In, Rows, out_mats, out_rows, rows, same_rows};
-use crate::errors::{IntoPy, OrRaise};
+use crate::errors::OrRaise;
 use crate::robot::Robot;
 use ftarm_dynamics::{
     Data, DynamicsError, DynamicsOptions, FaultEffects, FaultSet, Model, SimOptions, SimulatedArm,
@@ -17,58 +17,116 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// Stacks of at least this many states are split over rayon's threads (`RAYON_NUM_THREADS`),
-/// in chunks of `CHUNK` states with one scratch each; smaller ones run on the calling thread.
+/// in chunks of `CHUNK` states, one scratch per rayon job; smaller ones run on the calling
+/// thread.
 const PARALLEL_MIN: usize = 1024;
-/// States per parallel chunk (one `Data` scratch per chunk).
+/// States per parallel chunk.
 const CHUNK: usize = 256;
 
-/// The per-state work: model, scratch, the input rows, the output row to fill.
-type RowFn<'f, E> =
-    dyn Fn(&Model, &mut Data, &[&[f64]], &mut [f64]) -> Result<(), E> + Send + Sync + 'f;
+/// The `A` (n,) / (T, n) arguments of one call, checked for shape and for one row count.
+struct Batch<'a, const A: usize> {
+    names: [&'static str; A],
+    rows: [Rows<'a>; A],
+    /// Whether every value must be finite (checked per chunk, before its states run).
+    check_finite: bool,
+}
 
-/// Runs `f` on states `first..` of `inputs`, one output row of `width` each into `out`.
-fn run_rows<E>(
+impl<const A: usize> Batch<'_, A> {
+    fn states(&self) -> usize {
+        self.rows[0].rows
+    }
+
+    /// The first state in `first..first + count` holding a value that is not finite, and the
+    /// error that state's own checks raise (its arguments in order): one vectorised scan per
+    /// argument over the chunk's contiguous rows, instead of a check per state.
+    fn first_non_finite(&self, first: usize, count: usize) -> Option<(usize, DynamicsError)> {
+        let mut found: Option<(usize, usize, usize)> = None; // (state, argument, offset)
+        for (a, r) in self.rows.iter().enumerate() {
+            let w = r.width;
+            let Some(p) = first_bad(&r.data[first * w..(first + count) * w]) else {
+                continue;
+            };
+            if found.is_none_or(|(k, _, _)| p / w < k) {
+                found = Some((p / w, a, p));
+            }
+        }
+        found.map(|(k, a, p)| {
+            let r = &self.rows[a];
+            let error = DynamicsError::NonFiniteInput {
+                what: self.names[a].into(),
+                index: p % r.width,
+                value: r.data[first * r.width + p],
+            };
+            (k, error)
+        })
+    }
+}
+
+/// The offset of the first value of `v` that is not finite: blocks are or-reduced without a
+/// branch (the compiler vectorises them), the offending block alone is searched.
+fn first_bad(v: &[f64]) -> Option<usize> {
+    const BLOCK: usize = 32;
+    v.chunks(BLOCK).enumerate().find_map(|(i, c)| {
+        let bad = c.iter().fold(false, |acc, x| acc | !x.is_finite());
+        bad.then(|| i * BLOCK + c.iter().position(|x| !x.is_finite()).unwrap_or(0))
+    })
+}
+
+/// Runs `f` on states `first..` of `batch`, one output row of `width` each into `out`; the
+/// error is that of the first failing state.
+fn run_rows<F, const A: usize>(
     model: &Model,
     data: &mut Data,
-    inputs: &[&Rows<'_>],
+    batch: &Batch<'_, A>,
     first: usize,
     width: usize,
     out: &mut [f64],
-    f: &RowFn<'_, E>,
-) -> Result<(), E> {
-    let mut args: Vec<&[f64]> = Vec::with_capacity(inputs.len());
-    for (i, o) in out.chunks_exact_mut(width).enumerate() {
-        args.clear();
-        args.extend(inputs.iter().map(|r| r.row(first + i)));
-        f(model, data, &args, o)?;
+    f: &F,
+) -> Result<(), DynamicsError>
+where
+    F: Fn(&Model, &mut Data, [&[f64]; A], &mut [f64]) -> Result<(), DynamicsError>,
+{
+    let count = out.len() / width;
+    let stop = if batch.check_finite {
+        batch.first_non_finite(first, count)
+    } else {
+        None
+    };
+    let upto = stop.as_ref().map_or(count, |(k, _)| *k);
+    for (i, o) in out[..upto * width].chunks_exact_mut(width).enumerate() {
+        let k = first + i;
+        f(model, data, std::array::from_fn(|a| batch.rows[a].row(k)), o)?;
     }
-    Ok(())
+    stop.map_or(Ok(()), |(_, e)| Err(e))
 }
 
-/// Runs `f` on every state of `inputs` (same row counts), each writing `width` outputs, with
-/// the GIL released for a stack. An error is that of the first failing state.
-fn each_row<E: IntoPy + Send>(
+/// Runs `f` on every state of `batch`, each writing `width` outputs, with the GIL released
+/// once for a whole stack. An error is that of the first failing state.
+fn each_row<F, const A: usize>(
     py: Python<'_>,
     robot: &Robot,
-    inputs: &[&Rows<'_>],
+    batch: &Batch<'_, A>,
     width: usize,
-    f: &RowFn<'_, E>,
-) -> PyResult<Vec<f64>> {
+    f: F,
+) -> PyResult<Vec<f64>>
+where
+    F: Fn(&Model, &mut Data, [&[f64]; A], &mut [f64]) -> Result<(), DynamicsError> + Sync,
+{
     use rayon::prelude::*;
-    let t = inputs[0].rows;
+    let t = batch.states();
     let model = robot.model()?;
     let mut out = vec![0.0; t * width];
-    let work = |out: &mut [f64]| -> PyResult<Result<(), E>> {
+    let work = |out: &mut [f64]| -> PyResult<Result<(), DynamicsError>> {
         if t < PARALLEL_MIN {
-            return robot.with_data(|m, d| run_rows(m, d, inputs, 0, width, out, f));
+            return robot.with_data(|m, d| run_rows(m, d, batch, 0, width, out, &f));
         }
-        let results: Vec<Result<(), E>> = out
+        let results: Vec<Result<(), DynamicsError>> = out
             .par_chunks_mut(CHUNK * width)
             .enumerate()
-            .map(|(c, chunk)| {
-                let mut data = Data::new(model);
-                run_rows(model, &mut data, inputs, c * CHUNK, width, chunk, f)
-            })
+            .map_init(
+                || Data::new(model),
+                |data, (c, chunk)| run_rows(model, data, batch, c * CHUNK, width, chunk, &f),
+            )
             .collect();
         Ok(results.into_iter().collect())
     };
@@ -83,41 +141,59 @@ fn each_row<E: IntoPy + Send>(
     Ok(out)
 }
 
-/// The (n,) / (T, n) arguments `named`, checked for shape and for one row count.
-fn inputs<'a>(named: &'a [(&str, &In<'_>)], n: usize) -> PyResult<Vec<Rows<'a>>> {
+/// The (n,) / (T, n) arguments `named` (of width n), checked for shape and for one row count.
+fn batch<'a, const A: usize>(
+    named: [(&'static str, &'a In<'_>); A],
+    n: usize,
+    check_finite: bool,
+) -> PyResult<Batch<'a, A>> {
     let rs: Vec<Rows<'a>> = named
         .iter()
         .map(|(name, a)| rows(name, a, n))
         .collect::<PyResult<_>>()?;
     let pairs: Vec<(&str, &Rows<'_>)> = named.iter().map(|(nm, _)| *nm).zip(rs.iter()).collect();
     same_rows(&pairs)?;
-    Ok(rs)
+    let rows: [Rows<'a>; A] = rs
+        .try_into()
+        .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("argument count"))?;
+    Ok(Batch {
+        names: named.map(|(nm, _)| nm),
+        rows,
+        check_finite,
+    })
 }
 
-fn vec_out(
+/// Vectors out, (n,) or (T, n): `f` per state, its arguments all finite.
+fn vec_out<F, const A: usize>(
     py: Python<'_>,
     robot: &Robot,
-    named: &[(&str, &In<'_>)],
-    f: &RowFn<'_, DynamicsError>,
-) -> PyResult<Py<PyAny>> {
+    named: [(&'static str, &In<'_>); A],
+    check_finite: bool,
+    f: F,
+) -> PyResult<Py<PyAny>>
+where
+    F: Fn(&Model, &mut Data, [&[f64]; A], &mut [f64]) -> Result<(), DynamicsError> + Sync,
+{
     let n = robot.dof();
-    let rs = inputs(named, n)?;
-    let refs: Vec<&Rows<'_>> = rs.iter().collect();
-    let out = each_row(py, robot, &refs, n, f)?;
-    out_rows(py, out, rs[0].rows, rs[0].stacked)
+    let b = batch(named, n, check_finite)?;
+    let out = each_row(py, robot, &b, n, f)?;
+    out_rows(py, out, b.states(), b.rows[0].stacked)
 }
 
-fn mat_out(
+/// Matrices out, (n, n) or (T, n, n): `f` per state, its arguments all finite.
+fn mat_out<F, const A: usize>(
     py: Python<'_>,
     robot: &Robot,
-    named: &[(&str, &In<'_>)],
-    f: &RowFn<'_, DynamicsError>,
-) -> PyResult<Py<PyAny>> {
+    named: [(&'static str, &In<'_>); A],
+    f: F,
+) -> PyResult<Py<PyAny>>
+where
+    F: Fn(&Model, &mut Data, [&[f64]; A], &mut [f64]) -> Result<(), DynamicsError> + Sync,
+{
     let n = robot.dof();
-    let rs = inputs(named, n)?;
-    let refs: Vec<&Rows<'_>> = rs.iter().collect();
-    let out = each_row(py, robot, &refs, n * n, f)?;
-    out_mats(py, out, rs[0].rows, n, n, rs[0].stacked)
+    let b = batch(named, n, true)?;
+    let out = each_row(py, robot, &b, n * n, f)?;
+    out_mats(py, out, b.states(), n, n, b.rows[0].stacked)
 }
 
 /// `m` into `o` in row-major order (numpy's), from nalgebra's column-major.
@@ -127,17 +203,6 @@ fn write_row_major(o: &mut [f64], m: &nalgebra::DMatrix<f64>) {
         for j in 0..c {
             o[i * c + j] = m[(i, j)];
         }
-    }
-}
-
-fn finite(what: &str, v: &[f64]) -> Result<(), DynamicsError> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(DynamicsError::NonFiniteInput {
-            what: what.into(),
-            index: i,
-            value: v[i],
-        }),
-        None => Ok(()),
     }
 }
 
@@ -154,18 +219,11 @@ pub fn rnea(
     qd: In<'_>,
     qdd: In<'_>,
 ) -> PyResult<Py<PyAny>> {
-    vec_out(
-        py,
-        robot,
-        &[("q", &q), ("qd", &qd), ("qdd", &qdd)],
-        &|m, d, a, o| {
-            finite("q", a[0])?;
-            finite("qd", a[1])?;
-            finite("qdd", a[2])?;
-            o.copy_from_slice(rs_rnea(m, d, a[0], a[1], a[2]).as_slice());
-            Ok(())
-        },
-    )
+    let named = [("q", &q), ("qd", &qd), ("qdd", &qdd)];
+    vec_out(py, robot, named, true, |m, d, [q, qd, qdd], o| {
+        o.copy_from_slice(rs_rnea(m, d, q, qd, qdd).as_slice());
+        Ok(())
+    })
 }
 
 /// Nonlinear effects C(q, q̇)·q̇ + g(q) [N·m] (RNEA with q̈ = 0).
@@ -173,10 +231,8 @@ pub fn rnea(
 /// Pinocchio: `pin.nonLinearEffects(model, data, q, v)`; RTB: `robot.rne(q, qd, 0)`.
 #[pyfunction]
 pub fn nle(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<PyAny>> {
-    vec_out(py, robot, &[("q", &q), ("qd", &qd)], &|m, d, a, o| {
-        finite("q", a[0])?;
-        finite("qd", a[1])?;
-        o.copy_from_slice(nonlinear_effects(m, d, a[0], a[1]).as_slice());
+    vec_out(py, robot, [("q", &q), ("qd", &qd)], true, |m, d, [q, qd], o| {
+        o.copy_from_slice(nonlinear_effects(m, d, q, qd).as_slice());
         Ok(())
     })
 }
@@ -186,9 +242,8 @@ pub fn nle(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<
 /// Pinocchio: `pin.computeGeneralizedGravity(model, data, q)`; RTB: `robot.gravload(q)`.
 #[pyfunction]
 pub fn gravity(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
-    vec_out(py, robot, &[("q", &q)], &|m, d, a, o| {
-        finite("q", a[0])?;
-        o.copy_from_slice(rs_gravity(m, d, a[0]).as_slice());
+    vec_out(py, robot, [("q", &q)], true, |m, d, [q], o| {
+        o.copy_from_slice(rs_gravity(m, d, q).as_slice());
         Ok(())
     })
 }
@@ -201,9 +256,8 @@ pub fn gravity(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> 
 /// RTB: `robot.inertia(q)` with Jm = 0.
 #[pyfunction]
 pub fn crba(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
-    mat_out(py, robot, &[("q", &q)], &|m, d, a, o| {
-        finite("q", a[0])?;
-        write_row_major(o, rs_crba(m, d, a[0]));
+    mat_out(py, robot, [("q", &q)], |m, d, [q], o| {
+        write_row_major(o, rs_crba(m, d, q));
         Ok(())
     })
 }
@@ -213,9 +267,8 @@ pub fn crba(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
 #[pyfunction]
 #[pyo3(signature = (robot, q, actuated=false))]
 pub fn inertia(py: Python<'_>, robot: &Robot, q: In<'_>, actuated: bool) -> PyResult<Py<PyAny>> {
-    mat_out(py, robot, &[("q", &q)], &move |m, d, a, o| {
-        finite("q", a[0])?;
-        write_row_major(o, rs_crba(m, d, a[0]));
+    mat_out(py, robot, [("q", &q)], move |m, d, [q], o| {
+        write_row_major(o, rs_crba(m, d, q));
         if actuated {
             let n = m.dof();
             for j in 0..n {
@@ -231,10 +284,8 @@ pub fn inertia(py: Python<'_>, robot: &Robot, q: In<'_>, actuated: bool) -> PyRe
 /// Pinocchio: `pin.computeCoriolisMatrix(model, data, q, v)`; RTB: `robot.coriolis(q, qd)`.
 #[pyfunction]
 pub fn coriolis(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<PyAny>> {
-    mat_out(py, robot, &[("q", &q), ("qd", &qd)], &|m, d, a, o| {
-        finite("q", a[0])?;
-        finite("qd", a[1])?;
-        write_row_major(o, coriolis_matrix(m, d, a[0], a[1]));
+    mat_out(py, robot, [("q", &q), ("qd", &qd)], |m, d, [q, qd], o| {
+        write_row_major(o, coriolis_matrix(m, d, q, qd));
         Ok(())
     })
 }
@@ -251,15 +302,11 @@ pub fn aba(
     qd: In<'_>,
     tau: In<'_>,
 ) -> PyResult<Py<PyAny>> {
-    vec_out(
-        py,
-        robot,
-        &[("q", &q), ("qd", &qd), ("tau", &tau)],
-        &|m, d, a, o| {
-            o.copy_from_slice(rs_aba(m, d, a[0], a[1], a[2])?.as_slice());
-            Ok(())
-        },
-    )
+    let named = [("q", &q), ("qd", &qd), ("tau", &tau)];
+    vec_out(py, robot, named, false, |m, d, [q, qd, tau], o| {
+        o.copy_from_slice(rs_aba(m, d, q, qd, tau)?.as_slice());
+        Ok(())
+    })
 }
 
 /// Forward dynamics q̈ = H⁻¹(τ − C·q̇ − g) [rad/s²] by CRBA and an LDLᵀ solve (the same
@@ -274,15 +321,11 @@ pub fn forward_dynamics(
     qd: In<'_>,
     tau: In<'_>,
 ) -> PyResult<Py<PyAny>> {
-    vec_out(
-        py,
-        robot,
-        &[("q", &q), ("qd", &qd), ("tau", &tau)],
-        &|m, d, a, o| {
-            o.copy_from_slice(rs_fd(m, d, a[0], a[1], a[2])?.as_slice());
-            Ok(())
-        },
-    )
+    let named = [("q", &q), ("qd", &qd), ("tau", &tau)];
+    vec_out(py, robot, named, false, |m, d, [q, qd, tau], o| {
+        o.copy_from_slice(rs_fd(m, d, q, qd, tau)?.as_slice());
+        Ok(())
+    })
 }
 
 /// A fault list (dicts as in the scenario files, e.g. `{"type": "locked", "joint": 2,
@@ -317,13 +360,20 @@ pub fn state_derivative(
     let xs = rows("x", &x, 2 * n)?;
     let vs = rows("v", &v, n)?;
     same_rows(&[("x", &xs), ("v", &vs)])?;
+    let (states, stacked) = (xs.rows, xs.stacked);
+    let b = Batch {
+        names: ["x", "v"],
+        rows: [xs, vs],
+        // The kernel checks its inputs itself (and names them).
+        check_finite: false,
+    };
     let mut effects = FaultEffects::nominal(n);
     set.effects_at(t, &mut effects);
     let opts = DynamicsOptions::default();
-    let out = each_row(py, robot, &[&xs, &vs], 2 * n, &|m, d, a, o| {
-        rs_sd(m, d, &opts, a[0], a[1], &effects, o)
+    let out = each_row(py, robot, &b, 2 * n, |m, d, [x, v], o| {
+        rs_sd(m, d, &opts, x, v, &effects, o)
     })?;
-    out_rows(py, out, xs.rows, xs.stacked)
+    out_rows(py, out, states, stacked)
 }
 
 enum Voltage {

@@ -38,6 +38,14 @@ create_exception!(
     "ftarm_accommodation::AccommodationError."
 );
 create_exception!(ftarm, LogError, FtarmError, "ftarm_log::LogError.");
+create_exception!(ftarm, IdentError, FtarmError, "ftarm_ident::IdentError.");
+create_exception!(ftarm, FtaError, FtarmError, "ftarm_fta::FtaError.");
+create_exception!(
+    ftarm,
+    ReportError,
+    FtarmError,
+    "ftarm_report::ReportError (an output or a check of the report crate)."
+);
 create_exception!(
     ftarm,
     ShapeError,
@@ -67,6 +75,33 @@ map_err!(ftarm_fdi::FdiError, FdiError);
 map_err!(ftarm_fmea::FmeaError, FmeaError);
 map_err!(ftarm_accommodation::AccommodationError, AccommodationError);
 map_err!(ftarm_log::LogError, LogError);
+map_err!(ftarm_ident::IdentError, IdentError);
+map_err!(ftarm_fta::FtaError, FtaError);
+
+impl IntoPy for ftarm_report::ReportError {
+    /// The CLI's one line (every context and cause), as the exception of the crate the error
+    /// came from (`ReportError` for the report crate's own).
+    fn py_err(self) -> PyErr {
+        use ftarm_report::ReportError as R;
+        let msg = self.line();
+        let mut e = &self;
+        while let R::Context { source, .. } = e {
+            e = source;
+        }
+        match e {
+            R::Kinematics(_) => KinematicsError::new_err(msg),
+            R::Dynamics(_) => DynamicsError::new_err(msg),
+            R::Control(_) => ControlError::new_err(msg),
+            R::Fdi(_) => FdiError::new_err(msg),
+            R::Log(_) => LogError::new_err(msg),
+            R::Fmea(_) => FmeaError::new_err(msg),
+            R::Accommodation(_) => AccommodationError::new_err(msg),
+            R::Ident(_) => IdentError::new_err(msg),
+            R::Fta(_) => FtaError::new_err(msg),
+            _ => ReportError::new_err(msg),
+        }
+    }
+}
 
 impl IntoPy for ftarm_kinematics::KinematicsError {
     /// A non-converged IK also carries its best configuration as `best_q` (a list [rad]).
@@ -108,6 +143,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FmeaError", py.get_type::<FmeaError>())?;
     m.add("AccommodationError", py.get_type::<AccommodationError>())?;
     m.add("LogError", py.get_type::<LogError>())?;
+    m.add("IdentError", py.get_type::<IdentError>())?;
+    m.add("FtaError", py.get_type::<FtaError>())?;
+    m.add("ReportError", py.get_type::<ReportError>())?;
     m.add("ShapeError", py.get_type::<ShapeError>())?;
     Ok(())
 }

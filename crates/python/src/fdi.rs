@@ -1,7 +1,9 @@
-//! Fault detection (ftarm-fdi) and the logs it reads (ftarm-log): the online `Monitor`, a
-//! replay of a whole log, the log readers and the campaign runner.
+//! Fault detection (ftarm-fdi) and the logs it reads (ftarm-log): the voltage-level
+//! `VoltageMonitor` of the simulated arm and its replay, the log readers and the campaign
+//! runner. The momentum monitor on measured q, q̇, τ (`Monitor`, `replay`) is in
+//! [`crate::momentum`].
 
-use crate::arrays::{In, vector};
+use crate::arrays::{In, shape_error, vector};
 use crate::convert::{from_py, to_py};
 use crate::errors::{FdiError as PyFdiError, OrRaise};
 use crate::robot::Robot;
@@ -38,21 +40,18 @@ fn noise_of(py: Python<'_>, noise: Option<&Bound<'_, PyAny>>) -> PyResult<NoiseO
     })
 }
 
-/// The online fault monitor of ftarm-fdi as it is: fault-torque observer on the actuated
-/// model, decision channels (torque and innovation, per joint), persistent alarms and the
-/// GLR isolator. It takes the measured positions and the commanded amplifier voltages.
-///
-/// Not yet here: a monitor driven by logged joint torques, `step(q, qd, tau)` (another
-/// change to ftarm-fdi); until then `replay` turns a logged torque or current into the
-/// voltage through the robot's actuator model.
+/// The paper's voltage-level fault monitor (ftarm-fdi's `Monitor`): fault-torque observer on
+/// the actuated model, decision channels (torque and innovation, per joint), persistent
+/// alarms and the GLR isolator. It takes the measured positions and the commanded amplifier
+/// voltages; for measured q, q̇ and τ use `Monitor` (the momentum observer).
 #[pyclass(module = "ftarm")]
-pub struct Monitor {
+pub struct VoltageMonitor {
     inner: ftarm_fdi::Monitor,
     n: usize,
 }
 
 #[pymethods]
-impl Monitor {
+impl VoltageMonitor {
     /// A monitor of `robot` (actuated) sampled every `dt` [s]. `options` (a dict or JSON
     /// text of MonitorOptions) default to the model's scales, fixed threshold 1,
     /// persistence 2; `noise` ({"quantise": bool, "gaussian_std_rad": σ}) is what the
@@ -169,8 +168,76 @@ fn rows_py(py: Python<'_>, data: Vec<f64>, t: usize, n: usize) -> PyResult<Py<Py
     Ok(a.into_pyarray(py).into_any().unbind())
 }
 
+impl Log {
+    /// The table read.
+    pub fn table(&self) -> &Table {
+        &self.table
+    }
+}
+
 #[pymethods]
 impl Log {
+    /// A log from arrays (e.g. a pandas DataFrame's columns): `t` (T,) [s], `q` (T, n) [rad],
+    /// `qd` (T, n) [rad/s] or None, `input` (T, n) or None, in the unit of `input_kind`
+    /// ("torque" [N·m], "current" [A], "voltage" [V]); `joints` the n joint names (default
+    /// joint1…jointn; the monitor and `identify` need the robot's). Checked as the readers
+    /// check a file: finite values, time strictly increasing (an exact repeat is dropped).
+    #[staticmethod]
+    #[pyo3(signature = (t, q, qd=None, input=None, input_kind="torque", joints=None))]
+    fn from_arrays(
+        t: In<'_>,
+        q: In<'_>,
+        qd: Option<In<'_>>,
+        input: Option<In<'_>>,
+        input_kind: &str,
+        joints: Option<Vec<String>>,
+    ) -> PyResult<Log> {
+        let t = t.as_array().iter().copied().collect::<Vec<f64>>();
+        let len = t.len();
+        let n = match (&joints, q.shape()) {
+            (Some(j), _) => j.len(),
+            (None, [_, w]) => *w,
+            (None, s) => return Err(shape_error("q", "(T, n)", s)),
+        };
+        let want = format!("({len}, {n})");
+        let cols = |name: &str, a: &In<'_>| -> PyResult<Vec<f64>> {
+            if a.shape() != [len, n] {
+                return Err(shape_error(name, &want, a.shape()));
+            }
+            Ok(a.as_array().iter().copied().collect())
+        };
+        let q = cols("q", &q)?;
+        let qd = qd.map(|a| cols("qd", &a)).transpose()?;
+        let inp = input.map(|a| cols("input", &a)).transpose()?;
+        let kind = inp.as_ref().map(|_| kind_of(input_kind)).transpose()?;
+        let joints = joints.unwrap_or_else(|| (1..=n).map(|j| format!("joint{j}")).collect());
+        let mut b = ftarm_log::Builder::new(
+            std::path::Path::new("arrays"),
+            "t",
+            joints,
+            qd.is_some(),
+            kind,
+            Budget::default(),
+        );
+        b.reserve(len);
+        let mut row = ftarm_log::Row::sized(n, qd.is_some(), kind.is_some());
+        for k in 0..len {
+            let r = k * n..(k + 1) * n;
+            row.t = t[k];
+            row.q.copy_from_slice(&q[r.clone()]);
+            if let Some(v) = &qd {
+                row.qd.copy_from_slice(&v[r.clone()]);
+            }
+            if let Some(v) = &inp {
+                row.input.copy_from_slice(&v[r]);
+            }
+            b.push(&|| format!("sample {k}"), &row).or_raise()?;
+        }
+        Ok(Log {
+            table: b.finish().or_raise()?,
+        })
+    }
+
     /// Joint names, in column order.
     #[getter]
     fn joints(&self) -> Vec<String> {
@@ -466,7 +533,7 @@ fn run_replay(
     Ok(r)
 }
 
-/// Replays a whole log through the Monitor (GIL released): the logged input is turned into
+/// Replays a whole log through the `VoltageMonitor` (GIL released): the logged input is turned into
 /// the amplifier voltage by the robot's actuator model (torque/(N·Kc·K), current/K), the
 /// period is the log's median step. The log's joints must be the robot's, in order.
 /// Returns a dict of arrays (pandas-friendly): t (T,), tau_f, innovation, torque_alarm,
@@ -474,7 +541,7 @@ fn run_replay(
 /// diagnoses and events.
 #[pyfunction]
 #[pyo3(signature = (robot, log, options=None, noise=None))]
-pub fn replay<'py>(
+pub fn replay_voltage<'py>(
     py: Python<'py>,
     robot: &Robot,
     log: &Log,

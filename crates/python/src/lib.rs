@@ -14,6 +14,9 @@ mod dynamics;
 mod errors;
 mod fdi;
 mod fmea;
+mod fta;
+mod ident;
+mod momentum;
 mod robot;
 
 use pyo3::prelude::*;
@@ -23,7 +26,9 @@ use pyo3::prelude::*;
 fn _ftarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<robot::Robot>()?;
-    m.add_class::<fdi::Monitor>()?;
+    m.add_class::<momentum::Monitor>()?;
+    m.add_class::<fdi::VoltageMonitor>()?;
+    m.add_class::<fta::FaultTree>()?;
     m.add_class::<fdi::Log>()?;
     m.add_class::<fmea::Fmea>()?;
     m.add_class::<accommodation::Supervisor>()?;
@@ -47,7 +52,9 @@ fn _ftarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(fdi::read_csv, m)?,
         wrap_pyfunction!(fdi::read_franka, m)?,
         wrap_pyfunction!(fdi::read_ros2, m)?,
-        wrap_pyfunction!(fdi::replay, m)?,
+        wrap_pyfunction!(fdi::replay_voltage, m)?,
+        wrap_pyfunction!(momentum::replay, m)?,
+        wrap_pyfunction!(ident::identify, m)?,
         wrap_pyfunction!(fdi::campaign, m)?,
         wrap_pyfunction!(accommodation::locked_ik, m)?,
     ];
