@@ -1,16 +1,15 @@
 """Instruction counts of the stacked ftarm.rnea per state, load-independent (valgrind's
-callgrind), for the Panda (n = 7). Runs one stacked call over T states after a warm-up call;
-callgrind counts only inside the binding's rnea entry point (--toggle-collect), so Python's
-start-up and the array set-up are not counted.
+callgrind), for the Panda (n = 7): one stacked call over T states (default 3000: split over
+rayon's threads, as the 10 000 of bench_rnea.py are).
 
-    valgrind --tool=callgrind --toggle-collect='*__pyfunction_rnea*' \\
-        --callgrind-out-file=/tmp/cg.rnea VENV/bin/python bench/python/callgrind_rnea.py 6144
-    callgrind_annotate /tmp/cg.rnea | head -30
+    valgrind --tool=callgrind --callgrind-out-file=/tmp/cg.rnea \\
+        VENV/bin/python bench/python/callgrind_rnea.py 3000
+    callgrind_annotate --inclusive=yes /tmp/cg.rnea | grep -E 'run_rows|rnea::rnea|consume_iter'
 
-Two runs with different T, both ≥ 1024 (the stacks rayon splits; e.g. 2048 and 6144), give
-the per-state count as the difference over the difference in T, free of the call's fixed
-cost (the thread pool's start among it). Under callgrind every thread runs in
-turn, so the count is the total over rayon's threads (thread time, not wall time).
+Divide by T: the inclusive count of the binding's `run_rows` is the per-state loop (kernel and
+glue), that of `ftarm_dynamics::rnea::rnea` the kernel alone, rayon's `consume_iter` adds the
+per-job scratch. Under callgrind the threads run in turn, so the counts are totals over
+rayon's threads (thread time, not wall time).
 """
 
 import sys
@@ -24,7 +23,7 @@ ROBOTS = Path(__file__).resolve().parents[2] / "fixtures" / "robots"
 
 
 def main():
-    t = int(sys.argv[1]) if len(sys.argv) > 1 else 6144
+    t = int(sys.argv[1]) if len(sys.argv) > 1 else 3000
     robot = ftarm.Robot.from_file(ROBOTS / "panda.json")
     rng = np.random.default_rng(2009)
     lim = robot.limits

@@ -95,7 +95,12 @@ where
     let upto = stop.as_ref().map_or(count, |(k, _)| *k);
     for (i, o) in out[..upto * width].chunks_exact_mut(width).enumerate() {
         let k = first + i;
-        f(model, data, std::array::from_fn(|a| batch.rows[a].row(k)), o)?;
+        f(
+            model,
+            data,
+            std::array::from_fn(|a| batch.rows[a].row(k)),
+            o,
+        )?;
     }
     stop.map_or(Ok(()), |(_, e)| Err(e))
 }
@@ -231,10 +236,16 @@ pub fn rnea(
 /// Pinocchio: `pin.nonLinearEffects(model, data, q, v)`; RTB: `robot.rne(q, qd, 0)`.
 #[pyfunction]
 pub fn nle(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<PyAny>> {
-    vec_out(py, robot, [("q", &q), ("qd", &qd)], true, |m, d, [q, qd], o| {
-        o.copy_from_slice(nonlinear_effects(m, d, q, qd).as_slice());
-        Ok(())
-    })
+    vec_out(
+        py,
+        robot,
+        [("q", &q), ("qd", &qd)],
+        true,
+        |m, d, [q, qd], o| {
+            o.copy_from_slice(nonlinear_effects(m, d, q, qd).as_slice());
+            Ok(())
+        },
+    )
 }
 
 /// Generalised gravity g(q) [N·m].

@@ -86,7 +86,7 @@ impl IntoPy for ftarm_report::ReportError {
         let msg = self.line();
         let mut e = &self;
         while let R::Context { source, .. } = e {
-            e = source;
+            e = source.as_ref();
         }
         match e {
             R::Kinematics(_) => KinematicsError::new_err(msg),

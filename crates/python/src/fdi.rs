@@ -192,8 +192,10 @@ impl Log {
         input_kind: &str,
         joints: Option<Vec<String>>,
     ) -> PyResult<Log> {
+        let [len] = *t.shape() else {
+            return Err(shape_error("t", "(T,)", t.shape()));
+        };
         let t = t.as_array().iter().copied().collect::<Vec<f64>>();
-        let len = t.len();
         let n = match (&joints, q.shape()) {
             (Some(j), _) => j.len(),
             (None, [_, w]) => *w,

@@ -15,9 +15,10 @@ use std::path::{Path, PathBuf};
 /// file's name in front.
 fn with_name(name: &str, e: FtaError) -> PyErr {
     match e {
-        FtaError::Io { .. } | FtaError::Xml { .. } | FtaError::Json { .. } | FtaError::Element { .. } => {
-            PyFtaError::new_err(e.to_string())
-        }
+        FtaError::Io { .. }
+        | FtaError::Xml { .. }
+        | FtaError::Json { .. }
+        | FtaError::Element { .. } => PyFtaError::new_err(e.to_string()),
         e => PyFtaError::new_err(format!("{name}: {e}")),
     }
 }
@@ -99,8 +100,7 @@ impl FaultTree {
                 self.name
             )));
         }
-        Ok(p
-            .enumerate(max_sets)
+        Ok(p.enumerate(max_sets)
             .or_raise()?
             .iter()
             .map(|s| s.iter().map(|l| literal_name(&self.analysis, l)).collect())
@@ -167,7 +167,11 @@ impl FaultTree {
             }
         }
         .map_err(|e| with_name(name, e))?;
-        Self::build(name.to_string(), tree, options(top, mission_time, max_bdd_nodes)?)
+        Self::build(
+            name.to_string(),
+            tree,
+            options(top, mission_time, max_bdd_nodes)?,
+        )
     }
 
     /// The exact top-event probability at the mission time (Shannon decomposition on the BDD).

@@ -196,7 +196,9 @@ impl Inner {
         let obs = MomentumObserver::new(model.clone(), torque, level, &opts).or_raise()?;
         let (channels, persistence) = match th {
             None => return Ok(Inner::Observer(obs)),
-            Some(Thresholds::File(t)) => (t.channels(), settings.persistence.unwrap_or(t.persistence)),
+            Some(Thresholds::File(t)) => {
+                (t.channels(), settings.persistence.unwrap_or(t.persistence))
+            }
             Some(Thresholds::Values(v)) => (v, settings.persistence.unwrap_or(3)),
         };
         let mon = MomentumMonitor::new(obs, &channels, persistence).or_raise()?;
@@ -549,7 +551,13 @@ pub fn replay<'py>(
             ));
         }
     };
-    let settings = Settings::new(model.dof(), gain_per_s, encoder_horizon_s, input_hold, persistence)?;
+    let settings = Settings::new(
+        model.dof(),
+        gain_per_s,
+        encoder_horizon_s,
+        input_hold,
+        persistence,
+    )?;
     let torque = torque_model_of(model, torque_model)?;
     let th = thresholds_of(py, thresholds, model, level)?;
     let mut inner = Inner::build(model, torque, level, &settings, th)?;
