@@ -12,7 +12,7 @@ use ftarm_dynamics::Model;
 use ftarm_fdi::campaign::{CampaignSpec, NoiseOptions};
 use ftarm_fdi::{CampaignSetup, FdiError, MonitorOptions, MonitorSample, RunnerOptions};
 use ftarm_log::{Budget, InputKind, Table};
-use numpy::IntoPyArray;
+use numpy::{IntoPyArray, PyUntypedArrayMethods};
 use numpy::ndarray::Array2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

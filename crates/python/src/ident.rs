@@ -5,7 +5,7 @@ use crate::convert::to_py;
 use crate::errors::{IdentError as PyIdentError, OrRaise};
 use crate::fdi::Log;
 use crate::robot::Robot;
-use ftarm_ident::identify::{self, Options};
+use ftarm_ident::identify::{Options, samples_of};
 use ftarm_ident::{Columns, IdentError};
 use ftarm_log::{NameMap, Table};
 use ftarm_report::identify::{NamedLog, identify_outputs};
@@ -49,7 +49,7 @@ fn named(
         .map(|(i, log)| {
             let name = format!("{role} {}", i + 1);
             let table = in_robot_order(log.table(), &name, robot)?;
-            let samples = identify::samples_of(&table, &name, &opts.prepare).or_raise()?;
+            let samples = samples_of(&table, &name, &opts.prepare).or_raise()?;
             Ok(NamedLog { name, samples })
         })
         .collect()
