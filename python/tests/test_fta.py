@@ -62,7 +62,10 @@ def test_scram_reference(case):
     if "mcs" in case:
         got = sorted(sorted(s) for s in ft.minimal_cut_sets(max_sets=100_000))
         assert got == sorted(sorted(s) for s in case["mcs"])
-    for event, want in case.get("importance", {}).items():
+    # SCRAM's importance of a non-coherent tree is over its prime implicants; the binding's
+    # importance() is over the minimal cut sets, so only the coherent cases are compared.
+    table = {} if case.get("prime_implicants") else case.get("importance", {})
+    for event, want in table.items():
         r = {x["event"]: x for x in ft.importance()}[event]
         occ, mif, cif, dif, raw, rrw = want
         rel = case["importance_rel"]

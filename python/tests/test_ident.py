@@ -54,7 +54,7 @@ def test_the_identified_robot_predicts_held_out_torques(arm, tmp_path):
     rep = r["report"]
     assert 0 < rep["base_parameters"] < rep["standard_parameters"]
     assert [lg["role"] for lg in rep["logs"]] == ["identification", "validation"]
-    assert [lg["log"] for lg in rep["logs"]] == ["log 1", "validation 1"]
+    assert [lg["log"] for lg in rep["logs"]] == ["#1", "validation #1"]
     identified = r["robot"]
     assert identified.n == 3 and identified.names == arm.names
     # Held-out states (another phase, inside the same motion range).
@@ -82,5 +82,5 @@ def test_a_current_log_is_refused_naming_it(arm):
     t = np.arange(3000) / RATE
     q, qd, qdd = motion(t)
     log = ftarm.Log.from_arrays(t, q, qd, np.zeros_like(q), "current", joints=arm.names)
-    with pytest.raises(ftarm.IdentError, match="^log 1: "):
+    with pytest.raises(ftarm.IdentError, match="^log #1: its input is a Current"):
         ftarm.identify(arm, [log])

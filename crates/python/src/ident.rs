@@ -47,7 +47,7 @@ fn named(
     logs.iter()
         .enumerate()
         .map(|(i, log)| {
-            let name = format!("{role} {}", i + 1);
+            let name = format!("{role}#{}", i + 1);
             let table = in_robot_order(log.table(), &name, robot)?;
             let samples = samples_of(&table, &name, &opts.prepare).or_raise()?;
             Ok(NamedLog { name, samples })
@@ -67,7 +67,7 @@ fn named(
 /// Returns a dict: robot (the identified Robot), report (report.json as a dict: base
 /// parameters with least-squares value, σ and consistent value; per-log RMS errors; whether
 /// least squares was consistent), headline (the CLI's lines), files (the names, written to
-/// `out` if given). Logs are named "log 1", …, "validation 1", … in the report.
+/// `out` if given). Logs are named "#1", …, "validation #1", … in the report.
 ///
 /// No Pinocchio/RTB equivalent (Pinocchio gives the regressor:
 /// `computeJointTorqueRegressor`).
@@ -95,8 +95,8 @@ pub fn identify<'py>(
         ..Options::default()
     };
     let rs = &robot.robot;
-    let fit = named(&logs, "log", rs, &opts)?;
-    let check = named(&validate.unwrap_or_default(), "validation", rs, &opts)?;
+    let fit = named(&logs, "", rs, &opts)?;
+    let check = named(&validate.unwrap_or_default(), "validation ", rs, &opts)?;
     let outputs = py
         .detach(|| identify_outputs(rs, &fit, &check, &opts))
         .or_raise()?;
