@@ -5,7 +5,9 @@
 //! [--joint-topic T] [--input-topic T --input torque|current|voltage] [--joint-map MAP]
 //! [--columns MAP] [--torque-model F] [--thresholds T.json] --out DIR [--json]` writes
 //! DIR/alarms.csv, residuals.csv, residuals.svg, encoder.svg and summary.json, whole or not
-//! at all.
+//! at all; `[--input-hold linear|zoh]` says how the input is taken between samples. The log
+//! is streamed and the residuals CSV streamed into a staging file: memory does not grow with
+//! the log.
 //!
 //! `cargo xtask monitor calibrate --log HEALTHY… --robot R --out T.json [--method gumbel|quantile]
 //! [--false-alarms-per-hour λ]` writes the thresholds file and names the joints whose model
@@ -15,7 +17,7 @@
 
 use crate::cli_util::{self, ChainArgs};
 use anyhow::Result;
-use ftarm_fdi::{ThresholdMethod, ThresholdOptions};
+use ftarm_fdi::{InputHold, ThresholdMethod, ThresholdOptions};
 use ftarm_report::monitor::{self, LogFormat, LogSource, MonitorConfig, joint_map, parse_input};
 use std::path::PathBuf;
 
@@ -93,6 +95,15 @@ pub struct ArmArgs {
     /// Observer gain K [1/s] on every joint (a thresholds file carries its own).
     #[arg(long, value_name = "K")]
     pub gain: Option<f64>,
+    /// How the input is taken between samples: linear (the trapezoid rule: a measured torque
+    /// or current) or zoh (the earlier sample held: a digital controller's command). Default
+    /// the thresholds file's, else linear; one calibrated with the other is refused.
+    #[arg(long, value_name = "linear|zoh", value_parser = parse_hold)]
+    pub input_hold: Option<InputHold>,
+}
+
+fn parse_hold(s: &str) -> Result<InputHold, String> {
+    monitor::parse_hold(s).map_err(|e| e.line())
 }
 
 /// Arguments of `monitor`.
@@ -201,17 +212,18 @@ fn monitor(a: MonitorArgs) -> Result<()> {
         thresholds: a.thresholds.clone(),
         gain_per_s: a.arm.gain.unwrap_or(MonitorConfig::default().gain_per_s),
         csv_every: a.csv_every,
+        input_hold: a.arm.input_hold,
     };
-    let run = monitor::run_monitor(&robot, &robot_path, &src, &cfg)?;
     let out = a.out.clone().unwrap_or_default();
-    cli_util::write_set(&out, &run.files)?;
+    // Streams the residuals into a staging file of the output folder: whole or not at all.
+    let run = monitor::monitor_into(&robot, &robot_path, &src, &cfg, &out)?;
     if a.json {
         cli_util::print_json(&run.summary)?;
     } else {
         for line in &run.headline {
             outln!("{line}");
         }
-        outln!("wrote {} files in {}", run.files.len(), out.display());
+        outln!("wrote {} files in {}", run.written.len(), out.display());
     }
     Ok(())
 }
@@ -236,7 +248,10 @@ fn calibrate(c: CalibrateArgs) -> Result<()> {
         &robot_path,
         c.arm.torque_model.as_deref(),
         &sources,
-        c.arm.gain,
+        monitor::ObserverChoice {
+            gain_per_s: c.arm.gain,
+            input_hold: c.arm.input_hold.unwrap_or_default(),
+        },
         &topts,
         c.limit_fraction,
     )?;

@@ -682,3 +682,53 @@ fn an_injected_fault_raises_an_alarm_naming_its_joint_and_channel() {
     let svg = std::fs::read_to_string(out.join("residuals.svg")).unwrap();
     assert!(svg.contains("alarm") && svg.contains("threshold"));
 }
+
+/// `--input-hold`: the MuJoCo UR5 log's input is the controller's command, held over each
+/// millisecond by the simulator. Under the trapezoid rule (`linear`, the default) each step of
+/// the command reads as half its jump of unexplained torque; held (`zoh`) the residual drops
+/// to the model's gap with MuJoCo (docs/fdi.md: 0.89 N·m against 0.2–0.5 mN·m thresholds).
+/// Thresholds calibrated with one hold are refused with the other.
+#[test]
+fn the_input_hold_is_chosen_and_kept_with_the_thresholds() {
+    let dir = scratch("hold");
+    let meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("logs/mujoco/mujoco_ur5.json")).unwrap(),
+    )
+    .unwrap();
+    let map = meta["columns"]["commanded"].as_str().unwrap();
+    let robot = fixture("robots/ur5.json");
+    let (a, b) = (
+        fixture("logs/mujoco/ur5_nominal_a.csv"),
+        fixture("logs/mujoco/ur5_nominal_b.csv"),
+    );
+    let base = ["--robot", &robot, "--log", &a, "--columns", map];
+    let peak = |hold: &str| {
+        let mut args = base.to_vec();
+        args.extend_from_slice(&["--input-hold", hold]);
+        let (s, _) = monitor(&format!("hold-{hold}"), &args);
+        let want = if hold == "zoh" { "zero_order" } else { "linear" };
+        assert_eq!(s["observer"]["input_hold"], want);
+        floats(&s["residual_peak"]).into_iter().fold(0.0, f64::max)
+    };
+    let (linear, zoh) = (peak("linear"), peak("zoh"));
+    assert!(zoh < 0.1 * linear, "peak |r| {zoh} (zoh) against {linear} (linear)");
+    let th = dir.join("T.json");
+    json_of(&ftarm(&[
+        "monitor", "calibrate", "--log", &a, &b, "--columns", map, "--robot", &robot,
+        "--block", "0.05", "--input-hold", "zoh", "--out", th.to_str().unwrap(), "--json",
+    ]));
+    let t = th.to_str().unwrap();
+    let mut args = base.to_vec();
+    args.extend_from_slice(&["--thresholds", t]);
+    let (s, _) = monitor("hold-kept", &args);
+    assert_eq!(s["observer"]["input_hold"], "zero_order");
+    let out = dir.join("out-refused");
+    let mut args = vec!["monitor"];
+    args.extend_from_slice(&base);
+    args.extend_from_slice(&["--thresholds", t, "--input-hold", "linear"]);
+    args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+    assert_one_line_error(&ftarm(&args), &["--input-hold linear", "calibrated", "zoh"]);
+    assert!(!out.exists());
+    let o = ftarm(&["monitor", "--robot", &robot, "--log", &a, "--input-hold", "step"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

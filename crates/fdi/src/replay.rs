@@ -156,12 +156,13 @@ pub fn replay_samples(
         peak_encoder_ratio: vec![0.0; n],
     };
     let mut t0 = None;
+    let mut peaks = vec![0.0; 2 * n];
     while let Some(row) = samples.next_sample()? {
         let (t, k) = (row.t, summary.samples);
         let decision = monitor
             .step(t, &row.q, &row.qd, &row.input)
             .map_err(|e| invalid(format!("log row {k}"), e.to_string()))?;
-        record(monitor, &mut summary);
+        record(monitor, &mut peaks, &mut summary);
         let obs = monitor.observer();
         sink(&ReplaySample {
             index: k,
@@ -179,20 +180,21 @@ pub fn replay_samples(
             format!("{}: no samples", samples.file().display()),
         ));
     }
+    peak_ratios(monitor, &peaks, &mut summary);
     Ok(summary)
 }
 
-/// The peaks and the alarms raised of the monitor's last sample into `summary`.
-fn record(monitor: &MomentumMonitor, summary: &mut ReplaySummary) {
+/// The peaks |r_j| and |e_j| of the monitor's last sample into `peaks` (torque channels then
+/// encoder channels), and the alarms raised into `summary`. The peaks are divided by their
+/// thresholds once, at the end ([`peak_ratios`]): max(|x|)/h is max(|x|/h) bit for bit, since
+/// rounding a quotient is monotonic, and saves 2n divisions a sample.
+fn record(monitor: &MomentumMonitor, peaks: &mut [f64], summary: &mut ReplaySummary) {
     let obs = monitor.observer();
-    let h = monitor.thresholds();
     let n = obs.dof();
-    for j in 0..n {
-        let rt = obs.residual()[j].abs() / h[j];
-        let re = obs.encoder()[j].abs() / h[n + j];
-        summary.peak_torque_ratio[j] = summary.peak_torque_ratio[j].max(rt);
-        summary.peak_encoder_ratio[j] = summary.peak_encoder_ratio[j].max(re);
+    for (p, x) in peaks.iter_mut().zip(obs.residual().iter().chain(obs.encoder())) {
+        *p = p.max(x.abs());
     }
+    let h = monitor.thresholds();
     for (c, o) in monitor.channel_outputs().iter().enumerate() {
         if let Some(e) = o.raised {
             let (joint, channel, x) = if c < n {
@@ -208,6 +210,16 @@ fn record(monitor: &MomentumMonitor, summary: &mut ReplaySummary) {
                 ratio: x.abs() / h[c],
             });
         }
+    }
+}
+
+/// The peaks of [`record`] over their thresholds, into the summary.
+fn peak_ratios(monitor: &MomentumMonitor, peaks: &[f64], summary: &mut ReplaySummary) {
+    let h = monitor.thresholds();
+    let n = summary.peak_torque_ratio.len();
+    for j in 0..n {
+        summary.peak_torque_ratio[j] = peaks[j] / h[j];
+        summary.peak_encoder_ratio[j] = peaks[n + j] / h[n + j];
     }
 }
 
@@ -249,6 +261,82 @@ pub fn feed_calibrator(
             *v = observer.input_torque(j);
         }
         cal.push(t, observer.residual(), observer.encoder(), &tau);
+    }
+    cal.end_log();
+    Ok(())
+}
+
+/// Replays a stream of samples through `observer` alone, from a fresh state (residuals and no
+/// alarm: a first look at a log before thresholds exist), calling `sink` after every sample
+/// (its decision is the empty one). Returns the samples replayed. The stream is checked as
+/// for [`replay_samples`]; memory is bounded whatever the log's length.
+pub fn observe_samples(
+    samples: &mut dyn Samples,
+    observer: &mut MomentumObserver,
+    sink: &mut dyn FnMut(&ReplaySample<'_>),
+) -> Result<usize> {
+    check_signals(
+        samples.joints(),
+        samples.has_qd(),
+        samples.input_kind(),
+        observer,
+    )?;
+    observer.reset();
+    let mut k = 0;
+    while let Some(row) = samples.next_sample()? {
+        observer
+            .step(row.t, &row.q, &row.qd, &row.input)
+            .map_err(|e| invalid(format!("log row {k}"), e.to_string()))?;
+        sink(&ReplaySample {
+            index: k,
+            t: row.t,
+            residual: observer.residual(),
+            encoder: observer.encoder(),
+            decision: MomentumDecision::default(),
+        });
+        k += 1;
+    }
+    if k == 0 {
+        return Err(invalid(
+            "log",
+            format!("{}: no samples", samples.file().display()),
+        ));
+    }
+    Ok(k)
+}
+
+/// Runs one fault-free stream of samples (checked as for [`replay_samples`]) through
+/// `observer` from a fresh state into `cal`, and ends the log there: [`feed_calibrator`] for a
+/// log read one sample at a time, so that calibrating on long logs holds none of them.
+pub fn feed_calibrator_samples(
+    cal: &mut ThresholdCalibrator,
+    samples: &mut dyn Samples,
+    observer: &mut MomentumObserver,
+) -> Result<()> {
+    check_signals(
+        samples.joints(),
+        samples.has_qd(),
+        samples.input_kind(),
+        observer,
+    )?;
+    observer.reset();
+    let mut tau = vec![0.0; samples.joints().len()];
+    let mut k = 0;
+    while let Some(row) = samples.next_sample()? {
+        observer
+            .step(row.t, &row.q, &row.qd, &row.input)
+            .map_err(|e| invalid(format!("row {k}"), e.to_string()))?;
+        for (j, v) in tau.iter_mut().enumerate() {
+            *v = observer.input_torque(j);
+        }
+        cal.push(row.t, observer.residual(), observer.encoder(), &tau);
+        k += 1;
+    }
+    if k == 0 {
+        return Err(invalid(
+            "log",
+            format!("{}: no samples", samples.file().display()),
+        ));
     }
     cal.end_log();
     Ok(())

@@ -1,5 +1,16 @@
 //! Shared CSV plumbing of the text readers (UR RTDE, a CSV with a column map): the header
 //! line, the delimiter, records with their line numbers, and numbers that name their field.
+//!
+//! **Why the records are split here, not by the `csv` crate.** A numeric log's lines hold no
+//! quotes, and the replay of a 1-hour 1 kHz log splits 3.6 M of them: csv-core's general
+//! state machine costs about 15 instructions a byte under callgrind (docs/fdi.md, "Replay
+//! speed"), a split on the delimiter about 4. So a line without a `"` is split on the
+//! delimiter as bytes (no UTF-8 check: a number is checked where it is parsed, and a column
+//! the reader does not use is never looked at); a line with a quote goes to the `csv` crate,
+//! which then also reports a broken quote. The rules are the `csv` crate's as this reader used
+//! them before: lines end at `\n` (a `\r` before it is dropped), an empty line and a line
+//! starting with `#` are skipped, a row with fewer fields than the header is
+//! [`LogError::Truncated`], one with more is [`LogError::Shape`].
 
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader, Read};
@@ -9,15 +20,23 @@ use crate::error::{LogError, clip};
 
 /// Longest header line read [bytes]: a hostile file without newline is not read whole.
 const MAX_HEADER: u64 = 1 << 20;
+/// Longest data line read [bytes], for the same reason.
+const MAX_LINE: u64 = 1 << 20;
 
 /// A CSV stream after its header: column index by name, and records with their line.
 pub(crate) struct CsvStream<R: Read> {
     pub file: PathBuf,
     pub columns: HashMap<String, usize>,
     pub width: usize,
-    reader: csv::Reader<BufReader<R>>,
-    record: csv::StringRecord,
-    line: u64,
+    delimiter: u8,
+    reader: BufReader<R>,
+    /// The current line (without its end), or the `csv` crate's fields of a quoted line.
+    line: Vec<u8>,
+    quoted: Option<csv::ByteRecord>,
+    /// Field k of the current record is `line[fields[k].0..fields[k].1]` (or the quoted
+    /// record's field k).
+    fields: Vec<(usize, usize)>,
+    line_no: u64,
 }
 
 /// `,` if the header has one, else `;` likewise, else a space (UR's record.py).
@@ -36,7 +55,7 @@ fn delimiter_of(header: &str) -> u8 {
 impl<R: Read> CsvStream<R> {
     /// Reads the header line of `input`; the delimiter is taken from it unless given.
     pub fn open(file: &Path, input: R, delimiter: Option<u8>) -> Result<Self, LogError> {
-        let mut buf = BufReader::new(input);
+        let mut buf = BufReader::with_capacity(1 << 16, input);
         let mut header = String::new();
         let io = |source| LogError::Io {
             file: file.to_path_buf(),
@@ -57,19 +76,16 @@ impl<R: Read> CsvStream<R> {
             .trim_end_matches(['\r', '\n'])
             .split(delimiter as char)
             .count();
-        let reader = csv::ReaderBuilder::new()
-            .delimiter(delimiter)
-            .has_headers(false)
-            .flexible(true)
-            .comment(Some(b'#'))
-            .from_reader(buf);
         Ok(CsvStream {
             file: file.to_path_buf(),
             columns,
             width,
-            reader,
-            record: csv::StringRecord::new(),
-            line: 1,
+            delimiter,
+            reader: buf,
+            line: Vec::with_capacity(256),
+            quoted: None,
+            fields: Vec::with_capacity(width + 1),
+            line_no: 1,
         })
     }
 
@@ -86,27 +102,80 @@ impl<R: Read> CsvStream<R> {
 
     /// Where the current record is, as "line N".
     pub fn at(&self) -> String {
-        format!("line {}", self.line)
+        format!("line {}", self.line_no)
     }
 
     /// Reads the next record; false at the end. A short record is [`LogError::Truncated`].
     pub fn next(&mut self) -> Result<bool, LogError> {
-        let more = self
-            .reader
-            .read_record(&mut self.record)
-            .map_err(|source| LogError::Csv {
+        loop {
+            if !self.read_line()? {
+                return Ok(false);
+            }
+            if !(self.line.is_empty() || self.line[0] == b'#') {
+                break;
+            }
+        }
+        if split(&self.line, self.delimiter, &mut self.fields) {
+            self.split_quoted()?;
+        }
+        self.check_width()?;
+        Ok(true)
+    }
+
+    /// The next line into `line`, without its `\n` and a `\r` before it; false at the end.
+    fn read_line(&mut self) -> Result<bool, LogError> {
+        self.line.clear();
+        self.quoted = None;
+        let n = (&mut self.reader)
+            .take(MAX_LINE)
+            .read_until(b'\n', &mut self.line)
+            .map_err(|source| LogError::Io {
                 file: self.file.clone(),
-                at: format!("line {}", self.line + 1),
                 source,
             })?;
-        if !more {
+        if n == 0 {
             return Ok(false);
         }
-        self.line = self
-            .record
-            .position()
-            .map_or(self.line + 1, |p| p.line() + 1);
-        let len = self.record.len();
+        self.line_no += 1;
+        if self.line.last() == Some(&b'\n') {
+            self.line.pop();
+        } else if n as u64 == MAX_LINE {
+            return Err(LogError::Shape {
+                file: self.file.clone(),
+                detail: format!("{}: longer than {MAX_LINE} bytes", self.at()),
+            });
+        }
+        if self.line.last() == Some(&b'\r') {
+            self.line.pop();
+        }
+        Ok(true)
+    }
+
+    /// A line with a quote, split by the `csv` crate.
+    fn split_quoted(&mut self) -> Result<(), LogError> {
+        let mut r = csv::ReaderBuilder::new()
+            .delimiter(self.delimiter)
+            .has_headers(false)
+            .flexible(true)
+            .from_reader(self.line.as_slice());
+        let mut rec = csv::ByteRecord::new();
+        r.read_byte_record(&mut rec)
+            .map_err(|source| LogError::Csv {
+                file: self.file.clone(),
+                at: self.at(),
+                source,
+            })?;
+        self.fields.clear();
+        self.fields
+            .extend((0..rec.len()).filter_map(|k| rec.range(k)).map(|r| (r.start, r.end)));
+        self.quoted = Some(rec);
+        Ok(())
+    }
+
+    /// The record has the header's width: fewer fields is [`LogError::Truncated`] naming the
+    /// first one missing, more is [`LogError::Shape`].
+    fn check_width(&self) -> Result<(), LogError> {
+        let len = self.fields.len();
         if len < self.width {
             // The first field the row lacks, so that the line names it.
             let missing = self.columns.iter().find(|(_, c)| **c == len).map_or_else(
@@ -132,18 +201,27 @@ impl<R: Read> CsvStream<R> {
                 ),
             });
         }
-        Ok(true)
+        Ok(())
+    }
+
+    /// Field `col` of the current record, as bytes.
+    fn field(&self, col: usize) -> &[u8] {
+        let Some(&(a, b)) = self.fields.get(col) else {
+            return b"";
+        };
+        match &self.quoted {
+            Some(rec) => &rec.as_slice()[a..b],
+            None => &self.line[a..b],
+        }
     }
 
     /// Field `col` of the current record as a number; `name` is named in errors.
+    #[inline]
     pub fn number(&self, col: usize, name: &str) -> Result<f64, LogError> {
-        let text = self.record.get(col).unwrap_or("").trim();
-        let value: f64 = text.parse().map_err(|_| LogError::NotANumber {
-            file: self.file.clone(),
-            at: self.at(),
-            field: name.to_string(),
-            text: clip(text),
-        })?;
+        let text = self.field(col);
+        let Some(value) = crate::fastnum::parse(text) else {
+            return Err(self.not_a_number(text, name));
+        };
         if !value.is_finite() {
             return Err(LogError::NotFinite {
                 file: self.file.clone(),
@@ -154,6 +232,59 @@ impl<R: Read> CsvStream<R> {
         }
         Ok(value)
     }
+
+    #[cold]
+    fn not_a_number(&self, text: &[u8], name: &str) -> LogError {
+        LogError::NotANumber {
+            file: self.file.clone(),
+            at: self.at(),
+            field: name.to_string(),
+            text: clip(String::from_utf8_lossy(text).trim()),
+        }
+    }
+}
+
+/// The bytes of `w` equal to zero, as their high bits (exact per byte: no borrow between
+/// bytes, unlike the shorter `(x − 0x01…) & !x & 0x80…`).
+#[inline]
+fn zero_bytes(x: u64) -> u64 {
+    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    !(((x & LOW7).wrapping_add(LOW7)) | x | LOW7)
+}
+
+/// Splits `line` on `delimiter` into `fields` (byte ranges); true if it holds a `"` (then the
+/// `csv` crate splits it instead). Eight bytes at a time: the delimiters' and quotes' positions
+/// of a word by [`zero_bytes`], then one step per delimiter found, instead of a branch per byte.
+fn split(line: &[u8], delimiter: u8, fields: &mut Vec<(usize, usize)>) -> bool {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    let (pd, pq) = (ONES * u64::from(delimiter), ONES * u64::from(b'"'));
+    fields.clear();
+    let mut start = 0;
+    let mut quotes = 0;
+    let mut chunks = line.chunks_exact(8);
+    let mut base = 0;
+    for c in &mut chunks {
+        let w = u64::from_le_bytes(c.try_into().expect("8 bytes"));
+        quotes |= zero_bytes(w ^ pq);
+        let mut m = zero_bytes(w ^ pd);
+        while m != 0 {
+            let i = base + (m.trailing_zeros() / 8) as usize;
+            fields.push((start, i));
+            start = i + 1;
+            m &= m - 1;
+        }
+        base += 8;
+    }
+    for (k, &c) in chunks.remainder().iter().enumerate() {
+        if c == delimiter {
+            fields.push((start, base + k));
+            start = base + k + 1;
+        } else if c == b'"' {
+            quotes = 1;
+        }
+    }
+    fields.push((start, line.len()));
+    quotes != 0
 }
 
 /// Column name → index; an empty name (a trailing delimiter) is skipped, a repeated one is
@@ -178,4 +309,43 @@ fn header_columns(
         }
     }
     Ok(columns)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The word-at-a-time split gives the byte-at-a-time one's fields and quote flag.
+    #[test]
+    fn split_agrees_with_a_plain_split() {
+        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        let alphabet = b",; \t\"-.0123456789e";
+        let mut fields = Vec::new();
+        for len in 0..200 {
+            for _ in 0..20 {
+                let line: Vec<u8> = (0..len)
+                    .map(|_| {
+                        x ^= x << 13;
+                        x ^= x >> 7;
+                        x ^= x << 17;
+                        alphabet[(x % alphabet.len() as u64) as usize]
+                    })
+                    .collect();
+                for d in [b',', b';', b' ', b'\t'] {
+                    let quoted = split(&line, d, &mut fields);
+                    let mut want = Vec::new();
+                    let mut start = 0;
+                    for (i, &c) in line.iter().enumerate() {
+                        if c == d {
+                            want.push((start, i));
+                            start = i + 1;
+                        }
+                    }
+                    want.push((start, line.len()));
+                    assert_eq!(quoted, line.contains(&b'"'), "{line:?}");
+                    assert_eq!(fields, want, "{line:?}");
+                }
+            }
+        }
+    }
 }

@@ -12,7 +12,7 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use crate::error::{LogError, clip};
-use crate::table::{Budget, Builder, InputKind, Row, Table};
+use crate::table::{Budget, Builder, InputKind, Row, RowCheck, Table};
 
 /// The Panda's 7 joints, as its URDF names them (RobotState's index k is joint k+1).
 pub const PANDA_JOINTS: [&str; 7] = [
@@ -86,8 +86,13 @@ impl Lines {
         })
     }
 
-    /// The next non-empty line's number, or None at the end. `field` is named in errors.
-    fn next(&mut self, field: &str) -> Result<Option<f64>, LogError> {
+    /// The next non-empty line's number, or None at the end. `field` (with `[j]` when given)
+    /// is named in errors; nothing is allocated otherwise.
+    fn next(&mut self, field: &str, j: Option<usize>) -> Result<Option<f64>, LogError> {
+        let name = || match j {
+            Some(j) => format!("{field}[{j}]"),
+            None => field.to_string(),
+        };
         loop {
             self.buf.clear();
             // A line is a number: 256 bytes is plenty, and a file without newlines is not
@@ -107,18 +112,19 @@ impl Lines {
             if text.is_empty() {
                 continue;
             }
-            let at = format!("line {}", self.line);
-            let v: f64 = text.parse().map_err(|_| LogError::NotANumber {
-                file: self.file.clone(),
-                at: at.clone(),
-                field: field.to_string(),
-                text: clip(text),
-            })?;
+            let Some(v) = crate::fastnum::parse(text.as_bytes()) else {
+                return Err(LogError::NotANumber {
+                    file: self.file.clone(),
+                    at: format!("line {}", self.line),
+                    field: name(),
+                    text: clip(text),
+                });
+            };
             if !v.is_finite() {
                 return Err(LogError::NotFinite {
                     file: self.file.clone(),
-                    at,
-                    field: field.to_string(),
+                    at: format!("line {}", self.line),
+                    field: name(),
                     value: v,
                 });
             }
@@ -129,7 +135,7 @@ impl Lines {
     /// 7 values of sample `k`, or None if the file ended exactly before it.
     fn vector(&mut self, field: &str, out: &mut [f64], k: usize) -> Result<Option<()>, LogError> {
         for (j, o) in out.iter_mut().enumerate() {
-            match self.next(&format!("{field}[{j}]"))? {
+            match self.next(field, Some(j))? {
                 Some(v) => *o = v,
                 None if j == 0 => return Ok(None),
                 None => {
@@ -145,43 +151,145 @@ impl Lines {
     }
 }
 
-/// Reads the files in lockstep, one sample at a time (nothing but the table is held). Every
-/// file must hold the same number of samples: one that ends early or runs on is
-/// [`LogError::Shape`], naming it. Joints are [`PANDA_JOINTS`].
-pub fn read_franka(files: &FrankaFiles, budget: Budget) -> Result<Table, LogError> {
-    let mut time = Lines::open(&files.time)?;
-    let mut q = Lines::open(&files.q)?;
-    let mut dq = files.dq.as_deref().map(Lines::open).transpose()?;
-    let mut tau = files.tau.as_deref().map(Lines::open).transpose()?;
-    let joints = PANDA_JOINTS.iter().map(|j| (*j).to_string()).collect();
-    let kind = tau.as_ref().map(|_| InputKind::Torque);
-    let mut b = Builder::new(&files.time, "time", joints, dq.is_some(), kind, budget);
-    let mut row = Row::sized(7, dq.is_some(), tau.is_some());
-    let tau_name = match files.tau_is {
-        FrankaTorque::TauJ => "tau_J",
-        FrankaTorque::TauJDesired => "tau_J_d",
-    };
-    for k in 0.. {
-        let t = time.next("time")?;
-        let mut present = vec![q.vector("q", &mut row.q, k)?.is_some()];
-        if let Some(l) = dq.as_mut() {
-            present.push(l.vector("dq", &mut row.qd, k)?.is_some());
+/// The files of one log read in lockstep, a sample at a time.
+struct Lockstep {
+    files: FrankaFiles,
+    time: Lines,
+    q: Lines,
+    dq: Option<Lines>,
+    tau: Option<Lines>,
+    tau_name: &'static str,
+    row: Row,
+    /// Samples read.
+    k: usize,
+}
+
+impl Lockstep {
+    fn open(files: &FrankaFiles) -> Result<Lockstep, LogError> {
+        let time = Lines::open(&files.time)?;
+        let q = Lines::open(&files.q)?;
+        let dq = files.dq.as_deref().map(Lines::open).transpose()?;
+        let tau = files.tau.as_deref().map(Lines::open).transpose()?;
+        let row = Row::sized(7, dq.is_some(), tau.is_some());
+        let tau_name = match files.tau_is {
+            FrankaTorque::TauJ => "tau_J",
+            FrankaTorque::TauJDesired => "tau_J_d",
+        };
+        Ok(Lockstep {
+            files: files.clone(),
+            time,
+            q,
+            dq,
+            tau,
+            tau_name,
+            row,
+            k: 0,
+        })
+    }
+
+    fn kind(&self) -> Option<InputKind> {
+        self.tau.as_ref().map(|_| InputKind::Torque)
+    }
+
+    /// The next sample into `row`; false when every file ended together.
+    fn next(&mut self) -> Result<bool, LogError> {
+        let k = self.k;
+        let t = self.time.next("time", None)?;
+        let mut present = [true; 3];
+        present[0] = self.q.vector("q", &mut self.row.q, k)?.is_some();
+        if let Some(l) = self.dq.as_mut() {
+            present[1] = l.vector("dq", &mut self.row.qd, k)?.is_some();
         }
-        if let Some(l) = tau.as_mut() {
-            present.push(l.vector(tau_name, &mut row.input, k)?.is_some());
+        if let Some(l) = self.tau.as_mut() {
+            present[2] = l.vector(self.tau_name, &mut self.row.input, k)?.is_some();
         }
+        let present = [
+            Some(present[0]),
+            self.dq.as_ref().map(|_| present[1]),
+            self.tau.as_ref().map(|_| present[2]),
+        ];
+        let present: Vec<bool> = present.into_iter().flatten().collect();
         match t {
             Some(_) if present.iter().all(|p| *p) => {}
-            None if present.iter().all(|p| !*p) => break,
-            _ => return Err(shape(files, t.is_some(), &present, k)),
+            None if present.iter().all(|p| !*p) => return Ok(false),
+            _ => return Err(shape(&self.files, t.is_some(), &present, k)),
         }
-        row.t = t.unwrap_or_default();
-        b.push(
-            &|| format!("sample {} (time line {})", k + 1, time.line),
-            &row,
-        )?;
+        self.row.t = t.unwrap_or_default();
+        self.k += 1;
+        Ok(true)
+    }
+
+    /// Where the last sample came from.
+    fn at(&self) -> String {
+        format!("sample {} (time line {})", self.k, self.time.line)
+    }
+}
+
+/// Reads the files in lockstep, one sample at a time (nothing but the table is held). Every
+/// file must hold the same number of samples: one that ends early or runs on is
+/// [`LogError::Shape`], naming it. Joints are [`PANDA_JOINTS`]. To replay a log without
+/// holding it, [`FrankaSamples`].
+pub fn read_franka(files: &FrankaFiles, budget: Budget) -> Result<Table, LogError> {
+    let mut l = Lockstep::open(files)?;
+    let joints = PANDA_JOINTS.iter().map(|j| (*j).to_string()).collect();
+    let (qd, kind) = (l.dq.is_some(), l.kind());
+    let mut b = Builder::new(&files.time, "time", joints, qd, kind, budget);
+    while l.next()? {
+        b.push(&|| l.at(), &l.row)?;
     }
     b.finish()
+}
+
+/// A Franka log read one sample at a time ([`crate::Samples`]): the files are never held,
+/// whatever their length. The checks are [`read_franka`]'s.
+pub struct FrankaSamples {
+    l: Lockstep,
+    joints: Vec<String>,
+    check: RowCheck,
+}
+
+impl FrankaSamples {
+    /// Opens the files of one log.
+    pub fn open(files: &FrankaFiles) -> Result<FrankaSamples, LogError> {
+        let joints: Vec<String> = PANDA_JOINTS.iter().map(|j| (*j).to_string()).collect();
+        Ok(FrankaSamples {
+            l: Lockstep::open(files)?,
+            check: RowCheck::new(&files.time, "time", joints.clone()),
+            joints,
+        })
+    }
+}
+
+impl crate::Samples for FrankaSamples {
+    fn file(&self) -> &Path {
+        &self.l.files.time
+    }
+    fn joints(&self) -> &[String] {
+        &self.joints
+    }
+    fn has_qd(&self) -> bool {
+        self.l.dq.is_some()
+    }
+    fn input_kind(&self) -> Option<InputKind> {
+        self.l.kind()
+    }
+    fn next_sample(&mut self) -> Result<Option<&Row>, LogError> {
+        loop {
+            if !self.l.next()? {
+                return Ok(None);
+            }
+            let l = &self.l;
+            if self.check.accept(&|| l.at(), &l.row)? {
+                return Ok(Some(&self.l.row));
+            }
+        }
+    }
+    fn at(&self) -> String {
+        self.l.at()
+    }
+    fn repeats_dropped(&self) -> usize {
+        self.check.repeats
+    }
 }
 
 /// The error for files that end at different samples: names the first that ended.

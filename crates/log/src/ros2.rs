@@ -24,7 +24,7 @@ use crate::cdr::Cdr;
 use crate::error::LogError;
 use crate::msgdef::JointStatePlan;
 use crate::names::NameMap;
-use crate::table::{Budget, Builder, InputKind, Row, Table};
+use crate::table::{Budget, Builder, InputKind, Row, RowCheck, Table};
 
 pub(crate) const JOINT_STATE: &str = "sensor_msgs/msg/JointState";
 
@@ -197,45 +197,107 @@ fn finish(reader: Option<Reader>, path: &Path) -> Result<Table, LogError> {
 
 /// Reads one sqlite3 storage file into `reader`.
 fn read_db3(file: &Path, opts: &Ros2Options, reader: &mut Option<Reader>) -> Result<(), LogError> {
-    let con = open(file)?;
-    let (topic, name) = joint_topic(file, &con, opts.topic.as_deref())?;
-    let sql = |source| LogError::Sqlite {
-        file: file.to_path_buf(),
-        source,
-    };
-    let schema = schema_text(&con).map_err(sql)?;
-    let decoder = Decoder::new(
-        file,
-        &name,
-        schema.as_ref().map(|(e, t)| (e.as_str(), t.as_str())),
-    )?;
-    let count: i64 = con
-        .query_row(
-            "SELECT count(*) FROM messages WHERE topic_id = ?1",
-            [topic],
-            |r| r.get(0),
-        )
-        .map_err(sql)?;
-    if count as u64 > opts.budget.max_samples as u64 {
+    let mut cur = DbCursor::open(file, opts)?;
+    if cur.count as u64 > opts.budget.max_samples as u64 {
         return Err(LogError::Budget {
             file: file.to_path_buf(),
-            at: format!("{count} messages"),
+            at: format!("{} messages", cur.count),
             limit: opts.budget.max_samples,
         });
     }
-    let mut stmt = con
-        .prepare("SELECT data FROM messages WHERE topic_id = ?1 ORDER BY timestamp, id")
-        .map_err(sql)?;
-    let mut rows = stmt.query([topic]).map_err(sql)?;
-    let mut k = 0usize;
-    while let Some(r) = rows.next().map_err(sql)? {
-        k += 1;
-        let data: Vec<u8> = r.get(0).map_err(sql)?;
-        let at = format!("message {k}");
-        let js = decoder.decode(file, &at, &data)?;
-        push(reader, file, &at, &js, opts, count as usize)?;
+    while let Some((at, js)) = cur.next()? {
+        push(reader, file, &at, &js, opts, cur.count)?;
     }
     Ok(())
+}
+
+/// Messages held at once by a [`DbCursor`]: the bounded look-ahead of a streamed sqlite bag.
+const DB_PAGE: i64 = 2048;
+
+/// The JointState messages of one sqlite3 storage file, in (timestamp, id) order, fetched
+/// [`DB_PAGE`] at a time (each page a query resuming after the last row read, so that no
+/// statement outlives a call and at most one page is held).
+pub(crate) struct DbCursor {
+    file: PathBuf,
+    con: rusqlite::Connection,
+    topic: i64,
+    decoder: Decoder,
+    /// Messages of the topic in the file.
+    pub(crate) count: usize,
+    page: std::collections::VecDeque<Vec<u8>>,
+    last: (i64, i64),
+    end: bool,
+    /// Messages read.
+    k: usize,
+}
+
+impl DbCursor {
+    pub(crate) fn open(file: &Path, opts: &Ros2Options) -> Result<DbCursor, LogError> {
+        let con = open(file)?;
+        let (topic, name) = joint_topic(file, &con, opts.topic.as_deref())?;
+        let sql = |source| LogError::Sqlite {
+            file: file.to_path_buf(),
+            source,
+        };
+        let schema = schema_text(&con).map_err(sql)?;
+        let decoder = Decoder::new(
+            file,
+            &name,
+            schema.as_ref().map(|(e, t)| (e.as_str(), t.as_str())),
+        )?;
+        let count: i64 = con
+            .query_row(
+                "SELECT count(*) FROM messages WHERE topic_id = ?1",
+                [topic],
+                |r| r.get(0),
+            )
+            .map_err(sql)?;
+        Ok(DbCursor {
+            file: file.to_path_buf(),
+            con,
+            topic,
+            decoder,
+            count: usize::try_from(count).unwrap_or(0),
+            page: std::collections::VecDeque::new(),
+            last: (i64::MIN, i64::MIN),
+            end: false,
+            k: 0,
+        })
+    }
+
+    /// The next page of messages after `last`.
+    fn fetch(&mut self) -> Result<(), rusqlite::Error> {
+        let mut stmt = self.con.prepare_cached(
+            "SELECT timestamp, id, data FROM messages WHERE topic_id = ?1 AND timestamp >= ?2 \
+             AND (timestamp > ?2 OR id > ?3) ORDER BY timestamp, id LIMIT ?4",
+        )?;
+        let mut rows = stmt.query(rusqlite::params![self.topic, self.last.0, self.last.1, DB_PAGE])?;
+        let mut got = 0;
+        while let Some(r) = rows.next()? {
+            self.last = (r.get(0)?, r.get(1)?);
+            self.page.push_back(r.get(2)?);
+            got += 1;
+        }
+        self.end = got < DB_PAGE;
+        Ok(())
+    }
+
+    /// The next message, decoded, with where it was read ("message k"); `None` at the end.
+    pub(crate) fn next(&mut self) -> Result<Option<(String, JointState)>, LogError> {
+        if self.page.is_empty() && !self.end {
+            self.fetch().map_err(|source| LogError::Sqlite {
+                file: self.file.clone(),
+                source,
+            })?;
+        }
+        let Some(data) = self.page.pop_front() else {
+            return Ok(None);
+        };
+        self.k += 1;
+        let at = format!("message {}", self.k);
+        let js = self.decoder.decode(&self.file, &at, &data)?;
+        Ok(Some((at, js)))
+    }
 }
 
 /// Hands one decoded message to the table being built (made on the first message, whose
@@ -351,16 +413,20 @@ pub(crate) fn no_joint_states<'a>(
     }
 }
 
-/// Matches each message's names to the table's joints and builds the table.
-pub(crate) struct Reader {
-    b: Builder,
+/// Matches each message's names to the model's joints, into one reused row.
+pub(crate) struct Matcher {
     joints: Vec<String>,
+    /// The names of the last message matched, and where each joint is among them.
+    names: Option<Vec<String>>,
+    index: Vec<usize>,
     row: Row,
     qd: bool,
+    effort: bool,
 }
 
-impl Reader {
-    fn new(file: &Path, opts: &Ros2Options, first: &JointState) -> Reader {
+impl Matcher {
+    /// The joints asked for (`opts.joints`), else the first message's names (renamed).
+    fn new(opts: &Ros2Options, first: &JointState) -> Matcher {
         let joints: Vec<String> = if opts.joints.is_empty() {
             first
                 .name
@@ -372,28 +438,50 @@ impl Reader {
         };
         let qd = !first.velocity.is_empty();
         let n = joints.len();
-        let b = Builder::new(
-            file,
-            "header.stamp",
-            joints.clone(),
-            qd,
-            opts.effort,
-            opts.budget,
-        );
-        Reader {
-            b,
+        Matcher {
             joints,
+            names: None,
+            index: Vec::new(),
             row: Row::sized(n, qd, opts.effort.is_some()),
             qd,
+            effort: opts.effort.is_some(),
         }
     }
 
-    fn push(
+    /// Where each joint is in the messages named as `js` is (a driver sends the same names
+    /// in every message: the match is made again only when they change).
+    fn index_of(
         &mut self,
         file: &Path,
         at: &str,
         js: &JointState,
-        opts: &Ros2Options,
+        names: &NameMap,
+    ) -> Result<(), LogError> {
+        let renamed: Vec<&str> = js.name.iter().map(|n| names.apply(n)).collect();
+        self.index.clear();
+        for want in &self.joints {
+            let Some(i) = renamed.iter().position(|n| n == want) else {
+                self.names = None;
+                return Err(LogError::MissingJoint {
+                    file: file.to_path_buf(),
+                    at: at.into(),
+                    joint: want.clone(),
+                    found: renamed.join(", "),
+                });
+            };
+            self.index.push(i);
+        }
+        self.names = Some(js.name.clone());
+        Ok(())
+    }
+
+    /// `js`, read at `at`, into `row` by joint name.
+    fn fill(
+        &mut self,
+        file: &Path,
+        at: &str,
+        js: &JointState,
+        names: &NameMap,
     ) -> Result<(), LogError> {
         let cdr = |field: &str, detail: String| LogError::Cdr {
             file: file.to_path_buf(),
@@ -405,31 +493,183 @@ impl Reader {
         for (field, v, need) in [
             ("position", &js.position, true),
             ("velocity", &js.velocity, self.qd),
-            ("effort", &js.effort, opts.effort.is_some()),
+            ("effort", &js.effort, self.effort),
         ] {
             if need && v.len() != m {
                 return Err(cdr(field, format!("{} values for {m} names", v.len())));
             }
         }
-        let renamed: Vec<&str> = js.name.iter().map(|n| opts.names.apply(n)).collect();
-        for (j, want) in self.joints.iter().enumerate() {
-            let Some(i) = renamed.iter().position(|n| n == want) else {
-                return Err(LogError::MissingJoint {
-                    file: file.to_path_buf(),
-                    at: at.into(),
-                    joint: want.clone(),
-                    found: renamed.join(", "),
-                });
-            };
+        if self.names.as_ref() != Some(&js.name) {
+            self.index_of(file, at, js, names)?;
+        }
+        for (j, &i) in self.index.iter().enumerate() {
             self.row.q[j] = js.position[i];
             if self.qd {
                 self.row.qd[j] = js.velocity[i];
             }
-            if opts.effort.is_some() {
+            if self.effort {
                 self.row.input[j] = js.effort[i];
             }
         }
         self.row.t = js.stamp;
-        self.b.push(&|| at.to_string(), &self.row)
+        Ok(())
+    }
+}
+
+/// Matches each message's names to the table's joints and builds the table.
+pub(crate) struct Reader {
+    b: Builder,
+    m: Matcher,
+}
+
+impl Reader {
+    fn new(file: &Path, opts: &Ros2Options, first: &JointState) -> Reader {
+        let m = Matcher::new(opts, first);
+        let b = Builder::new(
+            file,
+            "header.stamp",
+            m.joints.clone(),
+            m.qd,
+            opts.effort,
+            opts.budget,
+        );
+        Reader { b, m }
+    }
+
+    fn push(
+        &mut self,
+        file: &Path,
+        at: &str,
+        js: &JointState,
+        opts: &Ros2Options,
+    ) -> Result<(), LogError> {
+        self.m.fill(file, at, js, &opts.names)?;
+        self.b.push(&|| at.to_string(), &self.m.row)
+    }
+}
+
+/// One storage file's messages, whichever the storage.
+enum Cursor {
+    Db(DbCursor),
+    Mcap(crate::mcap_bag::McapCursor<std::io::BufReader<std::fs::File>>),
+}
+
+impl Cursor {
+    fn open(file: &Path, opts: &Ros2Options) -> Result<Cursor, LogError> {
+        Ok(if is_mcap(file)? {
+            Cursor::Mcap(crate::mcap_bag::McapCursor::open(file, opts)?)
+        } else {
+            Cursor::Db(DbCursor::open(file, opts)?)
+        })
+    }
+
+    fn next(&mut self) -> Result<Option<(String, JointState)>, LogError> {
+        match self {
+            Cursor::Db(c) => c.next(),
+            Cursor::Mcap(c) => c.next(),
+        }
+    }
+}
+
+/// A ROS 2 bag read one message at a time ([`crate::Samples`]): a sqlite file is read a page
+/// of [`DB_PAGE`] messages at a time, an MCAP file a record (or chunk) at a time, so that
+/// memory does not grow with the bag. The joints, their match by name and the checks are
+/// [`read_ros2`]'s; the samples are in `opts.joints`' order (else the first message's).
+pub struct Ros2Samples {
+    files: std::vec::IntoIter<PathBuf>,
+    file: PathBuf,
+    cur: Cursor,
+    topic: Option<String>,
+    names: NameMap,
+    m: Matcher,
+    check: RowCheck,
+    kind: Option<InputKind>,
+    pending: Option<(String, JointState)>,
+    at: String,
+}
+
+impl Ros2Samples {
+    /// Opens the bag at `path` (a storage file or a bag folder) and reads its first message.
+    pub fn open(path: &Path, opts: &Ros2Options) -> Result<Ros2Samples, LogError> {
+        let mut files = bag_files(path)?.into_iter();
+        loop {
+            let Some(file) = files.next() else {
+                return Err(LogError::Empty {
+                    file: path.to_path_buf(),
+                });
+            };
+            let mut cur = Cursor::open(&file, opts)?;
+            let Some(first) = cur.next()? else {
+                continue;
+            };
+            let m = Matcher::new(opts, &first.1);
+            return Ok(Ros2Samples {
+                check: RowCheck::new(&file, "header.stamp", m.joints.clone()),
+                files,
+                file,
+                cur,
+                topic: opts.topic.clone(),
+                names: opts.names.clone(),
+                m,
+                kind: opts.effort,
+                pending: Some(first),
+                at: String::new(),
+            });
+        }
+    }
+
+    /// The next message of the bag, across its files; `None` at the end.
+    fn message(&mut self) -> Result<Option<(String, JointState)>, LogError> {
+        if let Some(p) = self.pending.take() {
+            return Ok(Some(p));
+        }
+        loop {
+            if let Some(m) = self.cur.next()? {
+                return Ok(Some(m));
+            }
+            let Some(file) = self.files.next() else {
+                return Ok(None);
+            };
+            let opts = Ros2Options {
+                topic: self.topic.clone(),
+                ..Ros2Options::default()
+            };
+            self.cur = Cursor::open(&file, &opts)?;
+            self.file = file;
+        }
+    }
+}
+
+impl crate::Samples for Ros2Samples {
+    fn file(&self) -> &Path {
+        &self.file
+    }
+    fn joints(&self) -> &[String] {
+        &self.m.joints
+    }
+    fn has_qd(&self) -> bool {
+        self.m.qd
+    }
+    fn input_kind(&self) -> Option<InputKind> {
+        self.kind
+    }
+    fn next_sample(&mut self) -> Result<Option<&Row>, LogError> {
+        loop {
+            let Some((at, js)) = self.message()? else {
+                return Ok(None);
+            };
+            self.m.fill(&self.file, &at, &js, &self.names)?;
+            self.at = at;
+            let at = &self.at;
+            if self.check.accept(&|| at.clone(), &self.m.row)? {
+                return Ok(Some(&self.m.row));
+            }
+        }
+    }
+    fn at(&self) -> String {
+        self.at.clone()
+    }
+    fn repeats_dropped(&self) -> usize {
+        self.check.repeats
     }
 }

@@ -92,3 +92,105 @@ impl Samples for TableSamples<'_> {
         self.table.repeats_dropped()
     }
 }
+
+/// Any stream with its joints renamed by a [`crate::NameMap`] (log name → model name) and put
+/// in a model's order, matched by name, as [`Table::select`] does for a table.
+#[derive(Debug)]
+pub struct Selected<S> {
+    inner: S,
+    joints: Vec<String>,
+    /// Per output joint, its index in the inner stream's samples.
+    order: Vec<usize>,
+    out: Row,
+}
+
+impl<S: Samples> Selected<S> {
+    /// `inner` with its joints renamed by `names` and ordered as `order`; a name of `order`
+    /// the renamed stream lacks is [`LogError::MissingJoint`] (at its "header").
+    pub fn new(inner: S, names: &crate::NameMap, order: &[&str]) -> Result<Self, LogError> {
+        let renamed: Vec<&str> = inner.joints().iter().map(|j| names.apply(j)).collect();
+        let mut cols = Vec::with_capacity(order.len());
+        for want in order {
+            let c =
+                renamed
+                    .iter()
+                    .position(|j| j == want)
+                    .ok_or_else(|| LogError::MissingJoint {
+                        file: inner.file().to_path_buf(),
+                        at: "header".into(),
+                        joint: (*want).to_string(),
+                        found: renamed.join(", "),
+                    })?;
+            cols.push(c);
+        }
+        let out = Row::sized(order.len(), inner.has_qd(), inner.input_kind().is_some());
+        Ok(Selected {
+            joints: order.iter().map(|s| (*s).to_string()).collect(),
+            order: cols,
+            out,
+            inner,
+        })
+    }
+}
+
+impl<S: Samples> Samples for Selected<S> {
+    fn file(&self) -> &Path {
+        self.inner.file()
+    }
+    fn joints(&self) -> &[String] {
+        &self.joints
+    }
+    fn has_qd(&self) -> bool {
+        self.inner.has_qd()
+    }
+    fn input_kind(&self) -> Option<InputKind> {
+        self.inner.input_kind()
+    }
+    fn next_sample(&mut self) -> Result<Option<&Row>, LogError> {
+        let Some(raw) = self.inner.next_sample()? else {
+            return Ok(None);
+        };
+        let out = &mut self.out;
+        out.t = raw.t;
+        for (i, &c) in self.order.iter().enumerate() {
+            out.q[i] = raw.q[c];
+            if !raw.qd.is_empty() {
+                out.qd[i] = raw.qd[c];
+            }
+            if !raw.input.is_empty() {
+                out.input[i] = raw.input[c];
+            }
+        }
+        Ok(Some(&self.out))
+    }
+    fn at(&self) -> String {
+        self.inner.at()
+    }
+    fn repeats_dropped(&self) -> usize {
+        self.inner.repeats_dropped()
+    }
+}
+
+impl<S: Samples + ?Sized> Samples for Box<S> {
+    fn file(&self) -> &Path {
+        (**self).file()
+    }
+    fn joints(&self) -> &[String] {
+        (**self).joints()
+    }
+    fn has_qd(&self) -> bool {
+        (**self).has_qd()
+    }
+    fn input_kind(&self) -> Option<InputKind> {
+        (**self).input_kind()
+    }
+    fn next_sample(&mut self) -> Result<Option<&Row>, LogError> {
+        (**self).next_sample()
+    }
+    fn at(&self) -> String {
+        (**self).at()
+    }
+    fn repeats_dropped(&self) -> usize {
+        (**self).repeats_dropped()
+    }
+}

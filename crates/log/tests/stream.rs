@@ -90,3 +90,81 @@ fn a_streamed_csv_drops_repeats_and_refuses_what_the_table_refuses() {
         assert!(streamed.contains(line), "{streamed}");
     }
 }
+
+/// Every sample of `s` equal to row k of `t` (q̇ and input where the table has them).
+fn same_any(s: &mut dyn Samples, t: &Table) {
+    assert_eq!(s.joints(), t.joints());
+    assert_eq!(s.input_kind(), t.input_kind());
+    assert_eq!(s.has_qd(), t.qd(0).is_some());
+    let mut k = 0;
+    while let Some(row) = s.next_sample().unwrap() {
+        assert_eq!(row.t, t.time()[k], "row {k}");
+        assert_eq!(row.q, t.q(k), "row {k}");
+        assert_eq!(row.qd, t.qd(k).unwrap_or(&[]), "row {k}");
+        assert_eq!(row.input, t.input(k).unwrap_or(&[]), "row {k}");
+        k += 1;
+    }
+    assert_eq!(k, t.len());
+    assert_eq!(s.repeats_dropped(), t.repeats_dropped());
+}
+
+fn logs(rel: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/logs").join(rel)
+}
+
+fn shared(rel: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data").join(rel)
+}
+
+/// The streamed RTDE, Franka and ROS 2 readers give their table readers' samples bit for bit:
+/// the RTDE fixtures of both recorders (a repeat dropped), Gaz et al.'s Franka log, the UR10
+/// sqlite bag of Petrone et al. (read a page at a time: 3441 messages, two pages), the MCAP
+/// fixture, and the Panda bag through the name map.
+#[test]
+fn every_streamed_reader_is_its_table_sample_by_sample() {
+    use ftarm_log::franka::{FrankaFiles, FrankaSamples, read_franka};
+    use ftarm_log::ros2::{Ros2Options, Ros2Samples, read_ros2};
+    use ftarm_log::rtde::{RtdeInput, RtdeSamples, read_rtde};
+    use ftarm_log::{InputKind, Selected};
+    for (file, input) in [
+        ("ur_rtde_recording.csv", RtdeInput::TargetMoment),
+        ("ur_record_py.txt", RtdeInput::ActualCurrent),
+    ] {
+        let p = logs(file);
+        let t = read_rtde(&p, input, Budget::default()).unwrap();
+        same_any(&mut RtdeSamples::open(&p, input).unwrap(), &t);
+        // Selected by name, reversed: as Table::select.
+        let order: Vec<String> = t.joints().iter().rev().cloned().collect();
+        let order: Vec<&str> = order.iter().map(String::as_str).collect();
+        let sel = t.select(&p, &NameMap::new(), &order).unwrap();
+        let s = RtdeSamples::open(&p, input).unwrap();
+        same_any(&mut Selected::new(s, &NameMap::new(), &order).unwrap(), &sel);
+    }
+    let files = FrankaFiles::gaz(&shared("franka-panda-gaz2019"), "exciting_traj");
+    let t = read_franka(&files, Budget::default()).unwrap();
+    same_any(&mut FrankaSamples::open(&files).unwrap(), &t);
+    let torque = Ros2Options {
+        effort: Some(InputKind::Torque),
+        ..Ros2Options::default()
+    };
+    for bag in [
+        shared("ros2/ur10_exciting_trajectory.db3"),
+        logs("mcap/ur10_head"),
+        logs("mcap/ur10_head_zstd.mcap"),
+    ] {
+        let t = read_ros2(&bag, &torque).unwrap();
+        same_any(&mut Ros2Samples::open(&bag, &torque).unwrap(), &t);
+    }
+    let map = (1..=7)
+        .map(|k| format!("fer_joint{k}=panda_joint{k}"))
+        .collect::<Vec<_>>()
+        .join(",");
+    let panda = Ros2Options {
+        joints: (1..=7).rev().map(|k| format!("panda_joint{k}")).collect(),
+        names: NameMap::parse(Path::new("map"), &map).unwrap(),
+        ..torque
+    };
+    let bag = shared("ros2/panda_exciting_trajectory.db3");
+    let t = read_ros2(&bag, &panda).unwrap();
+    same_any(&mut Ros2Samples::open(&bag, &panda).unwrap(), &t);
+}

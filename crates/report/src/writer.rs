@@ -122,6 +122,107 @@ pub fn write_set(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBuf>
     r.map(|()| written)
 }
 
+/// A set of files written whole or not at all as [`write_set`] writes it, for outputs too
+/// long to hold in memory: each file is streamed ([`StagedSet::create`]) or put whole
+/// ([`StagedSet::put`]) into the staging folder, and [`StagedSet::commit`] moves the set into
+/// place as [`write_set`] does. Dropped without a commit (an error half-way), it removes the
+/// staging folder and any parent it created: nothing is written.
+#[derive(Debug)]
+pub struct StagedSet {
+    dir: PathBuf,
+    staging: PathBuf,
+    exists: bool,
+    created: Option<PathBuf>,
+    /// The set's paths (with empty contents: the checks and the commit read only the names).
+    names: Vec<(String, Vec<u8>)>,
+    committed: bool,
+}
+
+impl StagedSet {
+    /// Checks `names` under `dir` as [`write_set`] does and creates the staging folder.
+    pub fn begin(dir: &Path, names: &[&str]) -> Result<StagedSet> {
+        let names: Vec<(String, Vec<u8>)> =
+            names.iter().map(|n| ((*n).to_string(), Vec::new())).collect();
+        check_set(dir, &names)?;
+        check_out_dir(dir)?;
+        let exists = dir.is_dir();
+        if exists {
+            check_targets(dir, &names)?;
+        }
+        let staging = staging_folder(dir, exists);
+        let created = staging
+            .ancestors()
+            .skip(1)
+            .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+            .last()
+            .map(Path::to_path_buf);
+        let set = StagedSet {
+            dir: dir.to_path_buf(),
+            staging,
+            exists,
+            created,
+            names,
+            committed: false,
+        };
+        std::fs::create_dir_all(&set.staging)
+            .with_context(|| format!("creating {}", set.staging.display()))?;
+        Ok(set)
+    }
+
+    /// The staged file `rel` (one of the set's names), created empty, to stream into.
+    pub fn create(&self, rel: &str) -> Result<std::fs::File> {
+        if !self.names.iter().any(|(n, _)| n == rel) {
+            bail!("output file '{rel}' is not in the set begun");
+        }
+        let p = self.staging.join(rel);
+        if let Some(parent) = p.parent() {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("creating {}", parent.display()))?;
+        }
+        std::fs::File::create(&p).with_context(|| format!("writing {}", p.display()))
+    }
+
+    /// The staged file `rel` (one of the set's names), written whole.
+    pub fn put(&self, rel: &str, bytes: &[u8]) -> Result<()> {
+        use std::io::Write;
+        let mut f = self.create(rel)?;
+        f.write_all(bytes)
+            .with_context(|| format!("writing {}", self.staging.join(rel).display()))
+    }
+
+    /// Moves every file of the set into place, or none (see [`write_set`]). Every name must
+    /// have been created or put. Returns the paths written.
+    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
+        for (rel, _) in &self.names {
+            if !self.staging.join(rel).is_file() {
+                bail!("output file '{rel}' was never written");
+            }
+        }
+        let written: Vec<PathBuf> = self.names.iter().map(|(rel, _)| self.dir.join(rel)).collect();
+        if !self.exists {
+            std::fs::rename(&self.staging, &self.dir)
+                .with_context(|| format!("renaming into {}", self.dir.display()))?;
+            self.committed = true;
+            return Ok(written);
+        }
+        let r = commit_into(&self.dir, &self.staging, &self.names);
+        let _ = std::fs::remove_dir_all(&self.staging);
+        self.committed = true;
+        r.map(|()| written)
+    }
+}
+
+impl Drop for StagedSet {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+            if let Some(c) = &self.created {
+                let _ = std::fs::remove_dir_all(c);
+            }
+        }
+    }
+}
+
 /// Each path relative, inside `dir`, and named once.
 fn check_set(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<()> {
     let mut seen = std::collections::BTreeSet::new();
@@ -338,6 +439,39 @@ mod tests {
         assert!(e.line().contains("c.txt"), "{}", e.line());
         std::fs::remove_dir_all(&staging).unwrap();
         assert_eq!(tree(&dir), before);
+    }
+
+    #[test]
+    fn a_staged_set_streams_then_commits_or_leaves_nothing() {
+        use std::io::Write;
+        let root = scratch("staged");
+        let dir = root.join("a/out");
+        {
+            let set = StagedSet::begin(&dir, &["big.csv", "s.json"]).unwrap();
+            let mut f = set.create("big.csv").unwrap();
+            f.write_all(b"1,2\n").unwrap();
+            // Dropped half-way: nothing written, the parent it made removed too.
+        }
+        assert!(!root.join("a").exists());
+        let set = StagedSet::begin(&dir, &["big.csv", "s.json"]).unwrap();
+        writeln!(set.create("big.csv").unwrap(), "1,2").unwrap();
+        assert!(set.create("other").is_err());
+        set.put("s.json", b"{}").unwrap();
+        set.commit().unwrap();
+        assert_eq!(
+            tree(&dir),
+            BTreeMap::from([
+                ("big.csv".into(), "1,2\n".into()),
+                ("s.json".into(), "{}".into())
+            ])
+        );
+        assert_eq!(tree(&root.join("a")).len(), 3);
+        // Into the existing folder: a set missing a file is refused and changes nothing.
+        let set = StagedSet::begin(&dir, &["big.csv", "s.json"]).unwrap();
+        set.put("s.json", b"new").unwrap();
+        assert!(set.commit().is_err());
+        assert_eq!(std::fs::read_to_string(dir.join("s.json")).unwrap(), "{}");
+        assert_eq!(tree(&dir).len(), 2);
     }
 
     #[test]

@@ -2,21 +2,23 @@
 //! ([`ftarm_fdi::thresholds`]: block maxima of the persistence-filtered |residual|, a Gumbel
 //! fit or a quantile with a margin, aimed at a stated false-alarm rate per channel).
 //!
-//! The logs are read one at a time and each is dropped once fed (only the block maxima and
+//! The logs are streamed one after another, a sample at a time (only the block maxima and
 //! running sums stay). Besides the fit report of [`ftarm_fdi::FitReport`] (residual RMS
 //! against the torque's RMS), each torque threshold is set against the joint's torque limit
 //! (`<limit effort>` of the URDF behind the robot): a threshold that is a large share of the
 //! limit means a fault torque of that size goes unseen, and the model fits that joint badly.
 
 use super::arm::{MonitoredArm, level_of};
-use super::source::{LogSource, read_log};
+use super::source::{LogSource, open_log};
 use crate::error::{Context, Result, bail};
 use ftarm_fdi::momentum::{DEFAULT_ENCODER_HORIZON_S, DEFAULT_GAIN_PER_S};
+use ftarm_fdi::replay::feed_calibrator_samples;
 use ftarm_fdi::{
     InputHold, InputLevel, MomentumOptions, MomentumThresholds, ThresholdCalibrator,
-    ThresholdOptions, feed_calibrator,
+    ThresholdOptions,
 };
 use ftarm_kinematics::Robot;
+use ftarm_log::Samples;
 use serde::Serialize;
 use std::path::Path;
 
@@ -52,15 +54,24 @@ pub struct CalibrationRun {
     pub lines: Vec<String>,
 }
 
-/// Calibrates thresholds on the fault-free logs `sources` (module docs). `gain_per_s` is the
-/// observer gain K [1/s] of every joint (`None`: the default, 50 /s); `limit_fraction` the
-/// share of a joint's torque limit above which its threshold is flagged.
+/// The observer a calibration runs: its gain and how it takes the input between samples.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ObserverChoice {
+    /// Observer gain K [1/s] of every joint; `None`: the default, 50 /s.
+    pub gain_per_s: Option<f64>,
+    /// How the input is taken between samples (default linear: a measured torque).
+    pub input_hold: InputHold,
+}
+
+/// Calibrates thresholds on the fault-free logs `sources` (module docs), each streamed one
+/// sample at a time (none is held). `limit_fraction` is the share of a joint's torque limit
+/// above which its threshold is flagged.
 pub fn calibrate(
     robot: &Robot,
     robot_path: &Path,
     torque_model: Option<&Path>,
     sources: &[LogSource],
-    gain_per_s: Option<f64>,
+    observer: ObserverChoice,
     topts: &ThresholdOptions,
     limit_fraction: f64,
 ) -> Result<CalibrationRun> {
@@ -72,17 +83,16 @@ pub fn calibrate(
     }
     let arm = MonitoredArm::new(robot, robot_path, torque_model)?;
     let opts = MomentumOptions {
-        gain_per_s: vec![gain_per_s.unwrap_or(DEFAULT_GAIN_PER_S); arm.joints().len()],
+        gain_per_s: vec![observer.gain_per_s.unwrap_or(DEFAULT_GAIN_PER_S); arm.joints().len()],
         encoder_horizon_s: DEFAULT_ENCODER_HORIZON_S,
-        // A measured torque is a sampled signal: the trapezoid rule between samples.
-        input_hold: InputHold::Linear,
+        input_hold: observer.input_hold,
     };
     let mut cal = ThresholdCalibrator::new(arm.joints(), topts)?;
     let mut level: Option<(InputLevel, &Path)> = None;
     let mut observer = None;
     for src in sources {
-        let (table, _) = read_log(src, arm.joints())?;
-        let l = level_of(table.input_kind(), &src.path)?;
+        let (mut samples, _) = open_log(src, arm.joints())?;
+        let l = level_of(samples.input_kind(), &src.path)?;
         match level {
             Some((first, file)) if first != l => bail!(
                 "{}: its input is a {l:?}, but {} gave a {first:?}: calibrate on logs of one \
@@ -96,7 +106,10 @@ pub fn calibrate(
             Some(o) => o,
             None => observer.insert(arm.observer(l, &opts)?),
         };
-        feed_calibrator(&mut cal, &table, obs).with_context(|| src.path.display().to_string())?;
+        match feed_calibrator_samples(&mut cal, &mut samples, obs).map_err(super::log_first) {
+            Err(e @ crate::error::ReportError::Log(_)) => return Err(e),
+            r => r.with_context(|| src.path.display().to_string())?,
+        }
     }
     let (l, _) = level.context("no log")?;
     let th = cal

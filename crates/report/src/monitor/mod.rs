@@ -2,9 +2,10 @@
 //! monitor ([`ftarm_fdi::MomentumMonitor`]), and the calibration of its thresholds from
 //! fault-free logs ([`calibrate`]).
 //!
-//! [`run_monitor`] reads one log ([`source`]: UR RTDE, ROS 2 bag, Franka, CSV), puts its
-//! joints in the model's order by name, replays it sample by sample and returns, in memory,
-//! the files the command writes whole or not at all ([`crate::writer::write_set`]):
+//! [`monitor_into`] streams one log ([`source`]: UR RTDE, ROS 2 bag, Franka, CSV), its joints
+//! put in the model's order by name, sample by sample through the monitor, and writes the
+//! files whole or not at all ([`crate::writer::StagedSet`]); [`run_monitor`] returns the same
+//! files in memory instead:
 //!
 //! - `alarms.csv`: time, first exceedance, joint, channel (the isolated kind: a torque on that
 //!   joint the model does not explain, or an encoder disagreeing with its velocity), ratio;
@@ -17,12 +18,14 @@
 //! Without a thresholds file the residuals are computed and plotted, and no alarm is raised
 //! (the summary says so): a first look at a log before [`calibrate`].
 //!
-//! **Memory.** The log's table is held (the readers return one table, bounded by their sample
-//! budget, 4 M samples by default: 8·(1 + 3n) bytes a sample); the residuals CSV is held as
-//! text until it is written (about 20 bytes a value: `csv_every` thins it); the plots hold at
-//! most [`crate::series::MAX_PLOT_POINTS`] points per curve, and the alarms list. No residual
-//! is kept per sample otherwise. [`calibrate`] reads its logs one at a time and keeps block
-//! maxima only.
+//! **Memory.** [`monitor_into`] holds neither the log nor the residuals: the readers stream
+//! ([`open_log`]: a text log a line at a time, a sqlite bag a page of 2048 messages at a time,
+//! an MCAP bag a record or chunk at a time), the residuals CSV is streamed into a staging
+//! file of the output folder and renamed into place at the end, each plot curve holds at most
+//! [`crate::series::MAX_PLOT_POINTS`] points (thinned as they come), and the alarms list is
+//! kept. The peak heap does not grow with the log (`tests/monitor_memory.rs`). [`run_monitor`]
+//! holds the residuals CSV in memory, as asked. [`calibrate`] streams its logs one after the
+//! other and keeps block maxima only.
 //!
 //! ```
 //! use ftarm_report::monitor::{LogSource, MonitorConfig, run_monitor};
@@ -50,17 +53,18 @@ mod record;
 pub mod source;
 
 pub use arm::MonitoredArm;
-pub use calib::{CalibrationRun, LimitLine, calibrate};
-pub use source::{LogFormat, LogSource, joint_map, parse_input, read_log};
+pub use calib::{CalibrationRun, LimitLine, ObserverChoice, calibrate};
+pub use source::{LogFormat, LogSource, joint_map, open_log, parse_input, read_log};
 
-use crate::error::{Context, Result, bail};
+use crate::error::{Context, ReportError, Result, bail};
 use ftarm_fdi::momentum::{DEFAULT_ENCODER_HORIZON_S, DEFAULT_GAIN_PER_S};
+use ftarm_fdi::replay::observe_samples;
 use ftarm_fdi::{
     InputHold, InputLevel, MomentumAlarm, MomentumChannel, MomentumMonitor, MomentumOptions,
-    MomentumThresholds, replay,
+    MomentumThresholds, replay_samples,
 };
 use ftarm_kinematics::Robot;
-use ftarm_log::Table;
+use ftarm_log::{InputKind, LogError, Row, Samples};
 use record::{Recorded, Recorder, channel_plot};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -76,6 +80,10 @@ pub struct MonitorConfig {
     pub gain_per_s: f64,
     /// One residuals-CSV row in this many samples (≥ 1).
     pub csv_every: usize,
+    /// How the input is taken between samples ([`InputHold`]); `None`: the thresholds file's,
+    /// else linear (a measured torque is a sampled signal). A thresholds file calibrated with
+    /// another hold is refused: its thresholds hold for its observer only.
+    pub input_hold: Option<InputHold>,
 }
 
 impl Default for MonitorConfig {
@@ -85,6 +93,7 @@ impl Default for MonitorConfig {
             thresholds: None,
             gain_per_s: DEFAULT_GAIN_PER_S,
             csv_every: 1,
+            input_hold: None,
         }
     }
 }
@@ -192,48 +201,230 @@ fn load_thresholds(
     Ok(th)
 }
 
-/// Replays `table` through the observer (and the monitor, with thresholds) into `rec`.
-fn replay_into(
-    arm: &MonitoredArm,
-    table: &Table,
-    level: InputLevel,
+/// The observer's options: the thresholds file's (a hold other than theirs refused), else
+/// the configured gain and hold.
+fn observer_options(
+    cfg: &MonitorConfig,
     th: Option<&MomentumThresholds>,
-    opts: &MomentumOptions,
-    rec: &mut Recorder,
-) -> Result<Vec<MomentumAlarm>> {
-    let obs = arm.observer(level, opts)?;
-    let Some(th) = th else {
-        let mut obs = obs;
-        ftarm_fdi::replay::check_table(table, &obs)?;
-        for k in 0..table.len() {
-            let (qd, u) = (table.qd(k), table.input(k));
-            let (Some(qd), Some(u)) = (qd, u) else {
-                bail!("log row {k}: no q̇ or input")
-            };
-            obs.step(table.time()[k], table.q(k), qd, u)
-                .with_context(|| format!("log row {k}"))?;
-            rec.push(table.time()[k], obs.residual(), obs.encoder(), false);
-        }
-        return Ok(Vec::new());
+    n: usize,
+) -> Result<MomentumOptions> {
+    let Some(t) = th else {
+        return Ok(MomentumOptions {
+            gain_per_s: vec![cfg.gain_per_s; n],
+            encoder_horizon_s: DEFAULT_ENCODER_HORIZON_S,
+            // A measured torque is a sampled signal: the trapezoid rule between samples.
+            input_hold: cfg.input_hold.unwrap_or(InputHold::Linear),
+        });
     };
-    let mut mon = MomentumMonitor::new(obs, &th.channels(), th.persistence)?;
-    let summary = replay(table, &mut mon, &mut |s: &ftarm_fdi::ReplaySample<'_>| {
-        rec.push(s.t, s.residual, s.encoder, s.decision.alarm_up)
-    })?;
-    Ok(summary.alarms)
+    if let Some(h) = cfg.input_hold
+        && h != t.observer.input_hold
+    {
+        bail!(
+            "--input-hold {}: the thresholds were calibrated with the input held {} (their \
+             observer's); calibrate again with this hold",
+            hold_name(h),
+            hold_name(t.observer.input_hold)
+        );
+    }
+    Ok(t.observer.clone())
 }
 
-fn sample_read(table: &Table, k: usize) -> SampleRead {
-    SampleRead {
-        index: k,
-        t: table.time()[k],
-        q: table.q(k).to_vec(),
-        qd: table.qd(k).map(<[f64]>::to_vec),
-        input: table.input(k).map(<[f64]>::to_vec),
+/// The `--input-hold` word of a hold.
+pub fn hold_name(h: InputHold) -> &'static str {
+    match h {
+        InputHold::Linear => "linear",
+        InputHold::ZeroOrder => "zoh",
     }
 }
 
-/// Runs the monitor on one log (module docs). Nothing is written: the files are returned.
+/// Parses `linear` or `zoh` (zero-order hold: a digital controller's command).
+pub fn parse_hold(text: &str) -> Result<InputHold> {
+    Ok(match text {
+        "linear" => InputHold::Linear,
+        "zoh" => InputHold::ZeroOrder,
+        _ => bail!("--input-hold {text:?}: expected linear or zoh"),
+    })
+}
+
+/// A stream of samples watched as it passes: the count, the first and the last sample, the
+/// smallest and largest interval, and the sample budget (`--max-samples`, if given).
+struct Watch<S> {
+    inner: S,
+    count: usize,
+    max: Option<usize>,
+    first: Option<Row>,
+    last: Row,
+    dt: [f64; 2],
+}
+
+impl<S: Samples> Watch<S> {
+    fn new(inner: S, max: Option<usize>) -> Self {
+        Watch {
+            inner,
+            count: 0,
+            max,
+            first: None,
+            last: Row::default(),
+            dt: [f64::INFINITY, 0.0],
+        }
+    }
+
+    fn sample_read(&self, row: &Row, index: usize) -> SampleRead {
+        SampleRead {
+            index,
+            t: row.t,
+            q: row.q.clone(),
+            qd: self.inner.has_qd().then(|| row.qd.clone()),
+            input: self.inner.input_kind().map(|_| row.input.clone()),
+        }
+    }
+
+    /// The first and the last sample as read (both the first for a one-sample log).
+    fn first_last(&self) -> [SampleRead; 2] {
+        let first = self.first.as_ref().unwrap_or(&self.last);
+        [
+            self.sample_read(first, 0),
+            self.sample_read(&self.last, self.count.saturating_sub(1)),
+        ]
+    }
+}
+
+impl<S: Samples> Samples for Watch<S> {
+    fn file(&self) -> &Path {
+        self.inner.file()
+    }
+    fn joints(&self) -> &[String] {
+        self.inner.joints()
+    }
+    fn has_qd(&self) -> bool {
+        self.inner.has_qd()
+    }
+    fn input_kind(&self) -> Option<InputKind> {
+        self.inner.input_kind()
+    }
+    fn next_sample(&mut self) -> std::result::Result<Option<&Row>, LogError> {
+        let Some(row) = self.inner.next_sample()? else {
+            return Ok(None);
+        };
+        if let Some(max) = self.max
+            && self.count >= max
+        {
+            return Err(LogError::Budget {
+                file: self.inner.file().to_path_buf(),
+                at: self.inner.at(),
+                limit: max,
+            });
+        }
+        if self.count == 0 {
+            self.first = Some(row.clone());
+        } else {
+            let dt = row.t - self.last.t;
+            self.dt = [self.dt[0].min(dt), self.dt[1].max(dt)];
+        }
+        self.last.copy_from(row);
+        self.count += 1;
+        Ok(Some(row))
+    }
+    fn at(&self) -> String {
+        self.inner.at()
+    }
+    fn repeats_dropped(&self) -> usize {
+        self.inner.repeats_dropped()
+    }
+}
+
+/// Replays the stream through the observer (and the monitor, with thresholds) into `rec`.
+fn replay_into<W: std::io::Write>(
+    arm: &MonitoredArm,
+    samples: &mut dyn Samples,
+    level: InputLevel,
+    th: Option<&MomentumThresholds>,
+    opts: &MomentumOptions,
+    rec: &mut Recorder<W>,
+) -> Result<Vec<MomentumAlarm>> {
+    let mut obs = arm.observer(level, opts)?;
+    let mut sink = |s: &ftarm_fdi::ReplaySample<'_>| {
+        rec.push(s.t, s.residual, s.encoder, s.decision.alarm_up)
+    };
+    let Some(th) = th else {
+        observe_samples(samples, &mut obs, &mut sink).map_err(log_first)?;
+        return Ok(Vec::new());
+    };
+    let mut mon = MomentumMonitor::new(obs, &th.channels(), th.persistence)?;
+    Ok(replay_samples(samples, &mut mon, &mut sink)
+        .map_err(log_first)?
+        .alarms)
+}
+
+/// A bad log met while streaming is the log reader's error, as when a table is read (it names
+/// the file, the line or message and the field); any other is the monitor's.
+pub(super) fn log_first(e: ftarm_fdi::FdiError) -> ReportError {
+    match e {
+        ftarm_fdi::FdiError::Log(e) => ReportError::Log(e),
+        e => ReportError::Fdi(e),
+    }
+}
+
+/// What one replay gave, before any file is made.
+struct Replayed<W> {
+    summary: MonitorSummary,
+    th: Option<MomentumThresholds>,
+    recorded: Recorded<W>,
+}
+
+/// Opens the log, replays it into `out` (the residuals CSV) and summarises.
+fn replay_log<W: std::io::Write>(
+    robot_path: &Path,
+    arm: &MonitoredArm,
+    src: &LogSource,
+    cfg: &MonitorConfig,
+    out: W,
+) -> Result<Replayed<W>> {
+    let (samples, format) = open_log(src, arm.joints())?;
+    let level = arm::level_of(samples.input_kind(), &src.path)?;
+    let th = match &cfg.thresholds {
+        Some(p) => Some(load_thresholds(p, arm.joints(), level)?),
+        None => None,
+    };
+    let opts = observer_options(cfg, th.as_ref(), arm.joints().len())?;
+    let mut rec = Recorder::new(arm.joints(), out, cfg.csv_every)?;
+    let mut watch = Watch::new(samples, src.max_samples);
+    let alarms = match replay_into(arm, &mut watch, level, th.as_ref(), &opts, &mut rec) {
+        Err(ReportError::Log(e)) => return Err(ReportError::Log(e)),
+        r => r.with_context(|| format!("{}", src.path.display()))?,
+    };
+    let recorded = rec.finish()?;
+    let summary = summarise(
+        robot_path,
+        src,
+        cfg,
+        arm,
+        &watch,
+        format,
+        th.as_ref(),
+        opts,
+        alarms,
+        &recorded,
+    );
+    Ok(Replayed {
+        summary,
+        th,
+        recorded,
+    })
+}
+
+/// The files of a run, the residuals CSV first: what [`monitor_into`] writes.
+pub const MONITOR_FILES: [&str; 5] = [
+    "residuals.csv",
+    "summary.json",
+    "alarms.csv",
+    "residuals.svg",
+    "encoder.svg",
+];
+
+/// Runs the monitor on one log (module docs) and returns the files in memory, the residuals
+/// CSV included (it grows with the log: [`monitor_into`] streams it instead). Nothing is
+/// written.
 pub fn run_monitor(
     robot: &Robot,
     robot_path: &Path,
@@ -241,38 +432,9 @@ pub fn run_monitor(
     cfg: &MonitorConfig,
 ) -> Result<MonitorRun> {
     let arm = MonitoredArm::new(robot, robot_path, cfg.torque_model.as_deref())?;
-    let (table, format) = read_log(src, arm.joints())?;
-    let level = arm::level_of(table.input_kind(), &src.path)?;
-    let th = match &cfg.thresholds {
-        Some(p) => Some(load_thresholds(p, arm.joints(), level)?),
-        None => None,
-    };
-    let opts = match &th {
-        Some(t) => t.observer.clone(),
-        None => MomentumOptions {
-            gain_per_s: vec![cfg.gain_per_s; arm.joints().len()],
-            encoder_horizon_s: DEFAULT_ENCODER_HORIZON_S,
-            // A measured torque is a sampled signal: the trapezoid rule between samples.
-            input_hold: InputHold::Linear,
-        },
-    };
-    let mut rec = Recorder::new(arm.joints(), table.len(), cfg.csv_every)?;
-    let alarms = replay_into(&arm, &table, level, th.as_ref(), &opts, &mut rec)
-        .with_context(|| format!("{}", src.path.display()))?;
-    let recorded = rec.finish()?;
-    let summary = summarise(
-        robot_path,
-        src,
-        cfg,
-        &arm,
-        &table,
-        format,
-        th.as_ref(),
-        opts,
-        alarms,
-        &recorded,
-    );
-    let files = monitor_files(&summary, th.as_ref(), recorded)?;
+    let r = replay_log(robot_path, &arm, src, cfg, Vec::new())?;
+    let (summary, mut files) = monitor_files(&r.summary, r.th.as_ref(), &r.recorded)?;
+    files.insert(2, ("residuals.csv".into(), r.recorded.csv));
     let headline = headline(&summary);
     Ok(MonitorRun {
         summary,
@@ -281,26 +443,66 @@ pub fn run_monitor(
     })
 }
 
-fn summarise(
+/// What [`monitor_into`] returns: the summary, the paths written, a few lines for the terminal.
+#[derive(Debug, Clone)]
+pub struct MonitorWritten {
+    /// The summary (also `summary.json`).
+    pub summary: MonitorSummary,
+    /// The paths written.
+    pub written: Vec<PathBuf>,
+    /// Headline lines.
+    pub headline: Vec<String>,
+}
+
+/// Runs the monitor on one log (module docs) and writes its files ([`MONITOR_FILES`]) into
+/// the folder `out`, whole or not at all ([`crate::writer::StagedSet`]): the residuals CSV is
+/// streamed into a staging file as the log is replayed, the rest written at the end, and the
+/// set renamed into place. Memory stays bounded whatever the log's length: one sample, the
+/// thinned plot curves and the alarms are held. On any error nothing is written.
+pub fn monitor_into(
+    robot: &Robot,
+    robot_path: &Path,
+    src: &LogSource,
+    cfg: &MonitorConfig,
+    out: &Path,
+) -> Result<MonitorWritten> {
+    let arm = MonitoredArm::new(robot, robot_path, cfg.torque_model.as_deref())?;
+    let set = crate::writer::StagedSet::begin(out, &MONITOR_FILES)?;
+    let csv = set.create("residuals.csv")?;
+    let r = replay_log(robot_path, &arm, src, cfg, csv)?;
+    r.recorded
+        .csv
+        .sync_all()
+        .context("writing the residuals CSV")?;
+    let (summary, files) = monitor_files(&r.summary, r.th.as_ref(), &r.recorded)?;
+    for (name, bytes) in &files {
+        set.put(name, bytes)?;
+    }
+    let written = set.commit()?;
+    let headline = headline(&summary);
+    Ok(MonitorWritten {
+        summary,
+        written,
+        headline,
+    })
+}
+
+#[allow(clippy::too_many_arguments)] // one summary from the parts of one run
+fn summarise<S: Samples, W>(
     robot_path: &Path,
     src: &LogSource,
     cfg: &MonitorConfig,
     arm: &MonitoredArm,
-    table: &Table,
+    watch: &Watch<S>,
     format: LogFormat,
     th: Option<&MomentumThresholds>,
     observer: MomentumOptions,
     alarms: Vec<MomentumAlarm>,
-    rec: &Recorded,
+    rec: &Recorded<W>,
 ) -> MonitorSummary {
     let n = arm.joints().len();
-    let t = table.time();
-    let dt = t.windows(2).map(|w| w[1] - w[0]);
-    let dt_range_s = [
-        dt.clone().fold(f64::INFINITY, f64::min),
-        dt.fold(0.0, f64::max),
-    ];
-    let kind = table.input_kind();
+    let kind = watch.input_kind();
+    let [first, last] = watch.first_last();
     MonitorSummary {
         log: src.path.display().to_string(),
         format,
@@ -309,11 +511,11 @@ fn summarise(
         input: arm::level_of(kind, &src.path).unwrap_or(InputLevel::Torque),
         input_unit: kind.map_or("", |k| k.unit()).to_string(),
         torque_model: arm.torque_source.clone(),
-        samples: table.len(),
-        repeats_dropped: table.repeats_dropped(),
-        duration_s: t[t.len() - 1] - t[0],
-        dt_range_s,
-        first_last: [sample_read(table, 0), sample_read(table, table.len() - 1)],
+        samples: watch.count,
+        repeats_dropped: watch.repeats_dropped(),
+        duration_s: last.t - first.t,
+        dt_range_s: watch.dt,
+        first_last: [first, last],
         thresholds_file: cfg.thresholds.as_ref().map(|p| p.display().to_string()),
         thresholds: th.map(|t| [t.torque.clone(), t.encoder.clone()]),
         observer,
@@ -366,11 +568,13 @@ fn alarms_csv(joints: &[String], alarms: &[MomentumAlarm]) -> Result<Vec<u8>> {
         .context("finishing the alarms CSV")
 }
 
-fn monitor_files(
+/// The summary (its list of files filled in) and every file but the residuals CSV, in
+/// memory: the summary, the alarms and the two plots.
+fn monitor_files<W>(
     summary: &MonitorSummary,
     th: Option<&MomentumThresholds>,
-    rec: Recorded,
-) -> Result<Vec<(String, Vec<u8>)>> {
+    rec: &Recorded<W>,
+) -> Result<(MonitorSummary, Vec<(String, Vec<u8>)>)> {
     let n = summary.joints.len();
     let (js, al) = (&summary.joints, &summary.alarms);
     let torque = channel_plot(
@@ -391,19 +595,18 @@ fn monitor_files(
     )?;
     let mut files = vec![
         ("alarms.csv".to_string(), alarms_csv(js, al)?),
-        ("residuals.csv".to_string(), rec.csv),
         ("residuals.svg".to_string(), torque.into_bytes()),
         ("encoder.svg".to_string(), encoder.into_bytes()),
     ];
     let mut summary = summary.clone();
-    summary.files = std::iter::once("summary.json".to_string())
-        .chain(files.iter().map(|(f, _)| f.clone()))
-        .collect();
+    summary.files = ["summary.json", "alarms.csv", "residuals.csv", "residuals.svg", "encoder.svg"]
+        .map(String::from)
+        .to_vec();
     files.insert(
         0,
         ("summary.json".into(), serde_json::to_vec_pretty(&summary)?),
     );
-    Ok(files)
+    Ok((summary, files))
 }
 
 fn headline(s: &MonitorSummary) -> Vec<String> {

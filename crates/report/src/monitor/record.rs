@@ -1,13 +1,16 @@
-//! What a replay writes, built sample by sample: the residuals CSV (one row in `every`), the
-//! plot curves thinned as they come (at most [`MAX_PLOT_POINTS`] per curve, each bucket's
-//! first, lowest and highest point kept, so a one-sample spike survives), and per channel the
-//! RMS and the peak. Nothing per sample is held but the CSV text.
+//! What a replay writes, built sample by sample: the residuals CSV (one row in `every`,
+//! streamed into any writer: a staging file, or memory when asked), the plot curves thinned
+//! as they come (at most [`MAX_PLOT_POINTS`] per curve, each bucket's first, lowest and
+//! highest point kept, so a one-sample spike survives), and per channel the RMS and the peak.
+//! Nothing per sample is held: the log's length need not be known beforehand (the buckets
+//! double whenever a curve fills up).
 
 use crate::error::{Context, Result};
 use crate::plot::{self, Mark, Panel, Series};
 use crate::series::MAX_PLOT_POINTS;
 use ftarm_fdi::{MomentumAlarm, MomentumChannel};
 use plotters::style::{BLACK, RED};
+use std::io::Write;
 
 /// A streaming min/max thinning of one curve (the streaming form of
 /// [`crate::series::decimate`]).
@@ -22,10 +25,9 @@ struct Thinner {
 }
 
 impl Thinner {
-    fn new(samples: usize) -> Self {
-        let bucket = samples.div_ceil(MAX_PLOT_POINTS / 3).max(1);
+    fn new() -> Self {
         Self {
-            bucket,
+            bucket: 1,
             filled: 0,
             first: (0.0, 0.0),
             lo: (0.0, 0.0),
@@ -58,6 +60,12 @@ impl Thinner {
             }
         }
         self.filled = 0;
+        if self.out.len() >= MAX_PLOT_POINTS {
+            // Full: thin what is kept to half (each group's first, lowest and highest point,
+            // as above) and take twice the samples per bucket from here on.
+            self.out = crate::series::decimate(std::mem::take(&mut self.out), MAX_PLOT_POINTS / 2);
+            self.bucket *= 2;
+        }
     }
     fn finish(mut self) -> Vec<(f64, f64)> {
         self.flush();
@@ -65,24 +73,25 @@ impl Thinner {
     }
 }
 
-/// The per-sample outputs of a replay of n joints (module docs).
+/// The per-sample outputs of a replay of n joints (module docs), the residuals CSV into `W`.
 #[derive(Debug)]
-pub struct Recorder {
+pub struct Recorder<W: Write> {
     n: usize,
     every: usize,
     seen: usize,
-    csv: csv::Writer<Vec<u8>>,
+    csv: csv::Writer<W>,
     curves: Vec<Thinner>,
     sum_sq: Vec<f64>,
     peak: Vec<f64>,
     error: Option<csv::Error>,
+    text: String,
 }
 
 /// Per channel (torque channels of joints 1…n, then encoder channels): RMS and peak |x|.
 #[derive(Debug, Clone)]
-pub struct Recorded {
-    /// The residuals CSV.
-    pub csv: Vec<u8>,
+pub struct Recorded<W> {
+    /// The residuals CSV's writer, flushed.
+    pub csv: W,
     /// RMS per channel [N·m or rad].
     pub rms: Vec<f64>,
     /// Largest |x| per channel [N·m or rad].
@@ -91,11 +100,13 @@ pub struct Recorded {
     pub curves: Vec<Vec<(f64, f64)>>,
 }
 
-impl Recorder {
-    /// A recorder for `samples` samples of the joints `joints`, one CSV row in `every`.
-    pub fn new(joints: &[String], samples: usize, every: usize) -> Result<Self> {
+impl<W: Write> Recorder<W> {
+    /// A recorder for the joints `joints`, one CSV row in `every` written to `out`.
+    pub fn new(joints: &[String], out: W, every: usize) -> Result<Self> {
         let n = joints.len();
-        let mut csv = csv::Writer::from_writer(Vec::new());
+        let mut csv = csv::WriterBuilder::new()
+            .buffer_capacity(1 << 16)
+            .from_writer(out);
         let mut header = vec!["t [s]".to_string()];
         header.extend(joints.iter().map(|j| format!("r_{j} [N·m]")));
         header.extend(joints.iter().map(|j| format!("e_{j} [rad]")));
@@ -106,10 +117,11 @@ impl Recorder {
             every: every.max(1),
             seen: 0,
             csv,
-            curves: vec![Thinner::new(samples); 2 * n],
+            curves: vec![Thinner::new(); 2 * n],
             sum_sq: vec![0.0; 2 * n],
             peak: vec![0.0; 2 * n],
             error: None,
+            text: String::with_capacity(32),
         })
     }
 
@@ -121,21 +133,30 @@ impl Recorder {
             self.sum_sq[c] += x * x;
             self.peak[c] = self.peak[c].max(x.abs());
         }
-        if self.seen.is_multiple_of(self.every) && self.error.is_none() {
-            let fields = std::iter::once(t)
-                .chain(r.iter().copied())
-                .chain(e.iter().copied())
-                .map(|x| x.to_string())
-                .chain(std::iter::once(u8::from(alarm_up).to_string()));
-            if let Err(err) = self.csv.write_record(fields) {
-                self.error = Some(err);
-            }
+        if self.seen.is_multiple_of(self.every)
+            && self.error.is_none()
+            && let Err(err) = self.row(t, r, e, alarm_up)
+        {
+            self.error = Some(err);
         }
         self.seen += 1;
     }
 
+    /// One CSV row, each number as `f64`'s `Display` (the shortest text that reads back to
+    /// the same value), formatted into one reused buffer: no allocation per row.
+    fn row(&mut self, t: f64, r: &[f64], e: &[f64], alarm_up: bool) -> csv::Result<()> {
+        use std::fmt::Write as _;
+        for x in std::iter::once(t).chain(r.iter().copied()).chain(e.iter().copied()) {
+            self.text.clear();
+            let _ = write!(self.text, "{x}");
+            self.csv.write_field(self.text.as_bytes())?;
+        }
+        self.csv.write_field(if alarm_up { "1" } else { "0" })?;
+        self.csv.write_record(None::<&[u8]>)
+    }
+
     /// The outputs.
-    pub fn finish(self) -> Result<Recorded> {
+    pub fn finish(self) -> Result<Recorded<W>> {
         if let Some(e) = self.error {
             return Err(e).context("residuals CSV");
         }

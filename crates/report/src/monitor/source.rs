@@ -8,11 +8,11 @@
 //! there, a Panda joint torque).
 
 use crate::error::{Context, Result, bail};
-use ftarm_log::columns::{ColumnMap, read_csv};
-use ftarm_log::franka::{FrankaFiles, read_franka};
-use ftarm_log::ros2::{Ros2Options, read_ros2};
-use ftarm_log::rtde::{RtdeInput, read_rtde};
-use ftarm_log::{Budget, InputKind, NameMap, Table};
+use ftarm_log::columns::{ColumnMap, CsvSamples, read_csv};
+use ftarm_log::franka::{FrankaFiles, FrankaSamples, read_franka};
+use ftarm_log::ros2::{Ros2Options, Ros2Samples, read_ros2};
+use ftarm_log::rtde::{RtdeInput, RtdeSamples, read_rtde};
+use ftarm_log::{Budget, InputKind, NameMap, Samples, Selected, Table};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -136,7 +136,31 @@ pub fn read_log(src: &LogSource, order: &[String]) -> Result<(Table, LogFormat)>
         LogFormat::Franka => read_franka(&franka_files(src)?, src.budget())?,
         LogFormat::Csv => read_csv(&src.path, &column_map(src)?, src.budget())?,
     };
-    if let (Some(want), Some(got)) = (src.input, table.input_kind())
+    check_kind(src, format, table.input_kind())?;
+    Ok((table.select(&src.path, &src.joint_map, &order)?, format))
+}
+
+/// Opens `src` as a stream of samples whose joints are `order` (the model's), matched by name
+/// through the joint map: what [`read_log`] reads, one sample at a time, so that memory does
+/// not grow with the log (a ROS 2 sqlite bag is read a page of messages at a time, an MCAP
+/// bag a record or chunk at a time, the text formats a line at a time). Returns the stream and
+/// the format read.
+pub fn open_log(src: &LogSource, order: &[String]) -> Result<(Box<dyn Samples>, LogFormat)> {
+    let format = format_of(src)?;
+    let order: Vec<&str> = order.iter().map(String::as_str).collect();
+    let raw: Box<dyn Samples> = match format {
+        LogFormat::Ros2 => return Ok((Box::new(Ros2Samples::open(&src.path, &bag_options(src, &order)?)?), format)),
+        LogFormat::UrRtde => Box::new(RtdeSamples::open(&src.path, rtde_input(src)?)?),
+        LogFormat::Franka => Box::new(FrankaSamples::open(&franka_files(src)?)?),
+        LogFormat::Csv => Box::new(CsvSamples::open(&src.path, &column_map(src)?)?),
+    };
+    check_kind(src, format, raw.input_kind())?;
+    Ok((Box::new(Selected::new(raw, &src.joint_map, &order)?), format))
+}
+
+/// `--input` given and the format's own input of another kind: refused.
+fn check_kind(src: &LogSource, format: LogFormat, got: Option<InputKind>) -> Result<()> {
+    if let (Some(want), Some(got)) = (src.input, got)
         && want != got
     {
         bail!(
@@ -146,7 +170,7 @@ pub fn read_log(src: &LogSource, order: &[String]) -> Result<(Table, LogFormat)>
             got.unit()
         );
     }
-    Ok((table.select(&src.path, &src.joint_map, &order)?, format))
+    Ok(())
 }
 
 fn format_name(f: LogFormat) -> &'static str {
@@ -160,6 +184,11 @@ fn format_name(f: LogFormat) -> &'static str {
 
 /// A ROS 2 bag: the JointState topic, `effort` as the input of the stated kind.
 fn read_bag(src: &LogSource, order: &[&str]) -> Result<Table> {
+    Ok(read_ros2(&src.path, &bag_options(src, order)?)?)
+}
+
+/// What to read from a bag: the JointState topic, the model's joints, `effort` as the input.
+fn bag_options(src: &LogSource, order: &[&str]) -> Result<Ros2Options> {
     let topic = match (&src.joint_topic, &src.input_topic) {
         (Some(j), Some(i)) if j != i => bail!(
             "--input-topic {i}: only the effort of the joint-state topic ({j}) is read as the \
@@ -174,7 +203,7 @@ fn read_bag(src: &LogSource, order: &[&str]) -> Result<Table> {
         effort: src.input,
         budget: src.budget(),
     };
-    Ok(read_ros2(&src.path, &opts)?)
+    Ok(opts)
 }
 
 /// The RTDE input column: `input_field`, else by `input` (see [`LogSource::input_field`]).
