@@ -706,16 +706,37 @@ fn the_input_hold_is_chosen_and_kept_with_the_thresholds() {
         let mut args = base.to_vec();
         args.extend_from_slice(&["--input-hold", hold]);
         let (s, _) = monitor(&format!("hold-{hold}"), &args);
-        let want = if hold == "zoh" { "zero_order" } else { "linear" };
+        let want = if hold == "zoh" {
+            "zero_order"
+        } else {
+            "linear"
+        };
         assert_eq!(s["observer"]["input_hold"], want);
         floats(&s["residual_peak"]).into_iter().fold(0.0, f64::max)
     };
     let (linear, zoh) = (peak("linear"), peak("zoh"));
-    assert!(zoh < 0.1 * linear, "peak |r| {zoh} (zoh) against {linear} (linear)");
+    assert!(
+        zoh < 0.1 * linear,
+        "peak |r| {zoh} (zoh) against {linear} (linear)"
+    );
     let th = dir.join("T.json");
     json_of(&ftarm(&[
-        "monitor", "calibrate", "--log", &a, &b, "--columns", map, "--robot", &robot,
-        "--block", "0.05", "--input-hold", "zoh", "--out", th.to_str().unwrap(), "--json",
+        "monitor",
+        "calibrate",
+        "--log",
+        &a,
+        &b,
+        "--columns",
+        map,
+        "--robot",
+        &robot,
+        "--block",
+        "0.05",
+        "--input-hold",
+        "zoh",
+        "--out",
+        th.to_str().unwrap(),
+        "--json",
     ]));
     let t = th.to_str().unwrap();
     let mut args = base.to_vec();
@@ -729,6 +750,14 @@ fn the_input_hold_is_chosen_and_kept_with_the_thresholds() {
     args.extend_from_slice(&["--out", out.to_str().unwrap()]);
     assert_one_line_error(&ftarm(&args), &["--input-hold linear", "calibrated", "zoh"]);
     assert!(!out.exists());
-    let o = ftarm(&["monitor", "--robot", &robot, "--log", &a, "--input-hold", "step"]);
+    let o = ftarm(&[
+        "monitor",
+        "--robot",
+        &robot,
+        "--log",
+        &a,
+        "--input-hold",
+        "step",
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }

@@ -191,7 +191,10 @@ pub fn replay_samples(
 fn record(monitor: &MomentumMonitor, peaks: &mut [f64], summary: &mut ReplaySummary) {
     let obs = monitor.observer();
     let n = obs.dof();
-    for (p, x) in peaks.iter_mut().zip(obs.residual().iter().chain(obs.encoder())) {
+    for (p, x) in peaks
+        .iter_mut()
+        .zip(obs.residual().iter().chain(obs.encoder()))
+    {
         *p = p.max(x.abs());
     }
     let h = monitor.thresholds();

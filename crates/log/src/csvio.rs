@@ -166,8 +166,11 @@ impl<R: Read> CsvStream<R> {
                 source,
             })?;
         self.fields.clear();
-        self.fields
-            .extend((0..rec.len()).filter_map(|k| rec.range(k)).map(|r| (r.start, r.end)));
+        self.fields.extend(
+            (0..rec.len())
+                .filter_map(|k| rec.range(k))
+                .map(|r| (r.start, r.end)),
+        );
         self.quoted = Some(rec);
         Ok(())
     }

@@ -128,19 +128,19 @@ impl<R: Read> McapCursor<R> {
             let scan = &mut self.scan;
             match event.map_err(|e| scan.mcap_error(e, self.fed))? {
                 LinearReadEvent::ReadRequest(need) => {
-                    let n = self
-                        .src
-                        .read(self.lin.insert(need))
-                        .map_err(|source| LogError::Io {
-                            file: scan.file.clone(),
-                            source,
-                        })?;
+                    let n =
+                        self.src
+                            .read(self.lin.insert(need))
+                            .map_err(|source| LogError::Io {
+                                file: scan.file.clone(),
+                                source,
+                            })?;
                     self.fed += n as u64;
                     self.lin.notify_read(n);
                 }
                 LinearReadEvent::Record { data, opcode } => {
-                    let record =
-                        mcap::parse_record(opcode, data).map_err(|e| scan.mcap_error(e, self.fed))?;
+                    let record = mcap::parse_record(opcode, data)
+                        .map_err(|e| scan.mcap_error(e, self.fed))?;
                     if let Some(m) = scan.record(record)? {
                         return Ok(Some(m));
                     }

@@ -271,7 +271,12 @@ impl DbCursor {
             "SELECT timestamp, id, data FROM messages WHERE topic_id = ?1 AND timestamp >= ?2 \
              AND (timestamp > ?2 OR id > ?3) ORDER BY timestamp, id LIMIT ?4",
         )?;
-        let mut rows = stmt.query(rusqlite::params![self.topic, self.last.0, self.last.1, DB_PAGE])?;
+        let mut rows = stmt.query(rusqlite::params![
+            self.topic,
+            self.last.0,
+            self.last.1,
+            DB_PAGE
+        ])?;
         let mut got = 0;
         while let Some(r) = rows.next()? {
             self.last = (r.get(0)?, r.get(1)?);
@@ -572,7 +577,7 @@ impl Cursor {
 }
 
 /// A ROS 2 bag read one message at a time ([`crate::Samples`]): a sqlite file is read a page
-/// of [`DB_PAGE`] messages at a time, an MCAP file a record (or chunk) at a time, so that
+/// of 2048 messages at a time, an MCAP file a record (or chunk) at a time, so that
 /// memory does not grow with the bag. The joints, their match by name and the checks are
 /// [`read_ros2`]'s; the samples are in `opts.joints`' order (else the first message's).
 pub struct Ros2Samples {

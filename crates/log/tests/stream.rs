@@ -109,11 +109,15 @@ fn same_any(s: &mut dyn Samples, t: &Table) {
 }
 
 fn logs(rel: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/logs").join(rel)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/logs")
+        .join(rel)
 }
 
 fn shared(rel: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data").join(rel)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(rel)
 }
 
 /// The streamed RTDE, Franka and ROS 2 readers give their table readers' samples bit for bit:
@@ -138,7 +142,10 @@ fn every_streamed_reader_is_its_table_sample_by_sample() {
         let order: Vec<&str> = order.iter().map(String::as_str).collect();
         let sel = t.select(&p, &NameMap::new(), &order).unwrap();
         let s = RtdeSamples::open(&p, input).unwrap();
-        same_any(&mut Selected::new(s, &NameMap::new(), &order).unwrap(), &sel);
+        same_any(
+            &mut Selected::new(s, &NameMap::new(), &order).unwrap(),
+            &sel,
+        );
     }
     let files = FrankaFiles::gaz(&shared("franka-panda-gaz2019"), "exciting_traj");
     let t = read_franka(&files, Budget::default()).unwrap();

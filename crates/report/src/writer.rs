@@ -141,8 +141,10 @@ pub struct StagedSet {
 impl StagedSet {
     /// Checks `names` under `dir` as [`write_set`] does and creates the staging folder.
     pub fn begin(dir: &Path, names: &[&str]) -> Result<StagedSet> {
-        let names: Vec<(String, Vec<u8>)> =
-            names.iter().map(|n| ((*n).to_string(), Vec::new())).collect();
+        let names: Vec<(String, Vec<u8>)> = names
+            .iter()
+            .map(|n| ((*n).to_string(), Vec::new()))
+            .collect();
         check_set(dir, &names)?;
         check_out_dir(dir)?;
         let exists = dir.is_dir();
@@ -198,7 +200,11 @@ impl StagedSet {
                 bail!("output file '{rel}' was never written");
             }
         }
-        let written: Vec<PathBuf> = self.names.iter().map(|(rel, _)| self.dir.join(rel)).collect();
+        let written: Vec<PathBuf> = self
+            .names
+            .iter()
+            .map(|(rel, _)| self.dir.join(rel))
+            .collect();
         if !self.exists {
             std::fs::rename(&self.staging, &self.dir)
                 .with_context(|| format!("renaming into {}", self.dir.display()))?;

@@ -33,7 +33,10 @@ fn peak_during(f: impl FnOnce()) -> usize {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ftarm-monitor-memory-{}-{name}", std::process::id()));
+    let d = std::env::temp_dir().join(format!(
+        "ftarm-monitor-memory-{}-{name}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -89,9 +92,15 @@ fn mint_rtde(path: &Path, samples: usize) {
 /// A Franka log folder in Gaz et al.'s layout (one value per line, 7 per sample).
 fn mint_franka(dir: &Path, samples: usize) {
     std::fs::create_dir_all(dir).unwrap();
-    let file = |s: &str| std::io::BufWriter::new(std::fs::File::create(dir.join(format!("log_{s}.txt"))).unwrap());
-    let (mut ft, mut fq, mut fd, mut fu) =
-        (file("time"), file("positions"), file("velocity"), file("torques"));
+    let file = |s: &str| {
+        std::io::BufWriter::new(std::fs::File::create(dir.join(format!("log_{s}.txt"))).unwrap())
+    };
+    let (mut ft, mut fq, mut fd, mut fu) = (
+        file("time"),
+        file("positions"),
+        file("velocity"),
+        file("torques"),
+    );
     for k in 0..samples {
         let (t, q, qd, tau) = motion(k, 7);
         writeln!(ft, "{t:.3}").unwrap();
@@ -128,7 +137,10 @@ fn bounded(what: &str, short: (usize, usize), long: (usize, usize)) {
     );
     assert_eq!((short.1, long.1), (20_000, 100_000), "{what}");
     let slack = 64 << 10;
-    assert!(long.0 <= short.0 + slack, "{what}: the peak grew with the log: {short:?} → {long:?}");
+    assert!(
+        long.0 <= short.0 + slack,
+        "{what}: the peak grew with the log: {short:?} → {long:?}"
+    );
     assert!(short.0 < 8 << 20, "{what}: {} B", short.0);
 }
 
@@ -179,7 +191,11 @@ fn the_peak_heap_does_not_grow_with_the_log() {
             path: folder,
             ..Default::default()
         };
-        peaks.push(run("panda.json", &src, &dir.join(format!("out-franka-{n}"))));
+        peaks.push(run(
+            "panda.json",
+            &src,
+            &dir.join(format!("out-franka-{n}")),
+        ));
     }
     bounded("Franka", peaks[0], peaks[1]);
     let _ = std::fs::remove_dir_all(&dir);

@@ -343,9 +343,8 @@ fn replay_into<W: std::io::Write>(
     rec: &mut Recorder<W>,
 ) -> Result<Vec<MomentumAlarm>> {
     let mut obs = arm.observer(level, opts)?;
-    let mut sink = |s: &ftarm_fdi::ReplaySample<'_>| {
-        rec.push(s.t, s.residual, s.encoder, s.decision.alarm_up)
-    };
+    let mut sink =
+        |s: &ftarm_fdi::ReplaySample<'_>| rec.push(s.t, s.residual, s.encoder, s.decision.alarm_up);
     let Some(th) = th else {
         observe_samples(samples, &mut obs, &mut sink).map_err(log_first)?;
         return Ok(Vec::new());
@@ -599,9 +598,15 @@ fn monitor_files<W>(
         ("encoder.svg".to_string(), encoder.into_bytes()),
     ];
     let mut summary = summary.clone();
-    summary.files = ["summary.json", "alarms.csv", "residuals.csv", "residuals.svg", "encoder.svg"]
-        .map(String::from)
-        .to_vec();
+    summary.files = [
+        "summary.json",
+        "alarms.csv",
+        "residuals.csv",
+        "residuals.svg",
+        "encoder.svg",
+    ]
+    .map(String::from)
+    .to_vec();
     files.insert(
         0,
         ("summary.json".into(), serde_json::to_vec_pretty(&summary)?),

@@ -146,7 +146,10 @@ impl<W: Write> Recorder<W> {
     /// the same value), formatted into one reused buffer: no allocation per row.
     fn row(&mut self, t: f64, r: &[f64], e: &[f64], alarm_up: bool) -> csv::Result<()> {
         use std::fmt::Write as _;
-        for x in std::iter::once(t).chain(r.iter().copied()).chain(e.iter().copied()) {
+        for x in std::iter::once(t)
+            .chain(r.iter().copied())
+            .chain(e.iter().copied())
+        {
             self.text.clear();
             let _ = write!(self.text, "{x}");
             self.csv.write_field(self.text.as_bytes())?;

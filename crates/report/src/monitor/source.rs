@@ -149,13 +149,21 @@ pub fn open_log(src: &LogSource, order: &[String]) -> Result<(Box<dyn Samples>, 
     let format = format_of(src)?;
     let order: Vec<&str> = order.iter().map(String::as_str).collect();
     let raw: Box<dyn Samples> = match format {
-        LogFormat::Ros2 => return Ok((Box::new(Ros2Samples::open(&src.path, &bag_options(src, &order)?)?), format)),
+        LogFormat::Ros2 => {
+            return Ok((
+                Box::new(Ros2Samples::open(&src.path, &bag_options(src, &order)?)?),
+                format,
+            ));
+        }
         LogFormat::UrRtde => Box::new(RtdeSamples::open(&src.path, rtde_input(src)?)?),
         LogFormat::Franka => Box::new(FrankaSamples::open(&franka_files(src)?)?),
         LogFormat::Csv => Box::new(CsvSamples::open(&src.path, &column_map(src)?)?),
     };
     check_kind(src, format, raw.input_kind())?;
-    Ok((Box::new(Selected::new(raw, &src.joint_map, &order)?), format))
+    Ok((
+        Box::new(Selected::new(raw, &src.joint_map, &order)?),
+        format,
+    ))
 }
 
 /// `--input` given and the format's own input of another kind: refused.
