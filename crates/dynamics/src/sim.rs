@@ -625,9 +625,6 @@ mod tests {
             }
         }
         // The memo's own path ran: the arm rested with θ unchanged bit for bit.
-        assert!(
-            frozen_ticks > 50,
-            "θ frozen over {frozen_ticks} ticks only"
-        );
+        assert!(frozen_ticks > 50, "θ frozen over {frozen_ticks} ticks only");
     }
 }

@@ -95,10 +95,11 @@ fn every_reached_tree_has_a_test() {
     );
 }
 
-/// das9701 (992 negated events under 2 226 gates): the exact P(top) from the BDD against an
-/// estimate that uses no BDD at all, a seeded Monte Carlo simulation of its gate graph
-/// (`common/simulate.rs`): 2²² trials, so σ = √(P(1 − P)/n) ≈ 1.3·10⁻⁴, and the BDD's value
-/// must lie within 4σ of the estimate.
+/// das9701 (992 negated events under 2 226 gates): its published P(top), which the tree's own
+/// test checks ftarm's BDD against, against an estimate that uses no BDD at all, a seeded Monte
+/// Carlo simulation of its gate graph (`common/simulate.rs`): 2²² trials, so
+/// σ = √(P(1 − P)/n) ≈ 1.3·10⁻⁴, and the published value must lie within 4σ of the estimate.
+/// (The BDD is built once, in the tree's test: the CI's time.)
 #[test]
 fn das9701_agrees_with_a_simulation_of_its_gates() {
     let path = Path::new(DATA).join("das9701.xml");
@@ -106,16 +107,15 @@ fn das9701_agrees_with_a_simulation_of_its_gates() {
     let top = tree.top_gate(None).expect("top");
     let trials = 1u64 << 22;
     let hits = simulate::simulate(&tree, top, 8760.0, (trials / 64) as usize, 9701);
-    let o = Options {
-        order: Heuristic::Topological,
-        ..Options::default()
-    };
-    let a = Analysis::new(tree, o).expect("BDD");
+    let published = expected()
+        .into_iter()
+        .find(|t| t["tree"] == "das9701")
+        .and_then(|t| t["p_expected"].as_f64())
+        .expect("das9701's published P(top)");
     let estimate = hits as f64 / trials as f64;
     let sigma = (estimate * (1.0 - estimate) / trials as f64).sqrt();
-    let p = a.probability();
     assert!(
-        (p - estimate).abs() < 4.0 * sigma,
-        "P(top) = {p}, simulated {estimate} ± {sigma}"
+        (published - estimate).abs() < 4.0 * sigma,
+        "published P(top) = {published}, simulated {estimate} ± {sigma}"
     );
 }

@@ -303,27 +303,32 @@ impl<S: Samples> Samples for Watch<S> {
         self.inner.input_kind()
     }
     fn next_sample(&mut self) -> std::result::Result<Option<&Row>, LogError> {
-        let Some(row) = self.inner.next_sample()? else {
-            return Ok(None);
-        };
-        if let Some(max) = self.max
-            && self.count >= max
+        // The row is copied into `self.last` and that copy is returned: returning the inner
+        // reader's borrow on one path only would keep it borrowed on the error path too.
+        let over = self.max.is_some_and(|max| self.count >= max);
         {
+            let Some(row) = self.inner.next_sample()? else {
+                return Ok(None);
+            };
+            if !over {
+                if self.count == 0 {
+                    self.first = Some(row.clone());
+                } else {
+                    let dt = row.t - self.last.t;
+                    self.dt = [self.dt[0].min(dt), self.dt[1].max(dt)];
+                }
+                self.last.copy_from(row);
+            }
+        }
+        if let Some(limit) = self.max.filter(|_| over) {
             return Err(LogError::Budget {
                 file: self.inner.file().to_path_buf(),
                 at: self.inner.at(),
-                limit: max,
+                limit,
             });
         }
-        if self.count == 0 {
-            self.first = Some(row.clone());
-        } else {
-            let dt = row.t - self.last.t;
-            self.dt = [self.dt[0].min(dt), self.dt[1].max(dt)];
-        }
-        self.last.copy_from(row);
         self.count += 1;
-        Ok(Some(row))
+        Ok(Some(&self.last))
     }
     fn at(&self) -> String {
         self.inner.at()
