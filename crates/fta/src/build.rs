@@ -232,7 +232,7 @@ const GC_MIN_NODES: usize = 1 << 20;
 ///
 /// Gates are built once each, in post-order. A gate's BDD is dropped once the last gate that
 /// uses it is built, and the table is then garbage-collected ([`crate::bdd::Table::collect`])
-/// when it has grown past [`GC_MIN_NODES`] and twice its size after the last collection, so
+/// when it has grown past 2²⁰ nodes and twice its size after the last collection, so
 /// that the node budget bounds the memory held, not the work done. On return the table holds
 /// the top event's nodes only.
 pub fn build(bdd: &mut Bdd, tree: &FaultTree, top: usize, order: &Order) -> Result<u32, FtaError> {

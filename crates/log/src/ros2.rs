@@ -554,6 +554,9 @@ impl Reader {
 }
 
 /// One storage file's messages, whichever the storage.
+// A stream holds one cursor for the file it reads: the variants' sizes (512 and 264 bytes)
+// cost nothing worth an indirection.
+#[allow(clippy::large_enum_variant)]
 enum Cursor {
     Db(DbCursor),
     Mcap(crate::mcap_bag::McapCursor<std::io::BufReader<std::fs::File>>),

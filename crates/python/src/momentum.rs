@@ -129,6 +129,8 @@ impl Settings {
 
 /// Thresholds as given: a thresholds file (path, or its JSON as a dict) from `ftarm monitor
 /// calibrate`, or 2n values (torque channels [N·m] then encoder channels [rad]).
+// One value per constructor call: the variants' sizes cost nothing worth an indirection.
+#[allow(clippy::large_enum_variant)]
 enum Thresholds {
     File(MomentumThresholds),
     Values(Vec<f64>),
@@ -174,6 +176,8 @@ fn thresholds_of(
 }
 
 /// The observer alone (no thresholds: residuals only) or the whole monitor.
+// One per Python `Monitor`: the variants' sizes cost nothing worth a further indirection.
+#[allow(clippy::large_enum_variant)]
 enum Inner {
     Observer(MomentumObserver),
     Monitor(Box<MomentumMonitor>),
@@ -465,12 +469,12 @@ struct Columns {
     alarm: Vec<bool>,
 }
 
+/// A replay's columns, its alarms, and its peaks per channel (with thresholds only).
+type Replayed = (Columns, Vec<MomentumAlarm>, Option<[Vec<f64>; 2]>);
+
 /// Replays `table` from a fresh state: with thresholds through ftarm-fdi's `replay` (its
 /// checks, its alarms and peaks), without through the observer alone.
-fn run_replay(
-    inner: &mut Inner,
-    table: &Table,
-) -> Result<(Columns, Vec<MomentumAlarm>, Option<[Vec<f64>; 2]>), FdiError> {
+fn run_replay(inner: &mut Inner, table: &Table) -> Result<Replayed, FdiError> {
     let (t, n) = (table.len(), table.n());
     let mut cols = Columns {
         residual: Vec::with_capacity(t * n),

@@ -572,13 +572,16 @@ fn alarms_csv(joints: &[String], alarms: &[MomentumAlarm]) -> Result<Vec<u8>> {
         .context("finishing the alarms CSV")
 }
 
+/// Files in memory, each its name and bytes.
+type NamedFiles = Vec<(String, Vec<u8>)>;
+
 /// The summary (its list of files filled in) and every file but the residuals CSV, in
 /// memory: the summary, the alarms and the two plots.
 fn monitor_files<W>(
     summary: &MonitorSummary,
     th: Option<&MomentumThresholds>,
     rec: &Recorded<W>,
-) -> Result<(MonitorSummary, Vec<(String, Vec<u8>)>)> {
+) -> Result<(MonitorSummary, NamedFiles)> {
     let n = summary.joints.len();
     let (js, al) = (&summary.joints, &summary.alarms);
     let torque = channel_plot(
