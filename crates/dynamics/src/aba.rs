@@ -28,7 +28,7 @@ use nalgebra::{DVector, Dim};
 
 /// Joint accelerations θ̈ [rad/s²] of the rigid arm under joint torques `tau` [N·m] at `q`
 /// [rad], `qd` [rad/s], by the articulated-body algorithm; written into `data.qdd`. The same
-/// numbers as [`crate::forward_dynamics`] to rounding (tests/aba.rs), without H.
+/// numbers as [`crate::forward_dynamics`] to rounding (tests/it/aba.rs), without H.
 ///
 /// Errors on wrong lengths or non-finite inputs, and
 /// [`crate::DynamicsError::NotPositiveDefinite`] (at the joint whose articulated inertia is not

@@ -214,7 +214,7 @@ impl Model {
     }
 
     /// The same model with [`crate::state_derivative`] on the given algorithm (the numbers
-    /// agree to rounding: tests/aba.rs; the choice is a matter of speed).
+    /// agree to rounding: tests/it/aba.rs; the choice is a matter of speed).
     pub fn with_forward_algorithm(mut self, algorithm: ForwardAlgorithm) -> Self {
         self.algorithm = algorithm;
         self.aba = match algorithm {

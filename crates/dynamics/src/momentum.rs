@@ -19,7 +19,7 @@
 //!
 //! A constant joint armature (reflected rotor inertia) adds a_i·θ̇_i to p_i and nothing to
 //! Cᵀθ̇. Checked against CRBA·θ̇, [`crate::coriolis_matrix`]ᵀ·θ̇, finite differences of the
-//! kinetic energy and [`crate::gravity`] in tests/momentum.rs.
+//! kinetic energy and [`crate::gravity`] in tests/it/momentum.rs.
 
 use crate::kernel::joint_matrix;
 use crate::model::Model;

@@ -37,7 +37,7 @@ const GAIN: f64 = 100.0;
 const BUDGET_S: f64 = 0.020;
 /// Smallest torque threshold [N·m]: above what ftarm's model is known to agree with MuJoCo's
 /// world to (the commanded torque against ftarm's RNEA on the logged motion: max 3.3–3.8 mN·m
-/// on the UR5, 8.6–8.7 on the Panda, crates/log/tests/mujoco.rs) and 100 × the CSV's 1e-4 N·m
+/// on the UR5, 8.6–8.7 on the Panda, crates/log/tests/it/mujoco.rs) and 100 × the CSV's 1e-4 N·m
 /// rounding. Without it the calibrated thresholds are 0.2–0.5 mN·m, the residual's floor on
 /// three seconds of other motion, which a fourth motion exceeds (printed by the test).
 const FLOOR_TORQUE: f64 = 0.01;

@@ -867,7 +867,7 @@ fn check_needs(f: &ScenarioFile) -> Result<()> {
     Ok(())
 }
 
-// The seeded mutations shared with crates/cli/tests/hostile_input.rs (a path relative to this file's
+// The seeded mutations shared with crates/cli/tests/it/hostile_input.rs (a path relative to this file's
 // folder: the loader lives in the binary, so its property test is a unit test).
 #[cfg(test)]
 #[path = "../../cli/tests/common/mutate.rs"]

@@ -1,5 +1,5 @@
 //! Seeded mutations of input files for the property tests of the loaders (issue 16): shared by
-//! crates/cli/tests/hostile_input.rs and the scenario loader's unit test (included by path there).
+//! crates/cli/tests/it/hostile_input.rs and the scenario loader's unit test (included by path there).
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};

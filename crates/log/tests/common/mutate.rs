@@ -1,7 +1,7 @@
 // A copy of xtask/tests/common/mutate.rs (the house style of seeded loader mutations), kept here
 // so that this crate's tests stand on their own while the xtask is reorganised.
 //! Seeded mutations of input files for the property tests of the loaders (issue 16).
-//! Used by this crate's tests/mutated.rs.
+//! Used by this crate's tests/it/mutated.rs.
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};

@@ -5,7 +5,7 @@
 //! Python; the RTDE CSV split by hand here), and every bad log gives one line naming the file,
 //! the row or message and the field, exits 2 and writes nothing.
 
-mod common;
+use crate::common;
 use common::*;
 use std::path::{Path, PathBuf};
 

@@ -2,7 +2,7 @@
 //! and axes that are not z, full (non-diagonal) inertia tensors. Same identities as for the
 //! reference arm; the fixed-size path refuses it; a missing link or actuator is a typed error.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_dynamics::{

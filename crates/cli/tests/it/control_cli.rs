@@ -5,7 +5,7 @@
 
 use nalgebra::{Complex, DMatrix};
 
-mod common;
+use crate::common;
 use common::*;
 
 fn matrix(v: &serde_json::Value) -> DMatrix<f64> {

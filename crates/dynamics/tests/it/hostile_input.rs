@@ -2,7 +2,7 @@
 //! fixed step is refused, not integrated into a wrong trajectory; the stick–slip model with a
 //! tiny step says what the truth is; ∂H/∂θ is not allocated by `Data::new`.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_dynamics::scenario::{FreeFallOptions, free_fall};

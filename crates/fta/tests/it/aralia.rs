@@ -10,7 +10,7 @@
 //! the CI budget (docs/fta.md, "The Aralia trees in CI"). das9701, the one non-coherent tree with
 //! hundreds of negations, is also checked against a Monte Carlo simulation of its gates.
 
-mod common;
+use crate::common;
 
 use common::simulate;
 use ftarm_fta::build::Heuristic;
@@ -24,7 +24,7 @@ const DATA: &str = concat!(
 );
 
 fn expected() -> Vec<Value> {
-    let v: Value = serde_json::from_str(include_str!("expected/aralia.json")).expect("JSON");
+    let v: Value = serde_json::from_str(include_str!("../expected/aralia.json")).expect("JSON");
     v["trees"].as_array().expect("trees").clone()
 }
 

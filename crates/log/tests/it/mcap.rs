@@ -3,7 +3,7 @@
 //! with the sqlite reading sample for sample; the bag's schema text is followed; bad bags give
 //! one line naming the file, the message and the field.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -5,7 +5,7 @@
 //! (the scenario loader's twin lives in crates/report/src/spec.rs, as the loader is the
 //! binary's).
 
-mod common;
+use crate::common;
 
 use common::{assert_one_line_error, fixture, ftarm, json_of, scratch, stderr};
 use std::collections::BTreeMap;

@@ -1,7 +1,7 @@
 //! The real robots on the command line: URDF trees with --tip/--base, dynamics without motor
 //! data, and the one-line errors of a bad chain selection.
 
-mod common;
+use crate::common;
 use common::*;
 
 fn reference() -> serde_json::Value {

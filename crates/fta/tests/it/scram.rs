@@ -13,7 +13,7 @@ const DATA: &str = concat!(
 );
 
 fn expected() -> Value {
-    let text = include_str!("expected/scram.json");
+    let text = include_str!("../expected/scram.json");
     serde_json::from_str(text).expect("tests/expected/scram.json parses")
 }
 

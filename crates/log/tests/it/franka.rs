@@ -130,7 +130,7 @@ fn files_of_different_lengths_name_the_one_that_ends() {
     assert_eq!((t.len(), t.q(4)[6]), (5, 0.1 * 6.04));
 }
 
-mod common;
+use crate::common;
 
 proptest::proptest! {
     #![proptest_config(proptest::test_runner::Config { cases: 64, ..common::mutate::config() })]

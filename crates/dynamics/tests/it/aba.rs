@@ -5,7 +5,7 @@
 //! n = 48, moving, inside the Karnopp stick band, with locked joints and slipping brakes, with
 //! stops and faults. Tolerance 1e-12, normwise relative.
 
-mod common;
+use crate::common;
 
 use common::chain::random_chain;
 use ftarm_dynamics::{

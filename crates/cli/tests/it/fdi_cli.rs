@@ -2,7 +2,7 @@
 
 use serde_json::Value;
 
-mod common;
+use crate::common;
 use common::*;
 
 /// A small campaign: 0.5 s runs, onsets 0.2–0.3 s, the three kinds on joints 2 and 3, one

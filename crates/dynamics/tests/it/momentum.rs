@@ -3,7 +3,7 @@
 //! (Cᵀθ̇ = ∂T/∂θ), gravity(); and ṗ = τ + Cᵀθ̇ − g along forward dynamics, on the paper's 5R,
 //! the UR5 and the Panda. Also the torque-level model: friction laws and its three sources.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_dynamics::{

@@ -1,6 +1,6 @@
 //! Friction treatments, energy, integrators, stops and the free-fall scenario of §3.2.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_dynamics::integrate::Rhs;

@@ -1,6 +1,6 @@
 //! Every fault has an effect on the simulated arm, and only where and when it should.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_dynamics::{

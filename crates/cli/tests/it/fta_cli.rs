@@ -3,7 +3,7 @@
 //! file, bad options and a BDD over budget each give one `error:` line naming the element
 //! and exit 2, within seconds.
 
-mod common;
+use crate::common;
 
 use common::{assert_one_line_error, ftarm, json_of, scratch, stderr};
 use std::time::{Duration, Instant};

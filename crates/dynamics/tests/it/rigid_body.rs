@@ -1,6 +1,6 @@
 //! Identities of the rigid-body terms H, C, g over random states, and independent derivations.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_dynamics::{

@@ -1,7 +1,7 @@
 //! `ftarm fmeca`: the criticality outputs of the paper arm's FMECA, and bad input (one
 //! `error:` line naming the item or row, exit 2, nothing written).
 
-mod common;
+use crate::common;
 
 use common::{assert_one_line_error, fixture, ftarm, scratch, stderr};
 

@@ -2,7 +2,7 @@
 //! (../shared/data, read in place) and on bad logs, each refused on one line with exit 2 and
 //! nothing written.
 
-mod common;
+use crate::common;
 
 use common::{assert_one_line_error, fixture, ftarm, stderr};
 use std::path::{Path, PathBuf};

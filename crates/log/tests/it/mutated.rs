@@ -1,7 +1,7 @@
 //! Seeded mutations of each format's fixture: every loader returns a typed error or a valid
 //! table (finite values, time strictly increasing), never a panic.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -2,7 +2,7 @@
 //! checked numerically (and FK of the printed IK solutions checked by running `fk` again), and
 //! bad input giving one line on stderr with exit code 2.
 
-mod common;
+use crate::common;
 use common::*;
 
 #[test]

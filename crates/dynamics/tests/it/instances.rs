@@ -5,7 +5,7 @@
 //! RNEA, CRBA, C·θ̇ + g, g, C·θ̇, the Christoffel C, rigid and actuated forward dynamics and the
 //! state derivative — gives the same numbers to rounding.
 
-mod common;
+use crate::common;
 
 use common::chain::random_chain;
 use ftarm_dynamics::{

@@ -1,0 +1,12 @@
+//! All of this crate's integration tests in one binary: one link, and each generic instance
+//! compiled once rather than once per file (the CI's build time; cargo's own advice for large
+//! suites). A test that needs its own process (a `#[global_allocator]`) stays a file of
+//! `tests/` by itself.
+mod aralia;
+mod arm;
+#[path = "../common/mod.rs"]
+mod common;
+mod errors;
+mod fmeca;
+mod identities;
+mod scram;

@@ -1,0 +1,15 @@
+//! All of this crate's integration tests in one binary: one link, and each generic instance
+//! compiled once rather than once per file (the CI's build time; cargo's own advice for large
+//! suites). A test that needs its own process (a `#[global_allocator]`) stays a file of
+//! `tests/` by itself.
+mod align;
+mod columns;
+#[path = "../common/mod.rs"]
+mod common;
+mod franka;
+mod mcap;
+mod mujoco;
+mod mutated;
+mod ros2;
+mod rtde;
+mod stream;
