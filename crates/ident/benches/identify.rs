@@ -81,6 +81,7 @@ fn bench(c: &mut Criterion) {
                 time: &rec.time,
                 q: &rec.q,
                 qd: Some(&rec.qd),
+                qdd: None,
                 tau: &rec.tau,
             };
             let samples = fit::prepare(&log, &Prepare::default()).unwrap();
@@ -97,6 +98,7 @@ fn bench(c: &mut Criterion) {
                 time: &rec.time,
                 q: &rec.q,
                 qd: Some(&rec.qd),
+                qdd: None,
                 tau: &rec.tau,
             };
             let samples = fit::prepare(&log, &Prepare::default()).unwrap();

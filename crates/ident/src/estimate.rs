@@ -8,7 +8,7 @@
 //! deviations are the square roots of its diagonal (Khalil & Dombre 2002, §12.5).
 
 use crate::error::{IdentError, Result};
-use faer::Mat;
+use faer::MatRef;
 use faer::linalg::solvers::SolveLstsq;
 use nalgebra::{DMatrix, DVector};
 
@@ -94,7 +94,11 @@ pub fn estimate(
     })
 }
 
-/// β̂, its standard deviations and the condition number of `w`.
+/// β̂, its standard deviations and the condition number of `w`, from one Householder QR of
+/// `w` (faer's, blocked): W = Q·R with R square, so W's singular values are R's (computed on
+/// the p × p R, not the tall W), β̂ = R⁻¹·Qᵀτ, and (WᵀW)⁻¹ = R⁻¹R⁻ᵀ, whose diagonal is the
+/// squared row norms of R⁻¹ (Björck 1996, §1.3 and §2.8). The QR is backward stable, and the
+/// condition number is refused above 1/`tolerance` before R is inverted.
 fn solve(
     w: &DMatrix<f64>,
     tau: &DVector<f64>,
@@ -110,33 +114,30 @@ fn solve(
             value: w.as_slice()[k],
         });
     }
-    let sv = w.clone().svd(false, false).singular_values;
+    let a = MatRef::from_column_major_slice(w.as_slice(), rows, p);
+    let qr = a.qr();
+    let r = qr.thin_R();
+    let r = DMatrix::from_fn(p, p, |i, j| if i <= j { r[(i, j)] } else { 0.0 });
+    let sv = r.clone().svd(false, false).singular_values;
     let (max, min) = (sv.max(), sv.min());
     let condition = if min > 0.0 { max / min } else { f64::INFINITY };
+    let refused = IdentError::NotExciting {
+        rank: sv.iter().filter(|s| **s > max * tolerance).count(),
+        base: p,
+        condition,
+        tolerance,
+    };
     if condition.is_nan() || condition * tolerance >= 1.0 {
-        return Err(IdentError::NotExciting {
-            rank: sv.iter().filter(|s| **s > max * tolerance).count(),
-            base: p,
-            condition,
-            tolerance,
-        });
+        return Err(refused);
     }
-    let a = Mat::<f64>::from_fn(rows, p, |i, j| w[(i, j)]);
-    let b = Mat::<f64>::from_fn(rows, 1, |i, _| tau[i]);
-    let x = a.col_piv_qr().solve_lstsq(b);
+    let b = MatRef::from_column_major_slice(tau.as_slice(), rows, 1);
+    let x = qr.solve_lstsq(b);
     let beta = DVector::from_fn(p, |i, _| x[(i, 0)]);
     let res = tau - w * &beta;
     let s2 = res.norm_squared() / (rows - p) as f64;
-    let gram = w.transpose() * w;
-    let cov = gram
-        .cholesky()
-        .map(|c| c.inverse())
-        .ok_or(IdentError::NotExciting {
-            rank: p - 1,
-            base: p,
-            condition,
-            tolerance,
-        })?;
-    let std = DVector::from_fn(p, |i, _| (s2 * cov[(i, i)]).max(0.0).sqrt());
+    let r_inv = r
+        .solve_upper_triangular(&DMatrix::identity(p, p))
+        .ok_or(refused)?;
+    let std = DVector::from_fn(p, |i, _| (s2 * r_inv.row(i).norm_squared()).sqrt());
     Ok((beta, std, condition))
 }

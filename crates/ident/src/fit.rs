@@ -18,9 +18,26 @@ use crate::signal::{Butterworth, decimate, derivative};
 use ftarm_log::{Alignment, align};
 use nalgebra::{DMatrix, DVector};
 
+/// Where q̇ and q̈ come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Signals {
+    /// From the logged q (or q̇) by zero-phase filtering and differentiation, the torques
+    /// through the same filter: a real arm's log.
+    #[default]
+    Filtered,
+    /// As logged: q, q̇, q̈ and τ at the logged samples, neither resampled nor filtered (a
+    /// simulator's log, where q̈ is the integrator's own acceleration and the identification
+    /// model then holds exactly at every sample; the filter would break that, since Y is not
+    /// linear in q and q̇). Needs q̇ and q̈ in the log; trim and decimation still apply
+    /// (`rate_hz`, the order and the cut-off do not).
+    Logged,
+}
+
 /// How a log becomes identification samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Prepare {
+    /// Filtered and differentiated, or as logged.
+    pub signals: Signals,
     /// The uniform grid's rate [Hz] the log is resampled to.
     pub rate_hz: f64,
     /// The Butterworth filter's order (applied forward and backward: twice that in effect).
@@ -34,9 +51,10 @@ pub struct Prepare {
 }
 
 impl Default for Prepare {
-    /// 1 kHz, order 4 at 10 Hz, every 10th sample (100 Hz), 0.5 s trimmed at each end.
+    /// Filtered: 1 kHz, order 4 at 10 Hz, every 10th sample (100 Hz), 0.5 s trimmed at each end.
     fn default() -> Self {
         Self {
+            signals: Signals::Filtered,
             rate_hz: 1000.0,
             order: 4,
             cutoff_hz: 10.0,
@@ -111,7 +129,7 @@ impl Samples {
 }
 
 /// A log's signals: strictly increasing `time` [s], and row-major (n per sample) `q` [rad], `qd`
-/// [rad/s] where logged, and the joint torque `tau` [N·m].
+/// [rad/s] and `qdd` [rad/s²] where logged, and the joint torque `tau` [N·m].
 #[derive(Debug, Clone, Copy)]
 pub struct Log<'a> {
     /// Joints per sample.
@@ -122,12 +140,18 @@ pub struct Log<'a> {
     pub q: &'a [f64],
     /// Velocities, if logged.
     pub qd: Option<&'a [f64]>,
+    /// Accelerations, if logged (read only with [`Signals::Logged`]).
+    pub qdd: Option<&'a [f64]>,
     /// Torques.
     pub tau: &'a [f64],
 }
 
 /// The log's samples on a uniform grid, filtered and differentiated, trimmed and decimated.
 pub fn prepare(log: &Log<'_>, opts: &Prepare) -> Result<Samples> {
+    check(log)?;
+    if opts.signals == Signals::Logged {
+        return logged(log, opts);
+    }
     let grid = grid(log, opts)?;
     let trim = (opts.trim_s * opts.rate_hz).round() as usize;
     if grid.len() <= 2 * trim + 1 {
@@ -195,13 +219,57 @@ pub fn prepare(log: &Log<'_>, opts: &Prepare) -> Result<Samples> {
     })
 }
 
-/// The uniform grid over the log's span, after checking the log's shape, finiteness and the
-/// grid's budget.
-fn grid(log: &Log<'_>, opts: &Prepare) -> Result<Vec<f64>> {
+/// The log's samples as logged (see [`Signals::Logged`]).
+fn logged(log: &Log<'_>, opts: &Prepare) -> Result<Samples> {
+    let (Some(qd), Some(qdd)) = (log.qd, log.qdd) else {
+        return Err(IdentError::Signal {
+            reason: format!(
+                "the logged signals are asked for, and the log has no {}",
+                if log.qd.is_none() { "q̇" } else { "q̈" }
+            ),
+        });
+    };
+    // An empty log keeps nothing and is refused below.
+    let (t0, t1) = (
+        log.time.first().copied().unwrap_or(0.0),
+        log.time.last().copied().unwrap_or(0.0),
+    );
+    let keep: Vec<usize> = (0..log.time.len())
+        .filter(|&k| log.time[k] >= t0 + opts.trim_s && log.time[k] <= t1 - opts.trim_s)
+        .step_by(opts.decimate.max(1))
+        .collect();
+    if keep.len() < 2 {
+        return Err(IdentError::Signal {
+            reason: format!(
+                "too short: the log spans {:.3} s, and {} s is trimmed at each end",
+                t1 - t0,
+                opts.trim_s
+            ),
+        });
+    }
+    let n = log.n;
+    let pick = |v: &[f64]| -> Vec<f64> {
+        keep.iter()
+            .flat_map(|&k| v[k * n..(k + 1) * n].iter().copied())
+            .collect()
+    };
+    Ok(Samples {
+        n,
+        time: keep.iter().map(|&k| log.time[k]).collect(),
+        q: pick(log.q),
+        qd: pick(qd),
+        qdd: pick(qdd),
+        tau: pick(log.tau),
+    })
+}
+
+/// Checks the log's shape, finiteness and time order.
+fn check(log: &Log<'_>) -> Result<()> {
     let (n, len) = (log.n, log.time.len());
     let signals = [
         ("q", Some(log.q)),
         ("qd", log.qd),
+        ("qdd", log.qdd),
         ("torque", Some(log.tau)),
     ];
     for (what, v) in signals.iter().filter_map(|(w, v)| v.map(|v| (w, v))) {
@@ -234,6 +302,12 @@ fn grid(log: &Log<'_>, opts: &Prepare) -> Result<Vec<f64>> {
             reason: format!("time does not increase at sample {k}"),
         });
     }
+    Ok(())
+}
+
+/// The uniform grid over the (checked) log's span, within its budget.
+fn grid(log: &Log<'_>, opts: &Prepare) -> Result<Vec<f64>> {
+    let len = log.time.len();
     if !(opts.rate_hz.is_finite() && opts.rate_hz > 0.0) || len < 2 {
         return Err(IdentError::Signal {
             reason: format!(

@@ -104,6 +104,7 @@ pub fn samples_of(table: &Table, name: &str, opts: &Prepare) -> Result<Samples> 
         time: table.time(),
         q: &q,
         qd: qd.as_deref(),
+        qdd: None,
         tau: &tau,
     };
     let in_log = |e| IdentError::InLog {

@@ -1,7 +1,7 @@
 //! The log-to-samples pipeline on an irregularly sampled analytic motion, and its refusals.
 
 use ftarm_ident::IdentError;
-use ftarm_ident::fit::{Log, MAX_GRID, Prepare, prepare};
+use ftarm_ident::fit::{Log, MAX_GRID, Prepare, Signals, prepare};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -33,6 +33,7 @@ fn check(with_qd: bool) {
         time: &time,
         q: &q,
         qd: with_qd.then_some(&qd[..]),
+        qdd: None,
         tau: &tau,
     };
     let s = prepare(&log, &Prepare::default()).unwrap();
@@ -76,6 +77,7 @@ fn bad_logs_are_refused_by_name() {
         time: &time,
         q: &q,
         qd: None,
+        qdd: None,
         tau: &tau[..tau.len() - 1],
     };
     assert!(matches!(
@@ -88,6 +90,7 @@ fn bad_logs_are_refused_by_name() {
         time: &time,
         q: &q,
         qd: None,
+        qdd: None,
         tau: &tau,
     };
     let e = prepare(&nan, &Prepare::default()).unwrap_err();
@@ -110,6 +113,7 @@ fn bad_logs_are_refused_by_name() {
         time: &back,
         q: &q,
         qd: None,
+        qdd: None,
         tau: &tau,
     };
     let e = prepare(&log, &Prepare::default()).unwrap_err();
@@ -119,6 +123,7 @@ fn bad_logs_are_refused_by_name() {
         time: &time,
         q: &q,
         qd: None,
+        qdd: None,
         tau: &tau,
     };
     let fast = Prepare {
@@ -136,4 +141,51 @@ fn bad_logs_are_refused_by_name() {
         ),
         "{e}"
     );
+}
+
+#[test]
+fn logged_signals_pass_through_unfiltered_and_are_refused_without_accelerations() {
+    let (time, q, qd, tau) = motion(true);
+    let qdd: Vec<f64> = q.iter().map(|v| -v).collect();
+    let opts = Prepare {
+        signals: Signals::Logged,
+        trim_s: 0.5,
+        decimate: 3,
+        ..Prepare::default()
+    };
+    let log = Log {
+        n: 3,
+        time: &time,
+        q: &q,
+        qd: Some(&qd),
+        qdd: Some(&qdd),
+        tau: &tau,
+    };
+    let s = prepare(&log, &opts).unwrap();
+    // Every third logged sample from 0.5 s to the end less 0.5 s, bit for bit.
+    let first = time.iter().position(|t| *t >= 0.5).unwrap();
+    assert_eq!(s.time[0], time[first]);
+    assert!(*s.time.last().unwrap() <= time[time.len() - 1] - 0.5);
+    for k in 0..s.len() {
+        let i = first + 3 * k;
+        assert_eq!(s.time[k], time[i]);
+        let (sq, sqd, sqdd) = s.state(k);
+        assert_eq!(sq, &q[3 * i..3 * i + 3]);
+        assert_eq!(sqd, &qd[3 * i..3 * i + 3]);
+        assert_eq!(sqdd, &qdd[3 * i..3 * i + 3]);
+        assert_eq!(s.torque(k), &tau[3 * i..3 * i + 3]);
+    }
+    let without = Log { qdd: None, ..log };
+    let e = prepare(&without, &opts).unwrap_err();
+    assert!(e.to_string().contains("q̈"), "{e}");
+    let long_trim = Prepare {
+        trim_s: 3.0,
+        ..opts
+    };
+    let e = prepare(&log, &long_trim).unwrap_err();
+    assert!(e.to_string().contains("too short"), "{e}");
+    let mut bad = qdd.clone();
+    bad[7] = f64::INFINITY;
+    let e = prepare(&Log { qdd: Some(&bad), ..log }, &opts).unwrap_err();
+    assert!(matches!(e, IdentError::NonFinite { .. }), "{e}");
 }

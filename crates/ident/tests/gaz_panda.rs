@@ -128,6 +128,7 @@ fn gaz_log() -> Samples {
         time: t.time(),
         q: &q,
         qd: Some(&qd),
+        qdd: None,
         tau: &tau,
     };
     fit::prepare(&log, &Prepare::default()).unwrap()
