@@ -11,8 +11,8 @@
 //!    a robot file ([`identify::identified_robot`]), its per-joint viscous, Coulomb and
 //!    armature into a torque model.
 //! 2. Calibrate the momentum observer's thresholds (fdi's defaults: Gumbel fit of 0.1-s block
-//!    maxima, 1 false alarm per channel-hour) on the healthy 3-s, 1-kHz log `panda_monitor_a`
-//!    with each model.
+//!    maxima, 1 false alarm per channel-hour; a 10 mN·m floor) on the healthy 3-s, 1-kHz log
+//!    `panda_monitor_a` with each model.
 //! 3. On the other healthy log, `panda_monitor_b` (another motion), the identified model's
 //!    monitor raises no alarm; with an actuator fault injected there — joint 2 applies Δ more
 //!    than commanded from 1.5 s, Δ between the two models' thresholds — it raises one on
@@ -177,9 +177,16 @@ fn table(obs: &MomentumObserver, name: &str, fault: Option<f64>) -> Table {
         .unwrap()
 }
 
+/// fdi's defaults with a 10 mN·m floor on the torque thresholds, as fdi's MuJoCo tests have
+/// (crates/fdi/tests/mujoco_detection.rs): a noise-free log's residual floor on one motion is
+/// not what a model can be trusted to on another.
 fn calibrate(obs: &mut MomentumObserver) -> MomentumThresholds {
     let t = table(obs, "panda_monitor_a.csv", None);
-    calibrate_on_tables(&[&t], obs, &ThresholdOptions::default()).unwrap()
+    let opts = ThresholdOptions {
+        floor_torque: 0.01,
+        ..ThresholdOptions::default()
+    };
+    calibrate_on_tables(&[&t], obs, &opts).unwrap()
 }
 
 fn alarms(obs: &MomentumObserver, th: &MomentumThresholds, t: &Table) -> Vec<MomentumAlarm> {
