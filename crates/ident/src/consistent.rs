@@ -16,18 +16,29 @@
 //!
 //! The constrained fit minimises the weighted squared torque residual of the base model over
 //! the **standard** parameters π (the base ones being π_b = P·π), subject to J_i(π) ≻ ε·1 for
-//! every link, plus a small ridge λ‖π − π₀‖² towards the robot file's figures that fixes the
-//! directions the data cannot see (Lee, Wensing & Park 2019 use the same kind of prior). It is
+//! every link, plus a small ridge λ‖Π_N(π − π₀)‖² towards the robot file's figures that fixes
+//! the directions the data cannot see (Lee, Wensing & Park 2019 use the same kind of prior).
+//! Π_N = 1 − Pᵀ(PPᵀ)⁻¹P projects on the null space of P, so the ridge moves no base parameter:
+//! the data alone decide those. It is
 //! solved by a log-det **barrier method** (Boyd & Vandenberghe 2004, §11.3: Newton steps on
 //! t·f(π) − Σ log det J_i − Σ log π_k, t raised tenfold until the duality-gap bound m/t is
 //! below the tolerance). Written here rather than with `clarabel`: its SDP cones need a
 //! system BLAS/LAPACK (its `sdp-*` features), which CI does not have; the problem is small
 //! (4×4 cones, ≤ 10 links), and a dense Newton solve with nalgebra is exact enough.
 //!
+//! **Least squares returned when it is consistent.** The barrier's central path reaches the
+//! optimum only as t → ∞: at a finite t it sits O(1/t) inside the constraints, which moves the
+//! base parameters by O(1/t) even where no constraint binds. So, once the barrier has
+//! converged, its point is moved the least distance onto P·π = β̂ (the unconstrained optimum,
+//! β̂ = G⁻¹b): if that point is consistent (every J_i ≻ 0, the positive columns > 0), the
+//! true optimum is β̂ itself, and it is returned as it is, with
+//! [`ConsistentFit::least_squares`] set. On noise-free data from a physically consistent arm
+//! this gives the least-squares solution exactly rather than one O(1/t) away.
+//!
 //! Whether plain least squares was consistent is answered by the same solver: the nearest
 //! consistent base parameters to β̂ in the metric of its standard deviations
-//! ([`nearest_consistent`]); β̂ is consistent when that distance is zero to the solver's
-//! accuracy.
+//! ([`nearest_consistent`]); the distance is exactly 0 when β̂ itself has a consistent π (found
+//! as above).
 
 use crate::base::BaseParameters;
 use crate::error::{IdentError, Result};
@@ -39,8 +50,9 @@ use nalgebra::{DMatrix, DVector, Matrix4};
 pub struct ConsistencyOptions {
     /// Margin: J_i ⪰ `margin`·1 [kg·m² and kg alike].
     pub margin: f64,
-    /// Ridge weight towards the prior, relative to the mean diagonal of the data's Gram matrix
-    /// in [`fit`], to the least weight in [`nearest_consistent`].
+    /// Ridge weight towards the prior on the null space of P (it moves no base parameter),
+    /// relative to the mean diagonal of the data's Gram matrix in [`fit`], to the least weight
+    /// in [`nearest_consistent`].
     pub ridge: f64,
     /// Stop when the duality-gap bound m/t falls below `gap` times the prior's objective.
     pub gap: f64,
@@ -170,6 +182,17 @@ impl Constraints {
         x
     }
 
+    /// Whether `x` is physically consistent: every link's J ≻ 0 (its Cholesky exists) and
+    /// every positive column > 0. The margin ε is not asked: it is the barrier's own cushion.
+    pub fn holds(&self, x: &DVector<f64>) -> bool {
+        x.iter().all(|v| v.is_finite())
+            && (0..self.links).all(|l| {
+                let p = &x.as_slice()[l * LINK_PARAMETERS..(l + 1) * LINK_PARAMETERS];
+                pseudo_inertia(p).cholesky().is_some()
+            })
+            && self.positive.iter().all(|&k| x[k] > 0.0)
+    }
+
     /// The barrier −Σ log det(J_i − ε1) − Σ log(π_k − ε), or `None` outside.
     fn barrier(&self, x: &DVector<f64>) -> Option<f64> {
         let mut phi = 0.0;
@@ -234,7 +257,10 @@ pub struct Quadratic {
 }
 
 impl Quadratic {
-    /// ½(Pπ)ᵀG(Pπ) − bᵀPπ + ½λ‖π − π₀‖², from the base-parameter quadratic (G, b).
+    /// ½(Pπ)ᵀG(Pπ) − bᵀPπ + ½λ‖Π_N(π − π₀)‖², from the base-parameter quadratic (G, b),
+    /// Π_N the projector on the null space of P ([`null_projector`]). H is positive definite
+    /// when G is: a direction either changes P·π (seen by G) or lies in the null space (seen
+    /// by the ridge).
     pub fn from_base(
         p: &DMatrix<f64>,
         gram: &DMatrix<f64>,
@@ -242,17 +268,43 @@ impl Quadratic {
         prior: &DVector<f64>,
         lambda: f64,
     ) -> Self {
-        let mut h = p.transpose() * gram * p;
-        for i in 0..h.nrows() {
-            h[(i, i)] += lambda;
-        }
-        let g = p.transpose() * b + prior * lambda;
+        let null = null_projector(p) * lambda;
+        let h = p.transpose() * gram * p + &null;
+        let g = p.transpose() * b + null * prior;
         Self { h, g }
     }
 
     fn value(&self, x: &DVector<f64>) -> f64 {
         0.5 * x.dot(&(&self.h * x)) - self.g.dot(x)
     }
+}
+
+/// Π_N = 1 − Pᵀ(PPᵀ)⁻¹P, the orthogonal projector on the null space of P (r × p, full row
+/// rank: PPᵀ = 1 + BBᵀ ⪰ 1 for P = [1 B] up to a column order).
+pub fn null_projector(p: &DMatrix<f64>) -> DMatrix<f64> {
+    let cols = p.ncols();
+    let range = match (p * p.transpose()).cholesky() {
+        Some(c) => p.transpose() * c.solve(p),
+        None => DMatrix::zeros(cols, cols),
+    };
+    DMatrix::identity(cols, cols) - range
+}
+
+/// `pi` moved the least distance (Euclidean) onto P·π = `beta`: π + Pᵀ(PPᵀ)⁻¹(β − P·π).
+pub fn onto_base(p: &DMatrix<f64>, pi: &DVector<f64>, beta: &DVector<f64>) -> Option<DVector<f64>> {
+    let c = (p * p.transpose()).cholesky()?;
+    Some(pi + p.transpose() * c.solve(&(beta - p * pi)))
+}
+
+/// The barrier's point moved onto P·π = `beta` (the unconstrained optimum), if that point is
+/// consistent: then `beta` is the constrained optimum too (module docs).
+fn exact_at(
+    p: &DMatrix<f64>,
+    cons: &Constraints,
+    pi: &DVector<f64>,
+    beta: &DVector<f64>,
+) -> Option<DVector<f64>> {
+    onto_base(p, pi, beta).filter(|x| cons.holds(x))
 }
 
 fn positive_or_one(x: f64) -> f64 {
@@ -377,6 +429,23 @@ pub struct ConsistentFit {
     pub margins: Vec<f64>,
     /// Newton steps.
     pub newton_steps: usize,
+    /// Plain least squares was already consistent: `beta` is the least-squares solution
+    /// itself (module docs), `pi` a consistent point with those base parameters.
+    pub least_squares: bool,
+}
+
+impl ConsistentFit {
+    /// The fit of a least-squares estimate `beta` found consistent, with `pi` (P·π = β, every
+    /// link consistent) from [`nearest_consistent`].
+    pub fn least_squares(links: usize, beta: DVector<f64>, pi: DVector<f64>) -> Self {
+        Self {
+            margins: link_margins(&pi, links),
+            beta,
+            pi,
+            newton_steps: 0,
+            least_squares: true,
+        }
+    }
 }
 
 /// Fits π to `w`·P·π ≈ `tau` (rows already weighted as wanted) under the LMIs, with the
@@ -398,17 +467,28 @@ pub fn fit(
     let mean = gram.trace() / gram.nrows().max(1) as f64;
     let f = Quadratic::from_base(&p, &gram, &b, &prior, opts.ridge * positive_or_one(mean));
     let sol = solve(&f, &cons, &prior, opts)?;
+    // The unconstrained optimum; returned when it has a consistent π.
+    let ls = gram.clone().cholesky().map(|c| c.solve(&b));
+    if let Some(beta) = ls
+        && let Some(pi) = exact_at(&p, &cons, &sol.pi, &beta)
+    {
+        let mut fit = ConsistentFit::least_squares(reg.dof(), beta, pi);
+        fit.newton_steps = sol.newton_steps;
+        return Ok(fit);
+    }
     Ok(ConsistentFit {
         beta: &p * &sol.pi,
         margins: link_margins(&sol.pi, reg.dof()),
         pi: sol.pi,
         newton_steps: sol.newton_steps,
+        least_squares: false,
     })
 }
 
 /// How far β̂ is from the consistent set, in its standard deviations: the minimum over
 /// consistent π of ‖(P·π − β̂)/σ‖ (a Mahalanobis distance with a diagonal covariance).
-/// Zero, to the solver's accuracy, when least squares was already consistent.
+/// Exactly zero when least squares was already consistent, π then a consistent point with
+/// P·π = β̂ (module docs).
 pub fn nearest_consistent(
     reg: &Regressor,
     base: &BaseParameters,
@@ -427,11 +507,14 @@ pub fn nearest_consistent(
     let p = base_map(base, reg.parameters());
     let cons = Constraints::of(reg, opts.margin);
     let prior = cons.interior(prior);
-    // The ridge below the least-weighted base parameter's weight, so that it moves none of
-    // them measurably.
+    // The ridge acts on the null space of P only; scaled by the least weight so that it does
+    // not dominate the Newton systems.
     let least = inv.iter().copied().fold(f64::INFINITY, f64::min);
     let f = Quadratic::from_base(&p, &gram, &b, &prior, opts.ridge * positive_or_one(least));
     let sol = solve(&f, &cons, &prior, opts)?;
+    if let Some(pi) = exact_at(&p, &cons, &sol.pi, beta) {
+        return Ok((0.0, pi));
+    }
     let d = (&p * &sol.pi - beta)
         .component_mul(&inv.map(f64::sqrt))
         .norm();

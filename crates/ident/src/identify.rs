@@ -7,8 +7,9 @@
 //!    logs are stacked together and fitted by Gautier's WLS ([`estimate`]): the data are
 //!    refused when they do not excite every base parameter (rank and condition number named).
 //! 3. The nearest consistent point to the WLS estimate says whether it was physically
-//!    consistent; the constrained fit ([`consistent`]) gives standard parameters that are, in
-//!    the same row weighting.
+//!    consistent; if it was, the estimate is kept as the consistent fit (with that point's
+//!    standard parameters); if not, the constrained fit ([`consistent`]) gives standard
+//!    parameters that are, in the same row weighting.
 //! 4. [`identified_robot`] writes those into the robot file: masses, centres of mass and
 //!    inertias per link, and, where the joint has an actuator, its friction and rotor inertia
 //!    (joint-side coefficients divided by the gear ratio as the file stores them).
@@ -208,13 +209,18 @@ pub fn identify(robot: &Robot, samples: &Samples, opts: &Options) -> Result<Iden
     let n = reg.dof();
     let e = estimate(&w, &tau, n, opts.weighting, opts.tolerance)?;
     let prior = prior_of(&reg, robot);
-    let (ls_distance, _) =
+    let (ls_distance, near) =
         consistent::nearest_consistent(&reg, &b, &e.beta, &e.std, &prior, &opts.consistency)?;
-    // The constrained fit in the same row weighting as the estimate.
-    let scale = DVector::from_fn(w.nrows(), |i, _| 1.0 / e.sigma[i % n]);
-    let ww = nalgebra::DMatrix::from_fn(w.nrows(), w.ncols(), |i, j| w[(i, j)] * scale[i]);
-    let tw = tau.component_mul(&scale);
-    let c = consistent::fit(&reg, &b, &ww, &tw, &prior, &opts.consistency)?;
+    let c = if ls_distance == 0.0 {
+        // Least squares is consistent: it is the constrained optimum (consistent's docs).
+        ConsistentFit::least_squares(n, e.beta.clone(), near)
+    } else {
+        // The constrained fit in the same row weighting as the estimate.
+        let scale = DVector::from_fn(w.nrows(), |i, _| 1.0 / e.sigma[i % n]);
+        let ww = nalgebra::DMatrix::from_fn(w.nrows(), w.ncols(), |i, j| w[(i, j)] * scale[i]);
+        let tw = tau.component_mul(&scale);
+        consistent::fit(&reg, &b, &ww, &tw, &prior, &opts.consistency)?
+    };
     Ok(Identified {
         reg,
         base: b,

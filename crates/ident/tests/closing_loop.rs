@@ -190,8 +190,27 @@ fn calibrate(obs: &mut MomentumObserver) -> MomentumThresholds {
 }
 
 fn alarms(obs: &MomentumObserver, th: &MomentumThresholds, t: &Table) -> Vec<MomentumAlarm> {
+    peaks(obs, th, t).0
+}
+
+/// The alarms, and per channel (torque channels, then encoder channels) the largest |x| and
+/// its time.
+fn peaks(
+    obs: &MomentumObserver,
+    th: &MomentumThresholds,
+    t: &Table,
+) -> (Vec<MomentumAlarm>, Vec<(f64, f64)>) {
     let mut mon = MomentumMonitor::new(obs.clone(), &th.channels(), th.persistence).unwrap();
-    replay(t, &mut mon, &mut |_| {}).unwrap().alarms
+    let mut top = vec![(0.0f64, 0.0f64); 2 * th.torque.len()];
+    let sum = replay(t, &mut mon, &mut |s| {
+        for (c, x) in s.residual.iter().chain(s.encoder).enumerate() {
+            if x.abs() > top[c].0 {
+                top[c] = (x.abs(), s.t);
+            }
+        }
+    })
+    .unwrap();
+    (sum.alarms, top)
 }
 
 #[test]
@@ -213,7 +232,25 @@ fn the_identified_model_gives_smaller_thresholds_and_still_detects() {
         assert!(h_id.torque[j] < h_nom.torque[j], "joint {}", j + 1);
     }
     // Healthy, another motion: no alarm with the identified model.
-    let healthy = alarms(&ide, &h_id, &table(&ide, "panda_monitor_b.csv", None));
+    let (healthy, top) = peaks(&ide, &h_id, &table(&ide, "panda_monitor_b.csv", None));
+    let (_, top_a) = peaks(&ide, &h_id, &table(&ide, "panda_monitor_a.csv", None));
+    let n = robot.dof();
+    for j in 0..n {
+        eprintln!(
+            "joint {}: identified, torque threshold {:.4}, peak |r| a {:.4} b {:.4} at {:.3} s; \
+             encoder threshold {:.3e}, peak |e| a {:.3e} b {:.3e} at {:.3} s",
+            j + 1,
+            h_id.torque[j],
+            top_a[j].0,
+            top[j].0,
+            top[j].1,
+            h_id.encoder[j],
+            top_a[n + j].0,
+            top[n + j].0,
+            top[n + j].1
+        );
+    }
+    eprintln!("identified joint terms (fv, fc, Ia): {joints:?}");
     assert!(healthy.is_empty(), "false alarms {healthy:?}");
     // A fault between the two thresholds.
     let delta = (h_nom.torque[JOINT] * h_id.torque[JOINT]).sqrt();

@@ -3,7 +3,9 @@
 //! squares is, and is not, consistent.
 
 use ftarm_ident::base::{self, BaseOptions};
-use ftarm_ident::consistent::{self, ConsistencyOptions, link_margins, pseudo_inertia};
+use ftarm_ident::consistent::{
+    self, ConsistencyOptions, Quadratic, link_margins, null_projector, pseudo_inertia,
+};
 use ftarm_ident::estimate::{Weighting, estimate};
 use ftarm_ident::fit::{self, Samples};
 use ftarm_ident::{Columns, Regressor};
@@ -132,6 +134,44 @@ fn noise_free_least_squares_is_consistent_and_the_constraint_costs_nothing() {
         c.newton_steps
     );
     assert!(rel < 1e-6, "{rel:e}");
+    // Least squares was consistent, so it is returned as it is (normal equations against the
+    // QR: only rounding between them).
+    assert!(c.least_squares);
+    let (distance, pi) =
+        consistent::nearest_consistent(&reg, &b, &e.beta, &e.std, &truth, &opts).unwrap();
+    assert_eq!(distance, 0.0);
+    let back = b.of(&pi);
+    assert!((&back - &e.beta).norm() <= 1e-12 * e.beta.norm());
+    assert!(link_margins(&pi, reg.dof()).iter().all(|m| *m > 0.0));
+}
+
+/// The ridge acts on the null space of P only: whatever its weight and however far the prior,
+/// the unconstrained minimiser of the fit's quadratic has the least-squares base parameters,
+/// and its null-space part is the prior's.
+#[test]
+fn the_ridge_moves_no_base_parameter() {
+    let (robot, reg, b) = setup();
+    let s = samples(&reg, &robot, 300, 0.5, 3);
+    let (w, tau) = fit::stack(&reg, &b, &s).unwrap();
+    let rows = w.nrows() as f64;
+    let gram = w.transpose() * &w / rows;
+    let rhs = w.transpose() * &tau / rows;
+    let p = consistent::base_map(&b, reg.parameters());
+    let beta = gram.clone().cholesky().unwrap().solve(&rhs);
+    let null = null_projector(&p);
+    // A projector on P's null space.
+    assert!((&p * &null).amax() < 1e-12);
+    assert!((&null * &null - &null).amax() < 1e-12);
+    let prior = DVector::from_element(reg.parameters(), 3.0);
+    let mean = gram.trace() / gram.nrows() as f64;
+    for weight in [1e-3, 1.0, 1e3] {
+        let f = Quadratic::from_base(&p, &gram, &rhs, &prior, weight * mean);
+        let pi = f.h.clone().cholesky().unwrap().solve(&f.g);
+        let rel = (&p * &pi - &beta).norm() / beta.norm();
+        let off = (&null * (&pi - &prior)).norm() / prior.norm();
+        eprintln!("ridge {weight:e}: base parameters {rel:.1e} off, null-space part {off:.1e}");
+        assert!(rel < 1e-9 && off < 1e-9, "{weight}: {rel:e}, {off:e}");
+    }
 }
 
 #[test]
@@ -159,6 +199,7 @@ fn where_least_squares_is_inconsistent_the_constrained_fit_is_consistent_at_a_sm
         distance > 1.0,
         "least squares was consistent here: {distance}"
     );
+    assert!(!c.least_squares);
     assert!(c.margins.iter().all(|m| *m > 0.0), "{:?}", c.margins);
     // The constraint costs fit (OLS is the least residual), but not much.
     assert!(total(&con) >= total(&ols) * (1.0 - 1e-9));

@@ -180,15 +180,20 @@ fn noise_free_mujoco_logs_give_the_base_parameters_back_to_1e_6() {
             .fold(0.0, f64::max);
         eprintln!(
             "{name}: {} base parameters, condition {:.0}; relative error LS {ls:.1e} (worst single \
-             {worst:.1e}), consistent fit {consistent:.1e}; LS {:.2} σ from the consistent set; \
-             torque RMS {:?}",
+             {worst:.1e}), consistent fit {consistent:.1e} (least squares returned: {}); LS \
+             {:.2} σ from the consistent set; torque RMS {:?}",
             id.base.rank(),
             id.estimate.condition,
+            id.consistent.least_squares,
             id.ls_distance,
             id.estimate.rms
         );
         assert!(ls < 1e-6 && worst < 1e-6, "{name}: LS {ls:e}, worst {worst:e}");
         assert!(consistent < 1e-6, "{name}: consistent fit {consistent:e}");
+        // The true parameters are consistent, so least squares is, and is kept.
+        assert!(id.consistent.least_squares && id.ls_distance == 0.0, "{name}");
+        let margins = &id.consistent.margins;
+        assert!(margins.iter().all(|m| *m > 0.0), "{name}: {margins:?}");
     }
 }
 
