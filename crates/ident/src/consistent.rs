@@ -437,7 +437,7 @@ pub struct ConsistentFit {
 impl ConsistentFit {
     /// The fit of a least-squares estimate `beta` found consistent, with `pi` (P·π = β, every
     /// link consistent) from [`nearest_consistent`].
-    pub fn least_squares(links: usize, beta: DVector<f64>, pi: DVector<f64>) -> Self {
+    pub fn from_least_squares(links: usize, beta: DVector<f64>, pi: DVector<f64>) -> Self {
         Self {
             margins: link_margins(&pi, links),
             beta,
@@ -472,7 +472,7 @@ pub fn fit(
     if let Some(beta) = ls
         && let Some(pi) = exact_at(&p, &cons, &sol.pi, &beta)
     {
-        let mut fit = ConsistentFit::least_squares(reg.dof(), beta, pi);
+        let mut fit = ConsistentFit::from_least_squares(reg.dof(), beta, pi);
         fit.newton_steps = sol.newton_steps;
         return Ok(fit);
     }

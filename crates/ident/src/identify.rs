@@ -213,7 +213,7 @@ pub fn identify(robot: &Robot, samples: &Samples, opts: &Options) -> Result<Iden
         consistent::nearest_consistent(&reg, &b, &e.beta, &e.std, &prior, &opts.consistency)?;
     let c = if ls_distance == 0.0 {
         // Least squares is consistent: it is the constrained optimum (consistent's docs).
-        ConsistentFit::least_squares(n, e.beta.clone(), near)
+        ConsistentFit::from_least_squares(n, e.beta.clone(), near)
     } else {
         // The constrained fit in the same row weighting as the estimate.
         let scale = DVector::from_fn(w.nrows(), |i, _| 1.0 / e.sigma[i % n]);

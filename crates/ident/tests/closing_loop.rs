@@ -11,8 +11,11 @@
 //!    a robot file ([`identify::identified_robot`]), its per-joint viscous, Coulomb and
 //!    armature into a torque model.
 //! 2. Calibrate the momentum observer's thresholds (fdi's defaults: Gumbel fit of 0.1-s block
-//!    maxima, 1 false alarm per channel-hour; a 10 mN·m floor) on the healthy 3-s, 1-kHz log
-//!    `panda_monitor_a` with each model.
+//!    maxima, 1 false alarm per channel-hour; a 10 mN·m floor, one encoder count) on the
+//!    healthy 3-s, 1-kHz log `panda_monitor_a` with each model, each torque threshold then
+//!    raised by what a velocity reversal can add with that model's Coulomb level
+//!    ([`reversal_allowance`]: without it, monitor_b's reversals of joints 5 and 7 at 1.18 and
+//!    1.51 s, sampled at other phases than monitor_a's, raise false alarms).
 //! 3. On the other healthy log, `panda_monitor_b` (another motion), the identified model's
 //!    monitor raises no alarm; with an actuator fault injected there — joint 2 applies Δ more
 //!    than commanded from 1.5 s, Δ between the two models' thresholds — it raises one on
@@ -177,16 +180,47 @@ fn table(obs: &MomentumObserver, name: &str, fault: Option<f64>) -> Table {
         .unwrap()
 }
 
+/// One count of a 17-bit joint-side encoder [rad]: the encoder channel's floor. The channel
+/// sums q_k − q_{k−1} − dt·(q̇_k + q̇_{k−1})/2 with weights λ^i, so a rounding δ_k of each
+/// logged q (|δ| ≤ half a count) leaves δ_k − (1 − λ)·Σ λ^(i−1)·δ_(k−i) in it, up to one count:
+/// a real arm's encoder sets that floor, which these unquantised simulated logs lack. (The
+/// Panda's robot file states no encoder; 17 bits is the assumption, as in fdi's MuJoCo tests.)
+const ENCODER_COUNT: f64 = std::f64::consts::TAU / 131_072.0;
+
 /// fdi's defaults with a 10 mN·m floor on the torque thresholds, as fdi's MuJoCo tests have
-/// (crates/fdi/tests/mujoco_detection.rs): a noise-free log's residual floor on one motion is
-/// not what a model can be trusted to on another.
-fn calibrate(obs: &mut MomentumObserver) -> MomentumThresholds {
+/// (crates/fdi/tests/mujoco_detection.rs), and one encoder count on the encoder channels;
+/// then each torque threshold raised by the model's own Coulomb allowance
+/// ([`reversal_allowance`]).
+fn calibrate(obs: &mut MomentumObserver, coulomb: &[f64]) -> MomentumThresholds {
     let t = table(obs, "panda_monitor_a.csv", None);
     let opts = ThresholdOptions {
         floor_torque: 0.01,
+        floor_encoder: ENCODER_COUNT,
         ..ThresholdOptions::default()
     };
-    calibrate_on_tables(&[&t], obs, &opts).unwrap()
+    let mut th = calibrate_on_tables(&[&t], obs, &opts).unwrap();
+    let dt = t.time()[1] - t.time()[0];
+    for (h, fc) in th.torque.iter_mut().zip(coulomb) {
+        *h += (1.0 + opts.margin) * reversal_allowance(*fc, GAIN, dt, opts.persistence);
+    }
+    th
+}
+
+/// What a velocity reversal can add to a torque channel of a model with Coulomb level `fc`
+/// [N·m], observer gain `gain` [1/s], sample period `dt` [s], persistence `p` samples:
+/// 2·fc·(1 − e^(−gain·p·dt)).
+///
+/// The observer integrates the friction by the trapezoid of its values at the samples,
+/// ∓fc·sign(q̇_k); the world's friction follows the continuous q̇. Across a reversal, and
+/// while a joint whose net torque is below fc chatters about zero velocity, the two differ by
+/// up to 2·fc in a step's mean. The residual, a first-order filter of that error with time
+/// constant 1/gain, grows from it by at most 2·fc·(1 − e^(−gain·p·dt)) over the p samples an
+/// alarm needs (a longer chatter could exceed it: the allowance covers reversals that settle
+/// within the persistence window). One motion's calibration sees a reversal only where it
+/// happens and at whatever phase it takes between two samples (monitor_a's joint 6 never
+/// reverses, joint 7 once); the allowance does not depend on that luck.
+fn reversal_allowance(fc: f64, gain: f64, dt: f64, p: usize) -> f64 {
+    2.0 * fc * (1.0 - (-gain * p as f64 * dt).exp())
 }
 
 fn alarms(obs: &MomentumObserver, th: &MomentumThresholds, t: &Table) -> Vec<MomentumAlarm> {
@@ -219,7 +253,10 @@ fn the_identified_model_gives_smaller_thresholds_and_still_detects() {
     let (id_robot, joints) = identified(&robot);
     let mut nom = nominal(&robot);
     let mut ide = identified_observer(&id_robot, &joints);
-    let (h_nom, h_id) = (calibrate(&mut nom), calibrate(&mut ide));
+    // The robot file's model has no Coulomb friction: no allowance.
+    let coulomb: Vec<f64> = joints.iter().map(|j| j[1]).collect();
+    let h_nom = calibrate(&mut nom, &vec![0.0; robot.dof()]);
+    let h_id = calibrate(&mut ide, &coulomb);
     for j in 0..robot.dof() {
         eprintln!(
             "joint {}: torque threshold {:.4} N·m with the robot file's model, {:.4} with the \
