@@ -186,6 +186,13 @@ fn logged_signals_pass_through_unfiltered_and_are_refused_without_accelerations(
     assert!(e.to_string().contains("too short"), "{e}");
     let mut bad = qdd.clone();
     bad[7] = f64::INFINITY;
-    let e = prepare(&Log { qdd: Some(&bad), ..log }, &opts).unwrap_err();
+    let e = prepare(
+        &Log {
+            qdd: Some(&bad),
+            ..log
+        },
+        &opts,
+    )
+    .unwrap_err();
     assert!(matches!(e, IdentError::NonFinite { .. }), "{e}");
 }

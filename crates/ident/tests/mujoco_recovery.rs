@@ -188,10 +188,16 @@ fn noise_free_mujoco_logs_give_the_base_parameters_back_to_1e_6() {
             id.ls_distance,
             id.estimate.rms
         );
-        assert!(ls < 1e-6 && worst < 1e-6, "{name}: LS {ls:e}, worst {worst:e}");
+        assert!(
+            ls < 1e-6 && worst < 1e-6,
+            "{name}: LS {ls:e}, worst {worst:e}"
+        );
         assert!(consistent < 1e-6, "{name}: consistent fit {consistent:e}");
         // The true parameters are consistent, so least squares is, and is kept.
-        assert!(id.consistent.least_squares && id.ls_distance == 0.0, "{name}");
+        assert!(
+            id.consistent.least_squares && id.ls_distance == 0.0,
+            "{name}"
+        );
         let margins = &id.consistent.margins;
         assert!(margins.iter().all(|m| *m > 0.0), "{name}: {margins:?}");
     }
@@ -242,6 +248,9 @@ fn with_noise_the_estimates_fall_within_their_standard_deviations() {
         }
         let share = inside as f64 / total as f64;
         eprintln!("{name}: {inside}/{total} estimates within 2σ, worst {worst:.2} σ");
-        assert!(worst < 5.0 && share > 0.88, "{name}: {inside}/{total}, worst {worst:.1} σ");
+        assert!(
+            worst < 5.0 && share > 0.88,
+            "{name}: {inside}/{total}, worst {worst:.1} σ"
+        );
     }
 }
