@@ -323,6 +323,12 @@ impl Model {
     pub fn link_inertia(&self, j: usize) -> Matrix3<f64> {
         self.bodies[j].inertia_com
     }
+    /// Origin of joint `j`'s frame in its parent's frame [m]: the constant translation of the
+    /// joint's placement (its length bounds how far frame j sits from frame j − 1 at any θ).
+    #[track_caller]
+    pub fn joint_origin(&self, j: usize) -> Vector3<f64> {
+        self.joints[j].trans
+    }
     /// Joint-side reflected rotor inertia, the diagonal of Ia·N² [kg·m²] (eq. 1).
     pub fn reflected_inertia(&self) -> &DVector<f64> {
         &self.reflected_inertia

@@ -124,7 +124,7 @@ impl CampaignSetup {
         let d = design(arm, &op, &opts)?;
         let monitor = match monitor {
             Some(m) => m,
-            None => MonitorOptions::for_model(arm.model(), &spec.noise)?,
+            None => MonitorOptions::for_model_at(arm.model(), &spec.noise, spec.dt_s)?,
         };
         Ok(Self {
             robot: Arc::new(arm.robot().clone()),

@@ -47,9 +47,11 @@
 //! # Ok::<(), ftarm_fdi::FdiError>(())
 //! ```
 
+pub mod adaptive;
 pub mod alarm;
 pub mod calibrate;
 pub mod campaign;
+pub mod bounds;
 pub mod campaign_sim;
 pub mod decision;
 pub mod error;
@@ -68,6 +70,7 @@ pub mod stats;
 pub mod thresholds;
 pub mod uncertainty;
 
+pub use adaptive::{AdaptiveBound, ModelUncertainty};
 pub use alarm::{AlarmBank, AlarmEvent, Channel, ChannelOutput, PersistentAlarm};
 pub use calibrate::{Calibration, CalibrationOptions, calibrate};
 pub use campaign::{
@@ -85,7 +88,7 @@ pub use momentum::{
     InputHold, InputLevel, MomentumAlarm, MomentumChannel, MomentumDecision, MomentumMonitor,
     MomentumObserver, MomentumOptions,
 };
-pub use monitor::{Monitor, MonitorOptions, MonitorSample, ScaleOptions, Scales};
+pub use monitor::{Monitor, MonitorOptions, MonitorSample, ScaleOptions, Scales, TorqueBound};
 pub use monitored_loop::{LoopOptions, LoopTick, MonitoredLoop, Plant};
 pub use record::{Component, FaultKind, FaultLocation, InjectedFault, RunRecord};
 pub use replay::{

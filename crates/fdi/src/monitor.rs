@@ -8,10 +8,12 @@
 //!
 //! Each channel is divided by a per-joint *scale* (physical units) and fed to the decision rule
 //! of the options (in normalised units; the default fixed threshold of 1 makes the scales the
-//! thresholds). The default scales come from what the observer's model leaves out:
-//! - torque: `friction_factor × N·Fs_j`. The observer's smooth Coulomb term cannot know the
-//!   sticking torque of a joint at rest, anywhere in [−N·Fs, N·Fs]; so τ̂_f carries up to N·Fs of
-//!   model error without any fault;
+//! thresholds). The default scales ([`Scales::from_model`]) bound what the observer gets wrong
+//! on a fault-free arm whose model is right, whatever its motor figures:
+//! - torque: the sum of the worst cases of every error term of τ̂_f (derived there, from the
+//!   bounds of [`crate::bounds`]): the stick band (`friction_factor × N·Fs_j`), the encoder
+//!   quantisation (`(S/2)·Σ_k M̄_jk·res_k`), the Gaussian noise, and a margin for the observer's
+//!   own transient error during fast, saturated moves;
 //! - innovation: `max(innovation_counts × resolution_j, gaussian_sigmas × σ)`, a few encoder
 //!   counts (quantisation error is at most half a count) or a multiple of the Gaussian noise.
 //!
@@ -19,7 +21,9 @@
 //! On the first alarm (any channel rising while none was up) the isolator starts its test
 //! ([`crate::isolation`]); its verdict comes `window_s` later.
 
+use crate::adaptive::{AdaptiveBound, ModelUncertainty};
 use crate::alarm::{AlarmBank, AlarmEvent, ChannelOutput};
+use crate::bounds::{ErrorGains, mass_matrix_bound};
 use crate::campaign::NoiseOptions;
 use crate::decision::RuleSpec;
 use crate::error::{Result, invalid, non_negative, positive};
@@ -29,8 +33,15 @@ use ftarm_dynamics::Model;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-/// Default multiple of the Coulomb level N·Fs in the torque scale.
+/// Default multiple of the Coulomb level N·Fs in the torque scale: 2, the exact worst case of
+/// the friction the observer can get wrong (the true friction and the observer's smooth term
+/// both lie in [−N·Fs, N·Fs]; see [`Scales::from_model`]).
 pub const DEFAULT_FRICTION_FACTOR: f64 = 2.0;
+/// Default multiple of the quantisation bound (S/2)·Σ_k M̄_jk·res_k in the torque scale.
+pub const DEFAULT_QUANTISATION_FACTOR: f64 = 1.0;
+/// Default relative margin of the torque scale for the observer's transient error (the
+/// second-order terms [`Scales::from_model`] neglects).
+pub const DEFAULT_TRANSIENT_MARGIN: f64 = 0.25;
 /// Default encoder counts in the innovation scale.
 pub const DEFAULT_INNOVATION_COUNTS: f64 = 4.0;
 /// Default multiple of the Gaussian noise σ in the innovation scale.
@@ -40,11 +51,18 @@ pub const DEFAULT_GAUSSIAN_SIGMAS: f64 = 5.0;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ScaleOptions {
-    /// Torque scale = this × N·Fs_j. Default [`DEFAULT_FRICTION_FACTOR`].
+    /// Multiple of N·Fs_j in the torque scale. Default [`DEFAULT_FRICTION_FACTOR`].
     pub friction_factor: f64,
+    /// Multiple of the quantisation bound in the torque scale (quantised encoders only).
+    /// Default [`DEFAULT_QUANTISATION_FACTOR`].
+    pub quantisation_factor: f64,
+    /// The torque scale is (1 + this) × the sum of the bounded terms. Default
+    /// [`DEFAULT_TRANSIENT_MARGIN`].
+    pub transient_margin: f64,
     /// Innovation scale ≥ this × encoder resolution. Default [`DEFAULT_INNOVATION_COUNTS`].
     pub innovation_counts: f64,
-    /// Innovation scale ≥ this × Gaussian σ. Default [`DEFAULT_GAUSSIAN_SIGMAS`].
+    /// Innovation scale ≥ this × Gaussian σ, and the torque scale holds this × the standard
+    /// deviation the noise gives τ̂_f. Default [`DEFAULT_GAUSSIAN_SIGMAS`].
     pub gaussian_sigmas: f64,
 }
 
@@ -52,6 +70,8 @@ impl Default for ScaleOptions {
     fn default() -> Self {
         Self {
             friction_factor: DEFAULT_FRICTION_FACTOR,
+            quantisation_factor: DEFAULT_QUANTISATION_FACTOR,
+            transient_margin: DEFAULT_TRANSIENT_MARGIN,
             innovation_counts: DEFAULT_INNOVATION_COUNTS,
             gaussian_sigmas: DEFAULT_GAUSSIAN_SIGMAS,
         }
@@ -68,21 +88,113 @@ pub struct Scales {
     pub innovation: Vec<f64>,
 }
 
-impl Scales {
-    /// The default scales of `model` measured with `noise` (see the module docs).
-    pub fn from_model(model: &Model, noise: &NoiseOptions, opts: &ScaleOptions) -> Result<Self> {
-        positive("friction_factor", opts.friction_factor)?;
-        positive("innovation_counts", opts.innovation_counts)?;
+/// The terms of the default torque scale of each joint [N·m] ([`Scales::from_model`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TorqueBound {
+    /// The stick band: `friction_factor × N·Fs_j`.
+    pub friction: Vec<f64>,
+    /// The encoder quantisation: `quantisation_factor × (S/2)·Σ_k M̄_jk·res_k`.
+    pub quantisation: Vec<f64>,
+    /// The Gaussian noise: `gaussian_sigmas × σ·‖h‖₂·√(Σ_k M̄_jk²)`.
+    pub gaussian: Vec<f64>,
+    /// The scale: `(1 + transient_margin)` × the sum of the three.
+    pub total: Vec<f64>,
+}
+
+impl TorqueBound {
+    /// The terms for `model` with `noise`, its observer `observer` sampled every `dt` [s].
+    pub fn new(
+        model: &Model,
+        noise: &NoiseOptions,
+        dt: f64,
+        observer: &ObserverOptions,
+        opts: &ScaleOptions,
+    ) -> Result<Self> {
+        non_negative("friction_factor", opts.friction_factor)?;
+        non_negative("quantisation_factor", opts.quantisation_factor)?;
+        non_negative("transient_margin", opts.transient_margin)?;
         non_negative("gaussian_sigmas", opts.gaussian_sigmas)?;
         let n = model.dof();
-        let torque = (0..n)
-            .map(|j| opts.friction_factor * model.coulomb_joint()[j])
-            .collect::<Vec<_>>();
-        if let Some(j) = torque.iter().position(|t| t.is_nan() || *t <= 0.0) {
+        let g = ErrorGains::new(observer.bandwidth, dt)?;
+        let m = mass_matrix_bound(model)?;
+        let res = model.encoder_resolution();
+        let q = if noise.quantise {
+            opts.quantisation_factor
+        } else {
+            0.0
+        };
+        let friction: Vec<f64> = (0..n)
+            .map(|j| opts.friction_factor * g.unknown_input_l1 * model.coulomb_joint()[j])
+            .collect();
+        let quantisation: Vec<f64> = (0..n)
+            .map(|j| q * 0.5 * g.noise_l1 * (0..n).map(|k| m[(j, k)] * res[k]).sum::<f64>())
+            .collect();
+        let gaussian: Vec<f64> = (0..n)
+            .map(|j| {
+                let rms = (0..n).map(|k| m[(j, k)].powi(2)).sum::<f64>().sqrt();
+                opts.gaussian_sigmas * noise.gaussian_std_rad * g.noise_l2 * rms
+            })
+            .collect();
+        let total = (0..n)
+            .map(|j| (1.0 + opts.transient_margin) * (friction[j] + quantisation[j] + gaussian[j]))
+            .collect();
+        Ok(Self {
+            friction,
+            quantisation,
+            gaussian,
+            total,
+        })
+    }
+}
+
+impl Scales {
+    /// The default scales of `model` measured with `noise`, for its observer `observer`
+    /// sampled every `dt` [s]. The torque scale of joint j bounds |τ̂_f,j| on a fault-free arm
+    /// whose model is right ([`TorqueBound`] gives the terms):
+    ///
+    /// 1. **The stick band.** τ̂_f estimates every torque the model leaves out; the only one on
+    ///    a right model is Coulomb friction's: the true friction (sliding, or the sticking
+    ///    torque of a joint at rest, Karnopp) and the observer's smooth N·Fs·tanh(θ̂̇/σ) both
+    ///    lie in [−N·Fs, N·Fs], so their difference is at most 2·N·Fs (hence
+    ///    [`DEFAULT_FRICTION_FACTOR`]), and d → d̂ has ℓ1 gain 1 ([`crate::bounds`]): no
+    ///    overshoot adds to it. τ̂_f = M·d̂ with d = M⁻¹·τ carries it joint by joint as long as
+    ///    M moves slowly against ω ([`crate::fault_observer`], "Structure").
+    /// 2. **The quantisation.** An encoder error |n_k| ≤ res_k/2 reaches d̂_k with ℓ1 gain S
+    ///    (2.5·10⁴ s⁻² at ω = 200 rad/s, T = 1 ms: [`crate::bounds::ErrorGains`]) and τ̂_f,j
+    ///    through M: |τ̂_f,j| ≤ (S/2)·Σ_k |M_jk|·res_k ≤ (S/2)·Σ_k M̄_jk·res_k, with M̄ the bound
+    ///    of M over every configuration ([`crate::bounds::mass_matrix_bound`]). On the UR5 with
+    ///    joint-side Coulomb friction of 0.2 N·m this term is larger than the friction's:
+    ///    the cause of the 14 false alarms a friction-only scale raised.
+    /// 3. **The Gaussian noise** of σ: d̂_k gets the standard deviation σ·‖h‖₂ and τ̂_f,j at most
+    ///    σ·‖h‖₂·√(Σ_k M̄_jk²) (independent encoders); `gaussian_sigmas` of it.
+    /// 4. **The saturation** adds no term: the observer clamps the commanded voltage at the
+    ///    amplifier's range as the amplifier does, so a saturated command is modelled exactly.
+    /// 5. **The transient error** of fast moves: the observer holds M(θ̂ₖ) over its prediction
+    ///    step, which reads as an acceleration error of about (T/3)·M⁻¹·Ṁ·θ̈, and its model
+    ///    terms are evaluated at the estimate, off by the estimation error (C·δθ̇, the
+    ///    friction's slope is inside term 1). Both are second order (a product of two motion
+    ///    terms, with no static bound: the model has no speed limit), so they get the
+    ///    relative `transient_margin` (default 25 %); `tests/default_scales.rs` measures the
+    ///    fault-free peak of |τ̂_f| against the terms on four arms with their friction and gear
+    ///    ratios varied over a decade.
+    ///
+    /// Errors: a non-finite or non-positive scale (a joint with neither friction nor
+    /// quantisation nor noise: give the scales), negative options.
+    pub fn from_model(
+        model: &Model,
+        noise: &NoiseOptions,
+        dt: f64,
+        observer: &ObserverOptions,
+        opts: &ScaleOptions,
+    ) -> Result<Self> {
+        positive("innovation_counts", opts.innovation_counts)?;
+        let n = model.dof();
+        let torque = TorqueBound::new(model, noise, dt, observer, opts)?.total;
+        if let Some(j) = torque.iter().position(|t| !t.is_finite() || *t <= 0.0) {
             return Err(invalid(
                 "scales.torque",
                 format!(
-                    "joint {} has no Coulomb friction to scale the torque channel by; give the scales",
+                    "joint {} has no Coulomb friction, quantisation or noise to scale the torque channel by; give the scales",
                     j + 1
                 ),
             ));
@@ -117,22 +229,36 @@ pub struct MonitorOptions {
     /// The isolator.
     #[serde(default)]
     pub isolation: IsolationOptions,
+    /// The stated model uncertainty of the adaptive torque threshold ([`crate::adaptive`]):
+    /// each torque channel's threshold grows by the bound β_j(t) it gives. Default none (the
+    /// fixed threshold alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive: Option<ModelUncertainty>,
 }
 
 /// Default persistence [samples].
 pub const DEFAULT_PERSISTENCE: usize = 2;
 
 impl MonitorOptions {
-    /// Defaults for `model` measured with `noise`: default observer, fixed threshold 1 on the
-    /// default scales, persistence [`DEFAULT_PERSISTENCE`], default isolation.
+    /// Defaults for `model` measured with `noise`, sampled at the default period (1 ms,
+    /// [`ftarm_control::design::DEFAULT_PERIOD`]): [`Self::for_model_at`].
     pub fn for_model(model: &Model, noise: &NoiseOptions) -> Result<Self> {
+        Self::for_model_at(model, noise, ftarm_control::design::DEFAULT_PERIOD)
+    }
+
+    /// Defaults for `model` measured with `noise` and sampled every `dt` [s]: default
+    /// observer, fixed threshold 1 on the default scales ([`Scales::from_model`]), persistence
+    /// [`DEFAULT_PERSISTENCE`], default isolation.
+    pub fn for_model_at(model: &Model, noise: &NoiseOptions, dt: f64) -> Result<Self> {
+        let observer = ObserverOptions::default();
         Ok(Self {
-            observer: ObserverOptions::default(),
+            observer,
             rule: RuleSpec::Fixed { threshold: 1.0 },
             channel_thresholds: None,
-            scales: Scales::from_model(model, noise, &ScaleOptions::default())?,
+            scales: Scales::from_model(model, noise, dt, &observer, &ScaleOptions::default())?,
             persistence: DEFAULT_PERSISTENCE,
             isolation: IsolationOptions::default(),
+            adaptive: None,
         })
     }
 
@@ -214,6 +340,7 @@ pub struct Monitor {
     observer: FaultObserver,
     bank: AlarmBank,
     isolator: Isolator,
+    adaptive: Option<AdaptiveBound>,
     torque_scale: DVector<f64>,
     innovation_scale: DVector<f64>,
     x: Vec<f64>,
@@ -258,11 +385,16 @@ impl Monitor {
             .collect();
         let isolator = Isolator::new(&observer.gains(), dt, &noise_std, opts.isolation)?;
         let bank = AlarmBank::new(&opts.channel_rules(n)?, opts.persistence)?;
+        let adaptive = opts
+            .adaptive
+            .map(|u| AdaptiveBound::new(model, dt, &opts.observer, u))
+            .transpose()?;
         Ok(Self {
             n,
             observer,
             bank,
             isolator,
+            adaptive,
             torque_scale,
             innovation_scale,
             x: vec![0.0; 2 * n],
@@ -284,6 +416,9 @@ impl Monitor {
         self.observer.reset(q0, qd0)?;
         self.bank.reset();
         self.isolator.reset();
+        if let Some(a) = &mut self.adaptive {
+            a.reset();
+        }
         self.was_alarm = false;
         self.diagnoses.clear();
         self.events.clear();
@@ -325,8 +460,16 @@ impl Monitor {
         if let Some(d) = diagnosis {
             self.diagnoses.push(d);
         }
+        let beta = match &mut self.adaptive {
+            Some(a) => Some(a.step(o, v)?),
+            None => None,
+        };
         for j in 0..n {
-            self.x[j] = o.tau_f[j] / self.torque_scale[j];
+            // The adaptive bound is what the model error may explain: only the rest of |τ̂_f|
+            // reaches the rule, so the threshold is h·scale + β.
+            let t = o.tau_f[j];
+            let t = beta.map_or(t, |b| t.signum() * (t.abs() - b[j]).max(0.0));
+            self.x[j] = t / self.torque_scale[j];
             self.x[n + j] = o.innovation[j] / self.innovation_scale[j];
         }
         let alarm = self.bank.step(t, &self.x, s, &mut self.out);
@@ -355,7 +498,8 @@ impl Monitor {
         for j in 0..n {
             out.torque_alarm[j] = self.out[j].active;
             out.innovation_alarm[j] = self.out[n + j].active;
-            out.torque_threshold[j] = self.out[j].decision.threshold * self.torque_scale[j];
+            out.torque_threshold[j] = self.out[j].decision.threshold * self.torque_scale[j]
+                + self.adaptive.as_ref().map_or(0.0, |a| a.bound()[j]);
             out.innovation_threshold[j] =
                 self.out[n + j].decision.threshold * self.innovation_scale[j];
         }

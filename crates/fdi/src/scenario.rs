@@ -73,7 +73,8 @@ pub struct DetectionOptions {
     pub design: Option<DesignOptions>,
     /// Sampling period of the default design (when `design` is `None`) [s]. Default 1 ms.
     pub period: f64,
-    /// The detection stage; `None` (default): [`MonitorOptions::for_model`].
+    /// The detection stage; `None` (default): [`MonitorOptions::for_model_at`] at the
+    /// design's period.
     pub monitor: Option<MonitorOptions>,
     /// Thresholds for the decision on the paper's residual r (comparison only).
     pub paper_rule: PaperRule,
@@ -502,7 +503,7 @@ impl Setup {
         let integral_source = d.integral_source;
         let monitor = match &opts.monitor {
             Some(m) => m.clone(),
-            None => MonitorOptions::for_model(&model, &opts.noise)?,
+            None => MonitorOptions::for_model_at(&model, &opts.noise, design_opts.dt)?,
         };
         let loop_opts = LoopOptions {
             implementation: opts.implementation,

@@ -1,0 +1,110 @@
+//! The calibrated fixed threshold against the adaptive one ([`ftarm_fdi::adaptive`]) on the
+//! same faults and seeds: the reference campaign of an arm with its uncertainty block at a
+//! relative level r on every figure (links, friction, drive; no payload), N runs.
+//!
+//! - *fixed*: the default scales, thresholds calibrated on the campaign's fault-free
+//!   calibration runs (drawn with the same uncertainty: the calibration sees wrong models);
+//! - *adaptive*: the default scales at threshold 1, plus the bound β(t) from the uncertainty
+//!   the block states ([`ftarm_fdi::ModelUncertainty::from_spec`]), no calibration.
+//!
+//! Prints, per threshold, the detection rate of effective faults, the median and p95 delay,
+//! and the false alarms per fault-free hour with the 95 % upper bound, as JSON lines.
+//!
+//! `cargo run -p ftarm-fdi --example adaptive_vs_fixed -- [runs=200] [r=0.05] [campaign=reference]
+//!  [robot=sirts.json]` (paths relative to fixtures/)
+
+use ftarm_control::Arm;
+use ftarm_fdi::{
+    CampaignSetup, CampaignSpec, ModelUncertainty, MonitorOptions, RunRecord, UncertaintySpec,
+    summarise,
+};
+use rayon::prelude::*;
+
+fn arg<T: std::str::FromStr>(i: usize, default: T) -> T {
+    std::env::args()
+        .nth(i)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
+fn uncertainty(r: f64) -> UncertaintySpec {
+    UncertaintySpec {
+        mass_rel: r,
+        com_rel: r,
+        inertia_rel: r,
+        payload: None,
+        viscous_rel: r,
+        coulomb_rel: r,
+        smooth_friction_probability: 0.0,
+        torque_constant_rel: r,
+        amplifier_gain_rel: r,
+        gear_ratio_rel: r,
+        rotor_inertia_rel: r,
+        encoder_noise_std_rad: None,
+        current_noise_std_a: None,
+    }
+}
+
+fn run_all(setup: &CampaignSetup, spec: &CampaignSpec) -> Vec<RunRecord> {
+    let n = setup.dof();
+    (0..spec.runs)
+        .into_par_iter()
+        .map(|i| {
+            let run = spec.run_for(i, n);
+            setup
+                .simulate(&run)
+                .unwrap_or_else(|e| RunRecord::failed(i, run.fault, e.to_string()))
+        })
+        .collect()
+}
+
+fn report(name: &str, r: f64, records: &[RunRecord], spec: &CampaignSpec) {
+    let s = summarise(records, spec.deadline_s);
+    println!(
+        "{}",
+        serde_json::json!({
+            "threshold": name,
+            "uncertainty": r,
+            "runs": s.runs,
+            "failed_runs": s.failed_runs,
+            "effective_faulty_runs": s.effective_faulty_runs,
+            "detection_rate_effective": s.detection_rate_effective,
+            "delay_median_s": s.delay.median_s,
+            "delay_p95_s": s.delay.p95_s,
+            "fault_free_hours": s.fault_free_hours,
+            "false_alarms": s.false_alarms,
+            "false_alarms_per_hour": s.false_alarms_per_hour,
+            "false_alarms_per_hour_upper95": s.false_alarms_per_hour_upper95,
+        })
+    );
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let runs: usize = arg(1, 200);
+    let r: f64 = arg(2, 0.05);
+    let campaign: String = arg(3, "reference".to_string());
+    let robot: String = arg(4, "sirts.json".to_string());
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures");
+    let arm = Arm::from_file(format!("{root}/{robot}"))?;
+    let mut spec = CampaignSpec::from_json_str(&std::fs::read_to_string(format!(
+        "{root}/campaigns/{campaign}.json"
+    ))?)?;
+    spec.runs = runs;
+    let u = uncertainty(r);
+    if r > 0.0 {
+        spec.uncertainty = Some(u.clone());
+    }
+    let setup = CampaignSetup::new(&arm, &spec, None)?;
+    let (_, calibrated) = setup.calibrate(&spec.calibration)?;
+    let fixed = setup.with_monitor(calibrated);
+    report("fixed (calibrated)", r, &run_all(&fixed, &spec), &spec);
+    let n = arm.dof();
+    let last_mass = arm.model().link_mass(n - 1);
+    let monitor = MonitorOptions {
+        adaptive: Some(ModelUncertainty::from_spec(&u, last_mass)),
+        ..MonitorOptions::for_model_at(arm.model(), &spec.noise, spec.dt_s)?
+    };
+    let adaptive = setup.with_monitor(monitor);
+    report("adaptive", r, &run_all(&adaptive, &spec), &spec);
+    Ok(())
+}
