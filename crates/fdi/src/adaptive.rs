@@ -36,7 +36,7 @@ use crate::uncertainty::UncertaintySpec;
 use ftarm_dynamics::{
     Data, Model, coriolis_torque, factor_mass_matrix, nonlinear_effects, solve_factored_mass_matrix,
 };
-use nalgebra::{DVector, Matrix3, RowVector3, Vector3};
+use nalgebra::{DVector, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Stated relative uncertainty of the model's terms (each in [0, 1)).
@@ -200,13 +200,13 @@ impl AdaptiveBound {
     /// [V] commanded for the coming period. Returns β [N·m], one per joint.
     pub fn step(&mut self, o: &ObserverOutput, v: &[f64]) -> Result<&DVector<f64>> {
         self.raw_bound(o, v)?;
-        let h = RowVector3::new(1.0, 0.0, 0.0);
         for j in 0..self.b.len() {
             // F in error form (module docs of crate::bounds): ε⁻ = Φ·ε + e₃·Δb, ε = (I − l·H)·ε⁻,
             // β = b − ε[2].
             let mut e = self.phi * self.eps[j];
             e[2] += self.b[j] - self.b_last[j];
-            e -= self.l * (h * e);
+            let e0 = e[0];
+            e -= self.l * e0;
             self.eps[j] = e;
             self.b_last[j] = self.b[j];
             self.beta[j] = (self.b[j] - e[2]).max(0.0);
