@@ -184,7 +184,7 @@ impl Supervisor {
             Some(x) => from_py(py, x, |e| {
                 crate::errors::FdiError::new_err(format!("invalid monitor options: {e}"))
             })?,
-            None => MonitorOptions::for_model(&model, &noise).or_raise()?,
+            None => MonitorOptions::for_model_at(&model, &noise, dt).or_raise()?,
         };
         let mut monitor = Monitor::new(&model, dt, &noise, &mopts).or_raise()?;
         monitor.reset(&q_e, &vec![0.0; n]).or_raise()?;

@@ -503,7 +503,7 @@ fn rig(robot: &Robot, opts: &ScenarioOptions) -> Result<Rig> {
     let dt = cl.dt();
     let monitor_opts = match &opts.monitor {
         Some(m) => m.clone(),
-        None => MonitorOptions::for_model(&model, &opts.noise)?,
+        None => MonitorOptions::for_model_at(&model, &opts.noise, dt)?,
     };
     let y0 = cl.arm_mut().measured_q();
     let monitor = fdi_monitor(&model, dt, &opts.noise, &monitor_opts, &y0)?;

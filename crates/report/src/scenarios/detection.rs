@@ -39,8 +39,10 @@ pub fn detection_options(scn: &Scenario, arm: &Arm, fault: Fault) -> Result<Dete
         quantise: det.quantise.unwrap_or(true),
         gaussian_std_rad: det.noise_std_deg.unwrap_or(0.0).to_radians(),
     };
+    // The monitor's default scales depend on the sampling period.
+    let period = ctl.design.dt;
     let monitor = if det.persistence.is_some() || det.threshold.is_some() {
-        let mut m = MonitorOptions::for_model(arm.model(), &noise)?;
+        let mut m = MonitorOptions::for_model_at(arm.model(), &noise, period)?;
         if let Some(p) = det.persistence {
             m.persistence = p;
         }
@@ -53,7 +55,6 @@ pub fn detection_options(scn: &Scenario, arm: &Arm, fault: Fault) -> Result<Dete
     };
     // A file with no controller block gets the fdi crate's default design for the arm (the
     // paper's files give one).
-    let period = ctl.design.dt;
     let design = f.controller.as_ref().map(|_| ctl.design);
     let mut o = DetectionOptions::new(ctl.q0, ctl.target, fault, scn.duration());
     o.noise = noise;
