@@ -1,14 +1,21 @@
 //! The calibrated fixed threshold against the adaptive one ([`ftarm_fdi::adaptive`]) on the
 //! same faults and seeds: the reference campaign of an arm with its uncertainty block at a
-//! relative level r on every figure (links, friction, drive; no payload), N runs.
+//! relative level r on every figure (links, friction, drive; no payload), N runs. Three
+//! monitors see the same runs (the same true arms, faults and noise):
 //!
-//! - *fixed*: the default scales, thresholds calibrated on the campaign's fault-free
-//!   calibration runs (drawn with the same uncertainty: the calibration sees wrong models);
-//! - *adaptive*: the default scales at threshold 1, plus the bound β(t) from the uncertainty
-//!   the block states ([`ftarm_fdi::ModelUncertainty::from_spec`]), no calibration.
+//! - *fixed, calibrated*: the default scales, thresholds calibrated on the campaign's
+//!   fault-free calibration runs, drawn with the same uncertainty (the calibration sees wrong
+//!   models, as on a real arm);
+//! - *adaptive, defaults*: the default scales at threshold 1, plus the bound β(t) from the
+//!   uncertainty the block states ([`ftarm_fdi::ModelUncertainty::from_spec`]); no
+//!   calibration at all;
+//! - *adaptive, nominal calibration*: thresholds calibrated on fault-free runs of the nominal
+//!   model (no uncertainty: what a simulation gives before the arm is built), plus β(t).
 //!
-//! Prints, per threshold, the detection rate of effective faults, the median and p95 delay,
-//! and the false alarms per fault-free hour with the 95 % upper bound, as JSON lines.
+//! A fault is *effective* when it exceeds the fixed, calibrated threshold of its channel: the
+//! same set of faults is scored for the three monitors. Prints, per monitor, the detection
+//! rate over every faulty run and over the effective ones, the median and p95 delay, and the
+//! false alarms per fault-free hour with the 95 % upper bound, as JSON lines.
 //!
 //! `cargo run -p ftarm-fdi --example adaptive_vs_fixed -- [runs=200] [r=0.05] [campaign=reference]
 //!  [robot=sirts.json]` (paths relative to fixtures/)
@@ -58,8 +65,17 @@ fn run_all(setup: &CampaignSetup, spec: &CampaignSpec) -> Vec<RunRecord> {
         .collect()
 }
 
-fn report(name: &str, r: f64, records: &[RunRecord], spec: &CampaignSpec) {
-    let s = summarise(records, spec.deadline_s);
+/// Prints the summary of `records`, scored on the effective faults of `reference`.
+fn report(name: &str, r: f64, records: &[RunRecord], reference: &[RunRecord], deadline: f64) {
+    let rescored: Vec<RunRecord> = records
+        .iter()
+        .zip(reference)
+        .map(|(a, f)| RunRecord {
+            effective: f.effective,
+            ..a.clone()
+        })
+        .collect();
+    let s = summarise(&rescored, deadline);
     println!(
         "{}",
         serde_json::json!({
@@ -67,12 +83,15 @@ fn report(name: &str, r: f64, records: &[RunRecord], spec: &CampaignSpec) {
             "uncertainty": r,
             "runs": s.runs,
             "failed_runs": s.failed_runs,
+            "faulty_runs": s.faulty_runs,
+            "detection_rate": s.detection_rate,
             "effective_faulty_runs": s.effective_faulty_runs,
             "detection_rate_effective": s.detection_rate_effective,
             "delay_median_s": s.delay.median_s,
             "delay_p95_s": s.delay.p95_s,
             "fault_free_hours": s.fault_free_hours,
             "false_alarms": s.false_alarms,
+            "runs_with_false_alarms": s.runs_with_false_alarms,
             "false_alarms_per_hour": s.false_alarms_per_hour,
             "false_alarms_per_hour_upper95": s.false_alarms_per_hour_upper95,
         })
@@ -90,21 +109,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{root}/campaigns/{campaign}.json"
     ))?)?;
     spec.runs = runs;
+    let nominal_spec = spec.clone();
     let u = uncertainty(r);
     if r > 0.0 {
         spec.uncertainty = Some(u.clone());
     }
     let setup = CampaignSetup::new(&arm, &spec, None)?;
     let (_, calibrated) = setup.calibrate(&spec.calibration)?;
-    let fixed = setup.with_monitor(calibrated);
-    report("fixed (calibrated)", r, &run_all(&fixed, &spec), &spec);
+    let fixed = run_all(&setup.with_monitor(calibrated), &spec);
+    report("fixed, calibrated", r, &fixed, &fixed, spec.deadline_s);
+
     let n = arm.dof();
-    let last_mass = arm.model().link_mass(n - 1);
-    let monitor = MonitorOptions {
-        adaptive: Some(ModelUncertainty::from_spec(&u, last_mass)),
-        ..MonitorOptions::for_model_at(arm.model(), &spec.noise, spec.dt_s)?
+    let stated = ModelUncertainty::from_spec(&u, arm.model().link_mass(n - 1));
+    eprintln!("stated uncertainty: {stated:?}");
+    let defaults = MonitorOptions {
+        adaptive: Some(stated),
+        ..setup.monitor().clone()
     };
-    let adaptive = setup.with_monitor(monitor);
-    report("adaptive", r, &run_all(&adaptive, &spec), &spec);
+    let adaptive = run_all(&setup.with_monitor(defaults), &spec);
+    report("adaptive, defaults", r, &adaptive, &fixed, spec.deadline_s);
+
+    let nominal = CampaignSetup::new(&arm, &nominal_spec, None)?;
+    let (_, on_nominal) = nominal.calibrate(&nominal_spec.calibration)?;
+    let both = MonitorOptions {
+        adaptive: Some(stated),
+        ..on_nominal
+    };
+    let adaptive_cal = run_all(&setup.with_monitor(both), &spec);
+    report(
+        "adaptive, nominal calibration",
+        r,
+        &adaptive_cal,
+        &fixed,
+        spec.deadline_s,
+    );
     Ok(())
 }

@@ -434,12 +434,14 @@ pub struct CalibrationSpec {
     /// keeps the default scales. Default 24.
     pub runs: usize,
     /// The calibration's tunables. Default: 1 false alarm per hour, blocks of 0.1 s, the
-    /// monitor's persistence, 10 % margin, and a floor of half the default scale (normalised
-    /// threshold ≥ 0.5).
+    /// monitor's persistence, 10 % margin, and a floor of half the stick band 2·N·Fs_j on the
+    /// torque channels (N·Fs_j in N·m) and of half the default scale on the innovation channels
+    /// (normalised threshold ≥ 0.5; [`crate::CampaignSetup::calibrate`]).
     pub options: CalibrationOptions,
 }
 
-/// Normalised threshold floor of the campaign calibration.
+/// Threshold floor of the campaign calibration: in units of the stick band 2·N·Fs_j on the torque
+/// channels, of the channel's scale on the innovation channels.
 pub const CALIBRATION_FLOOR: f64 = 0.5;
 
 impl Default for CalibrationSpec {

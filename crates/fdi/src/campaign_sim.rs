@@ -8,7 +8,7 @@
 //! before the onset, the first alarm after it, the diagnosis. It stops as soon as the fault has
 //! been detected and diagnosed, or at the end of the run.
 
-use crate::calibrate::{Calibration, Sequence, calibrate};
+use crate::calibrate::{Calibration, CalibrationOptions, Sequence, calibrate};
 use crate::campaign::{ArmLimits, CalibrationSpec, CampaignSpec, RunSpec};
 use crate::error::{FdiError, Result, invalid};
 use crate::monitor::MonitorOptions;
@@ -423,8 +423,12 @@ impl CampaignSetup {
                     schedule: None,
                 })
                 .collect();
+            let options = CalibrationOptions {
+                floor: self.channel_floor(c, spec.options.floor, &base),
+                ..spec.options.clone()
+            };
             channels.push(
-                calibrate(&base.rule, &seqs, dt, &spec.options).map_err(|e| {
+                calibrate(&base.rule, &seqs, dt, &options).map_err(|e| {
                     FdiError::Calibration {
                         reason: format!("channel {c}: {e}"),
                     }
@@ -448,6 +452,22 @@ impl CampaignSetup {
             thresholds,
         };
         Ok((cal, monitor))
+    }
+
+    /// The calibration floor of channel `c` in its normalised units: `floor` × the stick band
+    /// 2·N·Fs_j of joint j for a torque channel, divided by the channel's scale; `floor` itself
+    /// for an innovation channel; never below the calibration's own default floor. The stick
+    /// band was the whole default torque scale before the scale became a sum of worst-case
+    /// bounds ([`crate::Scales::from_model`]): a calibrated threshold keeps its physical floor
+    /// and does not grow with the bounds' conservative terms (quantisation, transient margin),
+    /// which the calibration is there to replace by what the fault-free runs show.
+    fn channel_floor(&self, c: usize, floor: f64, monitor: &MonitorOptions) -> f64 {
+        let n = self.dof();
+        if c >= n {
+            return floor;
+        }
+        let stick_band = 2.0 * self.model.coulomb_joint()[c];
+        (floor * stick_band / monitor.scales.torque[c]).max(CalibrationOptions::default().floor)
     }
 
     /// The same setup with other monitor options (e.g. the calibrated ones).
