@@ -81,8 +81,12 @@ impl ErrorGains {
         // Both impulse responses by running the linear error system itself (as in the
         // module docs, x true, x̂ the estimate): an unknown acceleration d = 1 during the
         // first period, and a measurement error n = 1 at the first sample.
-        let (mut x, mut xu, mut xn) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
-        let (mut u1, mut n1, mut n2) = (0.0, 0.0, 0.0);
+        let (mut x, mut xu, mut xn) = (
+            Vector3::<f64>::zeros(),
+            Vector3::<f64>::zeros(),
+            Vector3::<f64>::zeros(),
+        );
+        let (mut u1, mut n1, mut n2) = (0.0f64, 0.0f64, 0.0f64);
         for k in 0..samples {
             x[2] = if k == 0 { 1.0 } else { 0.0 };
             let n = if k == 0 { 1.0 } else { 0.0 };

@@ -17,7 +17,7 @@ use ftarm_fdi::{
     TorqueBound, detection_scenario,
 };
 use ftarm_kinematics::Robot;
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Fault onset and scenario duration [s].
