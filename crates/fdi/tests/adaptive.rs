@@ -2,8 +2,8 @@
 //! arm's links and rotors are 5 % heavier than the model's (mass and inertia about the centre of
 //! mass, same centres: M' = 1.05·M, (C·θ̇)' = 1.05·C·θ̇, g' = 1.05·g exactly), so the model error
 //! torque is −0.05·(M·θ̈ + C·θ̇ + g), which the bound from a stated 6 % covers by construction.
-//! The fixed default threshold alone raises false alarms on that arm; the adaptive one raises
-//! none and still detects the faults.
+//! The fixed thresholds calibrated on the nominal model raise false alarms on that arm; the same
+//! thresholds plus the adaptive bound raise none and still detect the faults.
 
 mod common;
 
@@ -51,9 +51,12 @@ fn paper_arm() -> Arm {
 fn the_bound_explains_a_known_model_error_and_faults_are_still_detected() {
     let arm = paper_arm();
     let n = arm.dof();
-    let mut spec = reference_campaign(30, 7);
-    spec.calibration.runs = 0;
-    let setup = CampaignSetup::new(&arm, &spec, None).unwrap();
+    // Thresholds calibrated on the nominal model's fault-free runs, as a user would before
+    // the arm is built; the true arm is then 5 % heavier.
+    let spec = reference_campaign(30, 7);
+    let nominal = CampaignSetup::new(&arm, &spec, None).unwrap();
+    let (_, calibrated) = nominal.calibrate(&spec.calibration).unwrap();
+    let setup = nominal.with_monitor(calibrated);
     let stated = ModelUncertainty {
         mass_matrix: 0.06,
         coriolis: 0.06,

@@ -65,7 +65,7 @@ fn cases() -> Vec<Case> {
 }
 
 /// The robot of `file` with each joint's friction (Coulomb and viscous) and gear ratio
-/// multiplied by the factors given.
+/// multiplied by the factors given (the amplifier gain divided by the gear's factor).
 fn varied(file: &str, friction: &[f64], gear: &[f64]) -> Arm {
     let path = format!("{}/../../fixtures/{file}", env!("CARGO_MANIFEST_DIR"));
     let mut d = Robot::from_file(&path).unwrap().description().clone();
@@ -74,6 +74,9 @@ fn varied(file: &str, friction: &[f64], gear: &[f64]) -> Arm {
         a.coulomb *= friction[j];
         a.viscous *= friction[j];
         a.gear_ratio *= gear[j];
+        // The drive keeps its joint-side torque per volt N·Kc·K (a lower ratio with a stronger
+        // amplifier), so that every variation can hold the operating point within ±V.
+        a.amplifier_gain /= gear[j];
     }
     Arm::new(Robot::new(d).unwrap()).unwrap()
 }
