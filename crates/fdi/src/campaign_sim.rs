@@ -427,13 +427,11 @@ impl CampaignSetup {
                 floor: self.channel_floor(c, spec.options.floor, &base),
                 ..spec.options.clone()
             };
-            channels.push(
-                calibrate(&base.rule, &seqs, dt, &options).map_err(|e| {
-                    FdiError::Calibration {
-                        reason: format!("channel {c}: {e}"),
-                    }
-                })?,
-            );
+            channels.push(calibrate(&base.rule, &seqs, dt, &options).map_err(|e| {
+                FdiError::Calibration {
+                    reason: format!("channel {c}: {e}"),
+                }
+            })?);
         }
         let thresholds: Vec<f64> = channels.iter().map(|c| c.threshold).collect();
         let monitor = MonitorOptions {

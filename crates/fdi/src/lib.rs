@@ -49,9 +49,9 @@
 
 pub mod adaptive;
 pub mod alarm;
+pub mod bounds;
 pub mod calibrate;
 pub mod campaign;
-pub mod bounds;
 pub mod campaign_sim;
 pub mod decision;
 pub mod error;
