@@ -174,7 +174,7 @@ impl Scales {
     ///    terms are evaluated at the estimate, off by the estimation error (C·δθ̇, the
     ///    friction's slope is inside term 1). Both are second order (a product of two motion
     ///    terms, with no static bound: the model has no speed limit), so they get the
-    ///    relative `transient_margin` (default 25 %); `tests/default_scales.rs` measures the
+    ///    relative `transient_margin` (default 25 %); `tests/it/default_scales.rs` measures the
     ///    fault-free peak of |τ̂_f| against the terms on four arms with their friction and gear
     ///    ratios varied over a decade.
     ///

@@ -5,7 +5,7 @@
 //! joint 3's actuator, with no false alarm, encoders quantised. And a small campaign on the 7R
 //! arm: no failed run, no false alarm.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_control::{Arm, scenario::Target};

@@ -1,6 +1,6 @@
 //! Campaign specs: validation errors, determinism and coverage of the run plan.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_fdi::{ArmLimits, CampaignSpec, FaultKind, FdiError};

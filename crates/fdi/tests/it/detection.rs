@@ -2,7 +2,7 @@
 //! θ0 → θe. Done when: detected within 20 ms of the onset and isolated to joint 3, with no
 //! alarm before 3 s, noise-free and quantised, continuous and 1 ms digital.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_control::{Arm, Implementation};

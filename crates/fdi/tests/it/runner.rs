@@ -1,6 +1,6 @@
 //! The parallel runner with a synthetic simulator: one line per run, resume, refusals.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_fdi::campaign::RunSpec;

@@ -7,7 +7,7 @@
 //! also checks that the fault-free peak of |τ̂_f| stays below each joint's bound, and that the
 //! ℓ1 gains it is built from are what the module docs derive.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_control::{Arm, Target};

@@ -2,7 +2,7 @@
 //! is the unsharded campaign, whatever the number of shards, and a set of folders that is not
 //! exactly one campaign is refused naming the folder.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_fdi::campaign::RunSpec;

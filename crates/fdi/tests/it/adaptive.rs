@@ -5,7 +5,7 @@
 //! The fixed thresholds calibrated on the nominal model raise false alarms on that arm; the same
 //! thresholds plus the adaptive bound raise none and still detect the faults.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_control::Arm;

@@ -12,7 +12,7 @@
 //! move (the runs are deterministic: before 3 s each fault run *is* that run, so this compares
 //! detection, not false alarms). Figures are printed (`--nocapture`) and given in docs/fdi.md.
 
-mod common;
+use crate::common;
 
 use common::paper_detection;
 use ftarm_control::{Arm, DesignOptions, design};

@@ -1,6 +1,6 @@
 //! Model uncertainty in campaigns: the true arm drawn apart from the monitor's model.
 
-mod common;
+use crate::common;
 
 use common::*;
 use ftarm_control::Arm;
