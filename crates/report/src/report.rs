@@ -483,15 +483,16 @@ fn pipeline(all: &Value) -> Row {
         .filter(|r| r["stage"] == "not detected")
         .filter_map(|r| r["id"].as_str())
         .collect();
+    let sensor = count("sensor fault: detected, no joint to lock");
+    let plural = if sensor == 1 { "" } else { "s" };
     Row {
         item: item.into(),
         paper: paper.into(),
         ours: format!(
-            "{} linked failure modes: {} simulated, {detected} detected, {} accommodated by locking the isolated joint, {} sensor faults; not detected at rest: {}",
+            "{} linked failure modes: {} simulated, {detected} detected, {} accommodated by locking the isolated joint, {sensor} sensor fault{plural}; not detected at rest: {}",
             rows.len(),
             rows.len() - count("not simulated"),
             count("accommodated"),
-            count("sensor fault: detected, no joint to lock"),
             if not_detected.is_empty() { "none".to_string() } else { not_detected.join(", ") }
         ),
         verdict: "not comparable because the paper does not chain the stages; faults that change nothing while the arm holds still (friction, a locked joint) go unseen until it moves, which a D index should say".into(),
