@@ -2,12 +2,12 @@
 //! compiled once rather than once per file (the CI's build time; cargo's own advice for large
 //! suites). A test that needs its own process (a `#[global_allocator]`) stays a file of
 //! `tests/` by itself.
-#[path = "../common/mod.rs"]
-mod common;
 mod adaptive;
 mod any_arm;
 mod calibrate;
 mod campaign;
+#[path = "../common/mod.rs"]
+mod common;
 mod decision;
 mod default_scales;
 mod detection;
