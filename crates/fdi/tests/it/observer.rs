@@ -190,3 +190,63 @@ fn isolator_names_the_hypothesis_that_made_the_innovations() {
         }
     }
 }
+
+/// The observer's one-step prediction, which holds M over the sample (module docs of
+/// `fault_observer`), against the model itself integrated finely (RK4 at 0.05 ms, M at every
+/// stage) on a fault-free arm swinging at up to 1.7 rad/s, with exact position measurements:
+/// the innovations, which are the prediction's error once the start transient has died out,
+/// stay below 6e-8 rad, 250 times below an encoder count of the 5R (1.5e-5 rad), and the fault torque the
+/// observer reads from them below a fifth of the smallest stick band 2·N·Fs (0.12 N·m).
+/// (Holding C·θ̇ + g over the sample as well, tried for issue 26, tripled both: 8.8e-8 rad and
+/// 0.029 N·m; it was not kept.)
+#[test]
+fn held_mass_prediction_errs_far_below_an_encoder_count() {
+    let m = model();
+    let sigma = 0.02;
+    let opts = SimOptions {
+        dynamics: DynamicsOptions {
+            coulomb: CoulombFriction::Smooth {
+                velocity_scale: sigma,
+            },
+            ..DynamicsOptions::default()
+        },
+        integrator: ftarm_dynamics::Integrator::Rk4 { max_step: 5e-5 },
+        ..SimOptions::default()
+    };
+    let qe = q_e();
+    let mut arm = SimulatedArm::new(m.clone(), &qe, &[0.0; 5], FaultSet::default(), opts).unwrap();
+    let dt = 1e-3;
+    let mut obs = FaultObserver::new(&m, dt, ObserverOptions::default()).unwrap();
+    obs.reset(&qe, &[0.0; 5]).unwrap();
+    let mut data = ftarm_dynamics::Data::new(&m);
+    let (mut worst_e, mut worst_tau, mut fastest) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..1500 {
+        let t = k as f64 * dt;
+        let y = arm.q().to_vec();
+        // A PD on a target swinging 0.3 rad at 0.8 Hz on every joint, on top of gravity.
+        let ve = ftarm_dynamics::equilibrium_voltage(&m, &mut data, &y).unwrap();
+        let v: Vec<f64> = (0..5)
+            .map(|j| {
+                let target = qe[j] + 0.3 * (2.0 * std::f64::consts::PI * 0.8 * t).sin();
+                ve[j] + 40.0 * (target - y[j]) - 2.0 * arm.qd()[j]
+            })
+            .collect();
+        let o = obs.step(&y, &v).unwrap();
+        if t >= 0.1 {
+            worst_e = worst_e.max(o.innovation.amax());
+            worst_tau = worst_tau.max(o.tau_f.amax());
+            fastest = fastest.max(arm.qd().iter().fold(0.0f64, |a, w| a.max(w.abs())));
+        }
+        arm.advance(&v, dt).unwrap();
+    }
+    let band = m.coulomb_joint().min() * 2.0;
+    println!(
+        "fastest {fastest:.3} rad/s, worst innovation {worst_e:.3e} rad, worst |tau_f| {worst_tau:.3e} N·m, stick band {band:.3} N·m"
+    );
+    assert!(fastest > 0.5, "the arm must move: {fastest} rad/s");
+    assert!(worst_e < 6e-8, "innovation {worst_e:e} rad");
+    assert!(
+        worst_tau < 0.2 * band,
+        "tau_f {worst_tau:e} N·m against {band} N·m"
+    );
+}
