@@ -40,6 +40,7 @@ pub mod reliability;
 pub mod report;
 pub mod reproduce;
 pub mod scenarios;
+pub mod sensitivity;
 pub mod series;
 pub mod spec;
 pub mod writer;

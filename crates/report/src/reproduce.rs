@@ -21,6 +21,8 @@ pub struct Reproduction {
     /// What the fault tolerance buys ([`crate::reliability`]), computed from the scenarios'
     /// summaries once they have all run.
     pub reliability: Outputs,
+    /// How the paper's results move with the assumed robot figures ([`crate::sensitivity`]).
+    pub sensitivity: Outputs,
 }
 
 impl Reproduction {
@@ -29,6 +31,7 @@ impl Reproduction {
         let mut all = scenario_summaries(&self.outputs);
         if let serde_json::Value::Object(m) = &mut all {
             m.insert("reliability".into(), self.reliability.summary_json());
+            m.insert("sensitivity".into(), self.sensitivity.summary_json());
         }
         all
     }
@@ -53,15 +56,20 @@ pub fn run_all(ro: &RunOptions) -> Result<Reproduction> {
         .collect::<Result<Vec<_>>>()?;
     let pb = progress(scenarios.len() as u64, "scenarios", ro.quiet);
     let inner = RunOptions { quiet: true, ..*ro };
-    let results: Vec<Result<Outputs>> = scenarios
-        .par_iter()
-        .map(|s| {
-            let r = run_scenario(s, &inner);
-            pb.inc(1);
-            pb.set_message(s.file.name.clone());
-            r
-        })
-        .collect();
+    let (results, sensitivity): (Vec<Result<Outputs>>, _) = rayon::join(
+        || {
+            scenarios
+                .par_iter()
+                .map(|s| {
+                    let r = run_scenario(s, &inner);
+                    pb.inc(1);
+                    pb.set_message(s.file.name.clone());
+                    r
+                })
+                .collect()
+        },
+        || crate::sensitivity::run(ro.render),
+    );
     pb.finish_and_clear();
     let mut outputs = BTreeMap::new();
     for (name, r) in names.iter().zip(results) {
@@ -76,6 +84,7 @@ pub fn run_all(ro: &RunOptions) -> Result<Reproduction> {
     Ok(Reproduction {
         outputs,
         reliability,
+        sensitivity: sensitivity.context("sensitivity to the assumed robot figures")?,
     })
 }
 
@@ -86,7 +95,11 @@ pub fn reproduce(dir: &Path, ro: &RunOptions, no_csv: bool) -> Result<Vec<String
     let rows = report::rows(&rep.summaries());
     let mut files = Vec::new();
     let reliability = ("reliability".to_string(), &rep.reliability);
-    let all = rep.outputs.iter().chain([(&reliability.0, reliability.1)]);
+    let sensitivity = ("sensitivity".to_string(), &rep.sensitivity);
+    let all = rep.outputs.iter().chain([
+        (&reliability.0, reliability.1),
+        (&sensitivity.0, sensitivity.1),
+    ]);
     for (name, o) in all {
         for (path, bytes) in o.all_files(name)? {
             if !(no_csv && path.ends_with(".csv")) {

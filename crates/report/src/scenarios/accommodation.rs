@@ -152,6 +152,22 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
     Ok(out)
 }
 
+/// The static analysis alone (no figure, no end-to-end run): the locked-joint IK of the
+/// scenario's target under orientation-first and then position-first priority, as
+/// (position error [m], orientation error [rad]) each. For [`crate::sensitivity`].
+pub(crate) fn static_errors(scn: &Scenario) -> Result<[(f64, f64); 2]> {
+    let s = setup(scn)?;
+    let solve = |priority| {
+        s.ik.solve(&LockedIkRequest::new(s.target, s.lock, priority))
+            .map(|sol| (sol.position_error, sol.orientation_error))
+            .with_context(|| format!("locked-joint IK, {}", priority.name()))
+    };
+    Ok([
+        solve(Priority::OrientationFirst)?,
+        solve(Priority::PositionFirst)?,
+    ])
+}
+
 /// The target, the failed joint, its static lock (checked against its limits) and the IK.
 fn setup(scn: &Scenario) -> Result<Setup<'_>> {
     let chain = scn.robot.chain();

@@ -16,7 +16,7 @@ use serde_json::json;
 use std::sync::Arc;
 
 /// The library options from the scenario file.
-fn options(scn: &Scenario) -> Result<FreeFallOptions> {
+pub(crate) fn options(scn: &Scenario) -> Result<FreeFallOptions> {
     let f = &scn.file;
     if let Some(i) = &f.inputs
         && i.voltage_v.iter().any(|v| *v != 0.0)
