@@ -297,7 +297,7 @@ fn outcome(
                 .ok()
                 .map(|f| f.kind.joint() + 1);
         }
-        Err(e) => o.detection_error = Some(e.line()),
+        Err(e) => o.detection_error = Some(once(&e)),
     }
     match fall(&Scenarios::with_robot(&s.free_fall, &robot)) {
         Ok((n, f)) => {
@@ -305,16 +305,32 @@ fn outcome(
             o.fall_faulty_q2_deg = Some(f);
             o.fall_conclusion_holds = Some(f.abs() < 0.5 * n.abs());
         }
-        Err(e) => o.fall_error = Some(e.line()),
+        Err(e) => o.fall_error = Some(once(&e)),
     }
     match accommodation::static_errors(&Scenarios::with_robot(&s.accommodation, &robot)) {
         Ok([(pos, _), (_, ori)]) => {
             o.locked_position_error_m = Some(pos);
             o.locked_orientation_error_rad = Some(ori);
         }
-        Err(e) => o.locked_error = Some(e.line()),
+        Err(e) => o.locked_error = Some(once(&e)),
     }
     o
+}
+
+/// `e`'s one-line message with a repeated tail said once: an error whose message embeds its
+/// source's, and that also lists the source, reads "…: S: S".
+fn once(e: &crate::error::ReportError) -> String {
+    let mut line = e.line();
+    let mut i = 0;
+    while let Some(p) = line[i..].find(": ").map(|p| p + i) {
+        let tail = &line[p + 2..];
+        if !tail.is_empty() && line[..p].ends_with(tail) {
+            line.truncate(p);
+            break;
+        }
+        i = p + 2;
+    }
+    line
 }
 
 /// θ₂ at the end of the free fall [deg], nominal and faulty, under stick–slip friction alone
@@ -439,51 +455,65 @@ pub fn section(o: &Outputs) -> String {
         "\n| group | × | §4.3 delay [ms] | isolated (fault) | false alarms | §3.2 θ₂(5 s) nominal / faulty [°] | holds | §5.1 position error [mm] | §5.1 orientation error [°] |\n\
          |---|---|---|---|---|---|---|---|---|\n",
     );
-    let f = |v: &serde_json::Value, scale: f64, d: usize| {
-        v.as_f64()
-            .map_or("—".to_string(), |x| format!("{:.*}", d, x * scale))
-    };
+    let mut notes = Vec::new();
     for r in all["rows"].as_array().into_iter().flatten() {
-        let note = [
-            "robot_error",
-            "detection_error",
-            "fall_error",
-            "locked_error",
-        ]
-        .iter()
-        .find_map(|k| r[*k].as_str().map(|e| format!(" ({e})")))
-        .unwrap_or_default();
+        s.push_str(&row_line(r));
+        let name = format!("{} × {}", r["group"].as_str().unwrap_or("?"), r["factor"]);
+        for (key, stage) in [
+            ("robot_error", "the robot file is refused"),
+            ("detection_error", "§4.3 not computed"),
+            ("fall_error", "§3.2 not computed"),
+            ("locked_error", "§5.1 not computed"),
+        ] {
+            if let Some(e) = r[key].as_str() {
+                notes.push(format!("- {name}: {stage}: {e}\n"));
+            }
+        }
+    }
+    s.push('\n');
+    for n in notes {
+        s.push_str(&n);
+    }
+    s.push_str("\nThe groups:\n");
+    for g in all["groups"].as_array().into_iter().flatten() {
         let _ = writeln!(
             s,
-            "| {}{} | {} | {} | {} ({}) | {} | {} / {} | {} | {} | {} |",
-            r["group"].as_str().unwrap_or("?"),
-            note,
-            r["factor"],
-            f(&r["detection_delay_s"], 1e3, 1),
-            r["isolated_joint"]
-                .as_u64()
-                .map_or("—".into(), |j| j.to_string()),
-            r["fault_joint"]
-                .as_u64()
-                .map_or("—".into(), |j| j.to_string()),
-            r["false_alarms"]
-                .as_u64()
-                .map_or("—".into(), |j| j.to_string()),
-            f(&r["fall_nominal_q2_deg"], 1.0, 1),
-            f(&r["fall_faulty_q2_deg"], 1.0, 1),
-            r["fall_conclusion_holds"]
-                .as_bool()
-                .map_or("—", |b| if b { "yes" } else { "no" }),
-            f(&r["locked_position_error_m"], 1e3, 1),
-            f(
-                &r["locked_orientation_error_rad"],
-                180.0 / std::f64::consts::PI,
-                2
-            ),
+            "- {}: {}",
+            g["name"].as_str().unwrap_or("?"),
+            g["what"].as_str().unwrap_or("?")
         );
     }
     s.push('\n');
     s
+}
+
+/// One row of the section's table, from a summary row.
+fn row_line(r: &serde_json::Value) -> String {
+    let f = |v: &serde_json::Value, scale: f64, d: usize| {
+        v.as_f64()
+            .map_or("—".to_string(), |x| format!("{:.*}", d, x * scale))
+    };
+    let int = |v: &serde_json::Value| v.as_u64().map_or("—".into(), |j| j.to_string());
+    format!(
+        "| {} | {} | {} | {} ({}) | {} | {} / {} | {} | {} | {} |\n",
+        r["group"].as_str().unwrap_or("?"),
+        r["factor"],
+        f(&r["detection_delay_s"], 1e3, 1),
+        int(&r["isolated_joint"]),
+        int(&r["fault_joint"]),
+        int(&r["false_alarms"]),
+        f(&r["fall_nominal_q2_deg"], 1.0, 1),
+        f(&r["fall_faulty_q2_deg"], 1.0, 1),
+        r["fall_conclusion_holds"]
+            .as_bool()
+            .map_or("—", |b| if b { "yes" } else { "no" }),
+        f(&r["locked_position_error_m"], 1e3, 1),
+        f(
+            &r["locked_orientation_error_rad"],
+            180.0 / std::f64::consts::PI,
+            2
+        ),
+    )
 }
 
 #[cfg(test)]
