@@ -68,13 +68,18 @@ pub type Result<T, E = ReportError> = std::result::Result<T, E>;
 
 impl ReportError {
     /// The message on one line: this error and each of its sources, joined by ": " (what the
-    /// CLI prints after `error: `).
+    /// CLI prints after `error: `). A source whose message the line already ends with is not
+    /// said again: an error that embeds its source's message (`#[error("{0}")]` over a
+    /// `#[from]`, or "…: {source}") also lists it as its source.
     pub fn line(&self) -> String {
         let mut line = self.to_string();
         let mut source = std::error::Error::source(self);
         while let Some(s) = source {
-            line.push_str(": ");
-            line.push_str(&s.to_string());
+            let msg = s.to_string();
+            if !line.ends_with(&msg) {
+                line.push_str(": ");
+                line.push_str(&msg);
+            }
             source = s.source();
         }
         line.replace('\n', " ")
@@ -134,5 +139,22 @@ mod tests {
         assert!(std::error::Error::source(&e).is_some());
         let e = None::<()>.context("no robot").unwrap_err();
         assert_eq!(e.line(), "no robot");
+    }
+
+    /// An error that embeds its source's message in its own (as `#[error("{0}")]` over a
+    /// `#[from]` does, or "…: {source}") says it once; a source it does not embed is still said.
+    #[test]
+    fn a_source_already_said_is_not_said_again() {
+        let inner = ReportError::Invalid("target unreachable: 0.77 m".into());
+        let e = ReportError::Context {
+            context: "control: target unreachable: 0.77 m".into(),
+            source: Box::new(inner),
+        };
+        let e = Err::<(), _>(e).context("simulation").unwrap_err();
+        assert_eq!(e.line(), "simulation: control: target unreachable: 0.77 m");
+        let e = Err::<(), _>(ReportError::Invalid("0.77 m".into()))
+            .context("unreachable")
+            .unwrap_err();
+        assert_eq!(e.line(), "unreachable: 0.77 m");
     }
 }

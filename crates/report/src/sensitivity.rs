@@ -297,7 +297,7 @@ fn outcome(
                 .ok()
                 .map(|f| f.kind.joint() + 1);
         }
-        Err(e) => o.detection_error = Some(once(&e)),
+        Err(e) => o.detection_error = Some(e.line()),
     }
     match fall(&Scenarios::with_robot(&s.free_fall, &robot)) {
         Ok((n, f)) => {
@@ -305,32 +305,16 @@ fn outcome(
             o.fall_faulty_q2_deg = Some(f);
             o.fall_conclusion_holds = Some(f.abs() < 0.5 * n.abs());
         }
-        Err(e) => o.fall_error = Some(once(&e)),
+        Err(e) => o.fall_error = Some(e.line()),
     }
     match accommodation::static_errors(&Scenarios::with_robot(&s.accommodation, &robot)) {
         Ok([(pos, _), (_, ori)]) => {
             o.locked_position_error_m = Some(pos);
             o.locked_orientation_error_rad = Some(ori);
         }
-        Err(e) => o.locked_error = Some(once(&e)),
+        Err(e) => o.locked_error = Some(e.line()),
     }
     o
-}
-
-/// `e`'s one-line message with a repeated tail said once: an error whose message embeds its
-/// source's, and that also lists the source, reads "…: S: S".
-fn once(e: &crate::error::ReportError) -> String {
-    let mut line = e.line();
-    let mut i = 0;
-    while let Some(p) = line[i..].find(": ").map(|p| p + i) {
-        let tail = &line[p + 2..];
-        if !tail.is_empty() && line[..p].ends_with(tail) {
-            line.truncate(p);
-            break;
-        }
-        i = p + 2;
-    }
-    line
 }
 
 /// θ₂ at the end of the free fall [deg], nominal and faulty, under stick–slip friction alone
