@@ -35,16 +35,133 @@ pub struct Node {
     pub hi: u32,
 }
 
+/// The unique table: open addressing with linear probing over slots that hold the node
+/// itself beside its index, so that a lookup reads one cache line in the common case (a
+/// general hash map keeps its control bytes in a second array, hence a second line), and a
+/// miss ends on the free slot where the new node goes (one probe sequence per `mk`). Index 0,
+/// the terminal ZERO, never enters the table, so a zeroed slot is an empty one; nodes are
+/// never removed one by one (a collection rebuilds the table), so no tombstones. The load is
+/// kept at most 3/4: 21–43 bytes a node, as a `HashMap<Node, u32>` takes.
+#[derive(Debug)]
+struct Unique {
+    slots: Vec<Slot>,
+    /// Occupied slots.
+    len: usize,
+    /// 64 − log₂(slots): a hash's top bits are its home slot.
+    shift: u32,
+}
+
+/// One slot of [`Unique`]: a node and its index (`idx == 0`: empty).
+#[derive(Clone, Copy, Debug, Default)]
+struct Slot {
+    var: u32,
+    lo: u32,
+    hi: u32,
+    idx: u32,
+}
+
+impl Unique {
+    /// An empty table of `cap` slots (a power of two, at least 8).
+    fn with_capacity(cap: usize) -> Self {
+        let cap = cap.next_power_of_two().max(8);
+        Unique {
+            slots: vec![Slot::default(); cap],
+            len: 0,
+            shift: 64 - cap.trailing_zeros(),
+        }
+    }
+
+    /// Multiplicative hashing of the three fields with a final avalanche (SplitMix64's
+    /// finaliser), whose top bits are used: the children are consecutive-ish indices, which
+    /// a weak hash would cluster under linear probing.
+    fn home(&self, n: Node) -> usize {
+        let a = (n.lo as u64) | ((n.hi as u64) << 32);
+        let h = (a ^ (n.var as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+            .wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        let h = (h ^ (h >> 31)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (h >> self.shift) as usize
+    }
+
+    /// The index of node `n`, or the free slot where it would go.
+    fn find(&self, n: Node) -> Result<u32, usize> {
+        let mask = self.slots.len() - 1;
+        let mut s = self.home(n);
+        loop {
+            let e = self.slots[s];
+            if e.idx == 0 {
+                return Err(s);
+            }
+            if e.var == n.var && e.lo == n.lo && e.hi == n.hi {
+                return Ok(e.idx);
+            }
+            s = (s + 1) & mask;
+        }
+    }
+
+    /// Stores node `n` as index `idx` in the free slot `free` that [`Unique::find`] returned,
+    /// growing the table when it passes 3/4 full.
+    fn put(&mut self, free: usize, n: Node, idx: u32) {
+        self.slots[free] = Slot {
+            var: n.var,
+            lo: n.lo,
+            hi: n.hi,
+            idx,
+        };
+        self.len += 1;
+        if 4 * self.len > 3 * self.slots.len() {
+            let old = std::mem::take(&mut self.slots);
+            *self = Unique::with_capacity(2 * old.len());
+            for e in old.into_iter().filter(|e| e.idx != 0) {
+                let n = Node {
+                    var: e.var,
+                    lo: e.lo,
+                    hi: e.hi,
+                };
+                self.insert_new(n, e.idx);
+            }
+        }
+    }
+
+    /// Inserts a node known to be absent, without the growth check.
+    fn insert_new(&mut self, n: Node, idx: u32) {
+        if let Err(free) = self.find(n) {
+            self.slots[free] = Slot {
+                var: n.var,
+                lo: n.lo,
+                hi: n.hi,
+                idx,
+            };
+            self.len += 1;
+        }
+    }
+
+    /// Empties the table and enters `nodes[2..]` (after a collection), sized for twice
+    /// their number so that the build can go on before the next growth.
+    fn rebuild(&mut self, nodes: &[Node]) {
+        let live = nodes.len().saturating_sub(2);
+        *self = Unique::with_capacity((2 * live + 1).max(1 << 12));
+        for (i, nd) in nodes.iter().enumerate().skip(2) {
+            self.insert_new(*nd, i as u32);
+        }
+    }
+}
+
 /// Node table, unique table and operation cache shared by both kinds of diagram.
 #[derive(Debug)]
 pub struct Table {
     nodes: Vec<Node>,
-    unique: FxHashMap<Node, u32>,
+    unique: Unique,
     cache: Vec<(u32, u32, u32, u32)>,
     limit: usize,
     what: &'static str,
     /// The most nodes held at once (before a garbage collection).
     peak: usize,
+    /// EXPERIMENT: nodes made and collections run.
+    pub made: u64,
+    /// EXPERIMENT.
+    pub collections: u32,
+    /// EXPERIMENT: cache entries per node, log2.
+    cache_shift: u32,
 }
 
 impl Table {
@@ -56,11 +173,17 @@ impl Table {
         };
         Table {
             nodes: vec![t, Node { lo: 1, hi: 1, ..t }],
-            unique: FxHashMap::default(),
+            unique: Unique::with_capacity(1 << 12),
             cache: vec![(u32::MAX, 0, 0, 0); 1 << 12],
             limit: limit.max(2),
             what,
             peak: 2,
+            made: 0,
+            collections: 0,
+            cache_shift: std::env::var("FTA_CACHE_SHIFT")
+                .ok()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(0),
         }
     }
 
@@ -95,9 +218,11 @@ impl Table {
     }
 
     fn intern(&mut self, n: Node) -> Result<u32, FtaError> {
-        if let Some(&i) = self.unique.get(&n) {
-            return Ok(i);
-        }
+        // One probe sequence finds the node or the free slot where it goes.
+        let free = match self.unique.find(n) {
+            Ok(i) => return Ok(i),
+            Err(free) => free,
+        };
         if self.nodes.len() >= self.limit {
             return Err(FtaError::Budget {
                 what: self.what,
@@ -106,8 +231,9 @@ impl Table {
         }
         let i = self.nodes.len() as u32;
         self.nodes.push(n);
-        self.unique.insert(n, i);
-        if self.nodes.len() > self.cache.len() && self.cache.len() < 1 << 24 {
+        self.made += 1;
+        self.unique.put(free, n, i);
+        if self.nodes.len() << self.cache_shift > self.cache.len() && self.cache.len() < 1 << 24 {
             // Keep the cache about as large as the table (CUDD's policy, simplified).
             self.cache = vec![(u32::MAX, 0, 0, 0); self.cache.len() * 2];
         }
@@ -139,6 +265,7 @@ impl Table {
     /// on them, are unchanged.
     pub fn collect(&mut self, roots: &mut [u32]) {
         let n = self.nodes.len();
+        self.collections += 1;
         self.peak = self.peak.max(n);
         let mut live = vec![false; n];
         live[ZERO as usize] = true;
@@ -172,14 +299,30 @@ impl Table {
         }
         self.nodes.truncate(w);
         self.nodes.shrink_to(2 * w);
-        self.unique.clear();
-        self.unique.shrink_to(2 * w);
-        for (i, nd) in self.nodes.iter().enumerate().skip(2) {
-            self.unique.insert(*nd, i as u32);
+        self.unique.rebuild(&self.nodes);
+        if std::env::var("FTA_KEEP_CACHE").is_ok() {
+            self.renumber_cache(&map);
+        } else {
+            self.cache.fill((u32::MAX, 0, 0, 0));
         }
-        self.cache.fill((u32::MAX, 0, 0, 0));
         for r in roots.iter_mut() {
             *r = map[*r as usize];
+        }
+    }
+
+    /// EXPERIMENT: the cache entries whose operands and result survive, moved to their new
+    /// slots.
+    fn renumber_cache(&mut self, map: &[u32]) {
+        let old = std::mem::replace(&mut self.cache, vec![(u32::MAX, 0, 0, 0); 0]);
+        self.cache = vec![(u32::MAX, 0, 0, 0); old.len()];
+        for (op, a, b, r) in old {
+            if op == u32::MAX {
+                continue;
+            }
+            let (a, b, r) = (map[a as usize], map[b as usize], map[r as usize]);
+            if a != u32::MAX && b != u32::MAX && r != u32::MAX {
+                self.store(op, a, b, r);
+            }
         }
     }
 

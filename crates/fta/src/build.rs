@@ -245,10 +245,23 @@ pub fn build(bdd: &mut Bdd, tree: &FaultTree, top: usize, order: &Order) -> Resu
     }
     let mut done: Vec<Option<u32>> = vec![None; tree.gates.len()];
     let mut next_gc = GC_MIN_NODES;
+    // EXPERIMENT (to be removed): the growth factor between collections.
+    let factor: usize = std::env::var("FTA_GC_FACTOR")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2);
+    let merged = if std::env::var("FTA_COALESCE").is_ok() {
+        coalesced(tree, &post, &uses)
+    } else {
+        vec![false; tree.gates.len()]
+    };
     for g in post {
-        let r = formula(bdd, tree, &tree.gates[g].formula, order, &done)?;
+        if merged[g] {
+            continue;
+        }
+        let r = formula(bdd, tree, &tree.gates[g].formula, order, &done, &merged)?;
         done[g] = Some(r);
-        for k in gate_args(&tree.gates[g].formula) {
+        for k in used_gates(tree, g, &merged) {
             uses[k] -= 1;
             if uses[k] == 0 {
                 done[k] = None;
@@ -256,12 +269,56 @@ pub fn build(bdd: &mut Bdd, tree: &FaultTree, top: usize, order: &Order) -> Resu
         }
         if bdd.t.len() > next_gc.min(bdd.t.limit() / 4 * 3) {
             let live = collect_live(bdd, &mut done);
-            next_gc = GC_MIN_NODES.max(2 * live);
+            next_gc = GC_MIN_NODES.max(factor * live);
         }
     }
     let mut root = [done[top].unwrap_or(ZERO)];
     bdd.t.collect(&mut root);
+    if std::env::var("FTA_STATS").is_ok() {
+        eprintln!(
+            "EXPERIMENT: {} nodes made, {} collections, peak {}",
+            bdd.t.made,
+            bdd.t.collections,
+            bdd.t.peak()
+        );
+    }
     Ok(root[0])
+}
+
+/// Gates merged into their parent (coalescing, as SCRAM's preprocessor does): an `and` or
+/// `or` gate named once in the whole tree, as a direct argument of a gate of the same
+/// connective. Its arguments are folded with its parent's, and its own BDD is never built.
+fn coalesced(tree: &FaultTree, post: &[usize], uses: &[u32]) -> Vec<bool> {
+    let mut merged = vec![false; tree.gates.len()];
+    for &g in post {
+        let f = &tree.gates[g].formula;
+        if !matches!(f.op, Op::And | Op::Or) {
+            continue;
+        }
+        for a in &f.args {
+            if let Arg::Gate(k) = a
+                && uses[*k] == 1
+                && tree.gates[*k].formula.op == f.op
+            {
+                merged[*k] = true;
+            }
+        }
+    }
+    merged
+}
+
+/// The gates whose BDDs gate `g`'s build reads: its gate arguments, those of its merged
+/// arguments in their place.
+fn used_gates(tree: &FaultTree, g: usize, merged: &[bool]) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut stack = gate_args(&tree.gates[g].formula);
+    while let Some(k) = stack.pop() {
+        if merged[k] {
+            stack.extend(gate_args(&tree.gates[k].formula));
+        }
+        out.push(k);
+    }
+    out
 }
 
 /// Garbage-collects the table keeping the gates of `done`, rewritten in place; returns the
@@ -285,7 +342,7 @@ pub fn build_gate(
     order: &Order,
     done: &[Option<u32>],
 ) -> Result<u32, FtaError> {
-    formula(bdd, tree, &tree.gates[gate].formula, order, done)
+    formula(bdd, tree, &tree.gates[gate].formula, order, done, &[])
 }
 
 fn arg(
@@ -294,6 +351,7 @@ fn arg(
     a: &Arg,
     order: &Order,
     done: &[Option<u32>],
+    merged: &[bool],
 ) -> Result<u32, FtaError> {
     Ok(match a {
         Arg::Basic(e) => match order.level[*e] {
@@ -316,7 +374,7 @@ fn arg(
         }
         // Post-order guarantees the gate is built.
         Arg::Gate(g) => done[*g].unwrap_or(ZERO),
-        Arg::Formula(f) => formula(bdd, tree, f, order, done)?,
+        Arg::Formula(f) => formula(bdd, tree, f, order, done, merged)?,
     })
 }
 
@@ -326,11 +384,11 @@ fn formula(
     f: &Formula,
     order: &Order,
     done: &[Option<u32>],
+    merged: &[bool],
 ) -> Result<u32, FtaError> {
-    let xs = f
-        .args
-        .iter()
-        .map(|a| arg(bdd, tree, a, order, done))
+    let xs = flat_args(f, tree, merged)
+        .into_iter()
+        .map(|a| arg(bdd, tree, a, order, done, merged))
         .collect::<Result<Vec<_>, _>>()?;
     // Commutative folds combine the arguments from the deepest top variable up (as SCRAM
     // does): the small, low-level operands first, the large intermediate results last.
@@ -368,6 +426,21 @@ fn formula(
             bdd.and(t[lo as usize], above)
         }
     }
+}
+
+/// A formula's arguments, each merged gate replaced by its own arguments (recursively).
+fn flat_args<'t>(f: &'t Formula, tree: &'t FaultTree, merged: &[bool]) -> Vec<&'t Arg> {
+    let mut out = Vec::with_capacity(f.args.len());
+    let mut stack: Vec<&Arg> = f.args.iter().rev().collect();
+    while let Some(a) = stack.pop() {
+        match a {
+            Arg::Gate(k) if merged.get(*k) == Some(&true) => {
+                stack.extend(tree.gates[*k].formula.args.iter().rev())
+            }
+            _ => out.push(a),
+        }
+    }
+    out
 }
 
 /// `t[j]` = "at least j of xs" for j < `m`, by the recurrence

@@ -357,3 +357,118 @@ fn tmr_with_coverage_matches_the_binomial_form() {
         assert!(((1.0 - q) - r).abs() < 1e-14);
     }
 }
+
+// The BDD manager itself: canonicity (equal functions are equal indices) through the unique
+// table's growth and through a garbage collection, against truth tables.
+
+use ftarm_fta::bdd::{Bdd, ONE, ZERO};
+
+const VARS: u32 = 10;
+/// A truth table over VARS variables: bit x of the 2^VARS is f(x).
+type Table = [u64; 1 << (VARS - 6)];
+
+fn var_table(v: u32) -> Table {
+    std::array::from_fn(|w| (0..64).filter(|b| ((w * 64 + b) >> v) & 1 == 1).fold(0, |t, b| t | 1 << b))
+}
+
+/// The truth table of BDD node `f`, walking it once per assignment.
+fn bdd_table(bdd: &Bdd, f: u32) -> Table {
+    let mut t: Table = [0; 1 << (VARS - 6)];
+    for x in 0..1usize << VARS {
+        let mut n = f;
+        while n > ONE {
+            let nd = bdd.t.node(n);
+            n = if (x >> nd.var) & 1 == 1 { nd.hi } else { nd.lo };
+        }
+        if n == ONE {
+            t[x / 64] |= 1 << (x % 64);
+        }
+    }
+    t
+}
+
+/// Applies op `k` (and, or, xor, not) to pool entries `i`, `j`: the node and its table.
+fn apply_op(bdd: &mut Bdd, pool: &[(u32, Table)], k: u8, i: usize, j: usize) -> (u32, Table) {
+    let ((f, a), (g, b)) = (pool[i % pool.len()], pool[j % pool.len()]);
+    let both = |op: fn(u64, u64) -> u64| -> Table { std::array::from_fn(|w| op(a[w], b[w])) };
+    match k % 4 {
+        0 => (bdd.and(f, g).unwrap(), both(|x, y| x & y)),
+        1 => (bdd.or(f, g).unwrap(), both(|x, y| x | y)),
+        2 => (bdd.xor(f, g).unwrap(), both(|x, y| x ^ y)),
+        _ => (bdd.not(f).unwrap(), std::array::from_fn(|w| !a[w])),
+    }
+}
+
+/// Every pool entry's node computes its table, and no two distinct nodes share a table.
+fn check_canonical(bdd: &Bdd, pool: &[(u32, Table)]) -> Result<(), TestCaseError> {
+    let mut seen = std::collections::HashMap::new();
+    for (f, t) in pool {
+        prop_assert_eq!(&bdd_table(bdd, *f), t);
+        prop_assert_eq!(*seen.entry(*t).or_insert(*f), *f, "two nodes for one function");
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Random and/or/xor/not sequences over 10 variables, a collection keeping a random
+    /// subset, and more operations after it: canonical and correct throughout.
+    #[test]
+    fn bdd_operations_stay_canonical_through_a_collection(
+        ops in prop::collection::vec((0u8..4, 0usize..1000, 0usize..1000), 1..120),
+        keep in prop::collection::vec(any::<bool>(), 140),
+        more in prop::collection::vec((0u8..4, 0usize..1000, 0usize..1000), 1..60),
+    ) {
+        let mut bdd = Bdd::new(1 << 20);
+        let mut pool: Vec<(u32, Table)> = vec![(ZERO, [0; 16]), (ONE, [!0; 16])];
+        for v in 0..VARS {
+            pool.push((bdd.var(v).unwrap(), var_table(v)));
+        }
+        for &(k, i, j) in &ops {
+            let r = apply_op(&mut bdd, &pool, k, i, j);
+            pool.push(r);
+        }
+        check_canonical(&bdd, &pool)?;
+        let mut pool: Vec<(u32, Table)> = pool.into_iter().zip(&keep).filter(|(_, k)| **k).map(|(p, _)| p).collect();
+        let mut roots: Vec<u32> = pool.iter().map(|p| p.0).collect();
+        bdd.t.collect(&mut roots);
+        pool.iter_mut().zip(&roots).for_each(|(p, r)| p.0 = *r);
+        check_canonical(&bdd, &pool)?;
+        for v in 0..VARS {
+            pool.push((bdd.var(v).unwrap(), var_table(v)));
+        }
+        for &(k, i, j) in &more {
+            let r = apply_op(&mut bdd, &pool, k, i, j);
+            pool.push(r);
+        }
+        check_canonical(&bdd, &pool)?;
+    }
+}
+
+/// The unique table grows (from 4 096 slots) and is rebuilt by a collection without losing a
+/// node: 10⁴ chained nodes, re-made, are found at their indices before and after.
+#[test]
+fn unique_table_keeps_every_node_through_growth_and_collection() {
+    let mut bdd = Bdd::new(1 << 20);
+    let build = |bdd: &mut Bdd| -> Vec<u32> {
+        let (mut f, mut g) = (ONE, ZERO);
+        let mut made = Vec::new();
+        for v in (0..5_000).rev() {
+            f = bdd.mk(v, ZERO, f).unwrap(); // x_v ∧ … (an AND chain)
+            g = bdd.mk(v, g, ONE).unwrap(); // x_v ∨ … (an OR chain)
+            made.extend([f, g]);
+        }
+        made
+    };
+    let first = build(&mut bdd);
+    // The two chains share their last node, x_4999.
+    assert_eq!(bdd.t.len(), 2 + 9_999, "every node made once");
+    assert_eq!(build(&mut bdd), first, "re-made nodes are found, not copied");
+    let mut roots = vec![first[first.len() - 2], first[first.len() - 1]];
+    bdd.t.collect(&mut roots);
+    assert_eq!(bdd.t.len(), 2 + 9_999, "both chains are live");
+    let again = build(&mut bdd);
+    assert_eq!(bdd.t.len(), 2 + 9_999);
+    assert_eq!(&again[again.len() - 2..], &roots[..]);
+}
