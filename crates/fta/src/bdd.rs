@@ -35,15 +35,25 @@ pub struct Node {
     pub hi: u32,
 }
 
-/// The unique table: open addressing with linear probing over slots that hold the node
-/// itself beside its index, so that a lookup reads one cache line in the common case (a
-/// general hash map keeps its control bytes in a second array, hence a second line), and a
-/// miss ends on the free slot where the new node goes (one probe sequence per `mk`). Index 0,
-/// the terminal ZERO, never enters the table, so a zeroed slot is an empty one; nodes are
-/// never removed one by one (a collection rebuilds the table), so no tombstones. The load is
-/// kept at most 3/4: 21–43 bytes a node, as a `HashMap<Node, u32>` takes.
-#[derive(Debug)]
+/// The unique table, one open-addressing table per variable (as CUDD keeps one subtable per
+/// level). Each level's slots hold the node's children beside its index, so that a lookup
+/// reads one cache line in the common case (a general hash map keeps its control bytes in a
+/// second array, hence a second line), and a miss ends on the free slot where the new node
+/// goes (one probe sequence per `mk`). Splitting by level keeps the lookups of one phase of
+/// an operation (which works through a few neighbouring levels at a time) within a few small
+/// tables instead of spread over one table of the whole diagram: on das9701 the unique
+/// table's first probe was most of the build's time, a cache and TLB miss each.
+/// Index 0, the terminal ZERO, never enters the table, so a zeroed slot is an empty one;
+/// nodes are never removed one by one (a collection rebuilds the table), so no tombstones.
+/// The load is kept at most 3/4: 16–32 bytes a node.
+#[derive(Debug, Default)]
 struct Unique {
+    levels: Vec<Level>,
+}
+
+/// One variable's subtable of [`Unique`].
+#[derive(Debug)]
+struct Level {
     slots: Vec<Slot>,
     /// Occupied slots.
     len: usize,
@@ -51,97 +61,109 @@ struct Unique {
     shift: u32,
 }
 
-/// One slot of [`Unique`]: a node and its index (`idx == 0`: empty).
+/// One slot of a [`Level`]: a node's children and its index (`idx == 0`: empty).
 #[derive(Clone, Copy, Debug, Default)]
 struct Slot {
-    var: u32,
     lo: u32,
     hi: u32,
     idx: u32,
 }
 
-impl Unique {
-    /// An empty table of `cap` slots (a power of two, at least 8).
+impl Level {
+    /// An empty subtable of `cap` slots (a power of two, at least 16).
     fn with_capacity(cap: usize) -> Self {
-        let cap = cap.next_power_of_two().max(8);
-        Unique {
+        let cap = cap.next_power_of_two().max(16);
+        Level {
             slots: vec![Slot::default(); cap],
             len: 0,
             shift: 64 - cap.trailing_zeros(),
         }
     }
 
-    /// Multiplicative hashing of the three fields with a final avalanche (SplitMix64's
-    /// finaliser), whose top bits are used: the children are consecutive-ish indices, which
-    /// a weak hash would cluster under linear probing.
-    fn home(&self, n: Node) -> usize {
-        let a = (n.lo as u64) | ((n.hi as u64) << 32);
-        let h = (a ^ (n.var as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
-            .wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    /// Multiplicative hashing of the two children with a final avalanche (SplitMix64's
+    /// finaliser), whose top bits are used: the children are nearby indices, which a weak
+    /// hash would cluster under linear probing.
+    fn home(&self, lo: u32, hi: u32) -> usize {
+        let h = ((lo as u64) | ((hi as u64) << 32)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         let h = (h ^ (h >> 31)).wrapping_mul(0x94D0_49BB_1331_11EB);
         (h >> self.shift) as usize
     }
 
-    /// The index of node `n`, or the free slot where it would go.
-    fn find(&self, n: Node) -> Result<u32, usize> {
+    /// The index of the node (lo, hi), or the free slot where it would go.
+    fn find(&self, lo: u32, hi: u32) -> Result<u32, usize> {
         let mask = self.slots.len() - 1;
-        let mut s = self.home(n);
+        let mut s = self.home(lo, hi);
         loop {
             let e = self.slots[s];
             if e.idx == 0 {
                 return Err(s);
             }
-            if e.var == n.var && e.lo == n.lo && e.hi == n.hi {
+            if e.lo == lo && e.hi == hi {
                 return Ok(e.idx);
             }
             s = (s + 1) & mask;
         }
     }
 
-    /// Stores node `n` as index `idx` in the free slot `free` that [`Unique::find`] returned,
-    /// growing the table when it passes 3/4 full.
-    fn put(&mut self, free: usize, n: Node, idx: u32) {
-        self.slots[free] = Slot {
-            var: n.var,
-            lo: n.lo,
-            hi: n.hi,
-            idx,
-        };
-        self.len += 1;
-        if 4 * self.len > 3 * self.slots.len() {
-            let old = std::mem::take(&mut self.slots);
-            *self = Unique::with_capacity(2 * old.len());
-            for e in old.into_iter().filter(|e| e.idx != 0) {
-                let n = Node {
-                    var: e.var,
-                    lo: e.lo,
-                    hi: e.hi,
-                };
-                self.insert_new(n, e.idx);
-            }
-        }
-    }
-
     /// Inserts a node known to be absent, without the growth check.
-    fn insert_new(&mut self, n: Node, idx: u32) {
-        if let Err(free) = self.find(n) {
-            self.slots[free] = Slot {
-                var: n.var,
-                lo: n.lo,
-                hi: n.hi,
-                idx,
-            };
+    fn insert_new(&mut self, e: Slot) {
+        if let Err(free) = self.find(e.lo, e.hi) {
+            self.slots[free] = e;
             self.len += 1;
         }
     }
 
-    /// Empties the table and enters `nodes[2..]` (after a collection), sized for twice
-    /// their number so that the build can go on before the next growth.
+    /// Stores `e` in the free slot `free` that [`Level::find`] returned, doubling the
+    /// subtable when it passes 3/4 full.
+    fn put(&mut self, free: usize, e: Slot) {
+        self.slots[free] = e;
+        self.len += 1;
+        if 4 * self.len > 3 * self.slots.len() {
+            let old = std::mem::take(&mut self.slots);
+            *self = Level::with_capacity(2 * old.len());
+            for e in old.into_iter().filter(|e| e.idx != 0) {
+                self.insert_new(e);
+            }
+        }
+    }
+}
+
+impl Unique {
+    /// The subtable of variable `var`, made on first use.
+    fn level(&mut self, var: u32) -> &mut Level {
+        let v = var as usize;
+        if v >= self.levels.len() {
+            self.levels.resize_with(v + 1, || Level::with_capacity(16));
+        }
+        &mut self.levels[v]
+    }
+
+    /// The index of node `n`, or the free slot of its level where it would go.
+    fn find(&mut self, n: Node) -> Result<u32, usize> {
+        self.level(n.var).find(n.lo, n.hi)
+    }
+
+    /// Stores node `n` as index `idx` in the free slot `free` that [`Unique::find`] returned.
+    fn put(&mut self, free: usize, n: Node, idx: u32) {
+        let (lo, hi) = (n.lo, n.hi);
+        self.level(n.var).put(free, Slot { lo, hi, idx });
+    }
+
+    /// Empties the table and enters `nodes[2..]` (after a collection), each level sized for
+    /// twice its nodes so that the build can go on before the next growth.
     fn rebuild(&mut self, nodes: &[Node]) {
-        let live = nodes.len().saturating_sub(2);
-        *self = Unique::with_capacity((2 * live + 1).max(1 << 12));
+        let mut count = vec![0usize; self.levels.len()];
+        for nd in nodes.iter().skip(2) {
+            let v = nd.var as usize;
+            if v >= count.len() {
+                count.resize(v + 1, 0);
+            }
+            count[v] += 1;
+        }
+        self.levels = count.iter().map(|&c| Level::with_capacity(2 * c + 1)).collect();
         for (i, nd) in nodes.iter().enumerate().skip(2) {
-            self.insert_new(*nd, i as u32);
+            let (lo, hi, idx) = (nd.lo, nd.hi, i as u32);
+            self.levels[nd.var as usize].insert_new(Slot { lo, hi, idx });
         }
     }
 }
@@ -156,12 +178,6 @@ pub struct Table {
     what: &'static str,
     /// The most nodes held at once (before a garbage collection).
     peak: usize,
-    /// EXPERIMENT: nodes made and collections run.
-    pub made: u64,
-    /// EXPERIMENT.
-    pub collections: u32,
-    /// EXPERIMENT: cache entries per node, log2.
-    cache_shift: u32,
 }
 
 impl Table {
@@ -173,17 +189,11 @@ impl Table {
         };
         Table {
             nodes: vec![t, Node { lo: 1, hi: 1, ..t }],
-            unique: Unique::with_capacity(1 << 12),
+            unique: Unique::default(),
             cache: vec![(u32::MAX, 0, 0, 0); 1 << 12],
             limit: limit.max(2),
             what,
             peak: 2,
-            made: 0,
-            collections: 0,
-            cache_shift: std::env::var("FTA_CACHE_SHIFT")
-                .ok()
-                .and_then(|s| s.parse().ok())
-                .unwrap_or(0),
         }
     }
 
@@ -231,9 +241,8 @@ impl Table {
         }
         let i = self.nodes.len() as u32;
         self.nodes.push(n);
-        self.made += 1;
         self.unique.put(free, n, i);
-        if self.nodes.len() << self.cache_shift > self.cache.len() && self.cache.len() < 1 << 24 {
+        if self.nodes.len() > self.cache.len() && self.cache.len() < 1 << 24 {
             // Keep the cache about as large as the table (CUDD's policy, simplified).
             self.cache = vec![(u32::MAX, 0, 0, 0); self.cache.len() * 2];
         }
@@ -265,7 +274,6 @@ impl Table {
     /// on them, are unchanged.
     pub fn collect(&mut self, roots: &mut [u32]) {
         let n = self.nodes.len();
-        self.collections += 1;
         self.peak = self.peak.max(n);
         let mut live = vec![false; n];
         live[ZERO as usize] = true;
@@ -300,29 +308,9 @@ impl Table {
         self.nodes.truncate(w);
         self.nodes.shrink_to(2 * w);
         self.unique.rebuild(&self.nodes);
-        if std::env::var("FTA_KEEP_CACHE").is_ok() {
-            self.renumber_cache(&map);
-        } else {
-            self.cache.fill((u32::MAX, 0, 0, 0));
-        }
+        self.cache.fill((u32::MAX, 0, 0, 0));
         for r in roots.iter_mut() {
             *r = map[*r as usize];
-        }
-    }
-
-    /// EXPERIMENT: the cache entries whose operands and result survive, moved to their new
-    /// slots.
-    fn renumber_cache(&mut self, map: &[u32]) {
-        let old = std::mem::replace(&mut self.cache, vec![(u32::MAX, 0, 0, 0); 0]);
-        self.cache = vec![(u32::MAX, 0, 0, 0); old.len()];
-        for (op, a, b, r) in old {
-            if op == u32::MAX {
-                continue;
-            }
-            let (a, b, r) = (map[a as usize], map[b as usize], map[r as usize]);
-            if a != u32::MAX && b != u32::MAX && r != u32::MAX {
-                self.store(op, a, b, r);
-            }
         }
     }
 

@@ -225,15 +225,22 @@ pub fn dfs_order(tree: &FaultTree, top: usize) -> Order {
 }
 
 /// The table is garbage-collected once it holds this many nodes (about 50 MB), and then
-/// whenever it has doubled since the last collection.
+/// whenever it has grown to [`GC_GROWTH`] times the nodes the last collection kept.
 const GC_MIN_NODES: usize = 1 << 20;
+
+/// The growth between collections. Each collection costs a pass over the table and empties
+/// the operation cache; on das9701 a factor 4 rather than 2 ran 13 collections instead of 30
+/// for about the same peak (the budget's ¾ caps it, below), and a tenth of the build's time
+/// had gone to collecting (docs/fta.md, "Speed").
+const GC_GROWTH: usize = 4;
 
 /// Builds the BDD of gate `top` under `order`; returns its root.
 ///
 /// Gates are built once each, in post-order. A gate's BDD is dropped once the last gate that
 /// uses it is built, and the table is then garbage-collected ([`crate::bdd::Table::collect`])
-/// when it has grown past 2²⁰ nodes and twice its size after the last collection, so
-/// that the node budget bounds the memory held, not the work done. On return the table holds
+/// when it has grown past 2²⁰ nodes and four times its size after the last collection (or ¾
+/// of the budget), so that the node budget bounds the memory held, not the work done. A gate
+/// merged into its parent ([`coalesced`]) is not built on its own. On return the table holds
 /// the top event's nodes only.
 pub fn build(bdd: &mut Bdd, tree: &FaultTree, top: usize, order: &Order) -> Result<u32, FtaError> {
     let post = post_order(tree, top);
@@ -245,16 +252,7 @@ pub fn build(bdd: &mut Bdd, tree: &FaultTree, top: usize, order: &Order) -> Resu
     }
     let mut done: Vec<Option<u32>> = vec![None; tree.gates.len()];
     let mut next_gc = GC_MIN_NODES;
-    // EXPERIMENT (to be removed): the growth factor between collections.
-    let factor: usize = std::env::var("FTA_GC_FACTOR")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(2);
-    let merged = if std::env::var("FTA_COALESCE").is_ok() {
-        coalesced(tree, &post, &uses)
-    } else {
-        vec![false; tree.gates.len()]
-    };
+    let merged = coalesced(tree, &post, &uses);
     for g in post {
         if merged[g] {
             continue;
@@ -269,19 +267,11 @@ pub fn build(bdd: &mut Bdd, tree: &FaultTree, top: usize, order: &Order) -> Resu
         }
         if bdd.t.len() > next_gc.min(bdd.t.limit() / 4 * 3) {
             let live = collect_live(bdd, &mut done);
-            next_gc = GC_MIN_NODES.max(factor * live);
+            next_gc = GC_MIN_NODES.max(GC_GROWTH * live);
         }
     }
     let mut root = [done[top].unwrap_or(ZERO)];
     bdd.t.collect(&mut root);
-    if std::env::var("FTA_STATS").is_ok() {
-        eprintln!(
-            "EXPERIMENT: {} nodes made, {} collections, peak {}",
-            bdd.t.made,
-            bdd.t.collections,
-            bdd.t.peak()
-        );
-    }
     Ok(root[0])
 }
 

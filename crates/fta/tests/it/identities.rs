@@ -446,29 +446,38 @@ proptest! {
     }
 }
 
-/// The unique table grows (from 4 096 slots) and is rebuilt by a collection without losing a
-/// node: 10⁴ chained nodes, re-made, are found at their indices before and after.
+/// The unique table grows and is rebuilt by a collection without losing a node: 5 000
+/// levels of two chained nodes each, and one level of 4 950 nodes (every pair of 100
+/// variables under variable 0), re-made, are found at their indices before and after.
 #[test]
 fn unique_table_keeps_every_node_through_growth_and_collection() {
     let mut bdd = Bdd::new(1 << 20);
     let build = |bdd: &mut Bdd| -> Vec<u32> {
         let (mut f, mut g) = (ONE, ZERO);
         let mut made = Vec::new();
-        for v in (0..5_000).rev() {
+        for v in (1..5_000).rev() {
             f = bdd.mk(v, ZERO, f).unwrap(); // x_v ∧ … (an AND chain)
             g = bdd.mk(v, g, ONE).unwrap(); // x_v ∨ … (an OR chain)
             made.extend([f, g]);
         }
+        let xs: Vec<u32> = (1..=100).map(|v| bdd.var(v).unwrap()).collect();
+        for (i, &a) in xs.iter().enumerate() {
+            for &b in &xs[i + 1..] {
+                made.push(bdd.mk(0, a, b).unwrap()); // x_0 ? b : a
+            }
+        }
         made
     };
     let first = build(&mut bdd);
-    // The two chains share their last node, x_4999.
-    assert_eq!(bdd.t.len(), 2 + 9_999, "every node made once");
+    // The two chains share their last node, x_4999, their only one-variable node: x_1 … x_100
+    // are new.
+    let nodes = 2 + (2 * 4_999 - 1) + 100 + 4_950;
+    assert_eq!(bdd.t.len(), nodes, "every node made once");
     assert_eq!(build(&mut bdd), first, "re-made nodes are found, not copied");
-    let mut roots = vec![first[first.len() - 2], first[first.len() - 1]];
+    let mut roots = first.clone();
     bdd.t.collect(&mut roots);
-    assert_eq!(bdd.t.len(), 2 + 9_999, "both chains are live");
-    let again = build(&mut bdd);
-    assert_eq!(bdd.t.len(), 2 + 9_999);
-    assert_eq!(&again[again.len() - 2..], &roots[..]);
+    assert_eq!(bdd.t.len(), nodes, "every node is live");
+    assert_eq!(roots, first, "a collection that frees nothing moves nothing");
+    assert_eq!(build(&mut bdd), first, "found again after the rebuild");
+    assert_eq!(bdd.t.len(), nodes);
 }
