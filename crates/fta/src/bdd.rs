@@ -160,7 +160,10 @@ impl Unique {
             }
             count[v] += 1;
         }
-        self.levels = count.iter().map(|&c| Level::with_capacity(2 * c + 1)).collect();
+        self.levels = count
+            .iter()
+            .map(|&c| Level::with_capacity(2 * c + 1))
+            .collect();
         for (i, nd) in nodes.iter().enumerate().skip(2) {
             let (lo, hi, idx) = (nd.lo, nd.hi, i as u32);
             self.levels[nd.var as usize].insert_new(Slot { lo, hi, idx });

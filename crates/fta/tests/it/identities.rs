@@ -368,7 +368,11 @@ const VARS: u32 = 10;
 type Table = [u64; 1 << (VARS - 6)];
 
 fn var_table(v: u32) -> Table {
-    std::array::from_fn(|w| (0..64).filter(|b| ((w * 64 + b) >> v) & 1 == 1).fold(0, |t, b| t | 1 << b))
+    std::array::from_fn(|w| {
+        (0..64)
+            .filter(|b| ((w * 64 + b) >> v) & 1 == 1)
+            .fold(0, |t, b| t | 1 << b)
+    })
 }
 
 /// The truth table of BDD node `f`, walking it once per assignment.
@@ -404,7 +408,11 @@ fn check_canonical(bdd: &Bdd, pool: &[(u32, Table)]) -> Result<(), TestCaseError
     let mut seen = std::collections::HashMap::new();
     for (f, t) in pool {
         prop_assert_eq!(&bdd_table(bdd, *f), t);
-        prop_assert_eq!(*seen.entry(*t).or_insert(*f), *f, "two nodes for one function");
+        prop_assert_eq!(
+            *seen.entry(*t).or_insert(*f),
+            *f,
+            "two nodes for one function"
+        );
     }
     Ok(())
 }
@@ -473,11 +481,18 @@ fn unique_table_keeps_every_node_through_growth_and_collection() {
     // are new.
     let nodes = 2 + (2 * 4_999 - 1) + 100 + 4_950;
     assert_eq!(bdd.t.len(), nodes, "every node made once");
-    assert_eq!(build(&mut bdd), first, "re-made nodes are found, not copied");
+    assert_eq!(
+        build(&mut bdd),
+        first,
+        "re-made nodes are found, not copied"
+    );
     let mut roots = first.clone();
     bdd.t.collect(&mut roots);
     assert_eq!(bdd.t.len(), nodes, "every node is live");
-    assert_eq!(roots, first, "a collection that frees nothing moves nothing");
+    assert_eq!(
+        roots, first,
+        "a collection that frees nothing moves nothing"
+    );
     assert_eq!(build(&mut bdd), first, "found again after the rebuild");
     assert_eq!(bdd.t.len(), nodes);
 }
