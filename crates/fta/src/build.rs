@@ -240,8 +240,8 @@ const GC_GROWTH: usize = 4;
 /// uses it is built, and the table is then garbage-collected ([`crate::bdd::Table::collect`])
 /// when it has grown past 2²⁰ nodes and four times its size after the last collection (or ¾
 /// of the budget), so that the node budget bounds the memory held, not the work done. A gate
-/// merged into its parent ([`coalesced`]) is not built on its own. On return the table holds
-/// the top event's nodes only.
+/// merged into its parent (an `and` or `or` used once, by a gate of the same connective) is
+/// not built on its own. On return the table holds the top event's nodes only.
 pub fn build(bdd: &mut Bdd, tree: &FaultTree, top: usize, order: &Order) -> Result<u32, FtaError> {
     let post = post_order(tree, top);
     let mut uses = vec![0u32; tree.gates.len()];
