@@ -35,11 +35,147 @@ pub struct Node {
     pub hi: u32,
 }
 
+/// The unique table, one open-addressing table per variable (as CUDD keeps one subtable per
+/// level). Each level's slots hold the node's children beside its index, so that a lookup
+/// reads one cache line in the common case (a general hash map keeps its control bytes in a
+/// second array, hence a second line), and a miss ends on the free slot where the new node
+/// goes (one probe sequence per `mk`). Splitting by level keeps the lookups of one phase of
+/// an operation (which works through a few neighbouring levels at a time) within a few small
+/// tables instead of spread over one table of the whole diagram: on das9701 the unique
+/// table's first probe was most of the build's time, a cache and TLB miss each.
+/// Index 0, the terminal ZERO, never enters the table, so a zeroed slot is an empty one;
+/// nodes are never removed one by one (a collection rebuilds the table), so no tombstones.
+/// The load is kept at most 3/4: 16–32 bytes a node.
+#[derive(Debug, Default)]
+struct Unique {
+    levels: Vec<Level>,
+}
+
+/// One variable's subtable of [`Unique`].
+#[derive(Debug)]
+struct Level {
+    slots: Vec<Slot>,
+    /// Occupied slots.
+    len: usize,
+    /// 64 − log₂(slots): a hash's top bits are its home slot.
+    shift: u32,
+}
+
+/// One slot of a [`Level`]: a node's children and its index (`idx == 0`: empty).
+#[derive(Clone, Copy, Debug, Default)]
+struct Slot {
+    lo: u32,
+    hi: u32,
+    idx: u32,
+}
+
+impl Level {
+    /// An empty subtable of `cap` slots (a power of two, at least 16).
+    fn with_capacity(cap: usize) -> Self {
+        let cap = cap.next_power_of_two().max(16);
+        Level {
+            slots: vec![Slot::default(); cap],
+            len: 0,
+            shift: 64 - cap.trailing_zeros(),
+        }
+    }
+
+    /// Multiplicative hashing of the two children with a final avalanche (SplitMix64's
+    /// finaliser), whose top bits are used: the children are nearby indices, which a weak
+    /// hash would cluster under linear probing.
+    fn home(&self, lo: u32, hi: u32) -> usize {
+        let h = ((lo as u64) | ((hi as u64) << 32)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        let h = (h ^ (h >> 31)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (h >> self.shift) as usize
+    }
+
+    /// The index of the node (lo, hi), or the free slot where it would go.
+    fn find(&self, lo: u32, hi: u32) -> Result<u32, usize> {
+        let mask = self.slots.len() - 1;
+        let mut s = self.home(lo, hi);
+        loop {
+            let e = self.slots[s];
+            if e.idx == 0 {
+                return Err(s);
+            }
+            if e.lo == lo && e.hi == hi {
+                return Ok(e.idx);
+            }
+            s = (s + 1) & mask;
+        }
+    }
+
+    /// Inserts a node known to be absent, without the growth check.
+    fn insert_new(&mut self, e: Slot) {
+        if let Err(free) = self.find(e.lo, e.hi) {
+            self.slots[free] = e;
+            self.len += 1;
+        }
+    }
+
+    /// Stores `e` in the free slot `free` that [`Level::find`] returned, doubling the
+    /// subtable when it passes 3/4 full.
+    fn put(&mut self, free: usize, e: Slot) {
+        self.slots[free] = e;
+        self.len += 1;
+        if 4 * self.len > 3 * self.slots.len() {
+            let old = std::mem::take(&mut self.slots);
+            *self = Level::with_capacity(2 * old.len());
+            for e in old.into_iter().filter(|e| e.idx != 0) {
+                self.insert_new(e);
+            }
+        }
+    }
+}
+
+impl Unique {
+    /// The subtable of variable `var`, made on first use.
+    fn level(&mut self, var: u32) -> &mut Level {
+        let v = var as usize;
+        if v >= self.levels.len() {
+            self.levels.resize_with(v + 1, || Level::with_capacity(16));
+        }
+        &mut self.levels[v]
+    }
+
+    /// The index of node `n`, or the free slot of its level where it would go.
+    fn find(&mut self, n: Node) -> Result<u32, usize> {
+        self.level(n.var).find(n.lo, n.hi)
+    }
+
+    /// Stores node `n` as index `idx` in the free slot `free` that [`Unique::find`] returned.
+    fn put(&mut self, free: usize, n: Node, idx: u32) {
+        let (lo, hi) = (n.lo, n.hi);
+        self.level(n.var).put(free, Slot { lo, hi, idx });
+    }
+
+    /// Empties the table and enters `nodes[2..]` (after a collection), each level sized for
+    /// twice its nodes so that the build can go on before the next growth.
+    fn rebuild(&mut self, nodes: &[Node]) {
+        let mut count = vec![0usize; self.levels.len()];
+        for nd in nodes.iter().skip(2) {
+            let v = nd.var as usize;
+            if v >= count.len() {
+                count.resize(v + 1, 0);
+            }
+            count[v] += 1;
+        }
+        self.levels = count
+            .iter()
+            .map(|&c| Level::with_capacity(2 * c + 1))
+            .collect();
+        for (i, nd) in nodes.iter().enumerate().skip(2) {
+            let (lo, hi, idx) = (nd.lo, nd.hi, i as u32);
+            self.levels[nd.var as usize].insert_new(Slot { lo, hi, idx });
+        }
+    }
+}
+
 /// Node table, unique table and operation cache shared by both kinds of diagram.
 #[derive(Debug)]
 pub struct Table {
     nodes: Vec<Node>,
-    unique: FxHashMap<Node, u32>,
+    unique: Unique,
     cache: Vec<(u32, u32, u32, u32)>,
     limit: usize,
     what: &'static str,
@@ -56,7 +192,7 @@ impl Table {
         };
         Table {
             nodes: vec![t, Node { lo: 1, hi: 1, ..t }],
-            unique: FxHashMap::default(),
+            unique: Unique::default(),
             cache: vec![(u32::MAX, 0, 0, 0); 1 << 12],
             limit: limit.max(2),
             what,
@@ -95,9 +231,11 @@ impl Table {
     }
 
     fn intern(&mut self, n: Node) -> Result<u32, FtaError> {
-        if let Some(&i) = self.unique.get(&n) {
-            return Ok(i);
-        }
+        // One probe sequence finds the node or the free slot where it goes.
+        let free = match self.unique.find(n) {
+            Ok(i) => return Ok(i),
+            Err(free) => free,
+        };
         if self.nodes.len() >= self.limit {
             return Err(FtaError::Budget {
                 what: self.what,
@@ -106,7 +244,7 @@ impl Table {
         }
         let i = self.nodes.len() as u32;
         self.nodes.push(n);
-        self.unique.insert(n, i);
+        self.unique.put(free, n, i);
         if self.nodes.len() > self.cache.len() && self.cache.len() < 1 << 24 {
             // Keep the cache about as large as the table (CUDD's policy, simplified).
             self.cache = vec![(u32::MAX, 0, 0, 0); self.cache.len() * 2];
@@ -172,11 +310,7 @@ impl Table {
         }
         self.nodes.truncate(w);
         self.nodes.shrink_to(2 * w);
-        self.unique.clear();
-        self.unique.shrink_to(2 * w);
-        for (i, nd) in self.nodes.iter().enumerate().skip(2) {
-            self.unique.insert(*nd, i as u32);
-        }
+        self.unique.rebuild(&self.nodes);
         self.cache.fill((u32::MAX, 0, 0, 0));
         for r in roots.iter_mut() {
             *r = map[*r as usize];
