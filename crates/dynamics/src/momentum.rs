@@ -21,9 +21,9 @@
 //! Cᵀθ̇. Checked against CRBA·θ̇, [`crate::coriolis_matrix`]ᵀ·θ̇, finite differences of the
 //! kinetic energy and [`crate::gravity`] in tests/it/momentum.rs.
 
-use crate::kernel::joint_matrix;
-use crate::model::Model;
-use nalgebra::{DVector, Matrix3, Vector3};
+use crate::kernel::{Link, joint_matrix};
+use crate::model::{Model, dispatch};
+use nalgebra::{DVector, Dim, Matrix3, Vector3};
 
 /// A spatial motion (angular, linear at the base origin) or force (moment about the base
 /// origin, force) vector.
@@ -99,19 +99,44 @@ pub fn momentum_terms<'a>(
         q.len() == n && qd.len() == n && armature.len() == n && terms.s.len() == n,
         "momentum_terms: wrong vector length"
     );
-    forward_pass(model, terms, q, qd);
-    backward_pass(terms, qd, armature);
+    dispatch!(model, both_passes(model, terms, q, qd, armature));
     terms
+}
+
+/// The two passes at the model's size instance (crate::model's `dispatch!`: `Const<5/6/7>`
+/// unrolls the joint loops and proves the bounds checks away, `Dyn` otherwise): one source,
+/// the same operations in the same order, so the same bits at every instance.
+#[inline(always)]
+fn both_passes<D: Dim>(
+    d: D,
+    model: &Model,
+    terms: &mut MomentumTerms,
+    q: &[f64],
+    qd: &[f64],
+    armature: &[f64],
+) {
+    let n = d.value();
+    forward_pass(&model.links[..n], model.gravity(), terms, &q[..n], &qd[..n]);
+    backward_pass(d, terms, &qd[..n], &armature[..n]);
 }
 
 /// Base to tip: joint motions S_i, the derivative terms V_{i−1} × S_i, each body's momentum
 /// (into `sum`) and gravity wrench (into `grav`).
-fn forward_pass(model: &Model, t: &mut MomentumTerms, q: &[f64], qd: &[f64]) {
-    let gvec = model.gravity();
+#[inline(always)]
+fn forward_pass(
+    links: &[Link],
+    gvec: Vector3<f64>,
+    t: &mut MomentumTerms,
+    q: &[f64],
+    qd: &[f64],
+) {
+    let n = links.len();
+    let (ds, s_out) = (&mut t.ds[..n], &mut t.s[..n]);
+    let (sum, grav) = (&mut t.sum[..n], &mut t.grav[..n]);
     let mut r0 = Matrix3::identity();
     let mut p0 = Vector3::zeros();
     let mut v = Spatial::ZERO;
-    for (j, b) in model.links.iter().enumerate() {
+    for (j, b) in links.iter().enumerate() {
         p0 += r0 * b.trans;
         r0 *= joint_matrix(b, q[j]);
         let z: Vector3<f64> = r0.column(2).into();
@@ -119,24 +144,24 @@ fn forward_pass(model: &Model, t: &mut MomentumTerms, q: &[f64], qd: &[f64]) {
             a: z,
             l: p0.cross(&z),
         };
-        t.ds[j] = v.cross(&s);
+        ds[j] = v.cross(&s);
         v = Spatial {
             a: v.a + s.a * qd[j],
             l: v.l + s.l * qd[j],
         };
-        t.s[j] = s;
+        s_out[j] = s;
         // The body's spatial inertia about the base origin applied to V (as crate::coriolis),
         // I_O·ω = R·I_c·Rᵀ·ω + m·(|c|²·ω − c·(c·ω)) as matrix-vector products: no 3×3 product.
         let c = p0 + r0 * b.com;
         let h = b.mass * c;
         let i_w = r0 * (b.inertia_com * r0.tr_mul(&v.a))
             + b.mass * (v.a * c.norm_squared() - c * c.dot(&v.a));
-        t.sum[j] = Spatial {
+        sum[j] = Spatial {
             a: i_w + h.cross(&v.l),
             l: b.mass * v.l - h.cross(&v.a),
         };
         let f = b.mass * gvec;
-        t.grav[j] = Spatial {
+        grav[j] = Spatial {
             a: c.cross(&f),
             l: f,
         };
@@ -144,18 +169,25 @@ fn forward_pass(model: &Model, t: &mut MomentumTerms, q: &[f64], qd: &[f64]) {
 }
 
 /// Tip to base: subtree sums, then p_i, (Cᵀθ̇)_i and g_i.
-fn backward_pass(t: &mut MomentumTerms, qd: &[f64], armature: &[f64]) {
-    let n = t.s.len();
+#[inline(always)]
+fn backward_pass<D: Dim>(d: D, t: &mut MomentumTerms, qd: &[f64], armature: &[f64]) {
+    let n = d.value();
+    let (s, ds) = (&t.s[..n], &t.ds[..n]);
+    let (sum, grav) = (&mut t.sum[..n], &mut t.grav[..n]);
+    let (qd, armature) = (&qd[..n], &armature[..n]);
+    let p = &mut t.p.as_mut_slice()[..n];
+    let ctq = &mut t.coriolis_transpose_qd.as_mut_slice()[..n];
+    let g = &mut t.g.as_mut_slice()[..n];
     for i in (0..n).rev() {
         if i + 1 < n {
-            let (m, w) = (t.sum[i + 1], t.grav[i + 1]);
-            t.sum[i].a += m.a;
-            t.sum[i].l += m.l;
-            t.grav[i].a += w.a;
-            t.grav[i].l += w.l;
+            let (m, w) = (sum[i + 1], grav[i + 1]);
+            sum[i].a += m.a;
+            sum[i].l += m.l;
+            grav[i].a += w.a;
+            grav[i].l += w.l;
         }
-        t.p[i] = t.s[i].dot(&t.sum[i]) + armature[i] * qd[i];
-        t.coriolis_transpose_qd[i] = t.ds[i].dot(&t.sum[i]);
-        t.g[i] = -t.s[i].dot(&t.grav[i]);
+        p[i] = s[i].dot(&sum[i]) + armature[i] * qd[i];
+        ctq[i] = ds[i].dot(&sum[i]);
+        g[i] = -s[i].dot(&grav[i]);
     }
 }

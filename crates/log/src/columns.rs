@@ -17,7 +17,7 @@
 use std::io::Read;
 use std::path::Path;
 
-use crate::csvio::CsvStream;
+use crate::csvio::{CsvStream, Record, RowPlan};
 use crate::error::LogError;
 use crate::table::{Budget, Builder, InputKind, Row, RowCheck, Table};
 
@@ -283,6 +283,41 @@ impl Cols {
         })
     }
 
+    /// The whole-row parse's plan: the columns in the order [`Cols::fill_parsed`] reads them
+    /// (time, q, q̇, input); `None` if a column feeds two signals.
+    fn plan(&self, width: usize) -> Option<RowPlan> {
+        let mut cols = vec![self.t];
+        for c in [Some(&self.q), self.qd.as_ref(), self.input.as_ref()]
+            .into_iter()
+            .flatten()
+        {
+            cols.extend(c.iter().map(|(c, _)| *c));
+        }
+        RowPlan::new(width, &cols)
+    }
+
+    /// The numbers of a record parsed whole by [`Cols::plan`] into `row`, in SI units: the
+    /// same products as [`Cols::fill`].
+    fn fill_parsed(&self, vals: &[f64], map: &ColumnMap, row: &mut Row) {
+        let n = self.q.len();
+        row.t = vals[0] * map.time_scale;
+        let mut at = 1;
+        for (o, v) in row.q.iter_mut().zip(&vals[at..at + n]) {
+            *o = v * map.q.1;
+        }
+        at += n;
+        if let (Some(_), Some((_, f))) = (&self.qd, &map.qd) {
+            for (o, v) in row.qd.iter_mut().zip(&vals[at..at + n]) {
+                *o = v * f;
+            }
+            at += n;
+        }
+        if self.input.is_some() {
+            // `fill`'s factor 1.0 is exact: the same bits.
+            row.input.copy_from_slice(&vals[at..at + n]);
+        }
+    }
+
     fn row(&self, map: &ColumnMap) -> Row {
         Row::sized(map.joints.len(), self.qd.is_some(), self.input.is_some())
     }
@@ -314,6 +349,9 @@ pub struct CsvSamples<R: Read> {
     s: CsvStream<R>,
     map: ColumnMap,
     cols: Cols,
+    /// The whole-row parse's plan and its numbers ([`CsvStream::next_parsed`]).
+    plan: Option<RowPlan>,
+    vals: Vec<f64>,
     raw: Row,
     check: RowCheck,
     /// Output joint names and, per output joint, its column in `raw` (none: the map's order).
@@ -340,7 +378,10 @@ impl<R: Read> CsvSamples<R> {
         let s = CsvStream::open(name, reader, None)?;
         let cols = Cols::resolve(name, &s, map)?;
         let raw = cols.row(map);
+        let plan = cols.plan(s.width);
         Ok(CsvSamples {
+            vals: vec![0.0; 1 + 3 * map.joints.len()],
+            plan,
             s,
             check: RowCheck::new(name, &map.time, map.joints.clone()),
             joints: map.joints.clone(),
@@ -378,9 +419,27 @@ impl<R: Read> CsvSamples<R> {
         Ok(self)
     }
 
+    /// The next record into `raw`, parsed whole where the plan allows, else split and read
+    /// field by field (the errors name the field); false at the end.
+    fn read_record(&mut self) -> Result<bool, LogError> {
+        let Some(plan) = &self.plan else {
+            if !self.s.next()? {
+                return Ok(false);
+            }
+            self.cols.fill(&self.s, &self.map, &mut self.raw)?;
+            return Ok(true);
+        };
+        match self.s.next_parsed(plan, &mut self.vals)? {
+            Record::End => return Ok(false),
+            Record::Parsed => self.cols.fill_parsed(&self.vals, &self.map, &mut self.raw),
+            Record::Split => self.cols.fill(&self.s, &self.map, &mut self.raw)?,
+        }
+        Ok(true)
+    }
+
+    /// `raw` into `out` in the selected order.
     fn permute(&mut self) {
         let Some(order) = &self.order else {
-            self.out.copy_from(&self.raw);
             return;
         };
         let (raw, out) = (&self.raw, &mut self.out);
@@ -412,14 +471,17 @@ impl<R: Read> crate::Samples for CsvSamples<R> {
     }
     fn next_sample(&mut self) -> Result<Option<&Row>, LogError> {
         loop {
-            if !self.s.next()? {
+            if !self.read_record()? {
                 return Ok(None);
             }
-            self.cols.fill(&self.s, &self.map, &mut self.raw)?;
             let s = &self.s;
             if self.check.accept(&|| s.at(), &self.raw)? {
                 break;
             }
+        }
+        if self.order.is_none() {
+            // In the map's order: the row as read, no copy.
+            return Ok(Some(&self.raw));
         }
         self.permute();
         Ok(Some(&self.out))

@@ -107,19 +107,50 @@ impl<R: Read> CsvStream<R> {
 
     /// Reads the next record; false at the end. A short record is [`LogError::Truncated`].
     pub fn next(&mut self) -> Result<bool, LogError> {
+        if !self.next_line()? {
+            return Ok(false);
+        }
+        self.split_record()?;
+        Ok(true)
+    }
+
+    /// Reads the next record as [`CsvStream::next`] does, and parses it whole into `out` by
+    /// `plan` when it can: a line without a quote, of the header's width, whose fields the
+    /// plan reads are all plain decimals (crate::fastnum's fast path, the same bits as
+    /// [`CsvStream::number`]) gives [`Record::Parsed`] in one pass over the line, without
+    /// splitting it first. Any other record is split as [`CsvStream::next`] splits it
+    /// ([`Record::Split`]: read its fields with [`CsvStream::number`], which then names the
+    /// field in its error), so every error is the one the split gives.
+    pub fn next_parsed(&mut self, plan: &RowPlan, out: &mut [f64]) -> Result<Record, LogError> {
+        if !self.next_line()? {
+            return Ok(Record::End);
+        }
+        if parse_row(&self.line, self.delimiter, &plan.slots, out) {
+            self.fields.clear();
+            return Ok(Record::Parsed);
+        }
+        self.split_record()?;
+        Ok(Record::Split)
+    }
+
+    /// The next line that is not empty or a `#` comment into `line`; false at the end.
+    fn next_line(&mut self) -> Result<bool, LogError> {
         loop {
             if !self.read_line()? {
                 return Ok(false);
             }
             if !(self.line.is_empty() || self.line[0] == b'#') {
-                break;
+                return Ok(true);
             }
         }
+    }
+
+    /// The current line into `fields`, checked against the header's width.
+    fn split_record(&mut self) -> Result<(), LogError> {
         if split(&self.line, self.delimiter, &mut self.fields) {
             self.split_quoted()?;
         }
-        self.check_width()?;
-        Ok(true)
+        self.check_width()
     }
 
     /// The next line into `line`, without its `\n` and a `\r` before it; false at the end.
@@ -247,6 +278,88 @@ impl<R: Read> CsvStream<R> {
     }
 }
 
+/// What [`CsvStream::next_parsed`] read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Record {
+    /// The end of the input.
+    End,
+    /// A record parsed whole: the plan's numbers are in `out`.
+    Parsed,
+    /// A record split into fields (and checked against the header's width), to be read with
+    /// [`CsvStream::number`].
+    Split,
+}
+
+/// Where the fields of a record go in a whole-row parse ([`CsvStream::next_parsed`]): per
+/// header column, the index in `out` of its number, or [`RowPlan::SKIP`].
+#[derive(Debug, Clone)]
+pub(crate) struct RowPlan {
+    slots: Vec<u32>,
+}
+
+impl RowPlan {
+    /// A column the plan does not read.
+    const SKIP: u32 = u32::MAX;
+
+    /// The plan that puts column `cols[i]` into `out[i]`, for a header of `width` columns;
+    /// `None` if a column is read twice or is not in the header (such a map is read by
+    /// splitting, as before).
+    pub(crate) fn new(width: usize, cols: &[usize]) -> Option<RowPlan> {
+        let mut slots = vec![Self::SKIP; width];
+        for (i, &c) in cols.iter().enumerate() {
+            let slot = slots.get_mut(c)?;
+            if *slot != Self::SKIP {
+                return None;
+            }
+            *slot = u32::try_from(i).ok().filter(|&i| i != Self::SKIP)?;
+        }
+        (width > 0).then_some(RowPlan { slots })
+    }
+}
+
+/// Parses `line` whole by `slots` (one per header column) into `out`: true if every field
+/// the plan reads is a plain decimal ([`crate::fastnum::plain_prefix`]) ending at a
+/// delimiter or at the line's end, no other field holds a `"`, and the line has exactly
+/// `slots.len()` fields. False otherwise (`out` may then hold some of the numbers: the caller
+/// splits the line instead and reads it again). One pass over the line: the digits are read
+/// where they are found, not after a split.
+fn parse_row(line: &[u8], delimiter: u8, slots: &[u32], out: &mut [f64]) -> bool {
+    if matches!(delimiter, b'0'..=b'9' | b'+' | b'-' | b'.') || slots.is_empty() {
+        // A delimiter a decimal may hold: only the split can tell the fields apart.
+        return false;
+    }
+    let mut pos = 0;
+    let last = slots.len() - 1;
+    for (k, &slot) in slots.iter().enumerate() {
+        let rest = &line[pos..];
+        let len = if slot == RowPlan::SKIP {
+            match rest.iter().position(|&c| c == delimiter || c == b'"') {
+                Some(i) if rest[i] == b'"' => return false,
+                Some(i) => i,
+                None => rest.len(),
+            }
+        } else {
+            let Some((v, len)) = crate::fastnum::plain_prefix(rest) else {
+                return false;
+            };
+            let Some(o) = out.get_mut(slot as usize) else {
+                return false;
+            };
+            *o = v;
+            len
+        };
+        let end = pos + len;
+        if k == last {
+            return end == line.len();
+        }
+        if line.get(end) != Some(&delimiter) {
+            return false;
+        }
+        pos = end + 1;
+    }
+    false
+}
+
 /// The bytes of `w` equal to zero, as their high bits (exact per byte: no borrow between
 /// bytes, unlike the shorter `(x − 0x01…) & !x & 0x80…`).
 #[inline]
@@ -317,6 +430,61 @@ fn header_columns(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The whole-row parse takes a line exactly when the split finds no quote, the header's
+    /// width, and a plain decimal in every planned field, and then gives those fields' bits.
+    #[test]
+    fn whole_row_parse_agrees_with_split_then_number() {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let junk = b"-+.0123456789e \",;";
+        let (mut fields, mut out) = (Vec::new(), vec![0.0; 8]);
+        for _ in 0..50_000 {
+            let d = [b',', b';', b' ', b'\t'][(next() % 4) as usize];
+            let width = (next() % 6) as usize + 1;
+            let mut text = Vec::new();
+            for k in 0..(width + (next() % 3) as usize).saturating_sub(1) {
+                if k > 0 {
+                    text.push(d);
+                }
+                if next() % 4 == 0 {
+                    text.extend((0..next() % 6).map(|_| junk[(next() % junk.len() as u64) as usize]));
+                } else {
+                    let digits = (next() % 17) as usize + 1;
+                    let mut f = format!("{:0digits$}", next() % 10u64.pow(digits.min(19) as u32));
+                    let point = (next() as usize) % (digits + 1);
+                    if point < digits {
+                        f.insert(point, '.');
+                    }
+                    if next() % 2 == 0 {
+                        f.insert(0, '-');
+                    }
+                    text.extend(f.bytes());
+                }
+            }
+            let cols: Vec<usize> = (0..width).filter(|_| next() % 3 != 0).collect();
+            let plan = RowPlan::new(width, &cols).expect("distinct columns");
+            let parsed = parse_row(&text, d, &plan.slots, &mut out);
+            let quoted = split(&text, d, &mut fields);
+            let values: Option<Vec<f64>> = cols
+                .iter()
+                .map(|&c| fields.get(c).and_then(|&(a, b)| crate::fastnum::plain(&text[a..b])))
+                .collect();
+            let want = !quoted && fields.len() == width && values.is_some();
+            let line = String::from_utf8_lossy(&text);
+            assert_eq!(parsed, want, "{line:?} plan {cols:?}");
+            if let (true, Some(v)) = (parsed, values) {
+                for (i, v) in v.iter().enumerate() {
+                    assert_eq!(out[i].to_bits(), v.to_bits(), "{line:?}");
+                }
+            }
+        }
+    }
 
     /// The word-at-a-time split gives the byte-at-a-time one's fields and quote flag.
     #[test]

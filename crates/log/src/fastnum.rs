@@ -9,7 +9,8 @@
 //! (f ≤ 15) is exact in binary64, so the one IEEE division m / 10^f is correctly rounded:
 //! bit for bit the value `str::parse` gives (Clinger's fast path, W. D. Clinger, "How to read
 //! floating point numbers accurately", PLDI 1990). Anything else (an exponent, more digits,
-//! `NaN`, `inf`, spaces) goes to `str::parse` unchanged.
+//! `NaN`, `inf`, spaces) goes to `str::parse` unchanged. [`plain_prefix`] is the same path on
+//! the start of a longer text, for the CSV reader's whole-row parse (crate::csvio).
 
 /// 10^k for k = 0…15, each exact in binary64.
 const POW10: [f64; 16] = [
@@ -31,37 +32,46 @@ pub(crate) fn parse(text: &[u8]) -> Option<f64> {
 
 /// The fast path (module docs): `None` for anything but a plain decimal of ≤ 15 digits.
 #[inline]
-fn plain(text: &[u8]) -> Option<f64> {
-    let (neg, body) = match text.split_first() {
-        Some((b'-', rest)) => (true, rest),
-        Some((b'+', rest)) => (false, rest),
-        _ => (false, text),
+pub(crate) fn plain(text: &[u8]) -> Option<f64> {
+    let (v, len) = plain_prefix(text)?;
+    (len == text.len()).then_some(v)
+}
+
+/// The plain decimal at the start of `text` (`[+-]digits[.digits]`, 1 to 15 digits in all)
+/// and its length in bytes, or `None` if `text` does not start with one. Where the decimal
+/// ends is the caller's to check: [`plain`] wants the whole text, a whole-row parse a
+/// delimiter (crate::csvio). `plain_prefix(s) == Some((v, s.len()))` exactly when the fast
+/// path takes `s`, with the same `v`.
+#[inline]
+pub(crate) fn plain_prefix(text: &[u8]) -> Option<(f64, usize)> {
+    let (neg, sign) = match text.first() {
+        Some(b'-') => (true, 1),
+        Some(b'+') => (false, 1),
+        _ => (false, 0),
     };
-    if body.len() > MAX_DIGITS + 1 {
-        return None;
-    }
+    // At most 17 bytes after the sign are looked at: a decimal of ≤ 15 digits with its point
+    // fits in 16, so a longer run of digits is refused either way, and `m` stays below 10¹⁷
+    // (no overflow).
+    let body = &text[sign..];
+    let body = &body[..body.len().min(MAX_DIGITS + 2)];
     let (m, int_digits, rest) = digits(0, body);
-    let (m, frac_digits) = match rest.split_first() {
-        Some((b'.', frac)) => {
-            let (m, k, rest) = digits(m, frac);
-            if !rest.is_empty() {
-                return None;
-            }
-            (m, k)
+    let (m, frac_digits, point) = match rest.first() {
+        Some(b'.') => {
+            let (m, k, _) = digits(m, &rest[1..]);
+            (m, k, 1)
         }
-        None => (m, 0),
-        Some(_) => return None,
+        _ => (m, 0, 0),
     };
     let all = int_digits + frac_digits;
     if all == 0 || all > MAX_DIGITS {
         return None;
     }
     let v = m as f64 / POW10[frac_digits];
-    Some(if neg { -v } else { v })
+    Some((if neg { -v } else { v }, sign + all + point))
 }
 
 /// Accumulates the leading ASCII digits of `s` onto `m`: the value, how many, and the rest.
-/// At most 16 digits reach here (the caller's length check), so `m` cannot overflow.
+/// At most 17 digits reach here (the caller's window), so `m` cannot overflow.
 #[inline]
 fn digits(mut m: u64, s: &[u8]) -> (u64, usize, &[u8]) {
     let mut k = 0;
@@ -159,6 +169,33 @@ mod tests {
                 s.insert(0, '-');
             }
             same(&s);
+        }
+    }
+
+    /// The whole-row parse's prefix (crate::csvio) takes a field followed by a delimiter, or
+    /// ending the line, exactly when the fast path takes the field alone, with the same bits.
+    #[test]
+    fn prefix_agrees_with_the_fast_path() {
+        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        let alphabet = b"-+.0123456789e,\"";
+        for _ in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let len = (x % 24) as usize;
+            let mut y = x;
+            let text: Vec<u8> = (0..len)
+                .map(|_| {
+                    y = y.rotate_left(5) ^ 0x9e37_79b9_7f4a_7c15;
+                    alphabet[(y % alphabet.len() as u64) as usize]
+                })
+                .collect();
+            let field = text.split(|&c| c == b',').next().unwrap_or(&[]);
+            let whole = plain(field).map(|v| (v.to_bits(), field.len()));
+            let prefix = plain_prefix(&text)
+                .filter(|&(_, n)| n == text.len() || text[n] == b',')
+                .map(|(v, n)| (v.to_bits(), n));
+            assert_eq!(prefix, whole, "{:?}", String::from_utf8_lossy(&text));
         }
     }
 

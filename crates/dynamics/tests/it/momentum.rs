@@ -83,6 +83,31 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// The fixed-size instances (`Model::new`: `Const<6>` for the UR5, `Const<7>` for the
+    /// Panda) and the general one (`Model::new_general`, `Dyn`) run one source: the same bits.
+    #[test]
+    fn momentum_terms_are_the_same_bits_at_every_size_instance(
+        q in angles(7), qd in speeds(7)
+    ) {
+        for rel in ["robots/ur5.json", "robots/panda.json"] {
+            let robot = Robot::from_file(fixture(rel)).unwrap();
+            let (fixed, general) = (Model::new(&robot).unwrap(), Model::new_general(&robot).unwrap());
+            prop_assert_ne!(fixed.instance_name(), general.instance_name());
+            let n = fixed.dof();
+            let arm: Vec<f64> = (0..n).map(|j| 0.01 * (j + 1) as f64).collect();
+            let (mut a, mut b) = (MomentumTerms::new(&fixed), MomentumTerms::new(&general));
+            momentum_terms(&fixed, &mut a, &q[..n], &qd[..n], &arm);
+            momentum_terms(&general, &mut b, &q[..n], &qd[..n], &arm);
+            for (x, y) in [(&a.p, &b.p), (&a.coriolis_transpose_qd, &b.coriolis_transpose_qd), (&a.g, &b.g)] {
+                let bits = |v: &nalgebra::DVector<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                prop_assert_eq!(bits(x), bits(y), "{}", rel);
+            }
+        }
+    }
+}
+
 /// ṗ = τ + Cᵀθ̇ − g along the rigid dynamics (forward_dynamics gives θ̈ for a τ): dp/dt by
 /// central differences of p along a short RK4-free step pair θ ± θ̇·h + ½θ̈h², θ̇ ± θ̈·h.
 #[test]
