@@ -340,37 +340,69 @@ impl MomentumObserver {
             self.torque.armature().as_slice(),
         );
         self.torque.friction_torque(qd, &mut self.fric);
-        if let Some(t0) = prev_t {
-            self.update_decay(t - t0);
-        }
-        for j in 0..n {
-            let lim = self.input_limit[j];
-            let tau = self.input_gain[j] * u[j].clamp(-lim, lim);
-            let beta = -self.fric[j] + self.terms.coriolis_transpose_qd[j] - self.terms.g[j];
-            let p = self.terms.p[j];
-            if let Some(t0) = prev_t {
-                let dt = t - t0;
-                let a = self.decay[j];
-                let tau_mean = match self.hold {
-                    InputHold::Linear => 0.5 * (tau + self.tau[j]),
-                    InputHold::ZeroOrder => self.tau[j],
-                };
-                let drive = (p - self.p[j]) / dt - 0.5 * (beta + self.beta[j]) - tau_mean;
-                self.r[j] = a * self.r[j] + (1.0 - a) * drive;
-                let dq = q[j] - self.q[j] - 0.5 * dt * (qd[j] + self.qd[j]);
-                self.e[j] = self.lambda * self.e[j] + dq;
-            } else {
-                self.r[j] = 0.0;
-                self.e[j] = 0.0;
+        match prev_t {
+            Some(t0) => {
+                self.update_decay(t - t0);
+                self.advance(t - t0, q, qd, u);
             }
-            self.beta[j] = beta;
-            self.tau[j] = tau;
-            self.p[j] = p;
+            None => self.start(u),
         }
-        self.q.copy_from_slice(q);
-        self.qd.copy_from_slice(qd);
+        self.q.copy_from_slice(&q[..n]);
+        self.qd.copy_from_slice(&qd[..n]);
         self.t = Some(t);
         Ok(())
+    }
+
+    /// The input of joint j as joint torque: gain and saturation.
+    #[inline(always)]
+    fn torque_of(gain: f64, limit: f64, u: f64) -> f64 {
+        gain * u.clamp(-limit, limit)
+    }
+
+    /// The first sample (module docs): r = e = 0; β, τ and p kept for the next step.
+    fn start(&mut self, u: &[f64]) {
+        let n = self.dof();
+        self.r.fill(0.0);
+        self.e.fill(0.0);
+        for j in 0..n {
+            self.tau[j] = Self::torque_of(self.input_gain[j], self.input_limit[j], u[j]);
+            self.beta[j] =
+                -self.fric[j] + self.terms.coriolis_transpose_qd[j] - self.terms.g[j];
+            self.p[j] = self.terms.p[j];
+        }
+    }
+
+    /// One step of dt from the kept sample (module docs, "Discrete form"), every slice cut to
+    /// n first so that the joint loop carries no bounds check.
+    #[inline(always)]
+    fn advance(&mut self, dt: f64, q: &[f64], qd: &[f64], u: &[f64]) {
+        let n = self.dof();
+        let (q, qd, u) = (&q[..n], &qd[..n], &u[..n]);
+        let (gain, limit) = (&self.input_gain[..n], &self.input_limit[..n]);
+        let (fric, decay) = (&self.fric[..n], &self.decay[..n]);
+        let ctq = &self.terms.coriolis_transpose_qd.as_slice()[..n];
+        let (g, p_now) = (&self.terms.g.as_slice()[..n], &self.terms.p.as_slice()[..n]);
+        let (beta_k, tau_k, p_k) = (&mut self.beta[..n], &mut self.tau[..n], &mut self.p[..n]);
+        let (q_k, qd_k) = (&self.q[..n], &self.qd[..n]);
+        let (r, e) = (&mut self.r[..n], &mut self.e[..n]);
+        let (hold, lambda) = (self.hold, self.lambda);
+        for j in 0..n {
+            let tau = Self::torque_of(gain[j], limit[j], u[j]);
+            let beta = -fric[j] + ctq[j] - g[j];
+            let p = p_now[j];
+            let a = decay[j];
+            let tau_mean = match hold {
+                InputHold::Linear => 0.5 * (tau + tau_k[j]),
+                InputHold::ZeroOrder => tau_k[j],
+            };
+            let drive = (p - p_k[j]) / dt - 0.5 * (beta + beta_k[j]) - tau_mean;
+            r[j] = a * r[j] + (1.0 - a) * drive;
+            let dq = q[j] - q_k[j] - 0.5 * dt * (qd[j] + qd_k[j]);
+            e[j] = lambda * e[j] + dq;
+            beta_k[j] = beta;
+            tau_k[j] = tau;
+            p_k[j] = p;
+        }
     }
 
     /// a_j = e^(−K_j·dt) and λ = e^(−dt/τ_e), recomputed only when dt changes by more than

@@ -162,7 +162,7 @@ pub fn replay_samples(
         let decision = monitor
             .step(t, &row.q, &row.qd, &row.input)
             .map_err(|e| invalid(format!("log row {k}"), e.to_string()))?;
-        record(monitor, &mut peaks, &mut summary);
+        record(monitor, decision.raised_count, &mut peaks, &mut summary);
         let obs = monitor.observer();
         sink(&ReplaySample {
             index: k,
@@ -187,15 +187,25 @@ pub fn replay_samples(
 /// The peaks |r_j| and |e_j| of the monitor's last sample into `peaks` (torque channels then
 /// encoder channels), and the alarms raised into `summary`. The peaks are divided by their
 /// thresholds once, at the end ([`peak_ratios`]): max(|x|)/h is max(|x|/h) bit for bit, since
-/// rounding a quotient is monotonic, and saves 2n divisions a sample.
-fn record(monitor: &MomentumMonitor, peaks: &mut [f64], summary: &mut ReplaySummary) {
+/// rounding a quotient is monotonic, and saves 2n divisions a sample. `raised`: the channels
+/// raised at this sample (the decision's count): none, and the channels are not looked at.
+fn record(
+    monitor: &MomentumMonitor,
+    raised: usize,
+    peaks: &mut [f64],
+    summary: &mut ReplaySummary,
+) {
     let obs = monitor.observer();
     let n = obs.dof();
-    for (p, x) in peaks
-        .iter_mut()
-        .zip(obs.residual().iter().chain(obs.encoder()))
-    {
+    let (torque, encoder) = peaks.split_at_mut(n);
+    for (p, x) in torque.iter_mut().zip(obs.residual()) {
         *p = p.max(x.abs());
+    }
+    for (p, x) in encoder.iter_mut().zip(obs.encoder()) {
+        *p = p.max(x.abs());
+    }
+    if raised == 0 {
+        return;
     }
     let h = monitor.thresholds();
     for (c, o) in monitor.channel_outputs().iter().enumerate() {
