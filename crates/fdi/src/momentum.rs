@@ -434,11 +434,24 @@ impl MomentumObserver {
         if !t.is_finite() {
             return Err(not_finite("time", 0, t));
         }
+        // One test per joint on the path every sample takes: x − x is 0 for a finite x and
+        // NaN otherwise, so the sum is 0 exactly when all three are finite. Only a sample
+        // that fails it is searched for the value to name.
+        let all_finite = (q.iter().zip(qd).zip(u))
+            .all(|((a, b), c)| (a - a) + (b - b) + (c - c) == 0.0);
+        if all_finite {
+            return self.check_time(t);
+        }
         for (what, v) in [("q", q), ("qd", qd), ("input", u)] {
             if let Some(i) = v.iter().position(|x| !x.is_finite()) {
                 return Err(not_finite(what, i, v[i]));
             }
         }
+        self.check_time(t)
+    }
+
+    /// Time after the last sample's.
+    fn check_time(&self, t: f64) -> Result<()> {
         if let Some(t0) = self.t
             && t <= t0
         {

@@ -439,10 +439,10 @@ impl<R: Read> CsvSamples<R> {
 
     /// `raw` into `out` in the selected order.
     fn permute(&mut self) {
-        let Some(order) = &self.order else {
+        let (Some(order), Some(raw)) = (&self.order, self.check.last()) else {
             return;
         };
-        let (raw, out) = (&self.raw, &mut self.out);
+        let out = &mut self.out;
         out.t = raw.t;
         for (i, &c) in order.iter().enumerate() {
             out.q[i] = raw.q[c];
@@ -475,13 +475,15 @@ impl<R: Read> crate::Samples for CsvSamples<R> {
                 return Ok(None);
             }
             let s = &self.s;
-            if self.check.accept(&|| s.at(), &self.raw)? {
+            if self.check.accept_swap(&|| s.at(), &mut self.raw)? {
                 break;
             }
         }
+        // The kept row is the check's last sample (`raw` now holds the one before, which
+        // the next read overwrites whole).
         if self.order.is_none() {
             // In the map's order: the row as read, no copy.
-            return Ok(Some(&self.raw));
+            return Ok(self.check.last());
         }
         self.permute();
         Ok(Some(&self.out))

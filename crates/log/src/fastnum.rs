@@ -70,34 +70,14 @@ pub(crate) fn plain_prefix(text: &[u8]) -> Option<(f64, usize)> {
     Some((if neg { -v } else { v }, sign + all + point))
 }
 
-/// 10^k for k = 0…8, as integers.
-const POW10_INT: [u64; 9] = [
-    1,
-    10,
-    100,
-    1_000,
-    10_000,
-    100_000,
-    1_000_000,
-    10_000_000,
-    100_000_000,
-];
-
 /// Accumulates the leading ASCII digits of `s` onto `m`: the value, how many, and the rest.
-/// Eight bytes at a time while eight remain ([`leading_digits`]), then one at a time. At
-/// most 17 digits reach here (the caller's window), so `m` stays below 10¹⁷: no overflow.
+/// At most 17 digits reach here (the caller's window), so `m` cannot overflow. (Eight digits
+/// at a time by SWAR was tried here and cost more: the fields hold 1–2 integer and 4–7
+/// fraction digits, too few to pay for the word's mask and conversion.)
 #[inline(always)]
 fn digits(mut m: u64, s: &[u8]) -> (u64, usize, &[u8]) {
     let mut k = 0;
-    while let Some(w) = s.get(k..k + 8) {
-        let (v, found) = leading_digits(u64::from_le_bytes(w.try_into().expect("8 bytes")));
-        m = m * POW10_INT[found] + v;
-        k += found;
-        if found < 8 {
-            return (m, k, &s[k..]);
-        }
-    }
-    for &c in &s[k..] {
+    for &c in s {
         let d = c.wrapping_sub(b'0');
         if d > 9 {
             break;
@@ -106,37 +86,6 @@ fn digits(mut m: u64, s: &[u8]) -> (u64, usize, &[u8]) {
         k += 1;
     }
     (m, k, &s[k..])
-}
-
-/// The leading ASCII digits of the eight bytes `w` (little-endian: the first byte is the
-/// lowest): their value and how many (0…8). SWAR, as D. Lemire's and simdjson's eight-digit
-/// parse: after subtracting `'0'` from every byte, a byte is a digit iff it is ≤ 9, and the
-/// first byte that is not is found by one mask (a borrow or carry between bytes runs only
-/// upwards, from a non-digit, so the bytes below the first non-digit are exact); the digits
-/// are shifted to the top (zeros below them are leading zeros) and summed in three
-/// multiplications, pairs, then quadruples, then the eight.
-#[inline(always)]
-fn leading_digits(w: u64) -> (u64, usize) {
-    let d = w.wrapping_sub(0x3030_3030_3030_3030);
-    let bad = (d | d.wrapping_add(0x7676_7676_7676_7676)) & 0x8080_8080_8080_8080;
-    let found = if bad == 0 {
-        8
-    } else {
-        (bad.trailing_zeros() / 8) as usize
-    };
-    if found == 0 {
-        return (0, 0);
-    }
-    let v = d << (8 * (8 - found));
-    let v = v.wrapping_mul(10).wrapping_add(v >> 8);
-    const MASK: u64 = 0x0000_00ff_0000_00ff;
-    const MUL1: u64 = 100 + (1_000_000 << 32);
-    const MUL2: u64 = 1 + (10_000 << 32);
-    let v = (v & MASK)
-        .wrapping_mul(MUL1)
-        .wrapping_add(((v >> 16) & MASK).wrapping_mul(MUL2))
-        >> 32;
-    (v & 0xffff_ffff, found)
 }
 
 #[cfg(test)]
@@ -249,34 +198,6 @@ mod tests {
                 .filter(|&(_, n)| n == text.len() || text[n] == b',')
                 .map(|(v, n)| (v.to_bits(), n));
             assert_eq!(prefix, whole, "{:?}", String::from_utf8_lossy(&text));
-        }
-    }
-
-    /// The eight-at-a-time digits are the byte-at-a-time ones, for every count of leading
-    /// digits and any bytes after them.
-    #[test]
-    fn leading_digits_agree_with_one_at_a_time() {
-        let mut x: u64 = 0x6a09_e667_f3bc_c909;
-        for _ in 0..200_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let mut b = x.to_le_bytes();
-            let k = (x >> 59) as usize % 9;
-            for (i, c) in b.iter_mut().enumerate() {
-                if i < k || (x >> (i + 3)) & 1 == 1 {
-                    *c = b'0' + *c % 10;
-                }
-            }
-            let (mut m, mut n) = (0u64, 0);
-            for &c in &b {
-                if !c.is_ascii_digit() {
-                    break;
-                }
-                m = m * 10 + u64::from(c - b'0');
-                n += 1;
-            }
-            assert_eq!(leading_digits(u64::from_le_bytes(b)), (m, n), "{b:?}");
         }
     }
 

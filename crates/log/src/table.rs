@@ -222,6 +222,41 @@ impl RowCheck {
     /// `Ok(true)`: keep `row` (it becomes the last sample); `Ok(false)`: an exact repeat of
     /// the last sample, dropped and counted.
     pub(crate) fn accept(&mut self, at: &dyn Fn() -> String, row: &Row) -> Result<bool, LogError> {
+        if !self.is_new(at, row)? {
+            return Ok(false);
+        }
+        match &mut self.last {
+            Some(last) => last.copy_from(row),
+            None => self.last = Some(row.clone()),
+        }
+        Ok(true)
+    }
+
+    /// [`RowCheck::accept`], with a kept `row` swapped into the last sample instead of copied
+    /// (no copy per sample): `row` then holds the sample before, for the caller to overwrite
+    /// whole with the next one, and the kept sample is [`RowCheck::last`].
+    pub(crate) fn accept_swap(
+        &mut self,
+        at: &dyn Fn() -> String,
+        row: &mut Row,
+    ) -> Result<bool, LogError> {
+        if !self.is_new(at, row)? {
+            return Ok(false);
+        }
+        match &mut self.last {
+            Some(last) => std::mem::swap(last, row),
+            None => self.last = Some(row.clone()),
+        }
+        Ok(true)
+    }
+
+    /// The last sample kept.
+    pub(crate) fn last(&self) -> Option<&Row> {
+        self.last.as_ref()
+    }
+
+    /// The checks of [`RowCheck::accept`]: `Ok(false)` for an exact repeat (counted).
+    fn is_new(&mut self, at: &dyn Fn() -> String, row: &Row) -> Result<bool, LogError> {
         self.check_finite(at, row)?;
         if let Some(last) = &self.last {
             if row.t == last.t {
@@ -245,10 +280,6 @@ impl RowCheck {
                     time: row.t,
                 });
             }
-        }
-        match &mut self.last {
-            Some(last) => last.copy_from(row),
-            None => self.last = Some(row.clone()),
         }
         Ok(true)
     }
