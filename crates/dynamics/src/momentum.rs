@@ -123,13 +123,7 @@ fn both_passes<D: Dim>(
 /// Base to tip: joint motions S_i, the derivative terms V_{i−1} × S_i, each body's momentum
 /// (into `sum`) and gravity wrench (into `grav`).
 #[inline(always)]
-fn forward_pass(
-    links: &[Link],
-    gvec: Vector3<f64>,
-    t: &mut MomentumTerms,
-    q: &[f64],
-    qd: &[f64],
-) {
+fn forward_pass(links: &[Link], gvec: Vector3<f64>, t: &mut MomentumTerms, q: &[f64], qd: &[f64]) {
     let n = links.len();
     let (ds, s_out) = (&mut t.ds[..n], &mut t.s[..n]);
     let (sum, grav) = (&mut t.sum[..n], &mut t.grav[..n]);

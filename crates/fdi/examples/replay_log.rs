@@ -74,7 +74,10 @@ fn digest(
     };
     let s = replay_samples(src, mon, &mut |x| {
         eat(x.t.to_bits());
-        x.residual.iter().chain(x.encoder).for_each(|v| eat(v.to_bits()));
+        x.residual
+            .iter()
+            .chain(x.encoder)
+            .for_each(|v| eat(v.to_bits()));
         eat(u64::from(x.decision.alarm_up) | (x.decision.raised_count as u64) << 1);
     })?;
     for a in &s.alarms {

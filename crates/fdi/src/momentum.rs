@@ -366,8 +366,7 @@ impl MomentumObserver {
         self.e.fill(0.0);
         for j in 0..n {
             self.tau[j] = Self::torque_of(self.input_gain[j], self.input_limit[j], u[j]);
-            self.beta[j] =
-                -self.fric[j] + self.terms.coriolis_transpose_qd[j] - self.terms.g[j];
+            self.beta[j] = -self.fric[j] + self.terms.coriolis_transpose_qd[j] - self.terms.g[j];
             self.p[j] = self.terms.p[j];
         }
     }
@@ -437,8 +436,8 @@ impl MomentumObserver {
         // One test per joint on the path every sample takes: x − x is 0 for a finite x and
         // NaN otherwise, so the sum is 0 exactly when all three are finite. Only a sample
         // that fails it is searched for the value to name.
-        let all_finite = (q.iter().zip(qd).zip(u))
-            .all(|((a, b), c)| (a - a) + (b - b) + (c - c) == 0.0);
+        let all_finite =
+            (q.iter().zip(qd).zip(u)).all(|((a, b), c)| (a - a) + (b - b) + (c - c) == 0.0);
         if all_finite {
             return self.check_time(t);
         }

@@ -453,7 +453,9 @@ mod tests {
                     text.push(d);
                 }
                 if next() % 4 == 0 {
-                    text.extend((0..next() % 6).map(|_| junk[(next() % junk.len() as u64) as usize]));
+                    text.extend(
+                        (0..next() % 6).map(|_| junk[(next() % junk.len() as u64) as usize]),
+                    );
                 } else {
                     let digits = (next() % 17) as usize + 1;
                     let mut f = format!("{:0digits$}", next() % 10u64.pow(digits.min(19) as u32));
@@ -473,7 +475,11 @@ mod tests {
             let quoted = split(&text, d, &mut fields);
             let values: Option<Vec<f64>> = cols
                 .iter()
-                .map(|&c| fields.get(c).and_then(|&(a, b)| crate::fastnum::plain(&text[a..b])))
+                .map(|&c| {
+                    fields
+                        .get(c)
+                        .and_then(|&(a, b)| crate::fastnum::plain(&text[a..b]))
+                })
                 .collect();
             let want = !quoted && fields.len() == width && values.is_some();
             let line = String::from_utf8_lossy(&text);
