@@ -433,11 +433,10 @@ impl MomentumObserver {
         if !t.is_finite() {
             return Err(not_finite("time", 0, t));
         }
-        // One test per joint on the path every sample takes: x − x is 0 for a finite x and
-        // NaN otherwise, so the sum is 0 exactly when all three are finite. Only a sample
-        // that fails it is searched for the value to name.
-        let all_finite =
-            (q.iter().zip(qd).zip(u)).all(|((a, b), c)| (a - a) + (b - b) + (c - c) == 0.0);
+        // One test per joint on the path every sample takes (the three tests joined without
+        // a branch); only a sample that fails it is searched for the value to name.
+        let all_finite = (q.iter().zip(qd).zip(u))
+            .all(|((a, b), c)| a.is_finite() & b.is_finite() & c.is_finite());
         if all_finite {
             return self.check_time(t);
         }
