@@ -58,6 +58,7 @@ pub mod error;
 pub mod fault_observer;
 pub mod isolation;
 pub mod momentum;
+pub mod momentum_bound;
 pub mod monitor;
 pub mod monitored_loop;
 mod one_based;
@@ -88,6 +89,7 @@ pub use momentum::{
     InputHold, InputLevel, MomentumAlarm, MomentumChannel, MomentumDecision, MomentumMonitor,
     MomentumObserver, MomentumOptions,
 };
+pub use momentum_bound::{MomentumBound, MomentumUncertainty, PayloadBound};
 pub use monitor::{Monitor, MonitorOptions, MonitorSample, ScaleOptions, Scales, TorqueBound};
 pub use monitored_loop::{LoopOptions, LoopTick, MonitoredLoop, Plant};
 pub use record::{Component, FaultKind, FaultLocation, InjectedFault, RunRecord};

@@ -518,6 +518,7 @@ pub struct MomentumMonitor {
     thresholds: Vec<f64>,
     x: Vec<f64>,
     out: Vec<ChannelOutput>,
+    bound: Option<crate::momentum_bound::MomentumBound>,
 }
 
 impl MomentumMonitor {
@@ -544,7 +545,29 @@ impl MomentumMonitor {
             thresholds: thresholds.to_vec(),
             x: vec![0.0; 2 * n],
             out: vec![ChannelOutput::default(); 2 * n],
+            bound: None,
         })
+    }
+
+    /// With an adaptive part on the torque channels ([`crate::momentum_bound`]): at each sample
+    /// |r_j| is reduced by the bound β_j(t) of what the stated model uncertainty explains before
+    /// the threshold sees it (the channel's value becomes r_j − clamp(r_j, −β_j, β_j)). Errors:
+    /// a bound for another number of joints.
+    pub fn with_bound(mut self, bound: crate::momentum_bound::MomentumBound) -> Result<Self> {
+        let n = self.observer.dof();
+        if bound.beta().len() != n {
+            return Err(invalid(
+                "bound",
+                format!("a bound of {} joints for {n}", bound.beta().len()),
+            ));
+        }
+        self.bound = Some(bound);
+        Ok(self)
+    }
+
+    /// The adaptive bound, if the monitor has one.
+    pub fn bound(&self) -> Option<&crate::momentum_bound::MomentumBound> {
+        self.bound.as_ref()
     }
 
     /// The observer (its residuals of the last sample).
@@ -588,6 +611,12 @@ impl MomentumMonitor {
         let n = self.observer.dof();
         self.x[..n].copy_from_slice(&self.observer.r);
         self.x[n..].copy_from_slice(&self.observer.e);
+        if let Some(b) = &mut self.bound {
+            let beta = b.step(t, q, qd);
+            for (x, &bj) in self.x[..n].iter_mut().zip(beta) {
+                *x -= x.clamp(-bj, bj);
+            }
+        }
         let alarm_up = self.bank.step(t, &self.x, 0.0, &mut self.out);
         let mut best: Option<MomentumAlarm> = None;
         let mut raised_count = 0;
@@ -612,5 +641,8 @@ impl MomentumMonitor {
         self.observer.reset();
         self.bank.reset();
         self.out.fill(ChannelOutput::default());
+        if let Some(b) = &mut self.bound {
+            b.reset();
+        }
     }
 }

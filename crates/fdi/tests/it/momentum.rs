@@ -590,3 +590,101 @@ fn an_encoder_offset_in_a_seeded_noisy_log_still_isolates() {
         Some((j, MomentumChannel::Encoder))
     );
 }
+
+/// The payload part of the momentum monitor's adaptive bound at rest is the payload's gravity
+/// torque, ∂(V_with − V_without)/∂θ by central differences of the dynamics crate's potential
+/// energy on the two arms (the bound's filter run to its steady state), on the UR5 at seeded
+/// random postures; and the stated uncertainty is refused by name when it is not one.
+#[test]
+fn payload_bound_at_rest_is_the_payloads_gravity_torque() {
+    use ftarm_dynamics::potential_energy;
+    use ftarm_fdi::{MomentumBound, MomentumUncertainty, PayloadBound};
+    use rand::SeedableRng;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/robots/");
+    let robot = ftarm_kinematics::Robot::from_file(format!("{dir}ur5.json")).unwrap();
+    let n = robot.dof();
+    let p = PayloadBound {
+        mass_kg: 2.0,
+        offset_m: [0.01, -0.02, 0.10],
+        radius_m: 0.04,
+    };
+    let unc = MomentumUncertainty {
+        payload: Some(p),
+        ..Default::default()
+    };
+    let nominal = Model::new(&robot).unwrap();
+    let mut file = robot.description().clone();
+    {
+        // The payload folded by hand: a point mass only changes mass and first moment, which
+        // is all the potential energy sees.
+        let l = file.joints.last_mut().unwrap().link.as_mut().unwrap();
+        let m = l.mass + p.mass_kg;
+        for k in 0..3 {
+            l.com[k] = (l.com[k] * l.mass + p.offset_m[k] * p.mass_kg) / m;
+        }
+        l.mass = m;
+    }
+    let heavy = Model::new(&ftarm_kinematics::Robot::new(file).unwrap()).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+    for _ in 0..5 {
+        let q: Vec<f64> = (0..n).map(|_| rng.random_range(-2.5..2.5)).collect();
+        let mut bound = MomentumBound::new(&robot, &unc, &vec![50.0; n]).unwrap();
+        let zero = vec![0.0; n];
+        for k in 0..2000 {
+            bound.step(k as f64 * 1e-3, &q, &zero);
+        }
+        for j in 0..n {
+            let h = 1e-6;
+            let dv = |s: f64| {
+                let mut x = q.clone();
+                x[j] += s;
+                potential_energy(&heavy, &x) - potential_energy(&nominal, &x)
+            };
+            let tau = (dv(h) - dv(-h)) / (2.0 * h);
+            let b = bound.beta()[j];
+            assert!(
+                (b - tau.abs()).abs() < 1e-6 * (1.0 + tau.abs()),
+                "joint {j}: β {b}, |∂V/∂θ| {}",
+                tau.abs()
+            );
+        }
+    }
+    for (unc, field) in [
+        (
+            MomentumUncertainty {
+                coulomb_nm: vec![0.1; n + 1],
+                ..Default::default()
+            },
+            "coulomb_nm",
+        ),
+        (
+            MomentumUncertainty {
+                viscous_nms: vec![-0.1; n],
+                ..Default::default()
+            },
+            "viscous_nms",
+        ),
+        (
+            MomentumUncertainty {
+                payload: Some(PayloadBound { mass_kg: -1.0, ..p }),
+                ..Default::default()
+            },
+            "mass_kg",
+        ),
+        (
+            MomentumUncertainty {
+                payload: Some(PayloadBound {
+                    offset_m: [f64::NAN, 0.0, 0.0],
+                    ..p
+                }),
+                ..Default::default()
+            },
+            "offset_m",
+        ),
+    ] {
+        let e = MomentumBound::new(&robot, &unc, &vec![50.0; n])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(field), "{e}");
+    }
+}

@@ -18,9 +18,9 @@
 
 use ftarm_dynamics::{Model, TorqueModel};
 use ftarm_fdi::{
-    InputHold, InputLevel, MomentumAlarm, MomentumChannel, MomentumMonitor, MomentumObserver,
-    MomentumOptions, MomentumThresholds, ReplaySummary, ThresholdOptions, calibrate_on_tables,
-    replay, replay_samples,
+    InputHold, InputLevel, MomentumAlarm, MomentumBound, MomentumChannel, MomentumMonitor,
+    MomentumObserver, MomentumOptions, MomentumThresholds, MomentumUncertainty, PayloadBound,
+    ReplaySummary, ThresholdOptions, calibrate_on_tables, replay, replay_samples,
 };
 use ftarm_kinematics::Robot;
 use ftarm_log::columns::{ColumnMap, CsvSamples, read_csv};
@@ -318,4 +318,105 @@ fn the_streamed_replay_equals_the_table_replay() {
     let streamed = replay_samples(&mut src, &mut mon, &mut |_| {}).unwrap();
     assert_eq!(streamed, whole);
     assert!(!whole.alarms.is_empty());
+}
+
+/// Each joint's `<limit effort>` in the robot's URDF [N·m], in the model's joint order.
+fn effort_limits(robot: &str) -> Vec<f64> {
+    match robot {
+        "ur5" => vec![150.0, 150.0, 150.0, 28.0, 28.0, 28.0],
+        _ => vec![87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0],
+    }
+}
+
+/// The uncertainty a user would state for these worlds, from their description alone, not
+/// from their logs: joint friction the robot file may lack of up to 1 % of each effort limit
+/// (Coulomb, N·m) and 2 % per rad/s (viscous), and a payload of up to 2 kg (UR5) or 1 kg
+/// (Panda), a solid sphere of radius 4 cm, centred 10 cm out along the flange body's z axis.
+/// The mint script asks MuJoCo for the payload body at 5 cm and records 5 cm in the logs'
+/// metadata, but MuJoCo's compiled model, which the logs came from, holds its centre at 10 cm:
+/// the flange body's inertial, fused with the payload's, gives (m·c − m₀·c₀)/(m − m₀) =
+/// (0, 0, 0.100) m for both arms (mujoco 4.2.0, `world(robot, "payload_a")` of
+/// fixtures/logs/mint_mujoco.py). With 5 cm the bound covers half of the payload's torque on
+/// the wrists and the test fails, as it should.
+fn stated_uncertainty(robot: &str) -> MomentumUncertainty {
+    let lim = effort_limits(robot);
+    MomentumUncertainty {
+        coulomb_nm: lim.iter().map(|l| 0.01 * l).collect(),
+        viscous_nms: lim.iter().map(|l| 0.02 * l).collect(),
+        payload: Some(PayloadBound {
+            mass_kg: if robot == "ur5" { 2.0 } else { 1.0 },
+            offset_m: [0.0, 0.0, 0.10],
+            radius_m: 0.04,
+        }),
+    }
+}
+
+/// The mismatched logs (friction, payload) and the nominal ones, monitored with no calibration
+/// on any log: torque thresholds at the floor (0.01 N·m, the model's known gap to MuJoCo's
+/// world) plus the adaptive bound of the stated uncertainty, encoder thresholds at theirs.
+/// None alarms. The fault logs are replayed the same way and their first alarm printed (the
+/// bound is wide where the stated payload and friction could act, so it costs sensitivity;
+/// the figures are in docs/fdi.md).
+#[test]
+fn the_mismatched_logs_stay_quiet_with_the_adaptive_bound_of_the_stated_uncertainty() {
+    let mut wrong = Vec::new();
+    for robot in ["ur5", "panda"] {
+        let obs = observer(robot);
+        let n = obs.dof();
+        // The stated friction is the world's added friction (the script's own figures).
+        let e = &meta(robot)["logs"][format!("{robot}_friction_a.csv")];
+        let unc = stated_uncertainty(robot);
+        for (j, c) in unc.coulomb_nm.iter().enumerate() {
+            assert!(
+                (c - e["coulomb"][j].as_f64().unwrap()).abs() < 1e-9,
+                "{robot}"
+            );
+        }
+        let file = if robot == "ur5" {
+            "ur5.json"
+        } else {
+            "panda.json"
+        };
+        let r = Robot::from_file(root().join("fixtures/robots").join(file)).unwrap();
+        let bound = MomentumBound::new(&r, &unc, &vec![GAIN; n]).unwrap();
+        let th: Vec<f64> = (0..2 * n)
+            .map(|c| if c < n { FLOOR_TORQUE } else { FLOOR_ENCODER })
+            .collect();
+        let mon = MomentumMonitor::new(obs.clone(), &th, 3)
+            .unwrap()
+            .with_bound(bound)
+            .unwrap();
+        let mut cases: Vec<String> = ["nominal", "friction", "payload"]
+            .iter()
+            .flat_map(|w| ["a", "b", "c", "d"].map(|s| format!("{w}_{s}")))
+            .collect();
+        cases.extend(["torque_loss", "stuck_torque", "encoder_offset"].map(String::from));
+        for case in &cases {
+            let log = table(robot, &obs, case, "commanded");
+            let mut m = mon.clone();
+            let mut peak_beta = 0.0f64;
+            let s = replay(&log, &mut m, &mut |_| {}).unwrap();
+            if let Some(b) = m.bound() {
+                peak_beta = b.beta().iter().copied().fold(0.0, f64::max);
+            }
+            let first = s.alarms.first();
+            eprintln!(
+                "{robot} {case}: peak |r|/h (before the bound) {:.2}, largest β at the end \
+                 {peak_beta:.3} N·m; first alarm {}",
+                s.peak_torque_ratio.iter().copied().fold(0.0, f64::max),
+                first.map_or("none".into(), |a| format!(
+                    "joint {} {:?} at {:.3} s",
+                    a.joint + 1,
+                    a.channel,
+                    a.time
+                )),
+            );
+            let fault_free =
+                !["torque_loss", "stuck_torque", "encoder_offset"].contains(&case.as_str());
+            if fault_free && !s.alarms.is_empty() {
+                wrong.push(format!("{robot} {case}: {:?}", s.alarms));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
 }
