@@ -252,6 +252,7 @@ impl<'a> JointRot<'a> {
         self.p.conj([k00, k01, k02, k11, k12, g])
     }
     /// R as a matrix.
+    #[inline(always)]
     pub(crate) fn matrix(&self) -> Matrix3<f64> {
         Matrix3::from_columns(&[
             self.mul(&Vector3::x()),
@@ -828,7 +829,9 @@ fn rot_general(r: &JointRot<'_>, b: &Matrix3<f64>) -> Matrix3<f64> {
 }
 
 /// The rotation R_{j−1,j}(θ) of canonical frame j in canonical frame j−1, as a matrix (for the
-/// world-frame quantities of [`crate::coriolis`] and [`crate::energy`]).
+/// world-frame quantities of [`crate::coriolis`], [`crate::energy`] and [`crate::momentum`]).
+/// Always inlined, so that it unrolls with the momentum pass's fixed-size instances.
+#[inline(always)]
 pub(crate) fn joint_matrix(l: &Link, q: f64) -> Matrix3<f64> {
     let (s, c) = q.sin_cos();
     JointRot { p: &l.place, c, s }.matrix()

@@ -21,7 +21,7 @@
 //! Cᵀθ̇. Checked against CRBA·θ̇, [`crate::coriolis_matrix`]ᵀ·θ̇, finite differences of the
 //! kinetic energy and [`crate::gravity`] in tests/it/momentum.rs.
 
-use crate::kernel::{JointRot, Link};
+use crate::kernel::{Link, joint_matrix};
 use crate::model::{Model, dispatch};
 use nalgebra::{DVector, Dim, Matrix3, Vector3};
 
@@ -132,7 +132,7 @@ fn forward_pass(links: &[Link], gvec: Vector3<f64>, t: &mut MomentumTerms, q: &[
     let mut v = Spatial::ZERO;
     for (j, b) in links.iter().enumerate() {
         p0 += r0 * b.trans;
-        r0 *= joint_rotation(b, q[j]);
+        r0 *= joint_matrix(b, q[j]);
         let z: Vector3<f64> = r0.column(2).into();
         let s = Spatial {
             a: z,
@@ -160,20 +160,6 @@ fn forward_pass(links: &[Link], gvec: Vector3<f64>, t: &mut MomentumTerms, q: &[
             l: f,
         };
     }
-}
-
-/// R = P·Rz(θ) of link `b`'s joint: crate::kernel's `joint_matrix`, the same products in the
-/// same order, written here with `#[inline(always)]` so that it inlines into the unrolled
-/// pass (called through `joint_matrix`, it stayed a call at `Const<6>`).
-#[inline(always)]
-fn joint_rotation(b: &Link, q: f64) -> Matrix3<f64> {
-    let (s, c) = q.sin_cos();
-    let r = JointRot::at(b, c, s);
-    Matrix3::from_columns(&[
-        r.mul(&Vector3::x()),
-        r.mul(&Vector3::y()),
-        r.mul(&Vector3::z()),
-    ])
 }
 
 /// Tip to base: subtree sums, then p_i, (Cᵀθ̇)_i and g_i.
