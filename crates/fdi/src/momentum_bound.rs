@@ -16,11 +16,13 @@
 //!
 //! - Fc_j, Fv_j [N·m, N·m·s/rad]: the Coulomb and viscous friction the model may lack at joint
 //!   j (stated; a real arm's drive data, or the spread of an identification);
-//! - τ_p = ID_p(θ, θ̇, θ̈) − ID(θ, θ̇, θ̈): the joint torques a payload of the stated mass at
-//!   the stated place in the last link adds, by Newton–Euler on the model with the payload
-//!   folded into its last link and on the model itself. The torques are linear in the payload's
-//!   mass at a fixed place and shape, so any payload from 0 up to the stated mass stays within
-//!   |τ_p|. θ̈ is the backward difference of the measured θ̇.
+//! - τ_p(θ, θ̇, θ̈): the joint torques a payload of the stated mass at the stated place in the
+//!   last link adds. Inverse dynamics is linear in the links' inertial parameters, so τ_p is the
+//!   Newton–Euler inverse dynamics of the same chain carrying the payload alone (every link
+//!   massless, the last one the payload): one pass, without the cancellation of differencing
+//!   the arm with and without it. It is also linear in the payload's mass at a fixed place and
+//!   shape, so any payload from 0 up to the stated mass stays within |τ_p|. θ̈ is the backward
+//!   difference of the measured θ̇.
 //!
 //! β = F∗b (the same lag, β_k = a·β_{k−1} + (1 − a)·b_k with a = e^(−K·Δt)) bounds the model
 //! error's share of r at each sample; [`crate::MomentumMonitor::with_bound`] subtracts it from
@@ -30,7 +32,6 @@
 use crate::error::{FdiError, Result, invalid, non_negative};
 use ftarm_dynamics::{Data, Model, rnea};
 use ftarm_kinematics::Robot;
-use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// A payload the model may lack, in the last link's frame.
@@ -62,9 +63,8 @@ pub struct MomentumUncertainty {
 /// The bound β(t) of [the module docs](self), sample by sample. Allocates nothing per sample.
 #[derive(Debug, Clone)]
 pub struct MomentumBound {
-    model: Model,
-    data: Data,
-    heavy: Option<(Model, Data)>,
+    /// The chain carrying the payload alone, if one is stated.
+    payload: Option<(Model, Data)>,
     coulomb: Vec<f64>,
     viscous: Vec<f64>,
     gain: Vec<f64>,
@@ -98,19 +98,16 @@ impl MomentumBound {
                 format!("{gain_per_s:?}: need {n} gains > 0"),
             ));
         }
-        let model = Model::new(robot)?;
-        let heavy = match &unc.payload {
+        let payload = match &unc.payload {
             Some(p) => {
-                let m = Model::new(&with_payload(robot, p)?)?;
+                let m = Model::new(&payload_alone(robot, p)?)?;
                 let d = Data::new(&m);
                 Some((m, d))
             }
             None => None,
         };
         Ok(Self {
-            data: Data::new(&model),
-            model,
-            heavy,
+            payload,
             coulomb,
             viscous,
             gain: gain_per_s.to_vec(),
@@ -141,12 +138,13 @@ impl MomentumBound {
         }
         self.qd_prev.copy_from_slice(&qd[..n]);
         self.prev = Some(t);
-        let nominal = rnea(&self.model, &mut self.data, q, qd, &self.qdd);
+        let tau_p = self
+            .payload
+            .as_mut()
+            .map(|(m, d)| rnea(m, d, q, qd, &self.qdd));
         for j in 0..n {
-            let mut b = self.coulomb[j] + self.viscous[j] * qd[j].abs();
-            if let Some((m, d)) = &mut self.heavy {
-                b += (rnea(m, d, q, qd, &self.qdd)[j] - nominal[j]).abs();
-            }
+            let b =
+                self.coulomb[j] + self.viscous[j] * qd[j].abs() + tau_p.map_or(0.0, |t| t[j].abs());
             let a = (-self.gain[j] * dt).exp();
             self.beta[j] = a * self.beta[j] + (1.0 - a) * b;
         }
@@ -159,35 +157,29 @@ impl MomentumBound {
     }
 }
 
-/// `robot` with the payload folded into its last link (parallel-axis theorem), validated.
-fn with_payload(robot: &Robot, p: &PayloadBound) -> Result<Robot> {
+/// `robot`'s chain carrying the payload alone: every link massless, the last one the payload
+/// (a solid sphere of the stated mass and radius centred at the stated offset), validated.
+fn payload_alone(robot: &Robot, p: &PayloadBound) -> Result<Robot> {
     non_negative("uncertainty.payload.mass_kg", p.mass_kg)?;
     non_negative("uncertainty.payload.radius_m", p.radius_m)?;
     if p.offset_m.iter().any(|x| !x.is_finite()) {
         return Err(invalid("uncertainty.payload.offset_m", "not finite"));
     }
     let mut file = robot.description().clone();
+    for l in file.joints.iter_mut().filter_map(|j| j.link.as_mut()) {
+        (l.mass, l.com, l.inertia) = (0.0, [0.0; 3], [[0.0; 3]; 3]);
+    }
     let Some(l) = file.joints.last_mut().and_then(|j| j.link.as_mut()) else {
         return Err(invalid(
             "uncertainty.payload",
             "the last link has no inertial parameters to carry the payload",
         ));
     };
-    let (m1, m2) = (l.mass, p.mass_kg);
-    let (c1, c2) = (Vector3::from(l.com), Vector3::from(p.offset_m));
-    let m = m1 + m2;
-    let c = if m > 0.0 { (c1 * m1 + c2 * m2) / m } else { c1 };
-    let steiner =
-        |mass: f64, d: Vector3<f64>| (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * mass;
-    let i = Matrix3::from_fn(|r, k| l.inertia[r][k])
-        + Matrix3::identity() * (0.4 * m2 * p.radius_m * p.radius_m)
-        + steiner(m1, c1 - c)
-        + steiner(m2, c2 - c);
-    l.mass = m;
-    l.com = c.into();
-    l.inertia = [0, 1, 2].map(|r| [0, 1, 2].map(|k| i[(r, k)]));
+    let i = 0.4 * p.mass_kg * p.radius_m * p.radius_m;
+    (l.mass, l.com) = (p.mass_kg, p.offset_m);
+    l.inertia = [[i, 0.0, 0.0], [0.0, i, 0.0], [0.0, 0.0, i]];
     Robot::new(file).map_err(|e| FdiError::Invalid {
         field: "uncertainty.payload".into(),
-        reason: format!("the arm with the payload is refused: {e}"),
+        reason: format!("the chain carrying the payload is refused: {e}"),
     })
 }
