@@ -147,7 +147,7 @@ const GROUPS: [Group; 11] = [
 
 /// The three results on one variant of the arm; `None` with the reason in `*_error` where the
 /// stage could not be computed.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Default)]
 pub struct Outcome {
     /// The group scaled (`reference` for the assumed set itself).
     pub group: String,
@@ -266,19 +266,7 @@ fn outcome(
     let mut o = Outcome {
         group: group.to_string(),
         factor,
-        robot_error: None,
-        detection_delay_s: None,
-        isolated_joint: None,
-        fault_joint: None,
-        false_alarms: None,
-        detection_error: None,
-        fall_nominal_q2_deg: None,
-        fall_faulty_q2_deg: None,
-        fall_conclusion_holds: None,
-        fall_error: None,
-        locked_position_error_m: None,
-        locked_orientation_error_rad: None,
-        locked_error: None,
+        ..Outcome::default()
     };
     let robot = match robot {
         Ok(r) => r,

@@ -195,8 +195,9 @@ fn isolator_names_the_hypothesis_that_made_the_innovations() {
 /// `fault_observer`), against the model itself integrated finely (RK4 at 0.05 ms, M at every
 /// stage) on a fault-free arm swinging at up to 1.7 rad/s, with exact position measurements:
 /// the innovations, which are the prediction's error once the start transient has died out,
-/// stay below 6e-8 rad, 250 times below an encoder count of the 5R (1.5e-5 rad), and the fault torque the
-/// observer reads from them below a fifth of the smallest stick band 2·N·Fs (0.12 N·m).
+/// stay below 6e-8 rad, 250 times below an encoder count of the 5R (1.5e-5 rad), and the fault
+/// torque the observer reads from them below a fifth of the smallest stick band 2·N·Fs
+/// (0.12 N·m).
 /// (Holding C·θ̇ + g over the sample as well, tried for issue 26, tripled both: 8.8e-8 rad and
 /// 0.029 N·m; it was not kept.)
 #[test]
