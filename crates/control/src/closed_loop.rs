@@ -238,6 +238,16 @@ pub struct Controller {
     iz: DVector<f64>,
     v_command: DVector<f64>,
     v_saturated: DVector<f64>,
+    /// The reference being tracked ([`Controller::set_reference`]); `None`: regulation to θe.
+    reference: Option<Reference>,
+}
+
+/// A moving set point in the controller's deviation coordinates: x_r = (θr − θe, θ̇r) and the
+/// feed-forward voltage offset v_ff − v_e.
+#[derive(Debug, Clone)]
+struct Reference {
+    x: DVector<f64>,
+    v_ff: DVector<f64>,
 }
 
 impl Controller {
@@ -305,8 +315,49 @@ impl Controller {
             iz: DVector::zeros(n),
             v_command: DVector::zeros(n),
             v_saturated: DVector::zeros(n),
+            reference: None,
             design,
         })
+    }
+
+    /// Tracks the set point θr [rad] moving at θ̇r [rad/s] with the feed-forward voltage
+    /// `v_ff` [V] from the next [`Controller::update`] on: v = v_ff − K·(x̂ − x_r) (− K_i·z, z
+    /// integrating y − θr), the usual two-degree-of-freedom tracking law around the design's
+    /// linearisation (Åström & Murray, *Feedback Systems*, 2008, §7.5: feedforward from the
+    /// reference's model inverse, feedback on the error). `v_ff` is the voltage the model needs
+    /// to follow the reference (its inverse dynamics over N·Kc·K); at θr = θe, θ̇r = 0, v_ff = v_e
+    /// the law is the regulator's. The observer is not told: it keeps predicting with the
+    /// voltage actually applied. Errors on a wrong length or a non-finite value.
+    pub fn set_reference(&mut self, q_r: &[f64], qd_r: &[f64], v_ff: &[f64]) -> Result<()> {
+        let n = self.k.nrows();
+        for (what, v) in [("q_r", q_r), ("qd_r", qd_r), ("v_ff", v_ff)] {
+            if v.len() != n {
+                return Err(ControlError::Dimension {
+                    what: what.to_owned(),
+                    expected_rows: n,
+                    expected_cols: 1,
+                    rows: v.len(),
+                    cols: 1,
+                });
+            }
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                return Err(ControlError::NonFinite {
+                    what: what.to_owned(),
+                    value: *x,
+                });
+            }
+        }
+        let op = &self.design.op;
+        let r = self.reference.get_or_insert_with(|| Reference {
+            x: DVector::zeros(2 * n),
+            v_ff: DVector::zeros(n),
+        });
+        for i in 0..n {
+            r.x[i] = q_r[i] - op.q_e[i];
+            r.x[n + i] = qd_r[i];
+            r.v_ff[i] = v_ff[i] - op.v_e[i];
+        }
+        Ok(())
     }
 
     /// One sample: takes the measured angles y_k [rad], returns the command v_k [V] (see the
@@ -320,8 +371,16 @@ impl Controller {
             self.y_dev[i] = y[i] - op.q_e[i];
         }
         self.observer.correct(&mut self.state, &self.y_dev);
-        // ṽ = −K x̂ − K_i z.
+        // ṽ = −K x̂ − K_i z; with a reference, ṽ = (v_ff − v_e) − K (x̂ − x_r) − K_i z.
         self.v_dev.gemv(-1.0, &self.k, &self.state.post, 0.0);
+        if let Some(r) = &self.reference {
+            self.v_dev.gemv(1.0, &self.k, &r.x, 1.0);
+            self.v_dev += &r.v_ff;
+            for i in 0..n {
+                // The integrator acts on the tracking error y − θr.
+                self.y_dev[i] -= r.x[i];
+            }
+        }
         if let Some(ki) = &self.k_i {
             self.v_dev.gemv(-1.0, ki, &self.z, 1.0);
         }

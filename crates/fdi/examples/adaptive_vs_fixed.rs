@@ -34,24 +34,6 @@ fn arg<T: std::str::FromStr>(i: usize, default: T) -> T {
         .unwrap_or(default)
 }
 
-fn uncertainty(r: f64) -> UncertaintySpec {
-    UncertaintySpec {
-        mass_rel: r,
-        com_rel: r,
-        inertia_rel: r,
-        payload: None,
-        viscous_rel: r,
-        coulomb_rel: r,
-        smooth_friction_probability: 0.0,
-        torque_constant_rel: r,
-        amplifier_gain_rel: r,
-        gear_ratio_rel: r,
-        rotor_inertia_rel: r,
-        encoder_noise_std_rad: None,
-        current_noise_std_a: None,
-    }
-}
-
 fn run_all(setup: &CampaignSetup, spec: &CampaignSpec) -> Vec<RunRecord> {
     let n = setup.dof();
     (0..spec.runs)
@@ -110,7 +92,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ))?)?;
     spec.runs = runs;
     let nominal_spec = spec.clone();
-    let u = uncertainty(r);
+    let u = UncertaintySpec::uniform(r);
     if r > 0.0 {
         spec.uncertainty = Some(u.clone());
     }

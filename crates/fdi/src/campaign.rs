@@ -10,6 +10,7 @@
 use crate::calibrate::CalibrationOptions;
 use crate::error::{FdiError, Result, invalid, non_negative, positive};
 use crate::record::{FaultKind, InjectedFault};
+use crate::task::TaskSpec;
 use crate::uncertainty::{ModelDraw, UncertaintySpec};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -118,6 +119,10 @@ pub struct CampaignSpec {
     /// block existed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub uncertainty: Option<UncertaintySpec>,
+    /// The task every run follows ([`crate::task`]: moves between waypoints around θe and
+    /// holds); absent: every run regulates to θe, as before the block existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<TaskSpec>,
 }
 
 /// A campaign's controller block: pole placement with given poles.
@@ -161,6 +166,9 @@ impl CampaignSpec {
         non_negative("noise.gaussian_std_rad", self.noise.gaussian_std_rad)?;
         if let Some(u) = &self.uncertainty {
             u.validate()?;
+        }
+        if let Some(t) = &self.task {
+            t.validate()?;
         }
         self.validate_arm_settings(arm)?;
         if self.families.is_empty() && self.fault_free_per_cycle == 0 {
@@ -356,7 +364,8 @@ impl CampaignSpec {
     /// run's fault and noise seed do not depend on the arm, and the first offsets are those of
     /// [`Self::run`]; an arm with fewer joints uses the first `dof` of them. With an
     /// `uncertainty` block, one more draw follows: the seed of the run's [`ModelDraw`] (so the
-    /// other draws are those of the same spec without the block).
+    /// other draws are those of the same spec without the block); with a `task` block, one
+    /// more after it: the seed of the run's task.
     #[track_caller]
     pub fn run_for(&self, id: usize, dof: usize) -> RunSpec {
         assert!(id < self.runs, "run {id} of a {}-run campaign", self.runs);
@@ -392,12 +401,14 @@ impl CampaignSpec {
         start_offset_rad.extend((START_OFFSET_DRAWS..dof).map(|_| draw(&mut rng)));
         start_offset_rad.truncate(dof);
         let model = self.uncertainty.as_ref().map(|u| u.draw(rng.random(), dof));
+        let task_seed = self.task.map(|_| rng.random());
         RunSpec {
             id,
             fault,
             start_offset_rad,
             noise_seed,
             model,
+            task_seed,
         }
     }
 
@@ -474,4 +485,7 @@ pub struct RunSpec {
     /// The run's true arm, drawn from the spec's `uncertainty` block; `None`: the model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model: Option<ModelDraw>,
+    /// The seed of the run's task, with the spec's `task` block.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task_seed: Option<u64>,
 }

@@ -12,7 +12,7 @@ use crate::calibrate::{Calibration, CalibrationOptions, Sequence, calibrate};
 use crate::campaign::{ArmLimits, CalibrationSpec, CampaignSpec, RunSpec};
 use crate::error::{FdiError, Result, invalid};
 use crate::monitor::MonitorOptions;
-use crate::monitored_loop::{LoopOptions, MonitoredLoop, Plant};
+use crate::monitored_loop::{LoopOptions, LoopTick, MonitoredLoop, Plant};
 use crate::record::{FaultKind, InjectedFault, RunRecord};
 use crate::uncertainty::ModelDraw;
 use ftarm_control::{Arm, Design, DesignOptions, design};
@@ -247,14 +247,25 @@ impl CampaignSetup {
             ..LoopOptions::default()
         };
         let plant = run.model.as_ref().map(|d| self.plant(d)).transpose()?;
-        MonitoredLoop::with_plant(
+        let mut ml = MonitoredLoop::with_plant(
             self.design.clone(),
             self.model.clone(),
             plant.as_ref(),
             &self.start(run)?,
             &opts,
             monitor,
-        )
+        )?;
+        if let (Some(t), Some(seed)) = (&self.spec.task, run.task_seed) {
+            let limits: Vec<(f64, f64)> =
+                self.model.limits().iter().map(|l| (l.min, l.max)).collect();
+            ml.set_task(t.draw(
+                seed,
+                self.design.op.q_e.as_slice(),
+                &limits,
+                self.spec.duration_s,
+            ))?;
+        }
+        Ok(ml)
     }
 
     /// Simulates one run and scores the monitor's output (see the module docs).
@@ -334,9 +345,27 @@ impl CampaignSetup {
         })
     }
 
+    /// Runs `run` tick by tick over the spec's duration with the setup's monitor, handing
+    /// every tick to `f` until it returns `false`: the loop [`Self::simulate`] scores, for
+    /// callers that score it their own way ([`crate::sweep`]).
+    pub fn trace(&self, run: &RunSpec, mut f: impl FnMut(&LoopTick) -> bool) -> Result<()> {
+        let mut ml = self.make_loop(run, &self.monitor)?;
+        let ticks = (self.spec.duration_s / ml.dt()).round() as u64;
+        for _ in 0..ticks {
+            if !f(ml.tick()?) {
+                break;
+            }
+        }
+        Ok(())
+    }
+
     /// The fault's effect (the peak fault torque over the deadline for an actuator fault [N·m],
     /// the offset for a sensor fault [rad]) and whether it exceeds its channel's threshold.
-    fn fault_effect(&self, run: &RunSpec, peak_torque: f64) -> (Option<f64>, Option<bool>) {
+    pub(crate) fn fault_effect(
+        &self,
+        run: &RunSpec,
+        peak_torque: f64,
+    ) -> (Option<f64>, Option<bool>) {
         match run.fault {
             None => (None, None),
             Some(f) => {

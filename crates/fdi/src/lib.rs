@@ -68,6 +68,8 @@ pub mod runner;
 pub mod scenario;
 pub mod shard;
 pub mod stats;
+pub mod sweep;
+pub mod task;
 pub mod thresholds;
 pub mod uncertainty;
 

@@ -295,8 +295,12 @@ pub struct MonitorSample {
     pub torque_alarm: Vec<bool>,
     /// Innovation channel alarms, per joint.
     pub innovation_alarm: Vec<bool>,
-    /// Torque thresholds in N·m at this sample (scale × the rule's threshold).
+    /// Torque thresholds in N·m at this sample (scale × the rule's threshold, plus the
+    /// adaptive bound).
     pub torque_threshold: DVector<f64>,
+    /// The adaptive bound β_j(t) on the model error's share of τ̂_f [N·m] ([`crate::adaptive`];
+    /// zero without [`MonitorOptions::adaptive`]).
+    pub torque_bound: DVector<f64>,
     /// Innovation thresholds in rad at this sample.
     pub innovation_threshold: DVector<f64>,
     /// Whether any alarm is up.
@@ -319,6 +323,7 @@ impl MonitorSample {
             torque_alarm: vec![false; n],
             innovation_alarm: vec![false; n],
             torque_threshold: DVector::zeros(n),
+            torque_bound: DVector::zeros(n),
             innovation_threshold: DVector::zeros(n),
             alarm: false,
             raised: None,
@@ -498,8 +503,9 @@ impl Monitor {
         for j in 0..n {
             out.torque_alarm[j] = self.out[j].active;
             out.innovation_alarm[j] = self.out[n + j].active;
-            out.torque_threshold[j] = self.out[j].decision.threshold * self.torque_scale[j]
-                + self.adaptive.as_ref().map_or(0.0, |a| a.bound()[j]);
+            out.torque_bound[j] = self.adaptive.as_ref().map_or(0.0, |a| a.bound()[j]);
+            out.torque_threshold[j] =
+                self.out[j].decision.threshold * self.torque_scale[j] + out.torque_bound[j];
             out.innovation_threshold[j] =
                 self.out[n + j].decision.threshold * self.innovation_scale[j];
         }

@@ -21,8 +21,9 @@
 use crate::campaign::NoiseOptions;
 use crate::error::{Result, invalid, non_negative};
 use crate::monitor::{Monitor, MonitorOptions, MonitorSample};
+use crate::task::Task;
 use ftarm_control::{Controller, Design, Implementation};
-use ftarm_dynamics::{CoulombFriction, FaultSet, Model, SimOptions, SimulatedArm};
+use ftarm_dynamics::{CoulombFriction, Data, FaultSet, Model, SimOptions, SimulatedArm, rnea};
 use nalgebra::DVector;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -151,6 +152,20 @@ pub struct MonitoredLoop {
     tick: LoopTick,
     count: u64,
     current: Option<CurrentNoise>,
+    /// The monitor's (nominal) model: the controller's feed-forward is computed on it.
+    model: Arc<Model>,
+    task: Option<TaskRun>,
+}
+
+/// A task being followed: the reference of each tick and its feed-forward.
+#[derive(Debug, Clone)]
+struct TaskRun {
+    task: Task,
+    data: Data,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    v: Vec<f64>,
 }
 
 impl MonitoredLoop {
@@ -235,7 +250,50 @@ impl MonitoredLoop {
             tick,
             count: 0,
             current,
+            model,
+            task: None,
         })
+    }
+
+    /// Follows `task` from the next tick on ([`crate::task`]): at each tick the controller
+    /// tracks the task's reference θr(t_k), θ̇r(t_k) with the feed-forward voltage of the
+    /// nominal model, v_ff = (τ_RNEA(θr, θ̇r, θ̈r) + Ia·N²·θ̈r + N²·Fv·θ̇r) / (N·Kc·K) (eq. 1
+    /// without the Coulomb term, which the feedback takes up). The monitor only listens, as
+    /// before. Errors if the task's joints are not the arm's.
+    pub fn set_task(&mut self, task: Task) -> Result<()> {
+        let n = self.model.dof();
+        if task.dof() != n {
+            return Err(invalid(
+                "task",
+                format!("a {}-joint task for a {n}-joint arm", task.dof()),
+            ));
+        }
+        self.model.check_actuated()?;
+        self.task = Some(TaskRun {
+            task,
+            data: Data::new(&self.model),
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            qdd: vec![0.0; n],
+            v: vec![0.0; n],
+        });
+        Ok(())
+    }
+
+    /// The task's reference and feed-forward at `t`, handed to the controller.
+    fn follow(&mut self, t: f64) -> Result<()> {
+        let Some(r) = &mut self.task else {
+            return Ok(());
+        };
+        r.task.sample(t, &mut r.q, &mut r.qd, &mut r.qdd);
+        let m = &self.model;
+        let tau = rnea(m, &mut r.data, &r.q, &r.qd, &r.qdd);
+        for j in 0..r.v.len() {
+            let t = tau[j] + m.reflected_inertia()[j] * r.qdd[j] + m.viscous_joint()[j] * r.qd[j];
+            r.v[j] = t / m.input_gain()[j];
+        }
+        self.controller.set_reference(&r.q, &r.qd, &r.v)?;
+        Ok(())
     }
 
     /// The tick period [s].
@@ -276,6 +334,9 @@ impl MonitoredLoop {
                 *v += d.sample(&mut self.rng);
             }
         }
+        let t = tk.t;
+        self.follow(t)?;
+        let tk = &mut self.tick;
         tk.v_command
             .copy_from(self.controller.update(tk.y.as_slice()));
         let st = self.controller.observer_state();

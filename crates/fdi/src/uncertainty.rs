@@ -166,6 +166,27 @@ fn range(field: &str, [lo, hi]: [f64; 2]) -> Result<()> {
 }
 
 impl UncertaintySpec {
+    /// The same relative half-range `r` on every link and drive figure (masses, centres of
+    /// mass, inertias, viscous and Coulomb friction, Kc, K, N, Ia), no payload, the campaign's
+    /// friction law and noise: one "uncertainty level" of a sweep ([`crate::sweep`]).
+    pub fn uniform(r: f64) -> Self {
+        Self {
+            mass_rel: r,
+            com_rel: r,
+            inertia_rel: r,
+            payload: None,
+            viscous_rel: r,
+            coulomb_rel: r,
+            smooth_friction_probability: 0.0,
+            torque_constant_rel: r,
+            amplifier_gain_rel: r,
+            gear_ratio_rel: r,
+            rotor_inertia_rel: r,
+            encoder_noise_std_rad: None,
+            current_noise_std_a: None,
+        }
+    }
+
     /// Checks every field by name (module docs): negative ranges, relative ranges that would
     /// make a mass ≤ 0, an inertia lose positive-definiteness or a drive figure ≤ 0.
     pub fn validate(&self) -> Result<()> {

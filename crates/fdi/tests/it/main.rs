@@ -20,4 +20,6 @@ mod real_panda_log;
 mod runner;
 mod shard;
 mod stats;
+mod sweep;
+mod task;
 mod uncertainty;
