@@ -44,6 +44,7 @@ mod ident_cmd;
 mod kin_cmd;
 mod monitor_cmd;
 mod scenario_cmd;
+mod sweep_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -79,6 +80,8 @@ enum Command {
     Ident(ident_cmd::Cmd),
     #[command(flatten)]
     Monitor(monitor_cmd::Cmd),
+    #[command(flatten)]
+    Sweep(sweep_cmd::Cmd),
 }
 
 /// The command line of the program called `name` (`ftarm`, `cargo xtask`): its help and its
@@ -145,6 +148,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(c) => bench_cmd::run(c),
         Command::Ident(c) => ident_cmd::run(c),
         Command::Monitor(c) => monitor_cmd::run(c),
+        Command::Sweep(c) => sweep_cmd::run(c),
     };
     if result.is_ok() {
         cli_util::print_notes();

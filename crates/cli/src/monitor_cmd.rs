@@ -123,6 +123,11 @@ pub struct MonitorArgs {
     /// Thresholds file from `monitor calibrate` (default: none, residuals only).
     #[arg(long, value_name = "T.json")]
     pub thresholds: Option<PathBuf>,
+    /// The model's stated uncertainty (JSON: `coulomb_nm`, `viscous_nms` per joint, a
+    /// `payload` {mass_kg, offset_m, radius_m}): each torque threshold grows by the bound of
+    /// what it explains along the log (docs/fdi.md). Needs --thresholds.
+    #[arg(long, value_name = "U.json")]
+    pub uncertainty: Option<PathBuf>,
     /// Output folder.
     #[arg(long, required = true)]
     pub out: Option<PathBuf>,
@@ -213,6 +218,7 @@ fn monitor(a: MonitorArgs) -> Result<()> {
         gain_per_s: a.arm.gain.unwrap_or(MonitorConfig::default().gain_per_s),
         csv_every: a.csv_every,
         input_hold: a.arm.input_hold,
+        uncertainty: a.uncertainty.clone(),
     };
     let out = a.out.clone().unwrap_or_default();
     // Streams the residuals into a staging file of the output folder: whole or not at all.

@@ -43,6 +43,7 @@ pub mod scenarios;
 pub mod sensitivity;
 pub mod series;
 pub mod spec;
+pub mod sweep;
 pub mod writer;
 
 mod arm;

@@ -197,10 +197,14 @@ pub fn time_series(title: &str, x_label: &str, panels: &[Panel]) -> Result<Strin
 
 /// The shared time axis: from where the data starts (no padding on the left) to the padded end.
 fn time_span(panels: &[Panel]) -> (f64, f64) {
+    // The data and the vertical lines: a line is drawn where it says, even outside the data.
     let times = || {
-        panels
-            .iter()
-            .flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)))
+        panels.iter().flat_map(|p| {
+            p.series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|q| q.0))
+                .chain(p.vlines.iter().map(|m| m.at))
+        })
     };
     let (a, b) = span(times());
     let lo = times().fold(f64::INFINITY, f64::min);

@@ -628,6 +628,7 @@ pub fn markdown(rep: &Reproduction, rows: &[Row]) -> String {
     s.push_str(&real_arms(rep));
     s.push_str(&crate::reliability::section(&rep.reliability));
     s.push_str(&crate::sensitivity::section(&rep.sensitivity));
+    s.push_str(&crate::sweep::section(rep.sweep.as_ref().map(|(r, _)| r)));
     let mut names: Vec<&String> = rep.outputs.keys().collect();
     names.sort_by_key(|n| {
         (

@@ -23,6 +23,9 @@ pub struct Reproduction {
     pub reliability: Outputs,
     /// How the paper's results move with the assumed robot figures ([`crate::sensitivity`]).
     pub sensitivity: Outputs,
+    /// The committed uncertainty sweep ([`crate::sweep`]) and its files, if there is one: it
+    /// is rendered, not run again (hours of simulated operation).
+    pub sweep: Option<(crate::sweep::SweepResult, Vec<(String, Vec<u8>)>)>,
 }
 
 impl Reproduction {
@@ -85,6 +88,7 @@ pub fn run_all(ro: &RunOptions) -> Result<Reproduction> {
         outputs,
         reliability,
         sensitivity: sensitivity.context("sensitivity to the assumed robot figures")?,
+        sweep: crate::sweep::committed(&crate::repo_root()).context("the committed sweep")?,
     })
 }
 
@@ -106,6 +110,9 @@ pub fn reproduce(dir: &Path, ro: &RunOptions, no_csv: bool) -> Result<Vec<String
                 files.push((path, bytes));
             }
         }
+    }
+    if let Some((_, sweep)) = &rep.sweep {
+        files.extend(sweep.iter().map(|(f, b)| (format!("sweep/{f}"), b.clone())));
     }
     files.push((
         "summary.json".to_string(),

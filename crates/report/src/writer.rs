@@ -23,8 +23,9 @@ fn kind_of(meta: &std::fs::Metadata) -> &'static str {
     }
 }
 
-/// Refuses an output folder that exists and is not a folder (a file, a device, a FIFO, …).
-fn check_out_dir(dir: &Path) -> Result<()> {
+/// Refuses an output folder that exists and is not a folder (a file, a device, a FIFO, …):
+/// [`write_set`]'s first check, for a caller that computes for long before it writes.
+pub fn check_out_dir(dir: &Path) -> Result<()> {
     check_existing(dir, true)
 }
 

@@ -345,3 +345,57 @@ fn three_shards_in_separate_processes_merge_to_the_unsharded_campaign() {
     ]);
     assert_one_line_error(&o, &["4/3"]);
 }
+
+/// `sweep`: a small sweep of the paper's arm end to end (the files, the points, the wall time),
+/// and bad sweep files refused in one line naming the field, with nothing written.
+#[test]
+fn a_small_sweep_end_to_end_and_bad_sweeps_refused() {
+    let dir = scratch("sweep");
+    let spec = |levels: &str, hours: &str| {
+        format!(
+            r#"{{"arms": [{{"name": "5R", "robot": "{}", "campaign": "{}"}}],
+                "sweep": {{"levels": {levels}, "multipliers": [0.3, 1.0], "faulty_runs": 4,
+                  "fault_free_hours": {hours}, "task_duration_s": 5.0,
+                  "task": {{"amplitude_deg": 10.0, "move_s": [0.5, 1.0], "hold_s": [0.5, 1.0]}}}}}}"#,
+            fixture("sirts.json"),
+            fixture("campaigns/reference.json")
+        )
+    };
+    let good = dir.join("good.json");
+    std::fs::write(&good, spec("[0.05]", "[0.002]")).unwrap();
+    let out = dir.join("out");
+    let s = json_of(&ftarm(&[
+        "sweep",
+        "--spec",
+        good.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--json",
+    ]));
+    let level = &s["arms"][0]["levels"][0];
+    assert_eq!(level["faulty_runs"], 4);
+    assert_eq!(level["fault_free_runs"], 2); // ⌈7.2 s / 5 s⌉
+    assert_eq!(level["adaptive"].as_array().unwrap().len(), 2);
+    for f in ["summary.json", "table.md", "roc-5r.svg"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    for (name, text, needle) in [
+        ("level", spec("[1.5]", "[0.002]"), "levels"),
+        ("hours", spec("[0.05]", "[0.002, 1.0]"), "fault_free_hours"),
+        ("budget", spec("[0.05]", "[1e9]"), "fault_free_hours"),
+    ] {
+        let p = dir.join(format!("{name}.json"));
+        std::fs::write(&p, text).unwrap();
+        let out = dir.join(format!("out-{name}"));
+        let o = ftarm(&[
+            "sweep",
+            "--spec",
+            p.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_one_line_error(&o, &[needle]);
+        assert!(!out.exists(), "{name}");
+    }
+}

@@ -761,3 +761,100 @@ fn the_input_hold_is_chosen_and_kept_with_the_thresholds() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// `--uncertainty`: the MuJoCo UR5 world carrying a 2 kg payload the model lacks. With the
+/// thresholds calibrated on the two nominal logs the payload log alarms; with the same
+/// thresholds plus the adaptive bound of a stated uncertainty (the friction and a payload up to
+/// 2 kg, 10 cm out along the tool axis) it does not, and a stuck torque still does. The
+/// uncertainty goes into the summary; without thresholds it is refused in one line.
+#[test]
+fn a_stated_uncertainty_quiets_a_payload_the_model_lacks_but_not_a_fault() {
+    let dir = scratch("mujoco-uncertainty");
+    let meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("logs/mujoco/mujoco_ur5.json")).unwrap(),
+    )
+    .unwrap();
+    let map = meta["columns"]["commanded"].as_str().unwrap();
+    let robot = fixture("robots/ur5.json");
+    let th = dir.join("T.json");
+    let (a, b) = (
+        fixture("logs/mujoco/ur5_nominal_a.csv"),
+        fixture("logs/mujoco/ur5_nominal_b.csv"),
+    );
+    json_of(&ftarm(&[
+        "monitor",
+        "calibrate",
+        "--log",
+        &a,
+        &b,
+        "--columns",
+        map,
+        "--robot",
+        &robot,
+        "--block",
+        "0.05",
+        "--margin",
+        "4",
+        "--out",
+        th.to_str().unwrap(),
+        "--json",
+    ]));
+    let unc = dir.join("U.json");
+    std::fs::write(
+        &unc,
+        r#"{"coulomb_nm": [1.5, 1.5, 1.5, 0.28, 0.28, 0.28],
+            "viscous_nms": [3.0, 3.0, 3.0, 0.56, 0.56, 0.56],
+            "payload": {"mass_kg": 2.0, "offset_m": [0, 0, 0.10], "radius_m": 0.04}}"#,
+    )
+    .unwrap();
+    let run = |name: &str, log: &str, with: bool| {
+        let log = fixture(&format!("logs/mujoco/{log}"));
+        let mut args = vec![
+            "--robot",
+            &robot,
+            "--log",
+            &log,
+            "--columns",
+            map,
+            "--thresholds",
+            th.to_str().unwrap(),
+        ];
+        if with {
+            args.extend_from_slice(&["--uncertainty", unc.to_str().unwrap()]);
+        }
+        monitor(name, &args).0
+    };
+    let alarms = |s: &serde_json::Value| s["alarms"].as_array().unwrap().len();
+    let without = run("payload-without", "ur5_payload_a.csv", false);
+    assert!(
+        alarms(&without) > 0,
+        "the payload alone alarms without the bound"
+    );
+    assert!(without.get("uncertainty").is_none());
+    let with = run("payload-with", "ur5_payload_a.csv", true);
+    assert_eq!(alarms(&with), 0, "{:?}", with["alarms"]);
+    assert_eq!(with["uncertainty"]["payload"]["mass_kg"], 2.0);
+    let stuck = run("stuck-with", "ur5_stuck_torque.csv", true);
+    assert!(
+        alarms(&stuck) > 0,
+        "a stuck torque is still seen through the bound"
+    );
+    // Without thresholds the bound has nothing to widen.
+    let out = dir.join("refused");
+    let log = fixture("logs/mujoco/ur5_payload_a.csv");
+    let o = ftarm(&[
+        "monitor",
+        "--robot",
+        &robot,
+        "--log",
+        &log,
+        "--columns",
+        map,
+        "--uncertainty",
+        unc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, &["--uncertainty", "--thresholds"]);
+    assert!(!out.exists());
+}

@@ -60,8 +60,8 @@ use crate::error::{Context, ReportError, Result, bail};
 use ftarm_fdi::momentum::{DEFAULT_ENCODER_HORIZON_S, DEFAULT_GAIN_PER_S};
 use ftarm_fdi::replay::observe_samples;
 use ftarm_fdi::{
-    InputHold, InputLevel, MomentumAlarm, MomentumChannel, MomentumMonitor, MomentumOptions,
-    MomentumThresholds, replay_samples,
+    InputHold, InputLevel, MomentumAlarm, MomentumBound, MomentumChannel, MomentumMonitor,
+    MomentumOptions, MomentumThresholds, MomentumUncertainty, replay_samples,
 };
 use ftarm_kinematics::Robot;
 use ftarm_log::{InputKind, LogError, Row, Samples};
@@ -84,6 +84,9 @@ pub struct MonitorConfig {
     /// else linear (a measured torque is a sampled signal). A thresholds file calibrated with
     /// another hold is refused: its thresholds hold for its observer only.
     pub input_hold: Option<InputHold>,
+    /// The stated model uncertainty (a [`MomentumUncertainty`] JSON): the torque channels'
+    /// adaptive bound ([`ftarm_fdi::momentum_bound`]) on top of the thresholds, which it needs.
+    pub uncertainty: Option<PathBuf>,
 }
 
 impl Default for MonitorConfig {
@@ -94,6 +97,7 @@ impl Default for MonitorConfig {
             gain_per_s: DEFAULT_GAIN_PER_S,
             csv_every: 1,
             input_hold: None,
+            uncertainty: None,
         }
     }
 }
@@ -148,6 +152,9 @@ pub struct MonitorSummary {
     pub observer: MomentumOptions,
     /// Persistence [samples], if thresholds are given.
     pub persistence: Option<usize>,
+    /// The stated uncertainty of the adaptive bound, if one was given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<MomentumUncertainty>,
     /// Every alarm, in time order.
     pub alarms: Vec<MomentumAlarm>,
     /// RMS of r_j [N·m] per joint.
@@ -227,6 +234,31 @@ fn observer_options(
         );
     }
     Ok(t.observer.clone())
+}
+
+/// The adaptive bound of `cfg.uncertainty`, if given: refused without thresholds (the bound is
+/// added to them) and for another arm's joints.
+fn stated_bound(
+    robot: &Robot,
+    cfg: &MonitorConfig,
+    th: Option<&MomentumThresholds>,
+    opts: &MomentumOptions,
+) -> Result<Option<(MomentumBound, MomentumUncertainty)>> {
+    let Some(path) = &cfg.uncertainty else {
+        return Ok(None);
+    };
+    if th.is_none() {
+        bail!(
+            "--uncertainty {}: needs --thresholds (the adaptive bound is added to the thresholds)",
+            path.display()
+        );
+    }
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
+    let unc: MomentumUncertainty =
+        serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
+    let b = MomentumBound::new(robot, &unc, &opts.gain_per_s)
+        .with_context(|| format!("{}", path.display()))?;
+    Ok(Some((b, unc)))
 }
 
 /// The `--input-hold` word of a hold.
@@ -345,6 +377,7 @@ fn replay_into<W: std::io::Write>(
     level: InputLevel,
     th: Option<&MomentumThresholds>,
     opts: &MomentumOptions,
+    bound: Option<MomentumBound>,
     rec: &mut Recorder<W>,
 ) -> Result<Vec<MomentumAlarm>> {
     let mut obs = arm.observer(level, opts)?;
@@ -355,6 +388,9 @@ fn replay_into<W: std::io::Write>(
         return Ok(Vec::new());
     };
     let mut mon = MomentumMonitor::new(obs, &th.channels(), th.persistence)?;
+    if let Some(b) = bound {
+        mon = mon.with_bound(b)?;
+    }
     Ok(replay_samples(samples, &mut mon, &mut sink)
         .map_err(log_first)?
         .alarms)
@@ -378,6 +414,7 @@ struct Replayed<W> {
 
 /// Opens the log, replays it into `out` (the residuals CSV) and summarises.
 fn replay_log<W: std::io::Write>(
+    robot: &Robot,
     robot_path: &Path,
     arm: &MonitoredArm,
     src: &LogSource,
@@ -391,9 +428,11 @@ fn replay_log<W: std::io::Write>(
         None => None,
     };
     let opts = observer_options(cfg, th.as_ref(), arm.joints().len())?;
+    let bound = stated_bound(robot, cfg, th.as_ref(), &opts)?;
     let mut rec = Recorder::new(arm.joints(), out, cfg.csv_every)?;
     let mut watch = Watch::new(samples, src.max_samples);
-    let alarms = match replay_into(arm, &mut watch, level, th.as_ref(), &opts, &mut rec) {
+    let (bound, stated) = bound.unzip();
+    let alarms = match replay_into(arm, &mut watch, level, th.as_ref(), &opts, bound, &mut rec) {
         Err(ReportError::Log(e)) => return Err(ReportError::Log(e)),
         r => r.with_context(|| format!("{}", src.path.display()))?,
     };
@@ -407,6 +446,7 @@ fn replay_log<W: std::io::Write>(
         format,
         th.as_ref(),
         opts,
+        stated.as_ref(),
         alarms,
         &recorded,
     );
@@ -436,7 +476,7 @@ pub fn run_monitor(
     cfg: &MonitorConfig,
 ) -> Result<MonitorRun> {
     let arm = MonitoredArm::new(robot, robot_path, cfg.torque_model.as_deref())?;
-    let r = replay_log(robot_path, &arm, src, cfg, Vec::new())?;
+    let r = replay_log(robot, robot_path, &arm, src, cfg, Vec::new())?;
     let (summary, mut files) = monitor_files(&r.summary, r.th.as_ref(), &r.recorded)?;
     files.insert(2, ("residuals.csv".into(), r.recorded.csv));
     let headline = headline(&summary);
@@ -473,7 +513,7 @@ pub fn monitor_into(
     let arm = MonitoredArm::new(robot, robot_path, cfg.torque_model.as_deref())?;
     let set = crate::writer::StagedSet::begin(out, &MONITOR_FILES)?;
     let csv = set.create("residuals.csv")?;
-    let r = replay_log(robot_path, &arm, src, cfg, csv)?;
+    let r = replay_log(robot, robot_path, &arm, src, cfg, csv)?;
     r.recorded
         .csv
         .sync_all()
@@ -501,6 +541,7 @@ fn summarise<S: Samples, W>(
     format: LogFormat,
     th: Option<&MomentumThresholds>,
     observer: MomentumOptions,
+    stated: Option<&MomentumUncertainty>,
     alarms: Vec<MomentumAlarm>,
     rec: &Recorded<W>,
 ) -> MonitorSummary {
@@ -524,6 +565,7 @@ fn summarise<S: Samples, W>(
         thresholds: th.map(|t| [t.torque.clone(), t.encoder.clone()]),
         observer,
         persistence: th.map(|t| t.persistence),
+        uncertainty: stated.cloned(),
         alarms,
         residual_rms: rec.rms[..n].to_vec(),
         residual_peak: rec.peak[..n].to_vec(),
