@@ -25,7 +25,7 @@ pub struct Reproduction {
     pub sensitivity: Outputs,
     /// The committed uncertainty sweep ([`crate::sweep`]) and its files, if there is one: it
     /// is rendered, not run again (hours of simulated operation).
-    pub sweep: Option<(crate::sweep::SweepResult, Vec<(String, Vec<u8>)>)>,
+    pub sweep: Option<(crate::sweep::SweepResult, crate::sweep::Files)>,
 }
 
 impl Reproduction {

@@ -25,6 +25,9 @@ pub const SWEEP_FILE: &str = "fixtures/sweeps/uncertainty.json";
 /// Where `reproduce` finds the committed sweep, relative to the repository root.
 pub const COMMITTED: &str = "docs/reproduction/sweep";
 
+/// A folder's files, each a name and its bytes.
+pub type Files = Vec<(String, Vec<u8>)>;
+
 /// The false-alarm rate a user reads the curves at [1/h].
 const FA_PER_HOUR: f64 = 1.0;
 
@@ -123,7 +126,7 @@ pub fn run(file: &SweepFile, root: &Path, quiet: bool) -> Result<SweepResult> {
 }
 
 /// The files of a sweep's folder: `summary.json`, `table.md`, `roc-<arm>.svg`.
-pub fn files(r: &SweepResult) -> Result<Vec<(String, Vec<u8>)>> {
+pub fn files(r: &SweepResult) -> Result<Files> {
     let mut v = vec![
         ("summary.json".to_string(), serde_json::to_vec_pretty(r)?),
         ("table.md".to_string(), table(r).into_bytes()),
@@ -139,7 +142,7 @@ fn svg_name(a: &SweepArm) -> String {
 }
 
 /// The committed sweep (`root/COMMITTED/summary.json`), if there is one, with its files.
-pub fn committed(root: &Path) -> Result<Option<(SweepResult, Vec<(String, Vec<u8>)>)>> {
+pub fn committed(root: &Path) -> Result<Option<(SweepResult, Files)>> {
     let path = root.join(COMMITTED).join("summary.json");
     if !path.is_file() {
         return Ok(None);
@@ -247,11 +250,13 @@ fn best_cell(l: &LevelSweep, curve: &[SweepPoint]) -> String {
     match LevelSweep::best_within(curve, resolvable(l)) {
         None => "none".to_string(),
         Some(p) => format!(
-            "{:.1} % (m = {}; {} / {} ms)",
+            "{:.1} % (m = {}; {} / {} ms; {} FA, ≤ {:.2}/h)",
             100.0 * p.detection_rate(),
             p.multiplier,
             ms(p.delay_median_s),
-            ms(p.delay_p95_s)
+            ms(p.delay_p95_s),
+            p.false_alarms,
+            p.false_alarms_upper95_per_hour
         ),
     }
 }
@@ -278,7 +283,7 @@ pub fn section(r: Option<&SweepResult>) -> String {
          the level's stated uncertainty (docs/fdi.md). The best detection rate of the effective \
          faults with the false alarms' 95 % upper bound at most {FA_PER_HOUR} per hour, or, \
          where a level's fault-free hours cannot show that rate, with no false alarm seen (the \
-         bound column) (median / p95 delay):\n\n",
+         limit column) (m; median / p95 delay; the false alarms seen and their 95 % bound):\n\n",
         sw.faulty_runs,
         sw.task_duration_s,
         sw.task.amplitude_deg,
@@ -288,7 +293,7 @@ pub fn section(r: Option<&SweepResult>) -> String {
         sw.task.hold_s[1],
     );
     s.push_str(
-        "| arm | level | fault-free h | FA/h bound | fixed | adaptive |\n|---|---|---|---|---|---|\n",
+        "| arm | level | fault-free h | FA/h limit | fixed | adaptive |\n|---|---|---|---|---|---|\n",
     );
     for a in &r.arms {
         for l in &a.levels {
@@ -324,4 +329,55 @@ pub fn section(r: Option<&SweepResult>) -> String {
          committed one is `docs/reproduction/sweep`).\n\n",
     );
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The committed sweep renders back to the committed files byte for byte (its SVGs and
+    /// table are those of its summary), and its section names the 95 % bound of every best cell.
+    #[test]
+    fn the_committed_sweep_is_its_own_summary_rendered() {
+        let root = crate::repo_root();
+        let (r, files) = committed(&root).unwrap().expect("docs/reproduction/sweep");
+        for (name, bytes) in &files {
+            let on_disk = std::fs::read(root.join(COMMITTED).join(name)).unwrap();
+            assert!(on_disk == *bytes, "{name} differs from its rendering");
+        }
+        let rows: usize = r
+            .arms
+            .iter()
+            .flat_map(|a| &a.levels)
+            .map(|l| l.fixed.len() + l.adaptive.len())
+            .sum();
+        assert_eq!(table(&r).lines().count(), rows + 2);
+        let s = section(Some(&r));
+        let cells = r.arms.iter().map(|a| a.levels.len()).sum::<usize>();
+        assert!(s.matches("/h)").count() >= cells, "{s}");
+        assert!(section(None).contains("cargo xtask sweep"));
+    }
+
+    /// A best cell is the highest detection rate within the limit; none when nothing is.
+    #[test]
+    fn the_best_point_is_within_the_limit() {
+        let p = |m: f64, det: usize, ub: f64| SweepPoint {
+            multiplier: m,
+            detected_effective: det,
+            effective: 10,
+            detected: det,
+            faulty: 10,
+            delay_median_s: Some(0.002),
+            delay_p95_s: Some(0.004),
+            false_alarms: usize::from(ub > 1.0),
+            false_alarms_per_hour: ub / 2.0,
+            false_alarms_upper95_per_hour: ub,
+        };
+        let curve = [p(0.5, 10, 50.0), p(1.0, 9, 0.9), p(2.0, 7, 0.9)];
+        assert_eq!(
+            LevelSweep::best_within(&curve, 1.0).unwrap().multiplier,
+            1.0
+        );
+        assert!(LevelSweep::best_within(&curve[..1], 1.0).is_none());
+    }
 }
