@@ -31,6 +31,8 @@
 use crate::error::{DynamicsError, Result};
 use nalgebra::{Dim, Matrix3, Vector3};
 
+pub(crate) mod lanes;
+
 /// A placement rotation that is a signed permutation (every DH/MDH twist that is a multiple of
 /// 90°): (P·v)_a = sign_a·v[col_a].
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -105,6 +105,6 @@ pub use gravity::gravity;
 pub use integrate::{DormandPrince, DormandPrinceOptions, Integrator, Rk4, StepStats};
 pub use model::{ABA_MIN_DOF, Data, FIXED_SIZES, ForwardAlgorithm, Model};
 pub use momentum::{MomentumTerms, momentum_terms};
-pub use rnea::{coriolis_torque, nonlinear_effects, rnea};
+pub use rnea::{coriolis_torque, nonlinear_effects, rnea, rnea_rows};
 pub use sim::{RK4_STABILITY_LIMIT, Sample, SimOptions, SimulatedArm, TimeSeries, simulate};
 pub use torque_model::{JointFriction, JointTorqueFile, TorqueModel, TorqueModelFile};

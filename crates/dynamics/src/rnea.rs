@@ -53,6 +53,81 @@ pub fn rnea<'a>(
     &data.tau
 }
 
+/// Inverse dynamics of T states at once: τ of each row of the row-major T × n `q` [rad], `qd`
+/// [rad/s], `qdd` [rad/s²] into the same row of `tau` [N·m] (a whole log, a batch from Python).
+///
+/// The numbers of [`rnea`] row by row: bit for bit where every placement is a signed
+/// permutation (DH and MDH arms, the UR5, the Panda), to rounding otherwise. Groups of
+/// `kernel::lanes::W` rows run the Newton–Euler passes side by side on lane arrays, which the
+/// compiler vectorises; the last T mod W rows run [`rnea`]. Panics if the lengths are not
+/// T·n for one T.
+#[track_caller]
+pub fn rnea_rows(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) {
+    use kernel::lanes::{L, LaneWork, W, ne_passes};
+    let n = model.dof();
+    let len = tau.len();
+    assert!(
+        q.len() == len && qd.len() == len && qdd.len() == len && len.is_multiple_of(n),
+        "rnea_rows: lengths are not T·n"
+    );
+    if n == 0 {
+        return;
+    }
+    let groups = len / n / W;
+    let lanes = groups * W * n;
+    if groups > 0 {
+        let g = model.gravity();
+        let mut w = LaneWork::new(n);
+        let zero = L([0.0; W]);
+        let (mut sn, mut cs, mut vd, mut vdd, mut out) = (
+            vec![zero; n],
+            vec![zero; n],
+            vec![zero; n],
+            vec![zero; n],
+            vec![zero; n],
+        );
+        let (mut s1, mut c1) = (vec![0.0; W * n], vec![0.0; W * n]);
+        for ((qg, (qdg, qddg)), tg) in q[..lanes]
+            .chunks_exact(W * n)
+            .zip(qd.chunks_exact(W * n).zip(qdd.chunks_exact(W * n)))
+            .zip(tau[..lanes].chunks_exact_mut(W * n))
+        {
+            // One pass over the group's W·n angles (the same values as W passes of n).
+            kernel::sin_cos_all(qg, &mut s1, &mut c1);
+            for i in 0..W {
+                for j in 0..n {
+                    let k = i * n + j;
+                    sn[j].0[i] = s1[k];
+                    cs[j].0[i] = c1[k];
+                    vd[j].0[i] = qdg[k];
+                    vdd[j].0[i] = qddg[k];
+                }
+            }
+            ne_passes(&model.links, &mut w, &g, (&sn, &cs), (&vd, &vdd), &mut out);
+            for i in 0..W {
+                for j in 0..n {
+                    tg[i * n + j] = out[j].0[i];
+                }
+            }
+        }
+    }
+    for (((qr, qdr), qddr), tr) in q[lanes..]
+        .chunks_exact(n)
+        .zip(qd[lanes..].chunks_exact(n))
+        .zip(qdd[lanes..].chunks_exact(n))
+        .zip(tau[lanes..].chunks_exact_mut(n))
+    {
+        tr.copy_from_slice(rnea(model, data, qr, qdr, qddr).as_slice());
+    }
+}
+
 /// Nonlinear effects C(θ, θ̇)·θ̇ + g(θ) [N·m] (RNEA with θ̈ = 0), written into `data.nle`.
 #[track_caller]
 pub fn nonlinear_effects<'a>(

@@ -9,7 +9,7 @@ use crate::robot::Robot;
 use ftarm_dynamics::{
     Data, DynamicsError, DynamicsOptions, FaultEffects, FaultSet, Model, SimOptions, SimulatedArm,
     aba as rs_aba, coriolis_matrix, crba as rs_crba, forward_dynamics as rs_fd,
-    gravity as rs_gravity, nonlinear_effects, rnea as rs_rnea, state_derivative as rs_sd,
+    gravity as rs_gravity, nonlinear_effects, rnea_rows, state_derivative as rs_sd,
 };
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
@@ -29,6 +29,9 @@ struct Batch<'a, const A: usize> {
     rows: [Rows<'a>; A],
     /// Whether every value must be finite (checked per chunk, before its states run).
     check_finite: bool,
+    /// Whether the function takes a chunk's rows at once (row-major, as `rnea_rows`) rather
+    /// than one state per call.
+    per_chunk: bool,
 }
 
 impl<const A: usize> Batch<'_, A> {
@@ -93,6 +96,14 @@ where
         None
     };
     let upto = stop.as_ref().map_or(count, |(k, _)| *k);
+    if batch.per_chunk {
+        let args = std::array::from_fn(|a| {
+            let w = batch.rows[a].width;
+            &batch.rows[a].data[first * w..(first + upto) * w]
+        });
+        f(model, data, args, &mut out[..upto * width])?;
+        return stop.map_or(Ok(()), |(_, e)| Err(e));
+    }
     for (i, o) in out[..upto * width].chunks_exact_mut(width).enumerate() {
         let k = first + i;
         f(
@@ -151,6 +162,7 @@ fn batch<'a, const A: usize>(
     named: [(&'static str, &'a In<'_>); A],
     n: usize,
     check_finite: bool,
+    per_chunk: bool,
 ) -> PyResult<Batch<'a, A>> {
     let rs: Vec<Rows<'a>> = named
         .iter()
@@ -165,6 +177,7 @@ fn batch<'a, const A: usize>(
         names: named.map(|(nm, _)| nm),
         rows,
         check_finite,
+        per_chunk,
     })
 }
 
@@ -180,7 +193,7 @@ where
     F: Fn(&Model, &mut Data, [&[f64]; A], &mut [f64]) -> Result<(), DynamicsError> + Sync,
 {
     let n = robot.dof();
-    let b = batch(named, n, check_finite)?;
+    let b = batch(named, n, check_finite, false)?;
     let out = each_row(py, robot, &b, n, f)?;
     out_rows(py, out, b.states(), b.rows[0].stacked)
 }
@@ -196,7 +209,7 @@ where
     F: Fn(&Model, &mut Data, [&[f64]; A], &mut [f64]) -> Result<(), DynamicsError> + Sync,
 {
     let n = robot.dof();
-    let b = batch(named, n, true)?;
+    let b = batch(named, n, true, false)?;
     let out = each_row(py, robot, &b, n * n, f)?;
     out_mats(py, out, b.states(), n, n, b.rows[0].stacked)
 }
@@ -225,10 +238,14 @@ pub fn rnea(
     qdd: In<'_>,
 ) -> PyResult<Py<PyAny>> {
     let named = [("q", &q), ("qd", &qd), ("qdd", &qdd)];
-    vec_out(py, robot, named, true, |m, d, [q, qd, qdd], o| {
-        o.copy_from_slice(rs_rnea(m, d, q, qd, qdd).as_slice());
+    let n = robot.dof();
+    let b = batch(named, n, true, true)?;
+    // Whole chunks through the stacked kernel (several states per packed instruction).
+    let out = each_row(py, robot, &b, n, |m, d, [q, qd, qdd], o| {
+        rnea_rows(m, d, q, qd, qdd, o);
         Ok(())
-    })
+    })?;
+    out_rows(py, out, b.states(), b.rows[0].stacked)
 }
 
 /// Nonlinear effects C(q, q̇)·q̇ + g(q) [N·m] (RNEA with q̈ = 0).
@@ -377,6 +394,7 @@ pub fn state_derivative(
         rows: [xs, vs],
         // The kernel checks its inputs itself (and names them).
         check_finite: false,
+        per_chunk: false,
     };
     let mut effects = FaultEffects::nominal(n);
     set.effects_at(t, &mut effects);

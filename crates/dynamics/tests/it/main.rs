@@ -12,4 +12,5 @@ mod instances;
 mod momentum;
 mod real_robots;
 mod rigid_body;
+mod rnea_rows;
 mod simulation;
