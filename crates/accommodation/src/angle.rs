@@ -1,12 +1,8 @@
 //! Small helpers on angles [rad] and on lexicographic (primary, secondary) comparisons.
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::TAU;
 
-/// `a` wrapped into (−π, π].
-pub(crate) fn wrap_pi(a: f64) -> f64 {
-    let w = a.rem_euclid(TAU);
-    if w > PI { w - TAU } else { w }
-}
+pub(crate) use ftarm_kinematics::wrap_pi;
 
 /// A representative `a + 2πk` inside `[lo, hi]` (the one nearest to `a`), if any.
 pub(crate) fn representative_in(a: f64, lo: f64, hi: f64) -> Option<f64> {
@@ -66,6 +62,7 @@ pub(crate) fn nearest_turn(a: f64, lo: f64, hi: f64, reference: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     #[test]
     fn representative_and_clamp() {

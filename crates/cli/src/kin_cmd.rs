@@ -9,7 +9,7 @@
 use crate::cli_util;
 use anyhow::{Context, Result, bail};
 use ftarm_kinematics::workspace::{self, Lock, Sampling, Workspace, WorkspaceOptions};
-use ftarm_kinematics::{ClosedIkSolutions, Robot, Sirts5r};
+use ftarm_kinematics::{ClosedIkSolutions, Robot, Sirts5r, wrap_pi};
 use nalgebra::{Isometry3, Matrix4, Vector3};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -252,16 +252,6 @@ fn fk(a: &FkArgs) -> Result<()> {
         outln!("OUTSIDE the limits of joint(s) {violations:?}");
     }
     Ok(())
-}
-
-/// An angle wrapped into (−π, π] [rad].
-fn wrap_pi(v: f64) -> f64 {
-    let w = (v + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-    if w <= -std::f64::consts::PI {
-        w + std::f64::consts::TAU
-    } else {
-        w
-    }
 }
 
 fn join(v: impl Iterator<Item = f64>, digits: usize) -> String {

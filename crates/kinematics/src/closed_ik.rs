@@ -319,7 +319,9 @@ pub(crate) fn rotation_angle(m: &Matrix3<f64>) -> f64 {
     (0.5 * skew.norm()).atan2(0.5 * (m.trace() - 1.0))
 }
 
-fn wrap_pi(v: f64) -> f64 {
+/// `v` wrapped into (−π, π] [rad]: the one angle of (−π, π] that differs from `v` by a multiple
+/// of 2π (π itself for an odd multiple of π).
+pub fn wrap_pi(v: f64) -> f64 {
     let w = (v + PI).rem_euclid(std::f64::consts::TAU) - PI;
     if w == -PI { PI } else { w }
 }

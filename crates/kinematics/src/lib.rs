@@ -41,7 +41,7 @@ pub mod urdf;
 pub mod workspace;
 
 pub use chain::{Chain, Joint, Limits};
-pub use closed_ik::{Base, ClosedIkOptions, ClosedIkSolution, ClosedIkSolutions, Elbow};
+pub use closed_ik::{Base, ClosedIkOptions, ClosedIkSolution, ClosedIkSolutions, Elbow, wrap_pi};
 pub use error::{KinematicsError, Result};
 pub use numeric_ik::{IkData, IkOptions, IkReport, TaskAxes};
 pub use robot::{Actuator, LinkInertia, Loaded, Robot, RobotFile, UrdfRobotFile, load};

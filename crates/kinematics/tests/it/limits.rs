@@ -81,3 +81,24 @@ fn wrap_into_finds_the_nearest_equivalent_inside() {
     assert!((j4.excess((-40f64).to_radians()) - 5f64.to_radians()).abs() < 1e-12);
     assert_eq!(j4.excess(0.0), 0.0);
 }
+
+proptest::proptest! {
+    #![proptest_config(crate::common::seeded(256))]
+    /// `wrap_pi` lands in (−π, π] and moves its angle by whole turns only.
+    #[test]
+    fn wrap_pi_lands_in_the_half_open_turn(v in -1.0e4..1.0e4f64) {
+        let w = ftarm_kinematics::wrap_pi(v);
+        proptest::prop_assert!(w > -PI && w <= PI, "{v} → {w}");
+        let turns = (v - w) / TAU;
+        proptest::prop_assert!((turns - turns.round()).abs() < 1e-9, "{v} → {w}");
+    }
+}
+
+#[test]
+fn wrap_pi_sends_both_ends_of_the_turn_to_pi() {
+    use ftarm_kinematics::wrap_pi;
+    assert_eq!(wrap_pi(PI), PI);
+    assert_eq!(wrap_pi(-PI), PI);
+    assert_eq!(wrap_pi(0.0), 0.0);
+    assert!((wrap_pi(3.0 * PI) - PI).abs() < 1e-12);
+}
