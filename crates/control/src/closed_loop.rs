@@ -24,6 +24,7 @@
 
 use crate::design::Design;
 use crate::error::{ControlError, Result};
+use crate::linalg::check_vector;
 use crate::observer::{DiscreteObserver, ObserverState};
 use ftarm_dynamics::{FaultSet, SimOptions, SimulatedArm};
 use nalgebra::{DMatrix, DVector};
@@ -260,21 +261,7 @@ impl Controller {
     ) -> Result<Self> {
         let design: Arc<Design> = design.into();
         let n = design.dof();
-        if y0.len() != n {
-            return Err(ControlError::Dimension {
-                what: "y0".to_owned(),
-                expected_rows: n,
-                expected_cols: 1,
-                rows: y0.len(),
-                cols: 1,
-            });
-        }
-        if let Some(v) = y0.iter().find(|v| !v.is_finite()) {
-            return Err(ControlError::NonFinite {
-                what: "y0".to_owned(),
-                value: *v,
-            });
-        }
+        check_vector("y0", y0, n)?;
         let (observer, dt) = match implementation {
             Implementation::Discrete => {
                 (design.digital.observer.clone(), design.digital.observer.dt)
@@ -331,21 +318,7 @@ impl Controller {
     pub fn set_reference(&mut self, q_r: &[f64], qd_r: &[f64], v_ff: &[f64]) -> Result<()> {
         let n = self.k.nrows();
         for (what, v) in [("q_r", q_r), ("qd_r", qd_r), ("v_ff", v_ff)] {
-            if v.len() != n {
-                return Err(ControlError::Dimension {
-                    what: what.to_owned(),
-                    expected_rows: n,
-                    expected_cols: 1,
-                    rows: v.len(),
-                    cols: 1,
-                });
-            }
-            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-                return Err(ControlError::NonFinite {
-                    what: what.to_owned(),
-                    value: *x,
-                });
-            }
+            check_vector(what, v, n)?;
         }
         let op = &self.design.op;
         let r = self.reference.get_or_insert_with(|| Reference {

@@ -54,6 +54,27 @@ impl Scalar for Complex<f64> {
     }
 }
 
+/// `Err(Dimension)` naming `what` unless `v` has `n` entries, then `Err(NonFinite)` naming it
+/// at its first entry that is NaN or infinite.
+pub(crate) fn check_vector(what: &str, v: &[f64], n: usize) -> Result<()> {
+    if v.len() != n {
+        return Err(ControlError::Dimension {
+            what: what.to_owned(),
+            expected_rows: n,
+            expected_cols: 1,
+            rows: v.len(),
+            cols: 1,
+        });
+    }
+    match v.iter().find(|x| !x.is_finite()) {
+        Some(x) => Err(ControlError::NonFinite {
+            what: what.to_owned(),
+            value: *x,
+        }),
+        None => Ok(()),
+    }
+}
+
 /// `Err(NonFinite)` naming `what` when an entry of `m` is NaN or infinite.
 pub fn check_finite<T: Scalar>(what: &str, m: &DMatrix<T>) -> Result<()> {
     match m.iter().find(|v| !v.finite()) {

@@ -35,6 +35,7 @@
 
 use crate::arm::Arm;
 use crate::error::{ControlError, Result};
+use crate::linalg;
 use crate::operating_point::OperatingPoint;
 use ftarm_dynamics::{
     Data, Model, coriolis_matrix, coriolis_torque, gravity, inertia_derivatives,
@@ -183,24 +184,8 @@ pub fn linearise(arm: &Arm, q0: &[f64], qd0: &[f64], v0: &[f64]) -> Result<Linea
 
 /// q̇0 and v0 have n finite entries.
 fn check_vectors(n: usize, qd0: &[f64], v0: &[f64]) -> Result<()> {
-    for (what, v) in [("qd0", qd0), ("v0", v0)] {
-        if v.len() != n {
-            return Err(ControlError::Dimension {
-                what: what.to_owned(),
-                expected_rows: n,
-                expected_cols: 1,
-                rows: v.len(),
-                cols: 1,
-            });
-        }
-        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-            return Err(ControlError::NonFinite {
-                what: what.to_owned(),
-                value: *x,
-            });
-        }
-    }
-    Ok(())
+    linalg::check_vector("qd0", qd0, n)?;
+    linalg::check_vector("v0", v0, n)
 }
 
 /// ∂(C(θ, θ̇0)·θ̇0)/∂θ at θ0 by central differences, step [`CORIOLIS_FD_STEP`]·max(|θ_j|, 1).

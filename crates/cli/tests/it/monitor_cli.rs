@@ -606,21 +606,23 @@ fn bad_bags_give_one_line_and_write_nothing() {
     }
 }
 
-/// The alarms through the command, on the project's MuJoCo logs of a UR5 (a CSV with the
-/// column map of `mujoco_ur5.json`, the commanded torque as the input): thresholds calibrated on
-/// the two nominal logs, then the torque-loss log of joint 2 (onset 0.5 s). The first alarm is
-/// on that joint's torque channel, after the onset; alarms.csv lists the summary's alarms. The
-/// margin is 4 (thresholds 5× the largest block maximum): with the default 0.1, thresholds from
-/// 2 s of these noise-free logs are exceeded on a third trajectory before the onset (wrist 2 at
-/// 1.01×). Per-case delays on every MuJoCo log are docs/fdi.md's, not this test's.
-#[test]
-fn an_injected_fault_raises_an_alarm_naming_its_joint_and_channel() {
-    let dir = scratch("mujoco");
+/// The MuJoCo UR5 logs' metadata, the commanded-torque column map, the robot file, and
+/// thresholds calibrated on the two nominal logs (margin 4, see below) into `dir/T.json`, with
+/// the calibration's summary.
+fn mujoco_thresholds(
+    dir: &Path,
+) -> (
+    serde_json::Value,
+    String,
+    String,
+    PathBuf,
+    serde_json::Value,
+) {
     let meta: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(fixture("logs/mujoco/mujoco_ur5.json")).unwrap(),
     )
     .unwrap();
-    let map = meta["columns"]["commanded"].as_str().unwrap();
+    let map = meta["columns"]["commanded"].as_str().unwrap().to_string();
     let robot = fixture("robots/ur5.json");
     let th = dir.join("T.json");
     let (a, b) = (
@@ -634,7 +636,7 @@ fn an_injected_fault_raises_an_alarm_naming_its_joint_and_channel() {
         &a,
         &b,
         "--columns",
-        map,
+        &map,
         "--robot",
         &robot,
         "--block",
@@ -645,6 +647,21 @@ fn an_injected_fault_raises_an_alarm_naming_its_joint_and_channel() {
         th.to_str().unwrap(),
         "--json",
     ]));
+    (meta, map, robot, th, c)
+}
+
+/// The alarms through the command, on the project's MuJoCo logs of a UR5 (a CSV with the
+/// column map of `mujoco_ur5.json`, the commanded torque as the input): thresholds calibrated on
+/// the two nominal logs, then the torque-loss log of joint 2 (onset 0.5 s). The first alarm is
+/// on that joint's torque channel, after the onset; alarms.csv lists the summary's alarms. The
+/// margin is 4 (thresholds 5× the largest block maximum): with the default 0.1, thresholds from
+/// 2 s of these noise-free logs are exceeded on a third trajectory before the onset (wrist 2 at
+/// 1.01×). Per-case delays on every MuJoCo log are docs/fdi.md's, not this test's.
+#[test]
+fn an_injected_fault_raises_an_alarm_naming_its_joint_and_channel() {
+    let dir = scratch("mujoco");
+    let (meta, map, robot, th, c) = mujoco_thresholds(&dir);
+    let map = map.as_str();
     assert_eq!(c["thresholds"]["joints"][1], "shoulder_lift_joint");
     let case = &meta["logs"]["ur5_torque_loss.csv"];
     let log = fixture("logs/mujoco/ur5_torque_loss.csv");
@@ -770,35 +787,8 @@ fn the_input_hold_is_chosen_and_kept_with_the_thresholds() {
 #[test]
 fn a_stated_uncertainty_quiets_a_payload_the_model_lacks_but_not_a_fault() {
     let dir = scratch("mujoco-uncertainty");
-    let meta: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(fixture("logs/mujoco/mujoco_ur5.json")).unwrap(),
-    )
-    .unwrap();
-    let map = meta["columns"]["commanded"].as_str().unwrap();
-    let robot = fixture("robots/ur5.json");
-    let th = dir.join("T.json");
-    let (a, b) = (
-        fixture("logs/mujoco/ur5_nominal_a.csv"),
-        fixture("logs/mujoco/ur5_nominal_b.csv"),
-    );
-    json_of(&ftarm(&[
-        "monitor",
-        "calibrate",
-        "--log",
-        &a,
-        &b,
-        "--columns",
-        map,
-        "--robot",
-        &robot,
-        "--block",
-        "0.05",
-        "--margin",
-        "4",
-        "--out",
-        th.to_str().unwrap(),
-        "--json",
-    ]));
+    let (_, map, robot, th, _) = mujoco_thresholds(&dir);
+    let map = map.as_str();
     let unc = dir.join("U.json");
     std::fs::write(
         &unc,
