@@ -86,7 +86,7 @@ def main():
 
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())} (1, 5, 15 min); python {platform.python_version()}")
-    print(f"ftarm {ftarm.__version__}; robot {robot.name}, n = {robot.n}")
+    print(f"ftarm {ftarm.__version__} (stacked kernel on {ftarm.SIMD}); robot {robot.name}, n = {robot.n}")
     rows = []
 
     if pin is not None:

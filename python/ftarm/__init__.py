@@ -12,6 +12,6 @@ shape raises :class:`ShapeError` (a ``ValueError``) naming the argument and the 
 
 from ._ftarm import *  # noqa: F401,F403  (the native module; see __init__.pyi)
 from ._ftarm import __all__ as _native_all
-from ._ftarm import __version__
+from ._ftarm import SIMD, __version__
 
 __all__ = list(_native_all)

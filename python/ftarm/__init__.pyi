@@ -7,6 +7,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __version__: str
+SIMD: str
+"""The vectors the stacked ``rnea`` runs on here, chosen at import: ``"avx2"`` (four f64 per
+instruction) where the CPU has it, else ``"sse2"``, or ``"baseline"`` off x86-64. The numbers
+are the same on each, bit for bit."""
 __all__: list[str]
 
 F64 = NDArray[np.float64]

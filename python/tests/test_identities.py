@@ -156,8 +156,9 @@ def test_parallel_stack_equals_the_sequential_one():
     H = ftarm.crba(robot, q)
     assert H.shape == (3000, 6, 6)
     np.testing.assert_array_equal(H[1234], ftarm.crba(robot, q[1234]))
-    # The stacked rnea (lanes of four states, chunks over threads, 2999 = a remainder of three)
-    # is the single call's, bit for bit.
+
+    # The stacked rnea (lanes of four states on ftarm.SIMD's vectors, chunks over threads,
+    # 2999 = a remainder of three) is the single call's, bit for bit.
     qdd = RNG.normal(size=(2999, 6))
     tau = ftarm.rnea(robot, q[:2999], qd[:2999], qdd)
     for k in (0, 1, 255, 256, 1234, 2995, 2996, 2998):

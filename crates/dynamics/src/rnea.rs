@@ -61,7 +61,13 @@ pub fn rnea<'a>(
 /// `kernel::lanes::W` rows run the Newton–Euler passes side by side on lane arrays, which the
 /// compiler vectorises; the last T mod W rows run [`rnea`]. Panics if the lengths are not
 /// T·n for one T.
+///
+/// Always inlined, so that a caller compiled for wider vectors (a `#[target_feature(enable =
+/// "avx2")]` wrapper behind a runtime check, as the Python binding has) gets the kernel
+/// compiled for them too. No fused multiply-add is ever formed (Rust does not contract), so
+/// every instruction set gives the same numbers.
 #[track_caller]
+#[inline(always)]
 pub fn rnea_rows(
     model: &Model,
     data: &mut Data,

@@ -242,10 +242,46 @@ pub fn rnea(
     let b = batch(named, n, true, true)?;
     // Whole chunks through the stacked kernel (several states per packed instruction).
     let out = each_row(py, robot, &b, n, |m, d, [q, qd, qdd], o| {
-        rnea_rows(m, d, q, qd, qdd, o);
+        rnea_rows_widest(m, d, q, qd, qdd, o);
         Ok(())
     })?;
     out_rows(py, out, b.states(), b.rows[0].stacked)
+}
+
+/// The widest vectors this CPU has for the stacked kernel: "avx2" (four f64 per instruction)
+/// where the CPU reports it at run time, else the baseline "sse2" (two) every x86-64 has, or
+/// "baseline" on other architectures. Exposed to Python as `ftarm.SIMD`.
+pub fn widest_simd() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") {
+            return "avx2";
+        }
+        "sse2"
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    "baseline"
+}
+
+/// [`rnea_rows`] on the widest vectors this CPU has ([`widest_simd`]): the same numbers bit for
+/// bit on each (`rnea_rows` forms no fused multiply-add), 1.5–2× faster with AVX2 on the
+/// Panda (docs/python.md § Speed). A wheel is built for baseline x86-64, so the wider kernel is
+/// chosen at run time rather than at build time (numpy dispatches the same way).
+fn rnea_rows_widest(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], o: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the one requirement of calling a `#[target_feature]` function is that the
+        // CPU has the feature, checked on the line above.
+        return unsafe { rnea_rows_avx2(m, d, q, qd, qdd, o) };
+    }
+    rnea_rows(m, d, q, qd, qdd, o);
+}
+
+/// `rnea_rows` (always inlined) compiled with AVX2 enabled.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn rnea_rows_avx2(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], o: &mut [f64]) {
+    rnea_rows(m, d, q, qd, qdd, o);
 }
 
 /// Nonlinear effects C(q, q̇)·q̇ + g(q) [N·m] (RNEA with q̈ = 0).

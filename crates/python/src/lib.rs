@@ -63,5 +63,6 @@ fn _ftarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m.add_function(f)?;
     }
     m.setattr("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.setattr("SIMD", dynamics::widest_simd())?;
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! The Newton–Euler passes of [`super::ne_passes`] on `W` states side by side: every scalar is
 //! an array of `W` lanes, one per state, so that the compiler's packed instructions (SSE2: two
-//! f64 at once) do for several states what the scalar passes do for one. A stack of states (a
+//! f64 at once; AVX2, in a caller compiled for it: four) do for several states what the scalar
+//! passes do for one. A stack of states (a
 //! log, a batch from Python) has no dependence between its states, only within each.
 //!
 //! The operations are those of the scalar passes, in the same order, with no fused
