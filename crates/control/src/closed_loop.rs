@@ -169,55 +169,6 @@ impl Series {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
-
-    /// CSV with a header: `t, theta1…, theta_hat1…, theta_hat_dot1…, residual1…, v_cmd1…,
-    /// v_applied1…`; angles in degrees when `degrees` (speeds in °/s), radians otherwise.
-    pub fn to_csv(&self, degrees: bool) -> String {
-        let n = self.q.first().map_or(0, Vec::len);
-        let (au, su) = if degrees {
-            ("deg", "deg_s")
-        } else {
-            ("rad", "rad_s")
-        };
-        let f = if degrees {
-            180.0 / std::f64::consts::PI
-        } else {
-            1.0
-        };
-        let mut out = String::from("t_s");
-        for (name, unit) in [
-            ("theta", au),
-            ("y", au),
-            ("theta_hat", au),
-            ("theta_hat_dot", su),
-            ("residual", au),
-            ("v_cmd", "V"),
-            ("v_applied", "V"),
-        ] {
-            for j in 1..=n {
-                out.push_str(&format!(",{name}{j}_{unit}"));
-            }
-        }
-        out.push('\n');
-        for r in 0..self.len() {
-            out.push_str(&format!("{}", self.t[r]));
-            for (rows, scale) in [
-                (&self.q, f),
-                (&self.y, f),
-                (&self.theta_hat, f),
-                (&self.theta_hat_dot, f),
-                (&self.residual, f),
-                (&self.v_command, 1.0),
-                (&self.v_applied, 1.0),
-            ] {
-                for v in &rows[r] {
-                    out.push_str(&format!(",{}", v * scale));
-                }
-            }
-            out.push('\n');
-        }
-        out
-    }
 }
 
 /// The digital controller: observer + state feedback (+ integral action), in deviation

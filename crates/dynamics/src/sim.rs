@@ -522,26 +522,6 @@ impl TimeSeries {
     pub fn last(&self) -> Option<&Sample> {
         self.samples.last()
     }
-    /// CSV text: `t, q1…qn [rad], qd1…qdn [rad/s], v1…vn [V], tau1…taun [N·m], faults`
-    /// (faults joined by `; `).
-    pub fn to_csv(&self) -> String {
-        let n = self.samples.first().map_or(0, |s| s.q.len());
-        let mut out = String::from("t");
-        for (p, u) in [("q", "rad"), ("qd", "rad_s"), ("v", "V"), ("tau", "Nm")] {
-            for j in 1..=n {
-                out.push_str(&format!(",{p}{j}_{u}"));
-            }
-        }
-        out.push_str(",faults\n");
-        for s in &self.samples {
-            out.push_str(&format!("{}", s.t));
-            for v in s.q.iter().chain(&s.qd).chain(&s.v).chain(&s.tau) {
-                out.push_str(&format!(",{v}"));
-            }
-            out.push_str(&format!(",\"{}\"\n", s.faults.join("; ")));
-        }
-        out
-    }
 }
 
 /// Runs `arm` for `duration` [s], recording a sample every `output_dt` [s] (and at the end).

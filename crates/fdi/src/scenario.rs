@@ -124,7 +124,7 @@ impl Default for PaperRule {
     }
 }
 
-/// The recorded time series (radians inside; [`DetectionSeries::to_csv`] can write degrees).
+/// The recorded time series (radians inside).
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct DetectionSeries {
     /// Times [s].
@@ -163,67 +163,6 @@ impl DetectionSeries {
     /// Whether nothing was recorded.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
-    }
-
-    /// CSV with a header: `t_s`, then per joint θ, θ̂, r (degrees when `degrees`, radians
-    /// otherwise), τ̂_f, its threshold and the true fault torque [N·m], the innovation and its
-    /// threshold (same angle unit), the alarm flag (0/1), commanded and applied voltage [V].
-    pub fn to_csv(&self, degrees: bool) -> String {
-        let (au, f) = if degrees {
-            ("deg", 180.0 / std::f64::consts::PI)
-        } else {
-            ("rad", 1.0)
-        };
-        let n = self.theta.first().map_or(0, Vec::len);
-        let mut out = String::from("t_s");
-        let angle_cols = ["theta", "theta_hat", "residual"];
-        for name in angle_cols {
-            for j in 1..=n {
-                out.push_str(&format!(",{name}{j}_{au}"));
-            }
-        }
-        for (name, unit) in [
-            ("tau_f", "Nm"),
-            ("tau_threshold", "Nm"),
-            ("tau_f_true", "Nm"),
-            ("innovation", au),
-            ("innovation_threshold", au),
-            ("alarm", "flag"),
-            ("v_cmd", "V"),
-            ("v_applied", "V"),
-        ] {
-            for j in 1..=n {
-                out.push_str(&format!(",{name}{j}_{unit}"));
-            }
-        }
-        out.push('\n');
-        for r in 0..self.len() {
-            out.push_str(&format!("{}", self.t[r]));
-            for (rows, s) in [
-                (&self.theta, f),
-                (&self.theta_hat, f),
-                (&self.residual, f),
-                (&self.tau_f, 1.0),
-                (&self.tau_threshold, 1.0),
-                (&self.tau_f_true, 1.0),
-                (&self.innovation, f),
-                (&self.innovation_threshold, f),
-            ] {
-                for v in &rows[r] {
-                    out.push_str(&format!(",{}", v * s));
-                }
-            }
-            for &a in &self.alarm[r] {
-                out.push_str(if a { ",1" } else { ",0" });
-            }
-            for rows in [&self.v_command, &self.v_applied] {
-                for v in &rows[r] {
-                    out.push_str(&format!(",{v}"));
-                }
-            }
-            out.push('\n');
-        }
-        out
     }
 }
 

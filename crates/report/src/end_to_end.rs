@@ -16,6 +16,8 @@
 //! The result is a serialisable [`ScenarioReport`] and the time series [`ScenarioSeries`].
 
 use crate::error::{Context, Result, bail};
+use crate::output::Table;
+use crate::series::{self, DEG, Quantity, Scalar};
 use ftarm_accommodation::fault_tolerance::{FaultTolerance, TaskSpace, fault_tolerance};
 use ftarm_accommodation::supervisor::{
     Brake, ControlLoop, Event, FaultDetector, Mode, NominalLoop, Supervisor, SupervisorOptions,
@@ -158,7 +160,7 @@ pub enum Phase {
     Settling,
 }
 
-/// The time series (radians inside; [`ScenarioSeries::to_csv`] can write degrees).
+/// The time series (radians inside; [`ScenarioSeries::table`] writes degrees).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ScenarioSeries {
     /// Time [s].
@@ -195,53 +197,51 @@ impl ScenarioSeries {
         self.t.is_empty()
     }
 
-    /// CSV with a header: `t_s, phase, theta1…, theta_ref1…, theta_dot1…, v_cmd1…, v_applied1…,
-    /// position_error_m, orientation_error_{unit}, alarm`; angles in degrees when `degrees`.
-    pub fn to_csv(&self, degrees: bool) -> String {
+    /// The series as a table: `t [s]`, per joint θ, θ_ref [deg], θ̇ [deg/s], commanded and
+    /// applied voltages [V], then the tool's position [m] and orientation [deg] errors, the
+    /// alarm (0/1) and the phase's name.
+    pub fn table(&self) -> Table {
         let n = self.q.first().map_or(0, Vec::len);
-        let (f, au, su) = if degrees {
-            (180.0 / std::f64::consts::PI, "deg", "deg_s")
-        } else {
-            (1.0, "rad", "rad_s")
-        };
-        let mut out = String::from("t_s,phase");
-        for (name, unit) in [
-            ("theta", au),
-            ("theta_ref", au),
-            ("theta_dot", su),
-            ("v_cmd", "V"),
-            ("v_applied", "V"),
-        ] {
-            for j in 1..=n {
-                out.push_str(&format!(",{name}{j}_{unit}"));
-            }
-        }
-        out.push_str(&format!(",position_error_m,orientation_error_{au},alarm\n"));
-        for r in 0..self.len() {
-            let phase = serde_json::to_value(self.phase[r])
+        let alarm: Vec<f64> = self.alarm.iter().map(|&a| f64::from(u8::from(a))).collect();
+        let mut t = series::table_with(
+            &self.t,
+            &[
+                Quantity::new("theta", "deg", &self.q, DEG),
+                Quantity::new("theta_ref", "deg", &self.q_ref, DEG),
+                Quantity::new("theta_dot", "deg/s", &self.qd, DEG),
+                Quantity::new("v_command", "V", &self.v_command, 1.0),
+                Quantity::new("v_applied", "V", &self.v_applied, 1.0),
+            ],
+            &[
+                Scalar {
+                    name: "position_error",
+                    unit: "m",
+                    values: &self.position_error,
+                    scale: 1.0,
+                },
+                Scalar {
+                    name: "orientation_error",
+                    unit: "deg",
+                    values: &self.orientation_error,
+                    scale: DEG,
+                },
+                Scalar {
+                    name: "alarm",
+                    unit: "flag",
+                    values: &alarm,
+                    scale: 1.0,
+                },
+            ],
+            n,
+        );
+        let phase = self.phase.iter().map(|p| {
+            serde_json::to_value(p)
                 .ok()
                 .and_then(|v| v.as_str().map(str::to_owned))
-                .unwrap_or_default();
-            out.push_str(&format!("{},{}", self.t[r], phase));
-            for (rows, s) in [
-                (&self.q, f),
-                (&self.q_ref, f),
-                (&self.qd, f),
-                (&self.v_command, 1.0),
-                (&self.v_applied, 1.0),
-            ] {
-                for v in &rows[r] {
-                    out.push_str(&format!(",{}", v * s));
-                }
-            }
-            out.push_str(&format!(
-                ",{},{},{}\n",
-                self.position_error[r],
-                self.orientation_error[r] * f,
-                u8::from(self.alarm[r])
-            ));
-        }
-        out
+                .unwrap_or_default()
+        });
+        t.push_text_column("phase", phase.collect());
+        t
     }
 }
 
@@ -983,8 +983,10 @@ mod tests {
             .map(|(_, p)| *p)
             .collect();
         assert_eq!(rep.reduced_poles, expected);
-        // The CSV has one row per sample and a header.
-        assert_eq!(s.to_csv(true).lines().count(), s.len() + 1);
+        // The table has a row per sample, the phase's name last.
+        let table = s.table();
+        assert_eq!(table.rows.len(), s.len());
+        assert_eq!(table.text[0].1[0], "healthy");
     }
 
     #[test]

@@ -39,13 +39,17 @@ impl Summary {
     }
 }
 
-/// A numeric table, one header per column, written as CSV.
+/// A numeric table, one header per column, written as CSV; text columns (a phase, a list of
+/// active faults) follow the numeric ones. Every CSV the scenarios write goes through here, so
+/// quoting is the `csv` crate's and numbers print one way (Rust's shortest round-trip form).
 #[derive(Debug, Clone, Default)]
 pub struct Table {
     /// Column names, with units in brackets: `t [s]`, `theta1 [deg]`.
     pub header: Vec<String>,
     /// Rows, each as long as `header`.
     pub rows: Vec<Vec<f64>>,
+    /// Text columns after the numeric ones: name and one cell per row.
+    pub text: Vec<(String, Vec<String>)>,
 }
 
 impl Table {
@@ -53,8 +57,16 @@ impl Table {
     pub fn new(header: Vec<String>) -> Self {
         Self {
             header,
-            rows: Vec::new(),
+            ..Self::default()
         }
+    }
+
+    /// Appends a text column, one cell per row pushed so far. Panics when the cell count
+    /// differs from the row count (a bug here, not data).
+    #[track_caller]
+    pub fn push_text_column(&mut self, name: &str, cells: Vec<String>) {
+        assert_eq!(cells.len(), self.rows.len(), "text column length");
+        self.text.push((name.to_string(), cells));
     }
 
     /// Appends one row. Panics when its length differs from the header's (a bug here, not data).
@@ -67,9 +79,10 @@ impl Table {
     /// The table as CSV text.
     pub fn to_csv(&self) -> Result<Vec<u8>> {
         let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(&self.header)?;
-        for r in &self.rows {
-            w.write_record(r.iter().map(|x| format!("{x}")))?;
+        w.write_record(self.header.iter().chain(self.text.iter().map(|(h, _)| h)))?;
+        for (k, r) in self.rows.iter().enumerate() {
+            let numbers = r.iter().map(|x| format!("{x}"));
+            w.write_record(numbers.chain(self.text.iter().map(|(_, c)| c[k].clone())))?;
         }
         w.into_inner()
             .map_err(|e| crate::error::ReportError::Io(e.into_error()))
@@ -203,6 +216,23 @@ pub fn round_all(v: &[f64], digits: i32) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_table_is_quoted_by_the_csv_crate_and_reads_back() {
+        let mut t = Table::new(vec!["t [s]".into(), "x1 [m]".into()]);
+        t.push(vec![0.0, 1e-7]);
+        t.push(vec![0.5, f64::NAN]);
+        t.push_text_column("faults", vec![String::new(), "a, \"b\"; c".into()]);
+        let text = String::from_utf8(t.to_csv().unwrap()).unwrap();
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        assert_eq!(r.headers().unwrap(), vec!["t [s]", "x1 [m]", "faults"]);
+        let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0][1].parse::<f64>().unwrap(), 1e-7);
+        assert_eq!(&rows[0][2], "");
+        assert!(rows[1][1].parse::<f64>().unwrap().is_nan());
+        assert_eq!(&rows[1][2], "a, \"b\"; c");
+    }
 
     #[test]
     fn round_off_noise_prints_the_same_whatever_its_sign() {

@@ -58,26 +58,72 @@ pub struct Quantity<'a> {
     pub scale: f64,
 }
 
+impl<'a> Quantity<'a> {
+    /// `rows` named `name`, in `unit` once multiplied by `scale`.
+    pub fn new(name: &'a str, unit: &'a str, rows: &'a [Vec<f64>], scale: f64) -> Self {
+        Self {
+            name,
+            unit,
+            rows,
+            scale,
+        }
+    }
+}
+
 /// Radians to degrees, for [`Quantity::scale`].
 pub const DEG: f64 = 180.0 / std::f64::consts::PI;
 
+/// One recorded scalar: a value per tick.
+#[derive(Debug, Clone, Copy)]
+pub struct Scalar<'a> {
+    /// Column name in CSVs (`position_error`).
+    pub name: &'a str,
+    /// Unit after scaling.
+    pub unit: &'a str,
+    /// The data, one value per tick.
+    pub values: &'a [f64],
+    /// Multiplier applied for output.
+    pub scale: f64,
+}
+
+/// Rows of 0/1 for rows of flags (an alarm per joint per tick), as a [`Quantity`] takes them.
+pub fn flags(rows: &[Vec<bool>]) -> Vec<Vec<f64>> {
+    rows.iter()
+        .map(|r| r.iter().map(|&a| f64::from(u8::from(a))).collect())
+        .collect()
+}
+
 /// A CSV table: `t [s]`, then for each quantity one column per joint, `name_j [unit]`.
 pub fn table(t: &[f64], quantities: &[Quantity<'_>], n: usize) -> Table {
+    table_with(t, quantities, &[], n)
+}
+
+/// [`table`], then one column per scalar, `name [unit]`. A missing value is written NaN.
+pub fn table_with(
+    t: &[f64],
+    quantities: &[Quantity<'_>],
+    scalars: &[Scalar<'_>],
+    n: usize,
+) -> Table {
     let mut header = vec!["t [s]".to_string()];
     for q in quantities {
         for j in 1..=n {
             header.push(format!("{}{j} [{}]", q.name, q.unit));
         }
     }
+    header.extend(scalars.iter().map(|s| format!("{} [{}]", s.name, s.unit)));
     let mut table = Table::new(header);
     for (k, &tk) in t.iter().enumerate() {
-        let mut row = Vec::with_capacity(1 + quantities.len() * n);
+        let mut row = Vec::with_capacity(1 + quantities.len() * n + scalars.len());
         row.push(tk);
         for q in quantities {
             let r = q.rows.get(k);
             for j in 0..n {
                 row.push(r.and_then(|r| r.get(j)).map_or(f64::NAN, |v| v * q.scale));
             }
+        }
+        for s in scalars {
+            row.push(s.values.get(k).map_or(f64::NAN, |v| v * s.scale));
         }
         table.push(row);
     }

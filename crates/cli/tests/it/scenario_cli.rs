@@ -270,13 +270,9 @@ fn accommodation_scenario_end_to_end() {
     );
     // The CSV: a header and one row per recorded tick, with the phase column.
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
-    assert!(
-        csv.lines()
-            .next()
-            .unwrap()
-            .starts_with("t_s,phase,theta1_deg")
-    );
-    assert!(csv.lines().count() > 5000 && csv.contains(",reconfiguring,"));
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with("t [s],theta1 [deg]") && header.ends_with(",alarm [flag],phase"));
+    assert!(csv.lines().count() > 5000 && csv.contains(",reconfiguring\n"));
     for svg in [
         "end_to_end_angles.svg",
         "end_to_end_voltages.svg",

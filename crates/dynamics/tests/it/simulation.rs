@@ -461,9 +461,6 @@ fn simulate_records_at_the_output_rate() {
         assert_eq!(smp.v[2], if stuck { 5.0 } else { 1.0 }, "t = {}", smp.t);
         assert_eq!(smp.faults.len(), usize::from(stuck));
     }
-    let csv = s.to_csv();
-    assert_eq!(csv.lines().count(), 12);
-    assert!(csv.starts_with("t,q1_rad"));
 }
 
 #[test]

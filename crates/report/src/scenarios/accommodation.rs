@@ -537,7 +537,7 @@ fn end_to_end(scn: &Scenario, out: &mut Outputs) -> Result<()> {
     let lock_at = scn.file.accommodation.as_ref().map(|p| p.lock_at);
     say_end_to_end(&run.report, lock_at, out);
     put_end_to_end(&run.report, out)?;
-    out.text("timeseries.csv", || run.series.to_csv(true));
+    out.csv("timeseries.csv", || run.series.table())?;
     let marks = marks(&run);
     angles_plot(scn, &run, &marks, out)?;
     voltages_plot(scn, &run, &marks, out)?;

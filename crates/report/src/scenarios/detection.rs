@@ -6,7 +6,7 @@
 use crate::RunOptions;
 use crate::error::{Context, Result, bail};
 use crate::faults::to_dynamics;
-use crate::output::{Outputs, round, round_all};
+use crate::output::{Outputs, Table, round, round_all};
 use crate::plot::{self, Mark, Stroke};
 use crate::scenarios::operating_point::control_options;
 use crate::series::{self, Curve, DEG, Quantity};
@@ -14,8 +14,8 @@ use crate::spec::Scenario;
 use ftarm_control::Arm;
 use ftarm_dynamics::Fault;
 use ftarm_fdi::{
-    DetectionOptions, DetectionReport, DetectionRun, MonitorOptions, NoiseOptions, RuleSpec,
-    detection_scenario,
+    DetectionOptions, DetectionReport, DetectionRun, DetectionSeries, MonitorOptions, NoiseOptions,
+    RuleSpec, detection_scenario,
 };
 use plotters::style::RGBColor;
 
@@ -191,10 +191,35 @@ fn say_detection(out: &mut Outputs, r: &DetectionReport, j: usize) {
     ));
 }
 
+/// The recorded series as a table: `t [s]`, then per joint θ, θ̂, r [deg], τ̂_f, its threshold
+/// and the true fault torque [N·m], the innovation and its threshold [deg], the alarm (0/1),
+/// commanded and applied voltages [V].
+pub fn series_table(s: &DetectionSeries) -> Table {
+    let n = s.theta.first().map_or(0, Vec::len);
+    let alarm = series::flags(&s.alarm);
+    series::table(
+        &s.t,
+        &[
+            Quantity::new("theta", "deg", &s.theta, DEG),
+            Quantity::new("theta_hat", "deg", &s.theta_hat, DEG),
+            Quantity::new("residual", "deg", &s.residual, DEG),
+            Quantity::new("tau_f", "N·m", &s.tau_f, 1.0),
+            Quantity::new("tau_threshold", "N·m", &s.tau_threshold, 1.0),
+            Quantity::new("tau_f_true", "N·m", &s.tau_f_true, 1.0),
+            Quantity::new("innovation", "deg", &s.innovation, DEG),
+            Quantity::new("innovation_threshold", "deg", &s.innovation_threshold, DEG),
+            Quantity::new("alarm", "flag", &alarm, 1.0),
+            Quantity::new("v_command", "V", &s.v_command, 1.0),
+            Quantity::new("v_applied", "V", &s.v_applied, 1.0),
+        ],
+        n,
+    )
+}
+
 /// Adds the detection CSV and plots to `out` (shared with the pipeline scenario).
 pub fn plots(out: &mut Outputs, run: &DetectionRun, n: usize, limits: &[f64]) -> Result<()> {
     let r = &run.report;
-    out.text("timeseries.csv", || run.series.to_csv(true));
+    out.csv("timeseries.csv", || series_table(&run.series))?;
     let mut marks = vec![Mark::new(
         format!("fault at {} s", r.fault_time),
         r.fault_time,

@@ -6,11 +6,12 @@
 use crate::RunOptions;
 use crate::arm;
 use crate::error::{Context, Result, bail};
-use crate::output::{Outputs, round, round_all};
+use crate::output::{Outputs, Table, round, round_all};
 use crate::plot::{self, Mark, Panel, Posture, Series, Stroke};
+use crate::series::{self, Quantity};
 use crate::spec::Scenario;
 use ftarm_dynamics::scenario::{FreeFallOptions, FreeFallReport, free_fall};
-use ftarm_dynamics::{Integrator, Model, StopOptions};
+use ftarm_dynamics::{Integrator, Model, Sample, StopOptions, TimeSeries};
 use ftarm_fmea::FaultLink;
 use serde_json::json;
 use std::sync::Arc;
@@ -67,7 +68,7 @@ pub fn run(scn: &Scenario, ro: &RunOptions) -> Result<Outputs> {
     let report: FreeFallReport = free_fall(&model, &opts).context("free-fall simulation")?;
     let mut out = Outputs::new(&scn.file.name, scn.file.kind.as_str(), ro.render);
     put_report(&report, &mut out);
-    put_cases(&report, &mut out);
+    put_cases(&report, &mut out)?;
     postures_figure(scn, &report, &mut out)?;
     angles_figure(scn, &report, &mut out)?;
     Ok(out)
@@ -92,14 +93,41 @@ fn put_report(report: &FreeFallReport, out: &mut Outputs) {
     out.summary.put("mechanical_stops", report.stops, "");
 }
 
+/// A simulated series as a table: `t [s]`, per joint q [rad], q̇ [rad/s], the motor voltage [V]
+/// and torque [N·m], then the active faults (joined by `; `).
+pub fn series_table(s: &TimeSeries) -> Table {
+    let n = s.samples.first().map_or(0, |x| x.q.len());
+    let column = |f: fn(&Sample) -> &Vec<f64>| s.samples.iter().map(|x| f(x).clone()).collect();
+    let (q, qd, v, tau): (Vec<_>, Vec<_>, Vec<_>, Vec<_>) = (
+        column(|x| &x.q),
+        column(|x| &x.qd),
+        column(|x| &x.v),
+        column(|x| &x.tau),
+    );
+    let t: Vec<f64> = s.samples.iter().map(|x| x.t).collect();
+    let mut table = series::table(
+        &t,
+        &[
+            Quantity::new("q", "rad", &q, 1.0),
+            Quantity::new("qd", "rad/s", &qd, 1.0),
+            Quantity::new("v", "V", &v, 1.0),
+            Quantity::new("tau", "N·m", &tau, 1.0),
+        ],
+        n,
+    );
+    let faults = s.samples.iter().map(|x| x.faults.join("; ")).collect();
+    table.push_text_column("faults", faults);
+    table
+}
+
 /// Each case (friction model, nominal or faulty): its series, its end, its headline.
-fn put_cases(report: &FreeFallReport, out: &mut Outputs) {
+fn put_cases(report: &FreeFallReport, out: &mut Outputs) -> Result<()> {
     let fj = report.faulty_joint; // 1-based
     let mut cases = Vec::new();
     for c in &report.cases {
         let name = c.friction.name();
         let tag = if c.faulty { "faulty" } else { "nominal" };
-        out.text(&format!("{name}_{tag}.csv"), || c.series.to_csv());
+        out.csv(&format!("{name}_{tag}.csv"), || series_table(&c.series))?;
         cases.push(json!({
             "label": c.label,
             "friction": name,
@@ -119,6 +147,7 @@ fn put_cases(report: &FreeFallReport, out: &mut Outputs) {
         ));
     }
     out.summary.put("cases", cases, "");
+    Ok(())
 }
 
 /// Fig. 3: the postures at the end, nominal solid and faulty dashed, over the start.
@@ -232,4 +261,50 @@ fn angles_figure(scn: &Scenario, report: &FreeFallReport, out: &mut Outputs) -> 
             )
         },
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_series_table_reads_back_bit_for_bit() {
+        let sample = |t: f64, x: f64, faults: &[&str]| Sample {
+            t,
+            q: vec![x, -x / 3.0],
+            qd: vec![1e-300, -0.0],
+            v: vec![24.0, x * 1e7],
+            tau: vec![std::f64::consts::PI, -x],
+            faults: faults.iter().map(|s| s.to_string()).collect(),
+        };
+        let s = TimeSeries {
+            samples: vec![
+                sample(0.0, 0.1, &[]),
+                sample(0.001, 1.0 / 7.0, &["J3 stuck at 5 V", "J1, cut"]),
+            ],
+        };
+        let csv = series_table(&s).to_csv().unwrap();
+        let mut r = csv::Reader::from_reader(csv.as_slice());
+        let header: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
+        assert_eq!(header[..3], ["t [s]", "q1 [rad]", "q2 [rad]"]);
+        assert_eq!(header.last().unwrap(), "faults");
+        for (row, want) in r.records().map(Result::unwrap).zip(&s.samples) {
+            let got: Vec<f64> = (0..9).map(|i| row[i].parse().unwrap()).collect();
+            let flat: Vec<f64> = std::iter::once(want.t)
+                .chain(
+                    want.q
+                        .iter()
+                        .chain(&want.qd)
+                        .chain(&want.v)
+                        .chain(&want.tau)
+                        .copied(),
+                )
+                .collect();
+            assert_eq!(
+                got.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                flat.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            );
+            assert_eq!(&row[9], want.faults.join("; "));
+        }
+    }
 }
