@@ -23,7 +23,7 @@ use ftarm_control::{Arm, ClosedLoop, Design, DesignOptions, LoopOptions, design,
 use ftarm_dynamics::{
     Data, DynamicsOptions, FaultEffects, Model, aba, crba, forward_dynamics, rnea, state_derivative,
 };
-use ftarm_fdi::{MonitorOptions, MonitoredLoop, NoiseOptions};
+use ftarm_fdi::{MonitorOptions, MonitoredLoop, NoiseOptions, stats};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -113,7 +113,7 @@ fn median_ns(mut f: impl FnMut(usize)) -> f64 {
     }
     let per_call = WARM_UP.as_secs_f64() / warm.max(1) as f64;
     let batch = ((BATCH_TIME.as_secs_f64() / per_call) as u64).clamp(1, 10_000_000);
-    let mut times: Vec<f64> = (0..BATCHES)
+    let times: Vec<f64> = (0..BATCHES)
         .map(|_| {
             let t = Instant::now();
             for _ in 0..batch {
@@ -122,8 +122,8 @@ fn median_ns(mut f: impl FnMut(usize)) -> f64 {
             t.elapsed().as_secs_f64() * 1e9 / batch as f64
         })
         .collect();
-    times.sort_by(f64::total_cmp);
-    times[BATCHES / 2]
+    // The one median of the workspace (fdi's quantile); BATCHES > 0, so there is one.
+    stats::quantile(&times, 0.5).unwrap_or(f64::NAN)
 }
 
 /// Seeded states within the limits: (θ, θ̇, v, τ).
