@@ -196,7 +196,7 @@ fn check_resume(a: &CampaignArgs, out: &Path, spec: &ftarm_fdi::CampaignSpec) ->
     if !a.resume {
         return Ok(());
     }
-    let spec_path = out.join(ftarm_fdi::runner::SPEC_FILE);
+    let spec_path = out.join(ftarm_fdi::layout::SPEC_FILE);
     if let Ok(text) = std::fs::read_to_string(&spec_path) {
         let old: serde_json::Value = serde_json::from_str(&text)
             .with_context(|| format!("--resume: {}", spec_path.display()))?;
@@ -299,7 +299,7 @@ fn check_campaign_out(a: &CampaignArgs, out: &Path, spec: &CampaignSpec) -> Resu
         if done > 0 {
             anyhow::bail!(
                 "campaign: {} already holds {done} runs; pass --resume to continue it, or use another --out",
-                out.join(ftarm_fdi::runner::RUNS_FILE).display()
+                out.join(ftarm_fdi::layout::RUNS_FILE).display()
             );
         }
     }
@@ -397,7 +397,7 @@ fn merge(m: &MergeArgs) -> Result<()> {
         robot: robot.unwrap_or_default(),
         runs_file: m
             .out
-            .join(ftarm_fdi::runner::RUNS_FILE)
+            .join(ftarm_fdi::layout::RUNS_FILE)
             .display()
             .to_string(),
         executed_runs: merged.records.len(),
@@ -503,14 +503,14 @@ fn merged_files(
         .filter_map(|(name, bytes)| bytes.map(|b| (name.to_string(), b)))
         .collect();
     files.push((
-        ftarm_fdi::runner::SPEC_FILE.to_string(),
+        ftarm_fdi::layout::SPEC_FILE.to_string(),
         serde_json::to_string_pretty(&merged.spec)?.into_bytes(),
     ));
     files.push((
-        ftarm_fdi::shard::SHARD_FILE.to_string(),
+        ftarm_fdi::layout::SHARD_FILE.to_string(),
         serde_json::to_string_pretty(&Shard::WHOLE)?.into_bytes(),
     ));
-    files.push((ftarm_fdi::runner::RUNS_FILE.to_string(), runs.into_bytes()));
+    files.push((ftarm_fdi::layout::RUNS_FILE.to_string(), runs.into_bytes()));
     files.push((
         "summary.json".to_string(),
         serde_json::to_string_pretty(summary)?.into_bytes(),

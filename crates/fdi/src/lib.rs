@@ -57,6 +57,7 @@ pub mod decision;
 pub mod error;
 pub mod fault_observer;
 pub mod isolation;
+pub mod layout;
 pub mod momentum;
 pub mod momentum_bound;
 pub mod monitor;

@@ -8,8 +8,9 @@
 
 use crate::campaign::{ArmLimits, CampaignSpec, RunSpec};
 use crate::error::{FdiError, Result};
+use crate::layout::{RUNS_FILE, SHARD_FILE, SPEC_FILE};
 use crate::record::RunRecord;
-use crate::shard::{SHARD_FILE, Shard};
+use crate::shard::Shard;
 use rayon::prelude::*;
 use std::collections::BTreeSet;
 use std::fs::{File, OpenOptions};
@@ -17,11 +18,6 @@ use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// File name of the campaign spec in the output directory.
-pub const SPEC_FILE: &str = "spec.json";
-/// File name of the per-run records in the output directory.
-pub const RUNS_FILE: &str = "runs.jsonl";
 
 /// Most worker threads a campaign starts (each holds a simulated arm and its residual
 /// buffers); a larger `jobs` is refused with the number and the limit.

@@ -26,15 +26,12 @@
 
 use crate::campaign::CampaignSpec;
 use crate::error::{FdiError, Result, invalid};
+use crate::layout::{RUNS_FILE, SHARD_FILE, SPEC_FILE};
 use crate::record::RunRecord;
-use crate::runner::{RUNS_FILE, SPEC_FILE};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
-
-/// File name of the shard description in a shard's folder.
-pub const SHARD_FILE: &str = "shard.json";
 
 /// One of `count` disjoint slices of a campaign: the run ids `i` with `i mod count = index`.
 ///

@@ -4,7 +4,8 @@ use crate::common;
 
 use common::*;
 use ftarm_fdi::campaign::RunSpec;
-use ftarm_fdi::runner::{RUNS_FILE, SPEC_FILE, read_runs};
+use ftarm_fdi::layout::{RUNS_FILE, SPEC_FILE};
+use ftarm_fdi::runner::read_runs;
 use ftarm_fdi::{FaultLocation, FdiError, RunRecord, RunnerOptions, run_campaign};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};

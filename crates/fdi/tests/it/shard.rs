@@ -6,7 +6,7 @@ use crate::common;
 
 use common::*;
 use ftarm_fdi::campaign::RunSpec;
-use ftarm_fdi::runner::RUNS_FILE;
+use ftarm_fdi::layout::RUNS_FILE;
 use ftarm_fdi::{
     CampaignSpec, FdiError, RunRecord, RunnerOptions, Shard, merge_shards, run_campaign, summarise,
 };
