@@ -3,12 +3,14 @@ message (the one the CLI prints after 'error: '), and shape errors that name the
 the shape expected."""
 
 import json
+import os
+import subprocess
 
 import numpy as np
 import pytest
 
 import ftarm
-from conftest import ROBOTS
+from conftest import ROBOTS, ROOT
 
 CRATE_ERRORS = [
     "KinematicsError",
@@ -39,7 +41,7 @@ def test_missing_robot_file(tmp_path):
     path = tmp_path / "nope.json"
     with pytest.raises(ftarm.KinematicsError) as e:
         ftarm.Robot.from_file(path)
-    assert str(e.value).startswith(f"cannot read {path}: ")
+    assert str(e.value).startswith(f"robot file {path}: cannot read {path}: ")
     assert "\n" not in str(e.value)
 
 
@@ -48,7 +50,7 @@ def test_unknown_field_names_the_field(tmp_path):
     good["joints"][0]["lenght"] = 1.0
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(good))
-    with pytest.raises(ftarm.KinematicsError, match=r"^malformed robot description: unknown field `lenght`"):
+    with pytest.raises(ftarm.KinematicsError, match=r"^robot file \S*bad\.json: malformed robot description: unknown field `lenght`"):
         ftarm.Robot.from_file(path)
 
 
@@ -57,12 +59,12 @@ def test_invalid_value_names_joint_and_field(tmp_path):
     good["joints"][2]["link"]["mass"] = -1.0
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(good))
-    with pytest.raises(ftarm.KinematicsError, match=r"^joint 3: field 'link.mass'"):
+    with pytest.raises(ftarm.KinematicsError, match=r"^robot file \S*bad\.json: joint 3: field 'link.mass'"):
         ftarm.Robot.from_file(path)
 
 
 def test_bad_urdf_tip_lists_the_links():
-    with pytest.raises(ftarm.KinematicsError, match=r"^tip 'hand' is not a link of the URDF \(its links: "):
+    with pytest.raises(ftarm.KinematicsError, match=r"^URDF \S*ur5_robot\.urdf: tip 'hand' is not a link of the URDF \(its links: "):
         ftarm.Robot.from_urdf(ROBOTS / "ur5_robot.urdf", tip="hand")
 
 
@@ -136,3 +138,38 @@ def test_bad_fmea_names_the_row(tmp_path):
          "failure_mode": "m", "occurrence": 9, "severity": 1, "detection": 1}]}))
     with pytest.raises(ftarm.FmeaError, match="occurrence"):
         ftarm.Fmea.load(path)
+
+
+def bad_robot_files(tmp_path):
+    """(path, CLI arguments after the path) of robot files the loader refuses, one per cause."""
+    good = json.loads((ROBOTS / "puma560.json").read_text())
+    misspelt = json.loads(json.dumps(good))
+    misspelt["joints"][0]["lenght"] = 1.0
+    negative = json.loads(json.dumps(good))
+    negative["joints"][2]["link"]["mass"] = -1.0
+    files = [(tmp_path / "nope.json", [])]
+    for name, value in [("misspelt.json", misspelt), ("negative.json", negative)]:
+        (tmp_path / name).write_text(json.dumps(value))
+        files.append((tmp_path / name, []))
+    files.append((ROBOTS / "ur5_robot.urdf", ["--tip", "hand"]))
+    return files
+
+
+def test_a_bad_robot_file_gives_the_cli_line(tmp_path):
+    # The CLI's own binary, built by `cargo test --workspace` (which .ci/run runs first), or
+    # the one named by FTARM_BIN: the exception's text is the line it prints after "error: ".
+    exe = os.environ.get("FTARM_BIN") or str(ROOT / "target" / "debug" / "ftarm")
+    if not os.access(exe, os.X_OK):
+        pytest.skip(f"no ftarm binary at {exe} (cargo build -p ftarm-cli, or set FTARM_BIN)")
+    for path, extra in bad_robot_files(tmp_path):
+        args = [exe, "fk", "--robot", str(path), "--q", "0,0,0,0,0,0", *extra]
+        cli = subprocess.run(args, capture_output=True, text=True, timeout=60)
+        assert cli.returncode == 2, (path, cli.stderr)
+        line = cli.stderr.strip()
+        assert line.startswith("error: ") and "\n" not in line, line
+        with pytest.raises(ftarm.KinematicsError) as e:
+            if extra:
+                ftarm.Robot.from_urdf(path, tip=extra[1])
+            else:
+                ftarm.Robot.from_file(path)
+        assert str(e.value) == line[len("error: "):], path

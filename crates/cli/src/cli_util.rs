@@ -124,16 +124,8 @@ pub fn load_robot_in(path: &Path, chain: &ChainArgs) -> Result<ftarm_kinematics:
         base: chain.base.clone(),
         tip: chain.tip.clone(),
     };
-    let what = if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
-    {
-        "URDF"
-    } else {
-        "robot file"
-    };
     let loaded = ftarm_kinematics::load(path, &selection)
-        .with_context(|| format!("{what} {}", path.display()))?;
+        .with_context(|| ftarm_kinematics::load_label(path))?;
     if let Some(s) = &loaded.import {
         note(s.line());
     }

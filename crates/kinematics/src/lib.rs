@@ -44,6 +44,6 @@ pub use chain::{Chain, Joint, Limits};
 pub use closed_ik::{Base, ClosedIkOptions, ClosedIkSolution, ClosedIkSolutions, Elbow, wrap_pi};
 pub use error::{KinematicsError, Result};
 pub use numeric_ik::{IkData, IkOptions, IkReport, TaskAxes};
-pub use robot::{Actuator, LinkInertia, Loaded, Robot, RobotFile, UrdfRobotFile, load};
+pub use robot::{Actuator, LinkInertia, Loaded, Robot, RobotFile, UrdfRobotFile, load, load_label};
 pub use sirts5r::{Eq8Pose, Sirts5r, SirtsLengths};
 pub use urdf::{ChainSelection, ImportSummary};

@@ -657,10 +657,7 @@ pub struct Loaded {
 /// tree to choose from.
 pub fn load(path: impl AsRef<Path>, selection: &ChainSelection) -> Result<Loaded> {
     let path = path.as_ref();
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
-    {
+    if is_urdf(path) {
         let import = crate::urdf::import_file(path, selection)?;
         let robot = Robot::new(import.file)?;
         return Ok(Loaded {
@@ -671,6 +668,25 @@ pub fn load(path: impl AsRef<Path>, selection: &ChainSelection) -> Result<Loaded
     let text = read(path)?;
     let dir = path.parent().unwrap_or(Path::new(""));
     from_json_in(&text, dir, selection)
+}
+
+/// Whether [`load`] reads `path` as a URDF (its extension, in any case).
+fn is_urdf(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+}
+
+/// What a failed [`load`] of `path` is said to be about, `URDF path` or `robot file path`: the
+/// CLI and the Python package both write the error as `{load_label}: {error}`, so that a bad
+/// file gives the same line in both.
+///
+/// ```
+/// assert_eq!(ftarm_kinematics::load_label("arm.URDF".as_ref()), "URDF arm.URDF");
+/// assert_eq!(ftarm_kinematics::load_label("arm.json".as_ref()), "robot file arm.json");
+/// ```
+pub fn load_label(path: &Path) -> String {
+    let what = if is_urdf(path) { "URDF" } else { "robot file" };
+    format!("{what} {}", path.display())
 }
 
 fn read(path: &Path) -> Result<String> {

@@ -67,8 +67,12 @@ impl Robot {
     }
 }
 
+/// The robot at `path`; an error is the CLI's line, `{load_label}: {error}`.
 fn load(path: &str, tip: Option<String>, base: Option<String>) -> PyResult<Robot> {
-    let loaded = ftarm_kinematics::load(path, &ChainSelection { base, tip }).or_raise()?;
+    let loaded = ftarm_kinematics::load(path, &ChainSelection { base, tip }).map_err(|e| {
+        let label = ftarm_kinematics::load_label(path.as_ref());
+        PyKinematicsError::new_err(format!("{label}: {e}"))
+    })?;
     Ok(Robot::wrap(loaded.robot, loaded.import))
 }
 
