@@ -163,3 +163,9 @@ def test_parallel_stack_equals_the_sequential_one():
     tau = ftarm.rnea(robot, q[:2999], qd[:2999], qdd)
     for k in (0, 1, 255, 256, 1234, 2995, 2996, 2998):
         np.testing.assert_array_equal(tau[k], ftarm.rnea(robot, q[k], qd[k], qdd[k]))
+    # gravity and nle stacked run the same kernel with zero rates: the single calls' values
+    # (assert_array_equal takes -0.0 == 0.0, the one difference skipping zero terms can make).
+    g, h = ftarm.gravity(robot, q[:2999]), ftarm.nle(robot, q[:2999], qd[:2999])
+    for k in range(2999):
+        np.testing.assert_array_equal(g[k], ftarm.gravity(robot, q[k]))
+        np.testing.assert_array_equal(h[k], ftarm.nle(robot, q[k], qd[k]))

@@ -289,16 +289,19 @@ fn rnea_rows_avx2(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], o
 /// Pinocchio: `pin.nonLinearEffects(model, data, q, v)`; RTB: `robot.rne(q, qd, 0)`.
 #[pyfunction]
 pub fn nle(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<PyAny>> {
-    vec_out(
-        py,
-        robot,
-        [("q", &q), ("qd", &qd)],
-        true,
-        |m, d, [q, qd], o| {
+    let n = robot.dof();
+    let b = batch([("q", &q), ("qd", &qd)], n, true, true)?;
+    let out = each_row(py, robot, &b, n, |m, d, [q, qd], o| {
+        if q.len() == n {
             o.copy_from_slice(nonlinear_effects(m, d, q, qd).as_slice());
-            Ok(())
-        },
-    )
+        } else {
+            // A chunk through the lane kernel with q̈ = 0: the single call's values (its passes
+            // skip the zero terms, which add exact zeros here; at most a zero's sign differs).
+            rnea_rows_widest(m, d, q, qd, &vec![0.0; q.len()], o);
+        }
+        Ok(())
+    })?;
+    out_rows(py, out, b.states(), b.rows[0].stacked)
 }
 
 /// Generalised gravity g(q) [N·m].
@@ -306,10 +309,19 @@ pub fn nle(py: Python<'_>, robot: &Robot, q: In<'_>, qd: In<'_>) -> PyResult<Py<
 /// Pinocchio: `pin.computeGeneralizedGravity(model, data, q)`; RTB: `robot.gravload(q)`.
 #[pyfunction]
 pub fn gravity(py: Python<'_>, robot: &Robot, q: In<'_>) -> PyResult<Py<PyAny>> {
-    vec_out(py, robot, [("q", &q)], true, |m, d, [q], o| {
-        o.copy_from_slice(rs_gravity(m, d, q).as_slice());
+    let n = robot.dof();
+    let b = batch([("q", &q)], n, true, true)?;
+    let out = each_row(py, robot, &b, n, |m, d, [q], o| {
+        if q.len() == n {
+            o.copy_from_slice(rs_gravity(m, d, q).as_slice());
+        } else {
+            // The lane kernel with q̇ = q̈ = 0, as `nle` does with q̈ = 0.
+            let zero = vec![0.0; q.len()];
+            rnea_rows_widest(m, d, q, &zero, &zero, o);
+        }
         Ok(())
-    })
+    })?;
+    out_rows(py, out, b.states(), b.rows[0].stacked)
 }
 
 /// Joint-space inertia H(q) [kg·m²], (n, n) or (T, n, n), both triangles filled, by the
