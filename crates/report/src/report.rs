@@ -418,10 +418,10 @@ fn s51(all: &Value) -> Row {
 fn fig9(all: &Value) -> Row {
     let item = "Fig. 9 (§5.1): redundant joint configuration after the fault";
     let paper = "a drawing of the arm in the alternative configuration; no trajectory, no times";
-    if let Some(q) = nums(all, "accommodation", "final_q") {
+    if let Some(q) = nums(all, "accommodation", "final_q_deg") {
         // The end-to-end run: detection, braking, reconfiguration, the move.
-        let pe = num(all, "accommodation", "final_position_error").unwrap_or(f64::NAN);
-        let oe = num(all, "accommodation", "final_orientation_error").unwrap_or(f64::NAN);
+        let pe = num(all, "accommodation", "final_position_error_m").unwrap_or(f64::NAN);
+        let oe = num(all, "accommodation", "final_orientation_error_deg").unwrap_or(f64::NAN);
         let resumed = num(all, "accommodation", "task_resumed_time");
         let brake = num(all, "accommodation", "braking_angle");
         return Row {

@@ -231,7 +231,7 @@ fn accommodation_scenario_end_to_end() {
     assert!(f("task_resumed_time") > t_alarm);
     assert_eq!(s["limits_respected"], true);
     assert_eq!(s["end_to_end"]["lock_angle_deg"], 0.0);
-    let q: Vec<f64> = s["final_q"]
+    let q: Vec<f64> = s["final_q_deg"]
         .as_array()
         .unwrap()
         .iter()
@@ -264,9 +264,9 @@ fn accommodation_scenario_end_to_end() {
         .sqrt();
     // final_q is rounded to 0.001°: about 1e-5 m of tool position at this reach.
     assert!(
-        (e - f("final_position_error")).abs() < 2e-4,
+        (e - f("final_position_error_m")).abs() < 2e-4,
         "{e} vs {}",
-        f("final_position_error")
+        f("final_position_error_m")
     );
     // The CSV: a header and one row per recorded tick, with the phase column.
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();

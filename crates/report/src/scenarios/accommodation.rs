@@ -594,14 +594,14 @@ fn put_end_to_end(r: &ScenarioReport, out: &mut Outputs) -> Result<()> {
         "s",
     );
     out.summary
-        .put("final_q", round_all(&r.final_q_deg, 3), "deg");
+        .put("final_q_deg", round_all(&r.final_q_deg, 3), "deg");
     out.summary.put(
-        "final_position_error",
+        "final_position_error_m",
         round(r.final_position_error_m, 6),
         "m",
     );
     out.summary.put(
-        "final_orientation_error",
+        "final_orientation_error_deg",
         round(r.final_orientation_error_rad.to_degrees(), 4),
         "deg",
     );
