@@ -10,24 +10,14 @@ root, with ftarm installed (or PYTHONPATH=python after `maturin develop --releas
 
 import argparse
 import os
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
 
 import ftarm
+from bench_rnea import median_time  # the script's own folder is on sys.path
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def median_time(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main():

@@ -252,15 +252,21 @@ pub fn rnea(
 /// where the CPU reports it at run time, else the baseline "sse2" (two) every x86-64 has, or
 /// "baseline" on other architectures. Exposed to Python as `ftarm.SIMD`.
 pub fn widest_simd() -> &'static str {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx2") {
-            return "avx2";
-        }
+    if has_avx2() {
+        "avx2"
+    } else if cfg!(target_arch = "x86_64") {
         "sse2"
+    } else {
+        "baseline"
     }
+}
+
+/// Whether the CPU running this process has AVX2 (detected once, then cached by std).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::is_x86_feature_detected!("avx2");
     #[cfg(not(target_arch = "x86_64"))]
-    "baseline"
+    false
 }
 
 /// [`rnea_rows`] on the widest vectors this CPU has ([`widest_simd`]): the same numbers bit for
@@ -269,7 +275,7 @@ pub fn widest_simd() -> &'static str {
 /// chosen at run time rather than at build time (numpy dispatches the same way).
 fn rnea_rows_widest(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], o: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
+    if has_avx2() {
         // SAFETY: the one requirement of calling a `#[target_feature]` function is that the
         // CPU has the feature, checked on the line above.
         return unsafe { rnea_rows_avx2(m, d, q, qd, qdd, o) };
